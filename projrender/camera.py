@@ -1,0 +1,234 @@
+"""A camera: pose + frustum + P(O) + resolution, and its rays (DESIGN section 3).
+
+Rays come from one rule for every O and every frustum: unprojection. The ray
+through ndc (x_n, y_n) starts at p_near = world_from_clip (x_n, y_n, -1, 1)
+and points at p_far = world_from_clip (x_n, y_n, +1, 1), each divided by w;
+t = 0 on the near plane, t = 1 on the far plane, directions unnormalised.
+
+In P(O) z_c and w_c depend on z_e alone, so on each ndc plane the
+unprojected point is affine in (x_n, y_n):  p(x_n, y_n) = c + x_n a_x + y_n a_y.
+We unproject three points per plane in float64 and build every ray as an
+outer sum (float32 for the cast, after rebasing), instead of a 4x4 multiply
+and divide per pixel.
+
+Eye depth is affine along every ray, depth(t) = n + t (f - n), so the depth
+of a hit needs only its t.
+
+An infinite far plane (f = inf) is allowed. Rows 0, 1 and 3 of P(O) do not
+involve f, so the ray *lines* do not depend on f: rays are built with a
+finite stand-in far plane (``INFINITE_FAR_STAND_IN`` times the near distance)
+and are then unbounded (t in [0, inf)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import cached_property
+
+import numpy as np
+
+from . import projection, spaces
+from .projection import Frustum
+
+#: Rays of a camera with far = inf are built against a far plane at this many
+#: near distances; any finite value > 1 gives the same lines (rows 0, 1, 3 of
+#: P(O) do not involve f), 2 keeps t of the order of depth / near.
+INFINITE_FAR_STAND_IN = 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class Camera:
+    """A camera in the projection family P(O).
+
+    eye_from_world : (4, 4) float64 rigid motion; frustum : the view volume at
+    O = 0 (the near-plane scale s(O) is applied inside P(O)); focus : d, the
+    distance (scene units) of the plane that keeps its size across O.
+    """
+
+    eye_from_world: np.ndarray
+    frustum: Frustum
+    width: int
+    height: int
+    O: float = 0.0
+    focus: float = 1.0
+    near_scale: str = "focus"
+
+    @classmethod
+    def look_at(cls, eye, target, up=(0.0, 1.0, 0.0), *, width: int, height: int,
+                fov_y: float | None = 40.0, frustum=None, near: float = 0.1,
+                far: float = 100.0, focus: float | None = None,
+                near_scale: str = "focus", O: float = 0.0) -> "Camera":
+        """Build a camera from a pose and either fov_y (degrees, symmetric,
+        aspect = width / height) or frustum = (l, r, b, t) at the near plane.
+        focus defaults to |target - eye|."""
+        eye_from_world = spaces.look_at(eye, target, up)
+        if frustum is not None:
+            fr = Frustum(*map(float, frustum), near, far)
+        else:
+            fr = Frustum.from_fov(fov_y, width / height, near, far)
+        if focus is None:
+            focus = float(np.linalg.norm(np.subtract(target, eye)))
+        return cls(eye_from_world, fr, int(width), int(height), float(O), float(focus), near_scale)
+
+    def with_(self, **changes) -> "Camera":
+        return replace(self, **changes)
+
+    # ---------------------------------------------------------------- matrices
+
+    @cached_property
+    def clip_from_eye(self) -> np.ndarray:
+        """P(O), (4, 4) float64 (the limit matrix when far = inf)."""
+        return projection.blended(self.frustum, self.O, self.focus, self.near_scale)
+
+    @cached_property
+    def world_from_eye(self) -> np.ndarray:
+        return spaces.rigid_inverse(self.eye_from_world)
+
+    @cached_property
+    def clip_from_world(self) -> np.ndarray:
+        return self.clip_from_eye @ self.eye_from_world
+
+    @cached_property
+    def ray_far(self) -> float:
+        """Eye depth at which rays have t = 1: far, or a finite stand-in for far = inf."""
+        fr = self.frustum
+        return fr.far if not fr.infinite else INFINITE_FAR_STAND_IN * fr.near
+
+    @cached_property
+    def world_from_clip(self) -> np.ndarray:
+        """Inverse of clip_from_world, (4, 4) float64. For far = inf it inverts
+        the matrix with the stand-in far plane (same rays, finite far)."""
+        fr = self.frustum
+        if fr.infinite:
+            fr = replace(fr, far=self.ray_far)
+        clip_from_eye = projection.blended(fr, self.O, self.focus, self.near_scale)
+        return self.world_from_eye @ np.linalg.inv(clip_from_eye)
+
+    @property
+    def eye(self) -> np.ndarray:
+        """The camera position in world space, (3,) float64."""
+        return self.world_from_eye[:3, 3].copy()
+
+    @property
+    def pixels(self) -> int:
+        return self.width * self.height
+
+    def center_of_projection(self) -> np.ndarray | None:
+        """World position of the centre of projection (the 'virtual eye'), (3,)
+        float64, or None at O = 1. In eye space it is (0, 0, d O / (1 - O))."""
+        return projection.center_of_projection(self.clip_from_world)
+
+    def depth_at(self, t: np.ndarray) -> np.ndarray:
+        """Eye depth -z_e of the point at parameter t on any ray: n + t (f - n)."""
+        n = self.frustum.near
+        return n + np.asarray(t, dtype=np.float64) * (self.ray_far - n)
+
+    # ---------------------------------------------------------------- rays
+
+    @cached_property
+    def plane_bases(self) -> tuple[np.ndarray, np.ndarray]:
+        """Affine forms of the near and far planes in world space.
+
+        Returns (near, far), each (3, 3) float64 with rows (c, a_x, a_y) such
+        that the point unprojected from ndc (x_n, y_n, -1 or +1) is
+        c + x_n a_x + y_n a_y.
+        """
+        out = []
+        for z_n in (-1.0, 1.0):
+            c, px, py = projection.unproject(self.world_from_clip,
+                                             [[0.0, 0.0, z_n], [1.0, 0.0, z_n], [0.0, 1.0, z_n]])
+            out.append(np.stack([c, px - c, py - c]))
+        return out[0], out[1]
+
+    def rays_ndc(self, x_n, y_n, origin=None, dtype=np.float64):
+        """Rays through ndc points, by the affine unprojection.
+
+        x_n, y_n : broadcastable arrays of shape S (e.g. (1, W) and (H, 1)).
+        origin : (3,) float64 subtracted (in float64) before the cast, i.e.
+        the rays are returned in a frame rebased to ``origin``.
+        Returns (origins, directions), each S + (3,) of ``dtype``; the point
+        at parameter t is origins + t * directions, t = 0 on the near plane,
+        t = 1 at eye depth ``ray_far``.
+        """
+        near, far = self.plane_bases
+        shift = np.zeros(3) if origin is None else np.asarray(origin, dtype=np.float64)
+        c0 = (near[0] - shift).astype(dtype)
+        ax0, ay0 = near[1].astype(dtype), near[2].astype(dtype)
+        dc, dax, day = (far - near).astype(dtype)
+        x = np.asarray(x_n, dtype=dtype)[..., None]
+        y = np.asarray(y_n, dtype=dtype)[..., None]
+        return c0 + x * ax0 + y * ay0, dc + x * dax + y * day
+
+    def pixel_rays(self, origin=None, offsets=None, rows: tuple[int, int] | None = None):
+        """float32 rays for every pixel of rows [r0, r1) (default: all), row-major
+        from the top-left.
+
+        offsets : None for pixel centres, or (H, W, 2) float positions inside
+        each pixel in [0, 1) (stratified jitter). Returns (origins, directions),
+        each (n, 3) float32, rebased to ``origin``.
+        """
+        r0, r1 = rows if rows is not None else (0, self.height)
+        if offsets is None:
+            xs, ys = spaces.pixel_centres_ndc(self.width, self.height)
+            x_n, y_n = xs[None, :], ys[r0:r1, None]
+        else:
+            px = np.stack(np.meshgrid(np.arange(self.width), np.arange(r0, r1)), axis=-1) + offsets[r0:r1]
+            ndc = spaces.ndc_from_raster(px, self.width, self.height)
+            x_n, y_n = ndc[..., 0], ndc[..., 1]
+        o, d = self.rays_ndc(x_n, y_n, origin, dtype=np.float32)
+        return o.reshape(-1, 3), d.reshape(-1, 3)
+
+    def pixel_ndc(self, pixels: np.ndarray) -> np.ndarray:
+        """ndc (x_n, y_n) of continuous raster positions, (n, 2) -> (n, 2)."""
+        return spaces.ndc_from_raster(pixels, self.width, self.height)
+
+    def project(self, points_world: np.ndarray) -> np.ndarray:
+        """World points to continuous raster coordinates (column, row), (n, 3) -> (n, 2)."""
+        ndc = spaces.transform_points(self.clip_from_world, points_world)
+        return spaces.raster_from_ndc(ndc, self.width, self.height)
+
+    @property
+    def max_off_axis_secant(self) -> float:
+        """1 / cos of the largest angle between a corner ray and the view axis
+        (-z_e): how much more a displacement across a ray is magnified at the
+        image corner than on the axis. 1 for parallel rays."""
+        near, far = self.plane_bases
+        worst = 1.0
+        for sx in (-1.0, 1.0):
+            for sy in (-1.0, 1.0):
+                d_world = (far[0] - near[0]) + sx * (far[1] - near[1]) + sy * (far[2] - near[2])
+                d_eye = self.eye_from_world[:3, :3] @ d_world
+                worst = max(worst, float(np.linalg.norm(d_eye) / abs(d_eye[2])))
+        return worst
+
+    def pixels_per_unit(self, depth: float) -> float:
+        """Image-space magnification (pixels per scene unit) across the rays at
+        eye depth ``depth`` >= near, for the worst direction and image position.
+
+        x_n = (P00 x_e + P02 z_e + P03) / w_c, so a lateral step moves
+        W/2 * P00 / w_c pixels; the corner factor adds the tilt of the rays.
+        """
+        p = self.clip_from_eye
+        w = p[3, 2] * (-depth) + p[3, 3]
+        lateral = max(self.width * abs(p[0, 0]), self.height * abs(p[1, 1])) / (2.0 * w)
+        return lateral * self.max_off_axis_secant
+
+
+def stratified_offsets(sample: int, samples: int, seed: int, width: int, height: int) -> np.ndarray:
+    """Positions inside each pixel for sample ``sample`` of ``samples``.
+
+    The pixel is split into sx * sy strata (sy the largest divisor of
+    ``samples`` not above its square root); sample k takes stratum
+    (k mod sx, k div sx) and a uniform jitter inside it from a generator
+    seeded with (seed, k), so the pattern is a pure function of the config.
+    Returns (H, W, 2) float64 in [0, 1).
+    """
+    sy = max(d for d in range(1, int(math.isqrt(samples)) + 1) if samples % d == 0)
+    sx = samples // sy
+    rng = np.random.default_rng([seed, sample])
+    u = rng.random((height, width, 2))
+    out = np.empty_like(u)
+    out[..., 0] = ((sample % sx) + u[..., 0]) / sx
+    out[..., 1] = ((sample // sx) + u[..., 1]) / sy
+    return out

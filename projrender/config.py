@@ -1,0 +1,403 @@
+"""The YAML schema, validated with pydantic; errors name the key and the rule.
+
+Every mapping is strict: an unknown key is an error, with a suggestion when it
+looks like a misspelt known key. Messages read like
+``cameras.primary.O: must be in [0, 1], got 1.5``.
+
+The schema stands on the maths alone (spaces, projection): it checks poses and
+frusta with the same functions that build the matrices, so whatever validates
+can be rendered.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag,
+                      ValidationError, model_validator)
+from pydantic_core import PydanticCustomError
+
+from . import spaces
+from .projection import NEAR_SCALE_MODES, Frustum
+
+
+class ConfigError(ValueError):
+    """Bad input: a message naming the file or key and the rule broken."""
+
+
+# ------------------------------------------------------------------ value types
+
+
+def _finite(v: float) -> float:
+    if not math.isfinite(v):
+        raise ValueError(f"must be a finite number, got {v}")
+    return v
+
+
+def _positive(v: float) -> float:
+    if not v > 0:
+        raise ValueError(f"must be > 0, got {v}")
+    return v
+
+
+def _unit(v: float) -> float:
+    if not 0.0 <= v <= 1.0:
+        raise ValueError(f"must be in [0, 1], got {v}")
+    return v
+
+
+def _fov(v: float) -> float:
+    if not 0.0 < v < 180.0:
+        raise ValueError(f"must be in (0, 180) degrees, got {v}")
+    return v
+
+
+def scalar_or_list(scalar, sequence):
+    """A number or a list, told apart by the YAML type (one error, not two)."""
+    return Annotated[
+        Union[Annotated[scalar, Tag("number")], Annotated[sequence, Tag("list")]],
+        Discriminator(lambda v: "list" if isinstance(v, (list, tuple)) else "number"),
+    ]
+
+
+Finite = Annotated[float, AfterValidator(_finite)]
+Positive = Annotated[float, AfterValidator(_finite), AfterValidator(_positive)]
+Unit = Annotated[float, AfterValidator(_unit)]
+PositiveInt = Annotated[int, Field(ge=1)]
+Vec3 = tuple[Finite, Finite, Finite]
+PositiveVec3 = tuple[Positive, Positive, Positive]
+Color = tuple[Unit, Unit, Unit]
+
+
+class Strict(BaseModel):
+    """A mapping that rejects unknown keys, suggesting the closest known one."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _unknown_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            known = sorted(f.alias or name for name, f in cls.model_fields.items())
+            for key in data:
+                if key not in known:
+                    close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+                    hint = f"; did you mean '{close[0]}'?" if close else f"; known keys: {', '.join(known)}"
+                    raise PydanticCustomError("unknown_key", "unknown key '{key}'{hint}", {"key": key, "hint": hint})
+        return data
+
+
+# ---------------------------------------------------------------------- objects
+
+
+class Placement(Strict):
+    center: Vec3 | None = None
+    translate: Vec3 | None = None
+    rotate: Vec3 = (0.0, 0.0, 0.0)
+    scale: scalar_or_list(Positive, PositiveVec3) = 1.0
+    color: Color = (0.8, 0.8, 0.8)
+    name: str | None = None
+
+    @model_validator(mode="after")
+    def _one_offset(self):
+        if self.center is not None and self.translate is not None:
+            raise ValueError("give center or translate, not both (they are the same key)")
+        return self
+
+
+class Sphere(Placement):
+    shape: Literal["sphere"]
+    radius: Positive = 1.0
+
+
+class Box(Placement):
+    shape: Literal["box"]
+    size: scalar_or_list(Positive, PositiveVec3) = 1.0
+
+
+class Cylinder(Placement):
+    shape: Literal["cylinder"]
+    radius: Positive = 0.5
+    height: Positive = 1.0
+
+
+class Cone(Placement):
+    shape: Literal["cone"]
+    radius: Positive = 0.5
+    height: Positive = 1.0
+
+
+class Torus(Placement):
+    shape: Literal["torus"]
+    radii: tuple[Positive, Positive] = (1.0, 0.25)
+
+    @model_validator(mode="after")
+    def _not_self_intersecting(self):
+        if not self.radii[0] > self.radii[1]:
+            raise ValueError(f"radii: the major radius must exceed the minor one, got {list(self.radii)}")
+        return self
+
+
+class Capsule(Placement):
+    shape: Literal["capsule"]
+    radius: Positive = 0.5
+    height: Positive = 2.0  # end to end, caps included
+
+    @model_validator(mode="after")
+    def _tall_enough(self):
+        if self.height < 2 * self.radius:
+            raise ValueError(f"height (end to end) must be >= 2 * radius = {2 * self.radius}, got {self.height}")
+        return self
+
+
+class Plane(Placement):
+    shape: Literal["plane"]
+    size: tuple[Positive, Positive] = (10.0, 10.0)  # along x and z; the normal is +y
+
+
+class MeshObject(Placement):
+    mesh: str  # a file trimesh reads, relative to the config file's folder
+
+
+SHAPE_MODELS = {"sphere": Sphere, "box": Box, "cylinder": Cylinder, "cone": Cone,
+                "torus": Torus, "capsule": Capsule, "plane": Plane}
+
+
+def _object_kind(v: Any) -> str | None:
+    if isinstance(v, dict):
+        return "mesh" if "mesh" in v else v.get("shape")
+    return "mesh" if hasattr(v, "mesh") else getattr(v, "shape", None)
+
+
+SceneObject = Annotated[
+    Union[tuple(Annotated[m, Tag(k)] for k, m in SHAPE_MODELS.items()) + (Annotated[MeshObject, Tag("mesh")],)],
+    Discriminator(_object_kind),
+]
+
+
+class SceneConfig(Strict):
+    background: Color = (0.05, 0.05, 0.07)
+    ambient: Unit = 0.2
+    objects: list[SceneObject] = []
+
+
+# ---------------------------------------------------------------------- cameras
+
+
+class CameraConfig(Strict):
+    eye: Vec3
+    target: Vec3 = (0.0, 0.0, 0.0)
+    up: Vec3 = (0.0, 1.0, 0.0)
+    fov_y: Annotated[float, AfterValidator(_finite), AfterValidator(_fov)] = 40.0
+    frustum: tuple[Finite, Finite, Finite, Finite] | None = None  # l, r, b, t at the near plane
+    near: Positive = 0.1
+    far: Annotated[float, AfterValidator(_positive)] = 100.0  # may be .inf
+    focus: Positive | None = None  # defaults to |target - eye|
+    near_scale: Literal[NEAR_SCALE_MODES] = "focus"
+    O: Unit = 0.0
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.frustum is not None and "fov_y" in self.model_fields_set:
+            raise ValueError("give fov_y or frustum, not both")
+        if not self.far > self.near:
+            raise ValueError(f"far ({self.far}) must be greater than near ({self.near})")
+        try:
+            spaces.look_at(self.eye, self.target, self.up)
+        except ValueError as exc:
+            raise ValueError(f"eye/target/up: {exc}") from None
+        if self.frustum is not None:
+            l, r, b, t = self.frustum
+            try:
+                Frustum(l, r, b, t, self.near, self.far)
+            except ValueError as exc:
+                raise ValueError(str(exc)) from None
+        return self
+
+    @property
+    def focus_distance(self) -> float:
+        if self.focus is not None:
+            return self.focus
+        return math.dist(self.eye, self.target)
+
+
+# ------------------------------------------------------------- sweep and output
+
+EASES = ("linear", "smoothstep", "ease-in", "ease-out")
+Value = scalar_or_list(Finite, list[Finite])
+
+
+class Range(Strict):
+    from_: Value = Field(alias="from")
+    to: Value
+    ease: Literal[EASES] = "linear"
+
+    @model_validator(mode="after")
+    def _same_shape(self):
+        a, b = self.from_, self.to
+        if isinstance(a, list) != isinstance(b, list) or (isinstance(a, list) and len(a) != len(b)):
+            raise ValueError(f"from and to must have the same shape, got {a} and {b}")
+        return self
+
+
+class SweepConfig(Strict):
+    frames: PositiveInt = 1
+    vary: dict[str, Annotated[Union[Annotated[Range, Tag("range")], Annotated[list[Value], Tag("list")]],
+                              Discriminator(lambda v: "list" if isinstance(v, list) else "range")]] = {}
+
+    @model_validator(mode="after")
+    def _lists_have_one_value_per_frame(self):
+        for key, spec in self.vary.items():
+            if isinstance(spec, list) and len(spec) != self.frames:
+                raise PydanticCustomError(
+                    "vary_length", "vary.{key}: a list needs one value per frame ({frames}), got {n}",
+                    {"key": key, "frames": self.frames, "n": len(spec)})
+        return self
+
+
+AOVS = ("depth",)
+
+
+class OutputConfig(Strict):
+    dir: str | None = None  # defaults to outputs/<name>
+    aovs: list[Literal[AOVS]] = []
+
+
+class ImageConfig(Strict):
+    width: PositiveInt = 960
+    height: PositiveInt = 540
+    samples: PositiveInt = 1
+    seed: int = 0
+
+
+class TraceConfig(Strict):
+    refine: bool = True  # float64 re-intersection of every hit with its triangle
+
+
+class Config(Strict):
+    name: str = "projrender"
+    output: OutputConfig = OutputConfig()
+    image: ImageConfig = ImageConfig()
+    scene: SceneConfig = SceneConfig()
+    cameras: dict[str, CameraConfig]
+    sweep: SweepConfig = SweepConfig()
+    panels: list[str] = ["primary"]
+    trace: TraceConfig = TraceConfig()
+
+    @model_validator(mode="after")
+    def _cameras_and_panels(self):
+        if "primary" not in self.cameras:
+            raise ValueError("cameras: a 'primary' camera is required")
+        if not self.panels:
+            raise ValueError("panels: list at least one panel")
+        for i, p in enumerate(self.panels):
+            if p not in self.cameras:
+                raise PydanticCustomError("panel", "panels[{i}]: no camera named '{p}' (cameras: {names})",
+                                          {"i": i, "p": p, "names": ", ".join(self.cameras)})
+        return self
+
+    def digest(self) -> str:
+        """sha256 of the canonical JSON of the validated config."""
+        text = json.dumps(self.model_dump(mode="json", by_alias=True), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+# ----------------------------------------------------------------- formatting
+
+#: union members pydantic names in error locations; they are not YAML keys
+_UNION_TAGS = {"number", "list", "range"}
+#: rules whose message starts with the sub-key it is about ('vary.x: ...')
+_SUBKEY_RULES = ("vary_length", "panel")
+
+
+def format_loc(loc) -> str:
+    """('scene', 'objects', 0, 'sphere', 'radius') -> 'scene.objects[0].radius'."""
+    out, prev = "", None
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in _UNION_TAGS or "[" in str(part) or str(part).startswith("function-"):
+            pass
+        elif isinstance(prev, int) and (part in SHAPE_MODELS or part == "mesh"):
+            pass  # the object kind pydantic picked, not a key of the YAML
+        else:
+            out += ("." if out else "") + str(part)
+        prev = part
+    return out
+
+
+def _message(err: dict) -> str:
+    kind, ctx = err["type"], err.get("ctx") or {}
+    if kind == "value_error":
+        return str(ctx.get("error", err["msg"]))
+    if kind in ("union_tag_invalid",):
+        tag = ctx.get("tag", "")
+        close = difflib.get_close_matches(str(tag).strip("'"), list(SHAPE_MODELS), n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        return f"unknown shape {tag}; expected one of {', '.join(SHAPE_MODELS)} (or a 'mesh' file){hint}"
+    if kind == "union_tag_not_found":
+        return f"each object needs a 'shape' ({', '.join(SHAPE_MODELS)}) or a 'mesh' file"
+    if kind == "missing":
+        return "required key is missing"
+    text = err["msg"]
+    if "input" in err and kind not in ("unknown_key",) + _SUBKEY_RULES:
+        text += f", got {err['input']!r}"
+    return text
+
+
+def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
+    """One line per problem: 'key.path: rule, got value'. Duplicates (one per
+    union member tried) are folded."""
+    lines = []
+    for err in exc.errors():
+        where = format_loc(err["loc"])
+        msg = _message(err)
+        if err["type"] in _SUBKEY_RULES:
+            head, msg = msg.split(": ", 1)  # the rule names a sub-key itself
+            where = f"{where}.{head}" if where else head
+        where = f"{prefix}.{where}" if prefix and where else (prefix or where)
+        line = f"{where}: {msg}" if where else msg
+        if line not in lines:
+            lines.append(line)
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------- loading
+
+
+def read_yaml(path: Path) -> dict:
+    """The YAML mapping of a config file, or ConfigError naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read config ({exc.strerror or exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ConfigError(f"{path}: YAML syntax error{where}: {problem}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping of keys, got {type(data).__name__}")
+    data.setdefault("name", path.stem)
+    return data
+
+
+def validate(data: dict, prefix: str = "", source: str = "") -> Config:
+    """Validate a raw mapping; ConfigError with key paths on failure."""
+    try:
+        return Config.model_validate(data)
+    except ValidationError as exc:
+        text = format_validation_error(exc, prefix)
+        raise ConfigError(f"{source}: {text}" if source and "\n" not in text else
+                          (f"{source}:\n{text}" if source else text)) from None

@@ -1,0 +1,125 @@
+"""The frame schedule: ``sweep.vary`` applied to the config, one config per frame.
+
+``vary`` maps a dotted key (``cameras.primary.O``, ``scene.objects.0.center``)
+to either ``{from, to, ease}`` or a list with one value per frame. With N
+frames, frame k has parameter u = k / (N - 1) (u = 0 for a single frame) and
+the value from + ease(u) * (to - from). Every frame's config is validated at
+load time, so a value that breaks a rule halfway through the sweep is an
+error before anything is rendered.
+"""
+
+from __future__ import annotations
+
+import copy
+import numpy as np
+
+from .config import Config, ConfigError, Range, validate
+
+EASE_FUNCTIONS = {
+    "linear": lambda u: u,
+    "smoothstep": lambda u: u * u * (3.0 - 2.0 * u),
+    "ease-in": lambda u: u * u,
+    "ease-out": lambda u: 1.0 - (1.0 - u) ** 2,
+}
+
+#: Top-level sections that cannot change from frame to frame.
+FIXED_SECTIONS = ("sweep", "image", "output", "name", "panels", "trace")
+
+
+def frame_parameter(k: int, frames: int) -> float:
+    """u in [0, 1] of frame k: k / (N - 1), or 0 for a single frame."""
+    return k / (frames - 1) if frames > 1 else 0.0
+
+
+def vary_value(spec, k: int, frames: int):
+    """The value of one ``vary`` entry at frame k (a float or a list of floats)."""
+    if isinstance(spec, Range):
+        w = EASE_FUNCTIONS[spec.ease](frame_parameter(k, frames))
+        a, b = np.asarray(spec.from_, dtype=np.float64), np.asarray(spec.to, dtype=np.float64)
+        v = a + w * (b - a)
+        if k == frames - 1 and frames > 1:
+            v = b  # exactly 'to' on the last frame, not to + rounding
+        return v.tolist()
+    v = spec[k]
+    return list(v) if isinstance(v, (list, tuple)) else v
+
+
+def _set_path(data: dict, key: str, value) -> None:
+    """data[a][b][0][c] = value for key 'a.b.0.c', creating mappings on the way."""
+    parts = key.split(".")
+    node = data
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise ConfigError(f"sweep.vary.{key}: '{part}' is not an index of "
+                                  f"{'.'.join(parts[:depth])} (a list of {len(node)})")
+            part = int(part)
+        elif not isinstance(node, dict):
+            raise ConfigError(f"sweep.vary.{key}: {'.'.join(parts[:depth])} is not a mapping")
+        if last:
+            node[part] = value
+        else:
+            if isinstance(node, dict) and part not in node:
+                if parts[depth + 1].isdigit():
+                    raise ConfigError(f"sweep.vary.{key}: {'.'.join(parts[:depth + 1])} has no item {parts[depth + 1]}")
+                node[part] = {}
+            node = node[part]
+
+
+def _where(key: str, spec, k: int, frames: int) -> str:
+    if not isinstance(spec, Range):
+        return f"sweep.vary.{key}[{k}]"
+    if k == 0:
+        return f"sweep.vary.{key}.from"
+    if k == frames - 1:
+        return f"sweep.vary.{key}.to"
+    return f"sweep.vary.{key} (frame {k})"
+
+
+def frame_configs(raw: dict, base: Config, source: str = "") -> list[Config]:
+    """One validated Config per frame. raw : the YAML mapping; base : it validated."""
+    sweep = base.sweep
+    for key in sweep.vary:
+        if key.split(".")[0] in FIXED_SECTIONS:
+            message = f"sweep.vary.{key}: '{key.split('.')[0]}' is the same for every frame and cannot be varied"
+            raise ConfigError(f"{source}: {message}" if source else message)
+    if not sweep.vary:
+        return [base] * sweep.frames
+    order = [0, sweep.frames - 1] + list(range(1, sweep.frames - 1))  # endpoints first: clearest errors
+    configs: list[Config | None] = [None] * sweep.frames
+    for k in order:
+        if configs[k] is not None:
+            continue
+        data = copy.deepcopy(raw)
+        data.pop("sweep", None)
+        try:
+            for key, spec in sweep.vary.items():
+                _set_path(data, key, vary_value(spec, k, sweep.frames))
+        except ConfigError as exc:
+            raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
+        try:
+            cfg = validate(data)
+        except ConfigError as exc:
+            raise ConfigError(_blame(str(exc), sweep.vary, k, sweep.frames, source)) from None
+        configs[k] = cfg.model_copy(update={"sweep": sweep})
+    return configs
+
+
+def _blame(message: str, vary: dict, k: int, frames: int, source: str) -> str:
+    """Re-address a per-frame validation error to the vary entry that caused it."""
+    lines = []
+    for line in message.splitlines():
+        loc, _, rule = line.partition(": ")
+        dotted = loc.replace("[", ".").replace("]", "")  # scene.objects[0] -> scene.objects.0
+        # the varied key itself, a part of it, or a mapping containing it (near < far)
+        culprit = next((key for key in vary if key == dotted or key.startswith(dotted + ".")
+                        or dotted.startswith(key + ".")), None)
+        if culprit is not None and rule.startswith("unknown key"):
+            lines.append(f"sweep.vary.{culprit}: {rule}")  # the key is wrong, not a value
+        elif culprit is not None:
+            lines.append(f"{_where(culprit, vary[culprit], k, frames)}: {rule}")
+        else:
+            lines.append(f"sweep.vary (frame {k}): {line}")
+    text = "\n".join(lines)
+    return f"{source}: {text}" if source else text

@@ -1,0 +1,186 @@
+"""Ray casting: one rebased Embree scene, traced on every core (DESIGN sections 3, 6).
+
+Embree works in float32. Far from the origin float32 puts rays on the wrong
+triangle (at 1e5 units about a third of them), so the scene is rebased: the
+vertices are moved, in float64, to a local origin at the centre of the scene's
+bounding box before the cast to float32, and rays are built in that frame by
+the camera (``Camera.pixel_rays(origin=tracer.origin)``). trimesh's own
+``intersects_first`` casts to float32 first and is therefore not used.
+
+The Embree scene is created with the robust flag set explicitly, so rays
+through shared edges and vertices of a closed mesh do not leak.
+
+embreex releases the GIL inside ``run``: rays are cut into chunks that a
+thread pool traces concurrently; each ray's result is independent of the
+chunking, so the output does not depend on the thread count.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from embreex import mesh_construction, rtcore_scene
+
+#: Rays per Embree call: small enough to spread over the threads and stay in
+#: cache, large enough to amortise the Python call (measured: 64 K is best).
+CHUNK_RAYS = 1 << 16
+#: Embree's "no hit" id (RTC_INVALID_GEOMETRY_ID as int32).
+MISS = -1
+#: |n . d| / (|n| |d|) below this means the ray grazes the hit triangle's
+#: plane: keep Embree's t rather than divide by almost zero.
+GRAZING_TOLERANCE = 1e-12
+#: t passed to Embree for an unbounded ray (float32 max is 3.4e38).
+UNBOUNDED_T = 1e38
+
+
+def default_threads() -> int:
+    """Threads for tracing: PROJRENDER_THREADS, else every core."""
+    env = os.environ.get("PROJRENDER_THREADS")
+    return max(1, int(env)) if env else max(1, os.cpu_count() or 1)
+
+
+@dataclass
+class Hits:
+    """Results for n rays (arrays aligned with the rays).
+
+    t : (n,) float32 ray parameter of the nearest hit (inf where missed);
+    geom_id : (n,) int32 object index, MISS (-1) where missed;
+    prim_id : (n,) int32 triangle index within the object;
+    normal : (n, 3) float32 geometric normal, unnormalised, following the winding.
+    """
+
+    t: np.ndarray
+    geom_id: np.ndarray
+    prim_id: np.ndarray
+    normal: np.ndarray
+
+    @property
+    def mask(self) -> np.ndarray:
+        return self.geom_id != MISS
+
+
+class Tracer:
+    """One Embree scene over a list of triangle meshes, built once per sweep.
+
+    meshes : sequence of (vertices (v, 3) float64 world, faces (f, 3) int);
+    the geometry id of a hit is the index in this sequence.
+    """
+
+    def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]], threads: int | None = None,
+                 robust: bool = True):
+        self.threads = threads or default_threads()
+        verts = [np.asarray(v, dtype=np.float64) for v, _ in meshes]
+        if verts:
+            allv = np.concatenate(verts)
+            self.origin = 0.5 * (allv.min(axis=0) + allv.max(axis=0))
+        else:
+            self.origin = np.zeros(3)
+        self.robust = robust
+        self._scene = rtcore_scene.EmbreeScene(robust=robust)  # robust: no leaks at shared edges
+        planes = []  # per triangle (n_x, n_y, n_z, n . v0), float64 rebased, for refinement
+        for v, f in meshes:
+            local = v - self.origin
+            faces = np.ascontiguousarray(f, dtype=np.int32)
+            mesh_construction.TriangleMesh(self._scene, np.ascontiguousarray(local, dtype=np.float32), faces)
+            tri = local[faces]
+            normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+            planes.append(np.column_stack([normal, np.einsum("ij,ij->i", normal, tri[:, 0])]))
+        self._planes = np.concatenate(planes) if planes else np.zeros((0, 4))
+        self._first_face = np.cumsum([0] + [len(f) for _, f in meshes])[:-1]
+        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+
+    @property
+    def empty(self) -> bool:
+        return len(self._planes) == 0
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def __getstate__(self):
+        raise TypeError("a Tracer holds an Embree scene; build one per process")
+
+    # ------------------------------------------------------------------ casting
+
+    def cast(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
+        """Nearest hit of each ray in (0, t_max], in one Embree call on this thread.
+
+        origins, directions : (n, 3) float32 in the rebased frame, n of the
+        order of CHUNK_RAYS. Returns Hits (normal zero where missed).
+        """
+        n = len(origins)
+        if self.empty or n == 0:
+            return Hits(np.full(n, np.inf, np.float32), np.full(n, MISS, np.int32),
+                        np.full(n, MISS, np.int32), np.zeros((n, 3), np.float32))
+        r = self._scene.run(np.ascontiguousarray(origins, dtype=np.float32),
+                            np.ascontiguousarray(directions, dtype=np.float32),
+                            dists=float(min(t_max, UNBOUNDED_T)), output=1)
+        geom = r["geomID"]
+        hit = geom != MISS
+        return Hits(np.where(hit, r["tfar"], np.float32(np.inf)), geom, np.where(hit, r["primID"], MISS),
+                    np.where(hit[:, None], r["Ng"], np.float32(0.0)))
+
+    def intersect(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
+        """``cast`` for any number of rays, in CHUNK_RAYS chunks over the thread pool.
+
+        origins, directions : (n, 3) float32 in the rebased frame. Returns Hits.
+        """
+        n = len(origins)
+        parts = self.map(lambda s: self.cast(origins[s:s + CHUNK_RAYS], directions[s:s + CHUNK_RAYS], t_max),
+                         range(0, max(n, 1), CHUNK_RAYS))
+        return Hits(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("t", "geom_id", "prim_id", "normal")))
+
+    def map(self, fn, items) -> list:
+        """[fn(item) for item in items] on the tracer's threads, results in
+        item order whatever the scheduling; errors are re-raised here."""
+        items = list(items)
+        if self._pool is None or len(items) <= 1:
+            return [fn(item) for item in items]
+        return list(self._pool.map(fn, items))
+
+    # --------------------------------------------------------------- precision
+
+    def planes(self, geom_id: np.ndarray, prim_id: np.ndarray) -> np.ndarray:
+        """Planes (n, n . v0) of the hit triangles in the rebased frame, (m, 4) float64;
+        n = (v1 - v0) x (v2 - v0), unnormalised."""
+        return self._planes[self._first_face[geom_id] + prim_id]
+
+    def refine(self, origins: np.ndarray, directions: np.ndarray, hits: Hits, index: np.ndarray) -> np.ndarray:
+        """float64 t of rays ``index`` against the triangle Embree reported.
+
+        origins, directions : (m, 3) float64 rays (rebased frame) for the hits
+        in ``index`` (int array into ``hits``). Embree has already found the
+        triangle, so only its plane is needed: t = (n . v0 - n . o) / (n . d),
+        with the planes precomputed in float64 when the scene was built. Exact
+        to float64 where Embree's float32 t is good to about 1e-7 relative.
+        Returns (m,) float64.
+        """
+        plane = self.planes(hits.geom_id[index], hits.prim_id[index])
+        o = np.asarray(origins, dtype=np.float64)
+        d = np.asarray(directions, dtype=np.float64)
+        nd = np.einsum("ij,ij->i", plane[:, :3], d)
+        no = np.einsum("ij,ij->i", plane[:, :3], o)
+        scale = np.sqrt(np.einsum("ij,ij->i", plane[:, :3], plane[:, :3]) * np.einsum("ij,ij->i", d, d))
+        ok = np.abs(nd) > GRAZING_TOLERANCE * scale
+        t64 = hits.t[index].astype(np.float64)
+        t64[ok] = (plane[ok, 3] - no[ok]) / nd[ok]
+        return t64
+
+
+def face_normals_towards(normal: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Normalise geometric normals and turn them to face the incoming ray.
+
+    normal, directions : (n, 3). Embree's Ng is unnormalised and follows the
+    winding, so an inverted mesh would shade black without this. Returns
+    (n, 3) float32 unit normals with dot(n, d) <= 0.
+    """
+    n = np.asarray(normal, dtype=np.float32)
+    length = np.sqrt(np.einsum("ij,ij->i", n, n))
+    sign = np.where(np.einsum("ij,ij->i", n, directions) > 0, -1.0, 1.0).astype(np.float32)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return n * (sign / np.where(length > 0, length, 1.0))[:, None]

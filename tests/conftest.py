@@ -1,0 +1,38 @@
+import copy
+import sys
+from pathlib import Path
+
+import pytest
+
+from projrender import pipeline
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def scene_dict(objects=None, camera=None, width=64, height=48, frames=1, vary=None, **top):
+    """A small config mapping: one sphere seen by a primary camera."""
+    cfg = {
+        "name": "test",
+        "image": {"width": width, "height": height, "samples": 1},
+        "scene": {"background": [0, 0, 0], "objects": objects if objects is not None else [
+            {"shape": "sphere", "radius": 1.0, "center": [0, 0, 0], "color": [1, 1, 1]}]},
+        "cameras": {"primary": camera or {"eye": [0, 0, 5], "target": [0, 0, 0], "fov_y": 40,
+                                          "near": 0.5, "far": 30}},
+        "sweep": {"frames": frames, "vary": vary or {}},
+    }
+    cfg.update(copy.deepcopy(top))
+    return cfg
+
+
+@pytest.fixture
+def make_job(tmp_path):
+    def make(raw=None, base_dir=ROOT, **kw):
+        raw = raw if raw is not None else scene_dict(**kw)
+        return pipeline.job_from_dict(raw, tmp_path / "out", base_dir=base_dir)
+    return make
+
+
+@pytest.fixture
+def cli_env():
+    """Run the CLI as a user would: a subprocess of this interpreter."""
+    return [sys.executable, "-m", "projrender"]

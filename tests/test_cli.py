@@ -1,0 +1,160 @@
+"""The CLI as a user meets it: bad input exits 2 with one clear message, no traceback, nothing written."""
+
+import json
+import subprocess
+import textwrap
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from projrender import cli, projection
+
+CAMERA = "cameras:\n  primary: {eye: [0, 0, 5], fov_y: 40, near: 0.5, far: 30}\n"
+SPHERE = "scene: {objects: [{shape: sphere, radius: 1}]}\n"
+
+BAD_CONFIGS = {
+    "misspelt key": ("cameras:\n  primary: {eye: [0, 0, 5], fov: 40}\n",
+                     "cameras.primary: unknown key 'fov'; did you mean 'fov_y'?"),
+    "O above one": ("cameras:\n  primary: {eye: [0, 0, 5], O: 1.5}\n", "cameras.primary.O: must be in [0, 1], got 1.5"),
+    "near zero": ("cameras:\n  primary: {eye: [0, 0, 5], near: 0}\n", "cameras.primary.near: must be > 0"),
+    "far below near": ("cameras:\n  primary: {eye: [0, 0, 5], near: 2, far: 1}\n",
+                       "cameras.primary: far (1.0) must be greater than near (2.0)"),
+    "singular pose": ("cameras:\n  primary: {eye: [0, 5, 0], up: [0, 1, 0]}\n", "cameras.primary: eye/target/up: up is parallel"),
+    "unknown shape": (CAMERA + "scene: {objects: [{shape: sphear}]}\n", "did you mean 'sphere'?"),
+    "negative radius": (CAMERA + "scene: {objects: [{shape: sphere, radius: -1}]}\n",
+                        "scene.objects[0].radius: must be > 0, got -1.0"),
+    "missing mesh": (CAMERA + "scene: {objects: [{mesh: models/none.obj}]}\n",
+                     "scene.objects[0].mesh: file not found"),
+    "unreadable mesh": (CAMERA + "scene: {objects: [{mesh: garbage.obj}]}\n", "garbage.obj"),
+    "vary beyond range": (CAMERA + "sweep: {frames: 10, vary: {cameras.primary.O: {from: 0, to: 1.5}}}\n",
+                          "sweep.vary.cameras.primary.O.to: must be in [0, 1], got 1.5"),
+    "vary unknown key": (CAMERA + "sweep: {frames: 4, vary: {cameras.primary.Oh: {from: 0, to: 1}}}\n",
+                         "sweep.vary.cameras.primary.Oh: unknown key 'Oh'; did you mean 'O'?"),
+    "vary list length": (CAMERA + "sweep: {frames: 3, vary: {cameras.primary.O: [0, 1]}}\n",
+                         "sweep.vary.cameras.primary.O: a list needs one value per frame (3), got 2"),
+    "vary breaks a rule midway": (
+        "cameras:\n  primary: {eye: [0, 0, 5], near: 0.5, far: 10}\n"
+        "sweep: {frames: 5, vary: {cameras.primary.near: {from: 1, to: 20}}}\n",
+        "sweep.vary.cameras.primary.near.to: far (10.0) must be greater than near (20.0)"),
+    "yaml syntax": ("cameras: [primary: {eye\n", "YAML syntax error at line"),
+    "no primary": ("cameras:\n  top: {eye: [0, 5, 0.1]}\n", "cameras: a 'primary' camera is required"),
+    "unknown panel": (CAMERA + "panels: [primary, side]\n", "panels[1]: no camera named 'side'"),
+    "colour out of range": (CAMERA + "scene: {objects: [{shape: box, color: [1, 2, 0]}]}\n",
+                            "scene.objects[0].color[1]: must be in [0, 1], got 2.0"),
+    "top-level typo": (CAMERA + "scenes: {}\n", "unknown key 'scenes'; did you mean 'scene'?"),
+    "not a mapping": ("- a\n- b\n", "the top level must be a mapping"),
+}
+
+
+def run_in_process(args, cwd, monkeypatch):
+    """The click command in this process (fast); SystemExit codes as a shell sees them."""
+    monkeypatch.chdir(cwd)
+    return CliRunner().invoke(cli.main, args)
+
+
+@pytest.mark.parametrize("case", list(BAD_CONFIGS))
+@pytest.mark.parametrize("command", ["render", "validate"])
+def test_bad_config_exits_2_naming_the_key(tmp_path, monkeypatch, case, command):
+    text, expected = BAD_CONFIGS[case]
+    (tmp_path / "garbage.obj").write_bytes(b"\x00\xff not a mesh \x00" * 10)
+    (tmp_path / "bad.yaml").write_text(text)
+    args = [command, "bad.yaml"] + (["--out", "out"] if command == "render" else [])
+    r = run_in_process(args, tmp_path, monkeypatch)
+    assert r.exit_code == 2, r.output
+    assert isinstance(r.exception, SystemExit)  # a clean exit, not an uncaught error
+    assert r.stderr.startswith("error: bad.yaml: ") and expected in r.stderr
+    assert not (tmp_path / "out").exists() and not (tmp_path / "outputs").exists()  # nothing written
+
+
+def test_bad_config_in_a_real_process_has_no_traceback(tmp_path, cli_env):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(BAD_CONFIGS["vary beyond range"][0])
+    r = subprocess.run([*cli_env, "render", str(cfg), "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr == f"error: {cfg}: {BAD_CONFIGS['vary beyond range'][1]}\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_missing_config_file(tmp_path, cli_env):
+    r = subprocess.run([*cli_env, "render", str(tmp_path / "nope.yaml")], capture_output=True, text=True)
+    assert r.returncode == 2 and "nope.yaml: cannot read config" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_render_and_validate(tmp_path, cli_env):
+    cfg = tmp_path / "ok.yaml"
+    cfg.write_text(CAMERA + SPHERE + "image: {width: 32, height: 24}\nsweep: {frames: 2, vary: "
+                   "{cameras.primary.O: [0, 1]}}\noutput: {aovs: [depth]}\n")
+    r = subprocess.run([*cli_env, "validate", str(cfg)], capture_output=True, text=True)
+    assert r.returncode == 0 and "ok (2 frames" in r.stdout
+    r = subprocess.run([*cli_env, "render", str(cfg), "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "o" / "manifest.json").read_text())
+    assert [f["O"] for f in m["frames"]] == [0, 1]
+    assert (tmp_path / "o" / m["frames"][1]["files"]["aov_primary"]).is_file()
+
+
+def test_output_dir_defaults_to_outputs_name(tmp_path, cli_env):
+    cfg = tmp_path / "lesson.yaml"
+    cfg.write_text(CAMERA + SPHERE + "image: {width: 16, height: 16}\n")
+    r = subprocess.run([*cli_env, "render", str(cfg)], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "outputs" / "lesson" / "frames" / "frame_0000.png").is_file()
+
+
+def run_matrix(cli_env, *args):
+    r = CliRunner().invoke(cli.main, ["matrix", *args])
+    r.returncode = r.exit_code
+    return r
+
+
+def test_matrix_json_matches_the_library(cli_env):
+    r = run_matrix(cli_env, "--O", "0.3", "--fov-y", "40", "--aspect", "1.5", "--near", "0.5", "--far", "30",
+                   "--focus", "4", "--format", "json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    expected = projection.blended(projection.Frustum.from_fov(40, 1.5, 0.5, 30), 0.3, 4.0)
+    np.testing.assert_allclose(out["clip_from_eye"], expected, rtol=1e-15)
+    np.testing.assert_allclose(out["center_of_projection"], [0, 0, 4 * 0.3 / 0.7], rtol=1e-12)
+
+
+def test_matrix_asymmetric_orthographic_and_latex(cli_env):
+    r = run_matrix(cli_env, "--O", "1", "--frustum", "-0.2,0.4,-0.1,0.3", "--near", "0.5", "--far", "inf",
+                   "--near-scale", "none", "--format", "json")
+    out = json.loads(r.stdout)
+    assert out["center_of_projection"] is None and out["frustum"]["far"] is None
+    np.testing.assert_allclose(out["clip_from_eye"][3], [0, 0, 0, 1])
+    r = run_matrix(cli_env, "--O", "0.5", "--fov-y", "40", "--aspect", "1", "--near", "1", "--far", "10",
+                   "--format", "latex")
+    assert r.returncode == 0 and r.stdout.startswith("P(O) = \\begin{bmatrix}") and r.stdout.count("\\\\") == 3
+    r = run_matrix(cli_env, "--O", "0", "--fov-y", "40", "--aspect", "1", "--near", "1", "--far", "10")
+    assert "centre of projection (eye): (0, 0, 0)" in r.stdout
+
+
+@pytest.mark.parametrize("args,expected", [
+    (["--O", "1.5", "--fov-y", "40", "--aspect", "1", "--near", "1", "--far", "10"], "O must be in [0, 1]"),
+    (["--fov-y", "40", "--aspect", "1", "--near", "0", "--far", "10"], "near must be > 0"),
+    (["--fov-y", "40", "--aspect", "1", "--near", "2", "--far", "1"], "far must be > near"),
+    (["--near", "1", "--far", "10"], "give either --fov-y"),
+    (["--fov-y", "40", "--near", "1", "--far", "10"], "--fov-y needs --aspect"),
+    (["--frustum", "1,2,3", "--near", "1", "--far", "10"], "expected four numbers"),
+])
+def test_matrix_bad_options_exit_2(cli_env, args, expected):
+    r = run_matrix(cli_env, *args)
+    assert r.returncode == 2 and expected in r.stderr and "Traceback" not in r.stderr
+
+
+def test_warnings_go_to_stderr_and_do_not_fail(tmp_path, cli_env):
+    (tmp_path / "nan.obj").write_text(textwrap.dedent("""\
+        v 0 0 0
+        v 1 0 0
+        v 0 1 0
+        v nan 0 0
+        f 1 2 3
+        f 1 2 4
+        """))
+    cfg = tmp_path / "w.yaml"
+    cfg.write_text(CAMERA + "scene: {objects: [{mesh: nan.obj}]}\nimage: {width: 16, height: 16}\n")
+    r = subprocess.run([*cli_env, "render", str(cfg), "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "warning: " in r.stderr and "dropped 1 of 2 faces (non-finite vertex)" in r.stderr

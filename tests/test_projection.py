@@ -1,0 +1,203 @@
+"""The projection family against its definitions (report eqs. 1-5, DESIGN section 2)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from projrender import projection, spaces
+from projrender.projection import Frustum, blended, center_of_projection, orthographic, perspective
+
+SYMMETRIC = Frustum.from_fov(40.0, 16 / 9, 0.5, 30.0)
+ASYMMETRIC = Frustum(-0.3, 0.5, -0.1, 0.35, 0.5, 30.0)
+FRUSTA = [SYMMETRIC, ASYMMETRIC]
+
+
+def ndc(m, points):
+    return spaces.transform_points(m, points)
+
+
+def random_eye_points(fr, n=200, seed=1):
+    """Points inside the depth range, spread a little beyond the frustum sides."""
+    rng = np.random.default_rng(seed)
+    z = -rng.uniform(fr.near, min(fr.far, 50.0), n)
+    x = rng.uniform(-1.5, 1.5, n) * -z
+    y = rng.uniform(-1.5, 1.5, n) * -z
+    return np.column_stack([x, y, z])
+
+
+def report_printed_matrix(fr, O):
+    """P(O) exactly as the report prints it, erratum included (fourth row 0, 0, -O, O)."""
+    l, r, b, t, n, f = fr.left, fr.right, fr.bottom, fr.top, fr.near, fr.far
+    return np.array([
+        [2 * ((1 - O) * n + O) / (r - l), 0, (1 - O) * (r + l) / (r - l), -O * (r + l) / (r - l)],
+        [0, 2 * ((1 - O) * n + O) / (t - b), (1 - O) * (t + b) / (t - b), -O * (t + b) / (t - b)],
+        [0, 0, ((O - 1) * (f + n) - 2 * O) / (f - n), (2 * (O - 1) * f * n - O * (f + n)) / (f - n)],
+        [0, 0, -O, O],
+    ])
+
+
+@pytest.mark.parametrize("fr", FRUSTA)
+def test_P0_gives_the_ndc_of_P_p(fr):
+    pts = random_eye_points(fr)
+    for d in (1.0, 4.7, 1000.0):
+        np.testing.assert_allclose(ndc(blended(fr, 0.0, d), pts), ndc(perspective(fr), pts), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(blended(fr, 0.0, 4.7), perspective(fr) / 4.7, rtol=1e-15, atol=0)
+
+
+@pytest.mark.parametrize("fr", FRUSTA)
+@pytest.mark.parametrize("mode", projection.NEAR_SCALE_MODES)
+def test_P1_is_P_o_exactly(fr, mode):
+    d = 6.0
+    s = projection.near_plane_scale(mode, 1.0, d, fr.near)
+    assert np.array_equal(blended(fr, 1.0, d, mode), orthographic(fr.scaled(s)))
+
+
+def test_perspective_and_orthographic_are_eqs_4_and_5():
+    fr = ASYMMETRIC
+    l, r, b, t, n, f = fr.left, fr.right, fr.bottom, fr.top, fr.near, fr.far
+    p = perspective(fr)
+    assert p[0, 0] == pytest.approx(2 * n / (r - l)) and p[0, 2] == pytest.approx((r + l) / (r - l))
+    assert p[2, 3] == pytest.approx(-2 * f * n / (f - n)) and p[3, 2] == -1 and p[3, 3] == 0
+    o = orthographic(fr)
+    assert o[0, 3] == pytest.approx(-(r + l) / (r - l)) and o[2, 2] == pytest.approx(-2 / (f - n))
+    assert list(o[3]) == [0, 0, 0, 1]
+    # the corners of the near rectangle go to the ndc corners in both
+    corners = np.array([[l, b, -n], [r, t, -n]])
+    np.testing.assert_allclose(ndc(p, corners), [[-1, -1, -1], [1, 1, -1]], atol=1e-12)
+    np.testing.assert_allclose(ndc(o, corners), [[-1, -1, -1], [1, 1, -1]], atol=1e-12)
+
+
+@pytest.mark.parametrize("O", [0.0, 0.25, 0.9])  # (at O = 0.5 the two rows coincide)
+def test_erratum_fourth_row_is_O_minus_1_O(O):
+    fr = SYMMETRIC
+    ours = blended(fr, O, focus=1.0, near_scale="none")  # d = 1: the report's own blend
+    printed = report_printed_matrix(fr, O)
+    # rows 1-3 of the report are right and equal ours
+    np.testing.assert_allclose(ours[:3], printed[:3], rtol=1e-12, atol=1e-15)
+    # the fourth row is (0, 0, O - 1, O), not the printed (0, 0, -O, O)
+    np.testing.assert_allclose(ours[3], [0, 0, O - 1, O], atol=1e-15)
+    assert not np.allclose(printed[3], ours[3])
+
+
+def test_erratum_printed_row_divides_by_zero_at_O0():
+    printed = report_printed_matrix(SYMMETRIC, 0.0)
+    w = spaces.homogeneous(printed, random_eye_points(SYMMETRIC))[:, 3]
+    assert np.all(w == 0.0)  # every point: perspective divide by zero
+    ours = spaces.homogeneous(blended(SYMMETRIC, 0.0, 1.0), random_eye_points(SYMMETRIC))[:, 3]
+    assert np.all(ours > 0)
+
+
+@pytest.mark.parametrize("fr", FRUSTA)
+@pytest.mark.parametrize("O", [0.0, 0.3, 0.7, 1.0])
+def test_near_and_far_planes_map_to_minus_and_plus_one(fr, O):
+    m = blended(fr, O, 5.0)
+    pts = random_eye_points(fr, 20)
+    near = pts.copy()
+    near[:, 2] = -fr.near
+    far = pts.copy()
+    far[:, 2] = -fr.far
+    np.testing.assert_allclose(ndc(m, near)[:, 2], -1.0, atol=1e-12)
+    np.testing.assert_allclose(ndc(m, far)[:, 2], 1.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("fr", FRUSTA)
+@pytest.mark.parametrize("O", [0.0, 0.2, 0.5, 0.8, 0.999])
+def test_center_of_projection_is_d_O_over_1_minus_O_behind_the_eye(fr, O):
+    d = 3.5
+    m = blended(fr, O, d)
+    cop = center_of_projection(m)
+    np.testing.assert_allclose(cop, [0, 0, d * O / (1 - O)], rtol=1e-9, atol=1e-12)
+    # every projection ray passes through it: points along the line from the
+    # centre through any eye point share that point's ndc x, y
+    p = random_eye_points(fr, 30)
+    q = cop + 0.6 * (p - cop)
+    np.testing.assert_allclose(ndc(m, q)[:, :2], ndc(m, p)[:, :2], rtol=1e-9, atol=1e-9)
+
+
+def test_center_of_projection_is_at_infinity_for_O1():
+    assert center_of_projection(blended(SYMMETRIC, 1.0, 3.0)) is None
+    # and finite, far away, just before
+    cop = center_of_projection(blended(SYMMETRIC, 1.0 - 1e-9, 3.0))
+    assert cop is not None and cop[2] == pytest.approx(3.0 * 1e9, rel=1e-6)
+
+
+@pytest.mark.parametrize("fr", FRUSTA)
+def test_focus_scale_keeps_the_focus_plane_image_size_for_every_O(fr):
+    d = 7.0
+    pts = random_eye_points(fr, 50)
+    pts[:, 2] = -d
+    reference = ndc(blended(fr, 0.0, d, "focus"), pts)
+    for O in np.linspace(0, 1, 11):
+        np.testing.assert_allclose(ndc(blended(fr, O, d, "focus"), pts)[:, :2], reference[:, :2], rtol=1e-12, atol=1e-12)
+    # the other modes do not (ease5 only at the end points)
+    for mode in ("none", "ease5"):
+        moved = ndc(blended(fr, 0.5, d, mode), pts)[:, :2]
+        assert not np.allclose(moved, reference[:, :2], atol=1e-3)
+
+
+def test_near_plane_scale_modes():
+    n, d = 0.5, 8.0
+    assert projection.near_plane_scale("none", 0.7, d, n) == 1.0
+    assert projection.near_plane_scale("focus", 0.5, d, n) == pytest.approx(1 + (d / n - 1) * 0.5)
+    assert projection.near_plane_scale("ease5", 0.5, d, n) == pytest.approx(1 + (d / n - 1) * 0.5 ** 5)
+    for mode in ("focus", "ease5"):
+        assert projection.near_plane_scale(mode, 0.0, d, n) == 1.0
+        assert projection.near_plane_scale(mode, 1.0, d, n) == pytest.approx(d / n)
+    with pytest.raises(ValueError, match="near_scale"):
+        projection.near_plane_scale("quadratic", 0.5, d, n)
+
+
+def test_the_blend_is_unit_invariant_and_the_reports_is_not():
+    """The same eye points in metres and millimetres: same ndc with d scaled,
+    different ndc with the report's d = 1 (its units problem)."""
+    fr_m = SYMMETRIC
+    k = 1000.0
+    fr_mm = Frustum(*(np.array([fr_m.left, fr_m.right, fr_m.bottom, fr_m.top, fr_m.near, fr_m.far]) * k))
+    pts = random_eye_points(fr_m, 40)
+    for O in (0.25, 0.5, 0.75):
+        a = ndc(blended(fr_m, O, 6.0), pts)
+        b = ndc(blended(fr_mm, O, 6.0 * k), pts * k)
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)
+        a1 = ndc(blended(fr_m, O, 1.0, "none"), pts)
+        b1 = ndc(blended(fr_mm, O, 1.0, "none"), pts * k)
+        assert np.abs(a1[:, :2] - b1[:, :2]).max() > 0.01
+
+
+def test_w_is_positive_beyond_the_near_plane():
+    pts = random_eye_points(SYMMETRIC, 500)
+    for O in np.linspace(0, 1, 9):
+        w = spaces.homogeneous(blended(SYMMETRIC, O, 4.0), pts)[:, 3]
+        assert np.all(w > 0)
+
+
+def test_unproject_inverts_the_projection():
+    fr = ASYMMETRIC
+    for O in (0.0, 0.4, 1.0):
+        m = blended(fr, O, 3.0)
+        pts = random_eye_points(fr, 25)
+        np.testing.assert_allclose(projection.unproject(np.linalg.inv(m), ndc(m, pts)), pts, rtol=1e-9, atol=1e-9)
+
+
+def test_infinite_far_uses_the_limit_matrix():
+    fr_inf = Frustum.from_fov(50.0, 1.5, 0.2, math.inf)
+    p = perspective(fr_inf)
+    p_big = perspective(Frustum.from_fov(50.0, 1.5, 0.2, 1e12))
+    np.testing.assert_allclose(p, p_big, rtol=1e-9, atol=1e-9)
+    o = orthographic(fr_inf)
+    assert list(o[2]) == [0, 0, 0, -1]
+    # points far away approach z_n = 1 in perspective
+    z = ndc(p, [[0, 0, -1e9]])[0, 2]
+    assert z == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("bad", [dict(near=0.0), dict(near=-1.0), dict(far=0.5), dict(far=0.1)])
+def test_bad_frusta_are_rejected(bad):
+    args = dict(left=-1, right=1, bottom=-1, top=1, near=0.5, far=10.0) | bad
+    with pytest.raises(ValueError, match="near|far"):
+        Frustum(**args)
+
+
+def test_O_outside_unit_interval_is_rejected():
+    with pytest.raises(ValueError, match=r"O must be in \[0, 1\]"):
+        blended(SYMMETRIC, 1.5, 1.0)
