@@ -2,8 +2,8 @@
 
 Flat object colour times (ambient + (1 - ambient) * Lambert) with a headlight:
 the light travels along each ray, so the Lambert term is cos(theta) =
-|n . d| / (|n| |d|) for the geometric normal n (the absolute value faces the
-normal towards the ray, so inverted meshes still shade).
+-n . d / |d| for the unit normal n turned to face the ray (so inverted meshes
+still shade).
 """
 
 from __future__ import annotations
@@ -21,12 +21,27 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
 
 
+def facing_normals(normal: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Unit normals turned to face the incoming ray (n . d <= 0).
+
+    normal : (n, 3) geometric normals, unnormalised, following the winding
+    (Embree's Ng; zero for misses); directions : (n, 3). An inverted mesh
+    would shade black without the turn. Returns (n, 3) float32, zero where
+    the normal is zero.
+    """
+    length = np.sqrt(_dot(normal, normal))
+    flip = np.where(_dot(normal, directions) > 0, np.float32(-1.0), np.float32(1.0))
+    scale = np.where(length > 0, flip / np.where(length > 0, length, 1), np.float32(0.0))
+    return (normal * scale[:, None]).astype(np.float32, copy=False)
+
+
 def lambert(normal: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Headlight cosine |n . d| / (|n| |d|); (n, 3), (n, 3) -> (n,) float32, 0 for n = 0."""
-    nn_dd = _dot(normal, normal) * _dot(directions, directions)
+    """Headlight cosine -n . d / |d| for the facing unit normal; (n,) float32, 0 for n = 0."""
+    facing = facing_normals(normal, directions)
+    dd = _dot(directions, directions)
     with np.errstate(divide="ignore", invalid="ignore"):
-        cos = np.abs(_dot(normal, directions)) / np.sqrt(nn_dd)
-    return np.where(nn_dd > 0, cos, np.float32(0.0)).astype(np.float32, copy=False)
+        cos = -_dot(facing, directions) / np.sqrt(dd)
+    return np.where(dd > 0, cos, np.float32(0.0)).astype(np.float32, copy=False)
 
 
 def shade(hits: Hits, directions: np.ndarray, colors: np.ndarray,

@@ -170,17 +170,3 @@ class Tracer:
         t64 = hits.t[index].astype(np.float64)
         t64[ok] = (plane[ok, 3] - no[ok]) / nd[ok]
         return t64
-
-
-def face_normals_towards(normal: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Normalise geometric normals and turn them to face the incoming ray.
-
-    normal, directions : (n, 3). Embree's Ng is unnormalised and follows the
-    winding, so an inverted mesh would shade black without this. Returns
-    (n, 3) float32 unit normals with dot(n, d) <= 0.
-    """
-    n = np.asarray(normal, dtype=np.float32)
-    length = np.sqrt(np.einsum("ij,ij->i", n, n))
-    sign = np.where(np.einsum("ij,ij->i", n, directions) > 0, -1.0, 1.0).astype(np.float32)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return n * (sign / np.where(length > 0, length, 1.0))[:, None]
