@@ -33,10 +33,15 @@ scene:
     - {shape: torus, radii: [0.5, 0.15], center: [1.1, 0.15, 2.2], color: [0.8, 0.7, 0.25]}
 cameras:
   primary: {eye: [0, 2.2, 7], target: [0, 0.8, 0], up: [0, 1, 0], fov_y: 40,
-            near: 0.5, far: 40, near_scale: focus, O: 0.0}
-  observer: {eye: [9, 6, 9], target: [0, 0.5, -2], fov_y: 45, near: 0.5, far: 80}
+            near: 1.5, far: 40, near_scale: focus, O: 0.0}
+  observer: {eye: [7, 4.5, 13], target: [0, 1.2, 3], fov_y: 50, near: 0.5, far: 120}
 sweep:
   frames: 120
   vary:
     cameras.primary.O: {from: 0.0, to: 1.0, ease: smoothstep}
-panels: [primary]
+    # pull the observer back as the virtual eye recedes
+    cameras.observer.eye: {from: [7, 4.5, 13], to: [26, 8, 9], ease: smoothstep}
+    cameras.observer.target: {from: [0, 1.2, 3], to: [0, 1.5, 3], ease: smoothstep}
+panels: [primary, observer]
+overlay:
+  rays: {grid: [11, 6]}

@@ -267,6 +267,7 @@ AOVS = ("depth",)
 class OutputConfig(Strict):
     dir: str | None = None  # defaults to outputs/<name>
     aovs: list[Literal[AOVS]] = []
+    panels: Literal["combined", "separate"] = "combined"  # separate: each panel also on its own
 
 
 class ImageConfig(Strict):
@@ -280,6 +281,74 @@ class TraceConfig(Strict):
     refine: bool = True  # float64 re-intersection of every hit with its triangle
 
 
+# ---------------------------------------------------------------------- overlay
+
+
+class Toggle(Strict):
+    """An overlay element; ``false`` (or ``true``) stands for {show: false}."""
+
+    show: bool = True
+
+    @model_validator(mode="before")
+    @classmethod
+    def _bool_shorthand(cls, data: Any) -> Any:
+        return {"show": data} if isinstance(data, bool) else data
+
+
+class ViewVolumeOverlay(Toggle):
+    edges: bool = True
+    faces: bool = True
+    color: Color = (0.55, 0.8, 1.0)
+    opacity: Unit = 0.12  # of the faces
+    width: Positive = 1.5  # px, of the edges
+    far: Positive | None = None  # eye depth of the far face to draw when far = inf
+
+
+class ImagePlaneOverlay(Toggle):
+    opacity: Unit = 0.95
+
+
+COLOR_BY = ("none", "distance", "depth")
+
+
+class RaysOverlay(Toggle):
+    grid: tuple[PositiveInt, PositiveInt] = (9, 5)
+    sampling: Literal["image", "far-plane"] = "image"
+    extend: bool = True  # dashed continuation from the near plane to the centre of projection
+    probes: bool = True  # far-plane sampling: draw the probes from the far plane (dashed)
+    markers: bool = True  # discs on the hits
+    marker_radius: Positive = 3.0
+    pixels: bool = True  # mark the sampled pixels on the primary panel
+    misses: bool = False  # rays that hit nothing, drawn to the far plane
+    width: Positive = 1.5
+    color: Color = (1.0, 0.82, 0.3)
+    color_by: Literal[COLOR_BY] = "none"
+    colormap: str = "viridis"  # any matplotlib colormap
+    range: tuple[Finite, Finite] | None = None  # of color_by; default from the scene's bounds
+    legend: bool = True
+    labels: bool = False  # per-ray distance labels, placed so they do not overlap
+
+
+class VirtualEyeOverlay(Toggle):
+    color: Color = (1.0, 0.4, 0.4)
+    radius: Positive = 6.0
+
+
+class LabelsOverlay(Toggle):
+    titles: bool = True
+    O: bool = True
+    matrix: bool = True
+    size: Positive | None = None  # px; default height / 30
+
+
+class OverlayConfig(Strict):
+    view_volume: ViewVolumeOverlay = ViewVolumeOverlay()
+    image_plane: ImagePlaneOverlay = ImagePlaneOverlay()
+    rays: RaysOverlay = RaysOverlay()
+    virtual_eye: VirtualEyeOverlay = VirtualEyeOverlay()
+    labels: LabelsOverlay = LabelsOverlay()
+
+
 class Config(Strict):
     name: str = "projrender"
     output: OutputConfig = OutputConfig()
@@ -288,6 +357,8 @@ class Config(Strict):
     cameras: dict[str, CameraConfig]
     sweep: SweepConfig = SweepConfig()
     panels: list[str] = ["primary"]
+    layout: Literal["row", "column", "grid"] = "row"
+    overlay: OverlayConfig = OverlayConfig()
     trace: TraceConfig = TraceConfig()
 
     @model_validator(mode="after")

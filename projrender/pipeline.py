@@ -21,8 +21,9 @@ from typing import Callable
 
 import numpy as np
 
-from . import __version__, io, spaces, sweep
+from . import __version__, compose, io, overlay, spaces, sweep
 from .camera import Camera, stratified_offsets
+from .overlay import RaySamples
 from .config import CameraConfig, Config, ConfigError, read_yaml, validate
 from .scene import SceneError, SceneGeometry, build_scene
 from .shade import shade
@@ -79,6 +80,15 @@ class Job:
             self._scene = (geometry, tracer)
         return self._scene
 
+    def bounds(self) -> tuple[np.ndarray, float]:
+        """Bounding sphere (centre (3,), radius) of the scene's geometry."""
+        geometry, _ = self.scene()
+        if not geometry.objects:
+            return np.zeros(3), 1.0
+        v = np.concatenate([o.vertices for o in geometry.objects])
+        lo, hi = v.min(0), v.max(0)
+        return (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
+
     def palette(self) -> np.ndarray:
         """Linear RGB per geometry id, (k, 3) float32."""
         geometry, _ = self.scene()
@@ -130,8 +140,9 @@ class View:
 
     def over(self, background) -> np.ndarray:
         """The image over a linear background colour, (H, W, 3) float32."""
-        bg = np.asarray(background, dtype=np.float32)
-        return self.rgb + (1.0 - self.alpha)[..., None] * bg
+        out = (1.0 - self.alpha)[..., None] * np.asarray(background, dtype=np.float32)
+        out += self.rgb
+        return out
 
 
 def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples: int = 1,
@@ -217,12 +228,25 @@ class _Clock:
 
 @dataclass
 class Frame:
-    """A rendered frame: the composed image (linear), per-camera views, cameras."""
+    """A rendered frame: the composed image (linear), the panels, what each camera saw."""
 
     index: int
-    image: np.ndarray  # (H, W_total, 3) float32 linear, panels side by side
+    image: np.ndarray  # (rows * H, cols * W, 3) float32 linear, panels laid out
+    panels: dict[str, np.ndarray]  # name -> (H, W, 3) float32 linear
     views: dict[str, View]
-    cameras: dict[str, Camera]
+    cameras: dict[str, Camera]  # every camera of the frame
+    samples: RaySamples | None = None  # the primary camera's sampled rays, if any panel shows them
+
+
+def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
+    """The primary camera's projection rays for the overlays and the sidecar."""
+    _, tracer = job.scene()
+    rays = cfg.overlay.rays
+    if rays.sampling == "image":
+        return overlay.trace_pixels(tracer, primary, overlay.grid_pixels(primary.width, primary.height, rays.grid))
+    far = primary.frustum.far if not primary.frustum.infinite else \
+        (cfg.overlay.view_volume.far or compose._scene_far(primary, job.bounds()))
+    return overlay.trace_far_plane(tracer, primary, rays.grid, far)
 
 
 def render_frame(job: Job, k: int, timings: dict | None = None) -> Frame:
@@ -231,15 +255,36 @@ def render_frame(job: Job, k: int, timings: dict | None = None) -> Frame:
     _, tracer = job.scene()
     palette = job.palette()
     cameras = frame_cameras(cfg)
+    primary = cameras["primary"]
     background = spaces.srgb_to_linear(cfg.scene.background)
-    views = {}
-    for name in cfg.panels:
-        views[name] = render_view(tracer, cameras[name], palette, samples=cfg.image.samples,
-                                  seed=cfg.image.seed, ambient=cfg.scene.ambient,
-                                  depth="depth" in cfg.output.aovs, refine=cfg.trace.refine,
-                                  timings=timings)
-    image = np.concatenate([views[p].over(background) for p in cfg.panels], axis=1)
-    return Frame(k, image, views, {p: cameras[p] for p in cfg.panels})
+    observers = [p for p in cfg.panels if p != "primary"]
+    options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
+                   refine=cfg.trace.refine, timings=timings)
+    views = {"primary": render_view(tracer, primary, palette, depth="depth" in cfg.output.aovs, **options)}
+    for name in observers:  # observers need depth for the overlays' depth test
+        views[name] = render_view(tracer, cameras[name], palette, depth=True, **options)
+    clock = _Clock(timings)
+    with clock("overlay"):
+        samples = sample_rays(job, cfg, primary) if observers and cfg.overlay.rays.show else None
+        primary_image = views["primary"].over(background)
+        size = compose.text_size_px(cfg.image.height, cfg.overlay.labels.size)
+        previous = frame_cameras(job.frames[k - 1])["primary"].clip_from_eye if k > 0 else None
+        matrix = (primary.clip_from_eye, previous)
+        matrix_in = observers[0] if observers else "primary"  # the live P(O), shown once
+        bounds = job.bounds()
+        panels = {}
+        for name in cfg.panels:
+            if name == "primary":
+                img = primary_image.copy()
+                compose.primary_panel(img, primary, samples, cfg.overlay, bounds, size,
+                                      matrix if matrix_in == name else None)
+            else:
+                img = views[name].over(background)
+                compose.observer_panel(img, views[name].depth, cameras[name], name, primary, primary_image,
+                                       samples, cfg.overlay, bounds, size, matrix if matrix_in == name else None)
+            panels[name] = img
+        image = compose.layout([panels[p] for p in cfg.panels], cfg.layout)
+    return Frame(k, image, panels, views, cameras, samples)
 
 
 def frame_digits(frames: int) -> int:
@@ -249,10 +294,16 @@ def frame_digits(frames: int) -> int:
 def frame_files(job: Job, k: int) -> dict[str, str]:
     """Paths (relative to the output folder) of frame k's files."""
     d = frame_digits(len(job.frames))
+    cfg = job.config
     files = {"frame": f"frames/frame_{k:0{d}d}.png"}
-    if "depth" in job.config.output.aovs:
-        for name in job.config.panels:
+    if cfg.output.panels == "separate":
+        for name in cfg.panels:
+            files[f"panel_{name}"] = f"panels/{name}/frame_{k:0{d}d}.png"
+    if "depth" in cfg.output.aovs:
+        for name in cfg.panels:
             files[f"aov_{name}"] = f"aov/{name}_{k:0{d}d}.exr"
+    if any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show:
+        files["sidecar"] = f"rays/frame_{k:0{d}d}.json"
     return files
 
 
@@ -280,17 +331,33 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
     clock = _Clock(timings)
     files = frame_files(job, frame.index)
     records = {name: camera_record(cam) for name, cam in frame.cameras.items()}
+    out = job.out_dir
     with clock("write"):
-        io.write_png(job.out_dir / files["frame"], io.encode_srgb8(frame.image))
+        io.write_png(out / files["frame"], io.encode_srgb8(frame.image))
+        for name, panel in frame.panels.items():
+            if f"panel_{name}" in files:
+                io.write_png(out / files[f"panel_{name}"], io.encode_srgb8(panel))
         for name, view in frame.views.items():
             key = f"aov_{name}"
             if key in files:
                 r, g, b = np.moveaxis(view.rgb, -1, 0)
-                io.write_exr(job.out_dir / files[key], {"R": r, "G": g, "B": b, "A": view.alpha, "Z": view.depth},
+                io.write_exr(out / files[key], {"R": r, "G": g, "B": b, "A": view.alpha, "Z": view.depth},
                              {"projrender:camera": _dumps(records[name]), "projrender:O": float(frame.cameras[name].O),
                               "projrender:frame": frame.index})
-    return {"index": frame.index, "O": job.frames[frame.index].cameras["primary"].O,
-            "files": files, "cameras": records}
+        if "sidecar" in files and frame.samples is not None:
+            geometry, _ = job.scene()
+            io.write_json(out / files["sidecar"], {
+                "frame": frame.index,
+                "camera": "primary",
+                "sampling": job.frames[frame.index].overlay.rays.sampling,
+                "O": frame.cameras["primary"].O,
+                "width": frame.cameras["primary"].width,
+                "height": frame.cameras["primary"].height,
+                "conventions": "pixel: raster (column, row), row 0 at the top, pixel centres at +0.5; "
+                               "hit, near: world; distance: |hit - eye|; depth: -z_eye",
+                "rays": frame.samples.records([o.name for o in geometry.objects]),
+            })
+    return {"index": frame.index, "O": frame.cameras["primary"].O, "files": files, "cameras": records}
 
 
 def _dumps(obj) -> str:

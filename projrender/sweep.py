@@ -23,7 +23,7 @@ EASE_FUNCTIONS = {
 }
 
 #: Top-level sections that cannot change from frame to frame.
-FIXED_SECTIONS = ("sweep", "image", "output", "name", "panels", "trace")
+FIXED_SECTIONS = ("sweep", "image", "output", "name", "panels", "layout", "trace")
 
 
 def frame_parameter(k: int, frames: int) -> float:

@@ -134,7 +134,7 @@ def test_same_scene_in_metres_and_millimetres_gives_the_same_picture(make_job):
         objs = [{"shape": "sphere", "radius": 1.0 * k, "center": [0, 0, 0]},
                 {"shape": "box", "size": 0.7 * k, "center": [1.2 * k, 0.3 * k, -2 * k]},
                 {"shape": "plane", "size": [20 * k, 20 * k], "center": [0, -1 * k, 0], "color": [0.5, 0.5, 0.5]}]
-        return pipeline.render_frame(make_job(objects=objs, camera=cam, width=96, height=72), 0).image
+        return pipeline.render_frame(make_job(objects=objs, camera=cam, width=96, height=72), 0).views["primary"].rgb
 
     metres, millimetres = scaled(1.0), scaled(1000.0)
     differs = np.abs(io.encode_srgb8(metres).astype(int) - io.encode_srgb8(millimetres)) > 1
@@ -200,8 +200,8 @@ def test_inverted_mesh_still_shades(make_job):
 def test_empty_scene_renders_the_background_with_a_warning(make_job, caplog):
     job = make_job(objects=[], camera={"eye": [0, 0, 5], "near": 0.5, "far": 30})
     assert any("empty" in w for w in job.scene()[0].warnings)
-    image = pipeline.render_frame(job, 0).image
-    assert np.all(image == 0)
+    view = pipeline.render_frame(job, 0).views["primary"]
+    assert np.all(view.rgb == 0) and np.all(view.alpha == 0)
 
 
 def test_sweep_writes_frames_aovs_and_manifest(make_job):

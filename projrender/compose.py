@@ -1,0 +1,400 @@
+"""Panels, labels and layout.
+
+Text is rendered with OpenImageIO's bundled fonts (``ImageBufAlgo.render_text``)
+into a coverage mask, then composited in linear light like every overlay.
+Masks are cached by (text, size, font): titles and matrix entries repeat.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+import OpenImageIO as oiio
+
+from . import overlay, raster, spaces
+from .camera import Camera
+
+FONT = "DroidSans"
+FONT_BOLD = "DroidSans-Bold"
+MONO = "DroidSansMono"
+#: Label text height as a share of the panel height (with a floor in pixels).
+TEXT_SCALE = 1 / 30
+MIN_TEXT_PX = 11
+#: A matrix entry counts as changed from the previous frame when it moved by
+#: more than this (relative to the largest entry): rounding noise is not news.
+MATRIX_CHANGE_TOLERANCE = 1e-9
+
+TEXT = np.array([0.92, 0.92, 0.92])  # linear
+DIM = np.array([0.45, 0.45, 0.45])
+HIGHLIGHT = np.array([1.0, 0.55, 0.05])
+SHADOW = np.array([0.0, 0.0, 0.0])
+
+
+def text_size_px(height: int, size: float | None = None) -> int:
+    """Font size for a panel of ``height`` pixels (or the configured one)."""
+    return int(round(size)) if size else max(MIN_TEXT_PX, int(round(height * TEXT_SCALE)))
+
+
+@lru_cache(maxsize=4096)
+def text_mask(text: str, size: int, font: str = FONT) -> tuple[np.ndarray, int, int]:
+    """Coverage of ``text`` (h, w) float32 in [0, 1], and the offset (dx, dy)
+    of the mask's top-left from the text origin (left end of the baseline)."""
+    roi = oiio.ImageBufAlgo.text_size(text, size, font)
+    if not roi.defined or roi.width <= 0 or roi.height <= 0:
+        return np.zeros((0, 0), np.float32), 0, 0
+    buf = oiio.ImageBuf(oiio.ImageSpec(roi.width, roi.height, 1, oiio.FLOAT))
+    if not oiio.ImageBufAlgo.render_text(buf, -roi.xbegin, -roi.ybegin, text, size, font, (1.0,)):
+        raise RuntimeError(f"OpenImageIO could not render text with font {font!r}: {oiio.geterror()}")
+    return np.asarray(buf.get_pixels(oiio.FLOAT))[..., 0].copy(), roi.xbegin, roi.ybegin
+
+
+@lru_cache(maxsize=4096)
+def measure(text: str, size: int, font: str = FONT) -> tuple[int, int, int]:
+    """(width, ascent, descent) in pixels."""
+    roi = oiio.ImageBufAlgo.text_size(text, size, font)
+    return roi.xend, -roi.ybegin, roi.yend
+
+
+def draw_text(image: np.ndarray, x: float, y: float, text: str, color=TEXT, size: int = 14, font: str = FONT,
+              align: str = "left", shadow: bool = True, backdrop: float = 0.0) -> tuple[int, int, int, int]:
+    """Composite ``text`` with its baseline starting at (x, y) (align: left,
+    centre, right of x), over a darkened box when ``backdrop`` > 0 (its
+    opacity). Returns the drawn box (x0, y0, x1, y1)."""
+    mask, dx, dy = text_mask(text, size, font)
+    if mask.size == 0:
+        return (int(x), int(y), int(x), int(y))
+    width = measure(text, size, font)[0]
+    x0 = int(round(x - (width / 2 if align == "centre" else width if align == "right" else 0))) + dx
+    y0 = int(round(y)) + dy
+    if backdrop > 0:
+        pad = max(2, size // 5)
+        fill_rect(image, x0 - pad, y0 - pad, x0 + mask.shape[1] + pad, y0 + mask.shape[0] + pad, (0, 0, 0), backdrop)
+    if shadow:
+        _blend(image, mask * 0.75, x0 + 1, y0 + 1, SHADOW)
+    _blend(image, mask, x0, y0, np.asarray(color, np.float32))
+    return (x0, y0, x0 + mask.shape[1], y0 + mask.shape[0])
+
+
+def _blend(image, mask, x0, y0, color):
+    h, w = image.shape[:2]
+    ys, xs = slice(max(0, y0), min(h, y0 + mask.shape[0])), slice(max(0, x0), min(w, x0 + mask.shape[1]))
+    if ys.start >= ys.stop or xs.start >= xs.stop:
+        return
+    m = mask[ys.start - y0:ys.stop - y0, xs.start - x0:xs.stop - x0, None]
+    image[ys, xs] = image[ys, xs] * (1.0 - m) + color * m
+
+
+def fill_rect(image, x0, y0, x1, y1, color, alpha: float) -> None:
+    """Darken or tint a rectangle (for legible label backgrounds)."""
+    h, w = image.shape[:2]
+    x0, x1, y0, y1 = max(0, int(x0)), min(w, int(x1)), max(0, int(y0)), min(h, int(y1))
+    if x0 < x1 and y0 < y1:
+        image[y0:y1, x0:x1] = image[y0:y1, x0:x1] * (1 - alpha) + np.asarray(color, np.float32) * alpha
+
+
+# ----------------------------------------------------------------- labels
+
+
+def title(image: np.ndarray, text: str, subtitle: str | None = None, size: int = 14) -> tuple[int, int, int, int]:
+    """Panel title (and a line under it) at the top-left. Returns its box."""
+    pad = max(4, size // 2)
+    box = draw_text(image, pad, pad + size, text, TEXT, size, FONT_BOLD)
+    if subtitle:
+        b2 = draw_text(image, pad, pad + 2.3 * size, subtitle, TEXT, size, FONT)
+        box = (box[0], box[1], max(box[2], b2[2]), b2[3])
+    return box
+
+
+def format_entry(x: float) -> str:
+    """A matrix entry in a fixed width: 0 shows as 0, others with 4 significant digits."""
+    if x == 0:
+        return "0"
+    return f"{x:.4g}" if 1e-3 <= abs(x) < 1e4 else f"{x:.2e}"
+
+
+def matrix_label(image: np.ndarray, m: np.ndarray, previous: np.ndarray | None, x: float, y_bottom: float,
+                 size: int = 13, heading: str = "P(O) = clip_from_eye") -> tuple[int, int, int, int]:
+    """The 4x4 matrix as a table, bottom-left at (x, y_bottom); entries that
+    changed since ``previous`` in the highlight colour. Returns its box."""
+    cells = [[format_entry(v) for v in row] for row in m]
+    col_w = [max(measure(cells[r][c], size, MONO)[0] for r in range(4)) for c in range(4)]
+    gap = size
+    line = int(round(size * 1.35))
+    top = y_bottom - 5 * line
+    scale = max(1.0, float(np.abs(m).max()))
+    changed = (np.zeros((4, 4), bool) if previous is None
+               else np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * scale)
+    width = sum(col_w) + 3 * gap
+    fill_rect(image, x - 6, top - 4, x + width + 6, y_bottom + line * 0.4, (0, 0, 0), 0.55)
+    draw_text(image, x, top + size, heading, DIM * 1.6, size, FONT)
+    for r in range(4):
+        cx = x
+        for c in range(4):
+            colour = HIGHLIGHT if changed[r, c] else TEXT
+            draw_text(image, cx + col_w[c], top + (r + 1) * line + size, cells[r][c], colour, size, MONO,
+                      align="right", shadow=False)
+            cx += col_w[c] + gap
+    return (int(x - 6), int(top - 4), int(x + width + 6), int(y_bottom + line * 0.4))
+
+
+def legend(image: np.ndarray, colors: np.ndarray, lo: float, hi: float, name: str, size: int = 12) -> tuple:
+    """A vertical colour bar (colors (k, 4) linear, bottom = lo) at the right edge."""
+    h, w = image.shape[:2]
+    bar_h = max(40, h // 4)
+    bar_w = max(8, size * 2 // 3)
+    x1 = w - max(8, size)
+    x0 = x1 - bar_w
+    y1 = h - max(8, size) - size
+    y0 = y1 - bar_h
+    k = len(colors)
+    for i in range(bar_h):
+        c = colors[min(k - 1, int((bar_h - 1 - i) / max(bar_h - 1, 1) * (k - 1) + 0.5)), :3]
+        image[y0 + i, x0:x1] = c
+    draw_text(image, x0 - 4, y0 + size // 2, f"{hi:.3g}", TEXT, size, FONT, align="right")
+    draw_text(image, x0 - 4, y1, f"{lo:.3g}", TEXT, size, FONT, align="right")
+    draw_text(image, x1, y1 + size + 2, name, TEXT, size, FONT, align="right")
+    return (x0 - 6 * size, y0 - size, w, y1 + size + 4)
+
+
+def place_labels(image: np.ndarray, anchors: np.ndarray, texts: list[str], size: int,
+                 reserved: list[tuple] = (), color=TEXT) -> list[tuple | None]:
+    """Per-ray labels that do not overlap each other or the ``reserved`` boxes.
+
+    anchors : (n, 2) raster positions (NaN = no label). Each label tries four
+    places around its anchor (above right, below right, above left, below
+    left) and takes the first that fits inside the panel without touching a
+    label already placed; otherwise it is left out. Greedy, in the given
+    order, so deterministic. Returns each label's box, or None where left out.
+    """
+    h, w = image.shape[:2]
+    placed = list(reserved)
+    drawn = []
+    pad = 2
+    for (ax, ay), text in zip(np.asarray(anchors, np.float64), texts):
+        if not (np.isfinite(ax) and np.isfinite(ay)):
+            drawn.append(None)
+            continue
+        tw, asc, desc = measure(text, size, FONT)
+        found = None
+        for ox, oy in ((5, -5), (5, 5 + asc), (-5 - tw, -5), (-5 - tw, 5 + asc)):
+            bx, by = ax + ox, ay + oy  # baseline origin
+            box = (bx - pad, by - asc - pad, bx + tw + pad, by + desc + pad)
+            if box[0] < 0 or box[1] < 0 or box[2] > w or box[3] > h:
+                continue
+            if any(_overlaps(box, b) for b in placed):
+                continue
+            fill_rect(image, *box, (0, 0, 0), 0.45)
+            draw_text(image, bx, by, text, color, size, FONT, shadow=False)
+            placed.append(box)
+            found = box
+            break
+        drawn.append(found)
+    return drawn
+
+
+def _overlaps(a, b) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+# ------------------------------------------------------------------ arrows
+
+
+def arrow_tip(toward, width: int, height: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where an edge arrow towards raster position ``toward`` goes: the point
+    where the line from the panel centre to it leaves the rectangle inset by
+    ``margin``, and the unit direction. Returns (tip (2,), direction (2,))."""
+    centre = np.array([width / 2.0, height / 2.0])
+    d = np.asarray(toward, np.float64) - centre
+    if not np.all(np.isfinite(d)) or np.hypot(*d) < 1e-9:
+        d = np.array([0.0, -1.0])
+    d = d / np.hypot(*d)
+    sx = (width / 2.0 - margin) / abs(d[0]) if d[0] else math.inf
+    sy = (height / 2.0 - margin) / abs(d[1]) if d[1] else math.inf
+    return centre + min(sx, sy) * d, d
+
+
+def edge_arrow(target: raster.Target, toward: np.ndarray, color, label: str, size: int) -> tuple:
+    """An arrow at the panel's edge pointing at the off-panel raster position
+    ``toward``, with a label. Returns the label box."""
+    tip, d = arrow_tip(toward, target.width, target.height, 2.5 * size)
+    length = 2.2 * size
+    tail = tip - length * d
+    normal = np.array([-d[1], d[0]])
+    head = [tip, tip - 0.45 * length * d + 0.3 * length * normal, tip - 0.45 * length * d - 0.3 * length * normal]
+    raster.draw_screen_segments(target, tail[None], (tip - 0.3 * length * d)[None], color, width=max(2.0, size / 6))
+    raster.draw_screen_polygon(target, np.array(head), color)
+    w, h = target.width, target.height
+    tw = measure(label, size, FONT)[0]
+    lx = min(max(tail[0] - tw / 2, 4), w - tw - 4)
+    ly = tail[1] + (-0.8 * size if d[1] > 0 else 1.6 * size)
+    ly = min(max(ly, size + 2), h - 4)
+    return draw_text(target.image, lx, ly, label, np.asarray(color)[:3], size, FONT, backdrop=0.5)
+
+
+def virtual_eye_direction(clip_from_world: np.ndarray, cop, back: np.ndarray) -> np.ndarray:
+    """Clip coordinates of the centre of projection (or, at O = 1, of the point
+    at infinity along the camera's back axis) seen by an observer. (4,)"""
+    h = np.append(cop, 1.0) if cop is not None else np.append(back, 0.0)
+    return clip_from_world @ h
+
+
+# ------------------------------------------------------------------ layout
+
+
+def layout(panels: list[np.ndarray], mode: str = "row") -> np.ndarray:
+    """Place equally sized panels (H, W, 3) in a row, a column or a grid
+    (ceil(sqrt(n)) columns, row-major, empty cells black)."""
+    n = len(panels)
+    h, w = panels[0].shape[:2]
+    cols = n if mode == "row" else 1 if mode == "column" else math.ceil(math.sqrt(n))
+    rows = math.ceil(n / cols)
+    out = np.zeros((rows * h, cols * w, 3), np.float32)
+    for i, p in enumerate(panels):
+        r, c = divmod(i, cols)
+        out[r * h:(r + 1) * h, c * w:(c + 1) * w] = p
+    return out
+
+
+# ------------------------------------------------------------------ panels
+
+
+def _linear(color) -> np.ndarray:
+    return spaces.srgb_to_linear(np.asarray(color, np.float64))
+
+
+def ray_colors(samples: overlay.RaySamples, rays, primary: Camera, bounds) -> tuple[np.ndarray, tuple | None]:
+    """Linear RGBA per sampled ray, and (lo, hi) of the colour scale if any."""
+    n = len(samples)
+    if rays.color_by == "none":
+        return np.tile(np.append(_linear(rays.color), 1.0), (n, 1)), None
+    lo, hi = rays.range or overlay.value_range(primary, bounds[0], bounds[1], rays.color_by)
+    return overlay.colormap_rgba(rays.colormap, overlay.ray_values(samples, rays.color_by), lo, hi), (lo, hi)
+
+
+def primary_panel(image: np.ndarray, primary: Camera, samples: overlay.RaySamples | None, opts, bounds,
+                  size: int, matrix: tuple | None = None) -> None:
+    """Decorate the primary panel in place: sampled pixels, title, O, matrix."""
+    target = raster.Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
+    if samples is not None and opts.rays.show and opts.rays.pixels:
+        colors, _ = ray_colors(samples, opts.rays, primary, bounds)
+        m = samples.mask
+        ring = max(2.0, opts.rays.marker_radius)
+        raster.draw_screen_discs(target, samples.pixel[m], np.column_stack([np.zeros((m.sum(), 3)), np.full(m.sum(), 0.8)]),
+                                 ring + 1.0)
+        raster.draw_screen_discs(target, samples.pixel[m], colors[m], ring)
+    _labels(image, "primary", primary, opts.labels, size, matrix)
+
+
+def _labels(image, name: str, cam: Camera, labels, size: int, matrix) -> list[tuple]:
+    """Title, O and (optionally) the live matrix; returns the boxes they cover."""
+    boxes = []
+    if not labels.show:
+        return boxes
+    if labels.titles:
+        sub = f"O = {cam.O:.3f}" if labels.O and name == "primary" else None
+        boxes.append(title(image, name, sub, size))
+    if matrix is not None and labels.matrix:
+        m, previous = matrix
+        boxes.append(matrix_label(image, m, previous, max(6, size // 2), image.shape[0] - size, size))
+    return boxes
+
+
+def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name: str, primary: Camera,
+                   primary_image: np.ndarray, samples: overlay.RaySamples | None, opts, bounds, size: int,
+                   matrix: tuple | None = None) -> None:
+    """Draw the primary camera at work, seen from ``observer``, into ``image``
+    (in place). depth : (H, W) the observer's traced eye depth (0 = nothing).
+    Order: volume faces, image plane, volume edges, probes, rays and their
+    continuations, markers, the virtual eye; then titles, matrix, legend and
+    per-ray labels on top."""
+    target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
+                           observer.clip_from_eye, observer.eye_from_world)
+    far_depth = opts.view_volume.far or _scene_far(primary, bounds)
+    vv = opts.view_volume
+    corners = overlay.view_volume(primary, far_depth)
+    vv_color = _linear(vv.color)
+    if vv.show and vv.faces and vv.opacity > 0:
+        for face in overlay.VOLUME_FACES:
+            raster.draw_polygon(target, corners[face], np.append(vv_color, vv.opacity))
+    if opts.image_plane.show:
+        quad, uv = overlay.near_plane_quad(primary)
+        raster.draw_polygon(target, quad, (1.0, 1.0, 1.0, opts.image_plane.opacity), texture=primary_image, uv=uv)
+    if vv.show and vv.edges:
+        e = overlay.VOLUME_EDGES
+        raster.draw_segments(target, corners[e[:, 0]], corners[e[:, 1]], np.append(vv_color, 0.9), width=vv.width)
+    cop, _ = overlay.virtual_eye(primary)
+    rays = opts.rays
+    scale = None
+    if samples is not None and rays.show:
+        colors, scale = ray_colors(samples, rays, primary, bounds)
+        m = samples.mask
+        dash = (0.9 * size / 2, 0.6 * size / 2)
+        if samples.probe_start is not None and rays.probes:
+            probe_end = np.where(np.isfinite(samples.probe_hit), samples.probe_hit, samples.near)
+            faint = np.column_stack([colors[:, :3] * 0.8, np.full(len(samples), 0.45)])
+            raster.draw_segments(target, samples.probe_start, probe_end, faint, width=1.0, dash=dash)
+        if rays.misses and (~m).any():
+            raster.draw_segments(target, samples.near[~m], samples.far[~m], (0.5, 0.5, 0.5, 0.35), width=1.0,
+                                 dash=dash)
+        raster.draw_segments(target, samples.hit[m], samples.near[m], colors[m], width=rays.width)
+        if rays.extend and cop is not None:
+            tail = np.column_stack([colors[m, :3], np.full(m.sum(), 0.55)])
+            raster.draw_segments(target, samples.near[m], np.broadcast_to(cop, (m.sum(), 3)), tail,
+                                 width=max(1.0, rays.width * 0.7), dash=dash)
+        if rays.markers:
+            raster.draw_discs(target, samples.hit[m], colors[m], rays.marker_radius)
+    if opts.virtual_eye.show:
+        _virtual_eye(target, primary, observer, cop, opts.virtual_eye, size)
+    # screen-space text last, on top of the geometry
+    reserved = _labels(image, name, observer, opts.labels, size, matrix)
+    if scale is not None and rays.legend:
+        ramp = overlay.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
+        reserved.append(legend(image, ramp, scale[0], scale[1], rays.color_by, size))
+    if samples is not None and rays.show and rays.labels:
+        m = samples.mask
+        _, xy, _ = raster.project_points(target, np.where(m[:, None], samples.hit, np.nan))
+        xy[~_visible(target, samples.hit, m)] = np.nan
+        place_labels(image, xy, [f"{d:.2f}" for d in samples.distance], max(MIN_TEXT_PX, int(size * 0.8)),
+                     reserved)
+
+
+def _visible(target: raster.Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Which world points pass the depth test at their pixel (for labels)."""
+    ok, xy, z = raster.project_points(target, np.where(mask[:, None], points, 0.0))
+    ok &= mask
+    ix = np.clip(np.floor(np.nan_to_num(xy[:, 0])).astype(int), 0, target.width - 1)
+    iy = np.clip(np.floor(np.nan_to_num(xy[:, 1])).astype(int), 0, target.height - 1)
+    inside = (xy[:, 0] >= 0) & (xy[:, 0] < target.width) & (xy[:, 1] >= 0) & (xy[:, 1] < target.height)
+    return ok & inside & (z <= target.visible_to[iy, ix])
+
+
+def _scene_far(primary: Camera, bounds) -> float:
+    """Eye depth where an infinite view volume is cut for drawing: just past the scene."""
+    if not primary.frustum.infinite:
+        return primary.frustum.far
+    centre, radius = bounds
+    depth = -spaces.transform_points(primary.eye_from_world, centre[None])[0, 2]
+    return max(2.0 * primary.frustum.near, depth + radius)
+
+
+def _virtual_eye(target: raster.Target, primary: Camera, observer: Camera, cop, opts, size: int) -> None:
+    """A marker on the centre of projection, or an arrow at the edge towards it."""
+    color = np.append(_linear(opts.color), 1.0)
+    clip = virtual_eye_direction(target.clip_from_world, cop, primary.world_from_eye[:3, 2])
+    behind_text = (f"virtual eye: {np.linalg.norm(cop - primary.eye):.3g} behind" if cop is not None
+                   else "virtual eye: at infinity")
+    if cop is not None and clip[3] > 0 and np.all(np.abs(clip[:3]) <= clip[3]):
+        xy = target.to_raster(clip[None])[0]
+        if 0 <= xy[0] < target.width and 0 <= xy[1] < target.height:
+            raster.draw_discs(target, cop[None], color, opts.radius, depth_test=False)
+            draw_text(target.image, xy[0] - opts.radius - 4, xy[1] + opts.radius + size, "virtual eye",
+                      color[:3], size, FONT, align="right", backdrop=0.5)
+            return
+    # off the panel: point from the centre towards it. (x_c, y_c) before the
+    # divide keep their sign for points behind the observer too (w_c < 0),
+    # so they say which way to turn.
+    direction = np.array([clip[0], -clip[1]])
+    centre = np.array([target.width / 2.0, target.height / 2.0])
+    edge_arrow(target, centre + direction * 1e6 / max(np.hypot(*direction), 1e-300), color, behind_text, size)

@@ -1,0 +1,222 @@
+"""The software rasteriser against geometry we can work out by hand."""
+
+import math
+
+import numpy as np
+import pytest
+
+from projrender import overlay, raster
+from projrender.camera import Camera
+
+W, H = 320, 240
+WHITE = (1.0, 1.0, 1.0, 1.0)
+
+
+def camera(O=0.0, eye=(0, 0, 0), target=(0, 0, -1)):
+    return Camera.look_at(eye, target, width=W, height=H, fov_y=50, near=0.5, far=100, O=O, focus=5.0)
+
+
+def blank(cam, depth=None):
+    img = np.zeros((H, W, 3), np.float32)
+    if depth is None:
+        return raster.Target.blank(img, cam.clip_from_eye, cam.eye_from_world)
+    return raster.Target(img, depth.astype(np.float32), cam.clip_from_eye, cam.eye_from_world)
+
+
+def coverage(t):
+    return t.image[..., 0]
+
+
+@pytest.mark.parametrize("width", [1.0, 2.0, 3.5])
+@pytest.mark.parametrize("angle", [0.0, 17.0, 45.0, 71.0, 90.0])
+def test_antialiased_coverage_equals_the_segment_area(width, angle):
+    cam = camera()
+    t = blank(cam)
+    a = np.radians(angle)
+    p0 = np.array([-0.8 * math.cos(a), -0.8 * math.sin(a), -5.0]) * [1, 0.7, 1]
+    p1 = np.array([0.8 * math.cos(a), 0.8 * math.sin(a), -5.0]) * [1, 0.7, 1]
+    raster.draw_segments(t, [p0], [p1], WHITE, width=width)
+    xy = cam.project(np.array([p0, p1]))
+    area = width * np.linalg.norm(xy[1] - xy[0])
+    assert coverage(t).sum() == pytest.approx(area, rel=0.02)
+    assert coverage(t).max() <= 1.0 + 1e-6
+    assert 0 < np.count_nonzero((coverage(t) > 0) & (coverage(t) < 1))  # antialiased, not Bresenham
+
+
+def test_dashes_cover_their_share():
+    cam = camera()
+    t = blank(cam)
+    raster.draw_segments(t, [[-1, 0.1, -5]], [[1, -0.2, -5]], WHITE, width=2.0, dash=(6.0, 4.0))
+    xy = cam.project(np.array([[-1, 0.1, -5], [1, -0.2, -5]]))
+    area = 2.0 * np.linalg.norm(xy[1] - xy[0])
+    assert coverage(t).sum() == pytest.approx(0.6 * area, rel=0.05)
+
+
+def test_a_segment_crossing_the_eye_plane_draws_only_its_visible_part():
+    """From 5 in front to 5 behind the camera: only the part beyond the near
+    plane, running from the front end towards the right edge; nothing of the
+    part behind wraps round to the left."""
+    cam = camera()
+    t = blank(cam)
+    front, behind = np.array([-1.0, 0.0, -5.0]), np.array([3.0, 0.0, 5.0])
+    n = raster.draw_segments(t, [front], [behind], WHITE, width=2.0)
+    assert n == 1
+    drawn = np.argwhere(coverage(t) > 0.01)
+    start = cam.project(front[None])[0]
+    assert drawn[:, 1].min() >= start[0] - 2.5  # nothing left of the visible end
+    assert drawn[:, 1].max() == W - 1  # it leaves through the right edge
+    assert np.abs(drawn[:, 0] + 0.5 - H / 2).max() <= 2.0  # on the horizon row
+    # dividing the hidden end by its negative w (no clipping first) would put it here:
+    wrapped = cam.project(behind[None])[0]
+    assert wrapped[0] < start[0] - 20
+
+
+def test_a_segment_entirely_behind_the_camera_draws_nothing():
+    t = blank(camera())
+    assert raster.draw_segments(t, [[0, 0, 1]], [[1, 1, 3]], WHITE) == 0
+    assert coverage(t).sum() == 0
+
+
+def test_non_finite_endpoints_are_rejected():
+    t = blank(camera())
+    n = raster.draw_segments(t, [[np.nan, 0, -5], [0, 0, -5]], [[1, 0, -5], [np.inf, 0, -5]], WHITE)
+    assert n == 0 and coverage(t).sum() == 0
+
+
+def test_huge_segments_are_clipped_in_float_before_integers():
+    cam = camera()
+    t = blank(cam)
+    raster.draw_segments(t, [[-1e12, 0, -5]], [[1e12, 0, -5]], WHITE, width=2.0)
+    # exactly one band across the whole width
+    assert coverage(t).sum() == pytest.approx(2.0 * W, rel=0.01)
+
+
+def sphere_depth(cam, centre, radius):
+    """Analytic eye depth of a sphere per pixel (inf where missed)."""
+    from projrender import spaces
+    xs, ys = spaces.pixel_centres_ndc(W, H)
+    o, d = cam.rays_ndc(xs[None, :], ys[:, None])
+    oc = o - centre
+    a, b, c = (d * d).sum(-1), (oc * d).sum(-1), (oc * oc).sum(-1) - radius ** 2
+    disc = b * b - a * c
+    with np.errstate(invalid="ignore"):
+        tt = (-b - np.sqrt(disc)) / a
+    return np.where(disc >= 0, cam.depth_at(tt), np.inf)
+
+
+def test_a_ray_ending_on_the_far_side_of_a_sphere_is_hidden_and_markers_on_it_are_visible():
+    cam = camera()
+    centre, r = np.array([0.0, 0.0, -6.0]), 1.0
+    t = blank(cam, sphere_depth(cam, centre, r))
+    back = centre + [0.3, 0.2, -math.sqrt(r * r - 0.13)]  # on the far side, seen through the sphere
+    front = centre + [0.3, 0.2, math.sqrt(r * r - 0.13)]
+    outside = np.array([2.5, 0.2, -6.0])
+    raster.draw_segments(t, [back], [outside], (1, 0, 0, 1), width=2.0)
+    red = t.image[..., 0] > 0.05
+    inside_disc = np.isfinite(t.depth)
+    assert red.sum() > 20
+    assert not (red & inside_disc & (t.depth < 5.5)).any()  # hidden where the sphere is in front
+    # the front point's marker shows, the back point's does not
+    t2 = blank(cam, sphere_depth(cam, centre, r))
+    shown = raster.draw_discs(t2, [front, back], [(0, 1, 0, 1), (0, 0, 1, 1)], radius=3.0)
+    assert shown.all()  # both project inside the view...
+    px_front, px_back = cam.project(np.array([front, back]))
+    assert t2.image[int(px_front[1]), int(px_front[0]), 1] > 0.9  # ...the front marker is drawn
+    assert t2.image[..., 2].max() == 0  # the back one is hidden as a whole
+    # and a ray from the front point stays visible right up to its end
+    t3 = blank(cam, sphere_depth(cam, centre, r))
+    raster.draw_segments(t3, [front], [front + [0, 0, 3.0]], WHITE, width=2.0)
+    end = cam.project(front[None])[0]
+    assert coverage(t3)[int(end[1]), int(end[0])] > 0.3
+
+
+def test_depth_along_a_segment_is_perspective_correct():
+    """A segment that dives through a wall at z = -6 stops where it crosses it."""
+    cam = camera()
+    t = blank(cam, np.full((H, W), 6.0))
+    p0, p1 = np.array([-1.0, -0.3, -2.0]), np.array([2.0, 0.5, -14.0])
+    raster.draw_segments(t, [p0], [p1], WHITE, width=1.0)
+    s = (6.0 - 2.0) / 12.0  # world parameter where z = -6
+    cross = cam.project((p0 + s * (p1 - p0))[None])[0]
+    cols = np.flatnonzero(coverage(t).max(axis=0) > 0.1)
+    # screen-linear interpolation would put the cut far from here
+    assert abs(cols.max() + 0.5 - cross[0]) < 2.0
+    naive = cam.project(p0[None])[0] + s * (cam.project(p1[None])[0] - cam.project(p0[None])[0])
+    assert abs(naive[0] - cross[0]) > 10
+
+
+def test_translucent_quads_blend_over_in_linear_light():
+    cam = camera()
+    t = blank(cam)
+    t.image[:] = 0.5
+    quad = np.array([[-10, -10, -5], [10, -10, -5], [10, 10, -5], [-10, 10, -5.0]])
+    raster.draw_polygon(t, quad, (1.0, 0.0, 0.0, 0.25))
+    np.testing.assert_allclose(t.image[H // 2, W // 2], [0.5 * 0.75 + 0.25, 0.375, 0.375], atol=1e-6)
+    # every pixel exactly once: the diagonal of the two triangles is not blended twice
+    assert np.ptp(t.image[..., 0]) < 1e-6
+
+
+def test_textured_quad_maps_the_texture_perspective_correctly():
+    cam = camera()
+    tex = np.zeros((H, W, 3), np.float32)
+    tex[:, :, 0] = (np.arange(W) + 0.5)[None, :] / W  # u ramp
+    tex[:, :, 1] = (np.arange(H) + 0.5)[:, None] / H  # v ramp
+    # the near-plane quad fills the view exactly: the image comes back
+    quad, uv = overlay.near_plane_quad(cam)
+    t = blank(cam)
+    raster.draw_polygon(t, quad, (1, 1, 1, 1), texture=tex, uv=uv)
+    np.testing.assert_allclose(t.image[..., :2], tex[..., :2], atol=2e-3)
+    # tilted away in depth: the middle of the quad in world space shows u = 0.5,
+    # although it is not the middle of the quad on the screen
+    tilted = np.array([[-1, 1, -2], [1, 1, -6], [1, -1, -6], [-1, -1, -2.0]])
+    t2 = blank(cam)
+    raster.draw_polygon(t2, tilted, (1, 1, 1, 1), texture=tex, uv=uv)
+    mid = cam.project(np.array([[0.0, 0.0, -4.0]]))[0]
+    assert t2.image[int(mid[1]), int(mid[0]), 0] == pytest.approx(0.5, abs=0.02)
+    left, right = cam.project(np.array([[-1, 0, -2.0], [1, 0, -6.0]]))
+    assert abs((left[0] + right[0]) / 2 - mid[0]) > 20  # screen-linear mapping would be wrong here
+
+
+def test_depth_bias_is_measured_in_pixels_not_raw_depth():
+    cam = camera()
+    near, far = blank(cam, np.full((H, W), 2.0)), blank(cam, np.full((H, W), 50.0))
+    # a flat wall: the bias is DEPTH_BIAS_PX footprints, which grow with depth
+    fp2 = raster.footprint(2.0, cam.clip_from_eye, W, H)
+    assert near.bias[H // 2, W // 2] == pytest.approx(raster.DEPTH_BIAS_PX * fp2, rel=1e-5)
+    assert far.bias[H // 2, W // 2] == pytest.approx(25 * near.bias[H // 2, W // 2], rel=1e-4)
+    # orthographic: the footprint does not change with depth
+    ortho = camera(O=1.0)
+    assert raster.footprint(2.0, ortho.clip_from_eye, W, H) == pytest.approx(
+        raster.footprint(50.0, ortho.clip_from_eye, W, H))
+
+
+def test_output_does_not_depend_on_the_order_of_bands():
+    """The kernel is split over row bands on threads; each pixel still sees the
+    segments in order, so overlapping translucent segments blend the same."""
+    cam = camera()
+    rng = np.random.default_rng(3)
+    p0 = rng.uniform([-2, -1.5, -6], [2, 1.5, -4], (300, 3))
+    p1 = p0 + rng.normal(0, 0.8, (300, 3))
+    col = np.column_stack([rng.random((300, 3)), np.full(300, 0.5)])
+    images = []
+    for bands in (1, 8):
+        t = blank(cam)
+        old = raster.ROW_BANDS
+        try:
+            raster._segments_kernel.py_func.__globals__["ROW_BANDS"] = bands
+            raster._segments_kernel.py_func(t.image, t.visible_to, *_prepared(t, p0, p1, col))
+        finally:
+            raster._segments_kernel.py_func.__globals__["ROW_BANDS"] = old
+        images.append(t.image)
+    t = blank(cam)
+    raster.draw_segments(t, p0, p1, col, width=2.0)
+    np.testing.assert_array_equal(images[0], images[1])
+    np.testing.assert_allclose(t.image, images[0], atol=1e-6)
+
+
+def _prepared(t, p0, p1, col):
+    keep, screen, inv_w, tt = raster.clip_segments(t, p0, p1)
+    idx = np.flatnonzero(keep)
+    eye_z = np.column_stack([t.eye_depth(p0[idx]), t.eye_depth(p1[idx])])
+    n = len(idx)
+    return screen, inv_w, tt, eye_z, col[idx], col[idx], np.full(n, 2.0), np.zeros((n, 2)), True
