@@ -58,16 +58,22 @@ def measure(text: str, size: int, font: str = FONT) -> tuple[int, int, int]:
 
 
 def draw_text(image: np.ndarray, x: float, y: float, text: str, color=TEXT, size: int = 14, font: str = FONT,
-              align: str = "left", shadow: bool = True, backdrop: float = 0.0) -> tuple[int, int, int, int]:
+              align: str = "left", shadow: bool = True, backdrop: float = 0.0,
+              inside: bool = False) -> tuple[int, int, int, int]:
     """Composite ``text`` with its baseline starting at (x, y) (align: left,
     centre, right of x), over a darkened box when ``backdrop`` > 0 (its
-    opacity). Returns the drawn box (x0, y0, x1, y1)."""
+    opacity), moved into the image when ``inside``. Returns the drawn box
+    (x0, y0, x1, y1)."""
     mask, dx, dy = text_mask(text, size, font)
     if mask.size == 0:
         return (int(x), int(y), int(x), int(y))
     width = measure(text, size, font)[0]
     x0 = int(round(x - (width / 2 if align == "centre" else width if align == "right" else 0))) + dx
     y0 = int(round(y)) + dy
+    if inside:
+        margin = 3
+        x0 = min(max(x0, margin), image.shape[1] - mask.shape[1] - margin)
+        y0 = min(max(y0, margin), image.shape[0] - mask.shape[0] - margin)
     if backdrop > 0:
         pad = max(2, size // 5)
         fill_rect(image, x0 - pad, y0 - pad, x0 + mask.shape[1] + pad, y0 + mask.shape[0] + pad, (0, 0, 0), backdrop)
@@ -230,7 +236,7 @@ def edge_arrow(target: raster.Target, toward: np.ndarray, color, label: str, siz
     lx = min(max(tail[0] - tw / 2, 4), w - tw - 4)
     ly = tail[1] + (-0.8 * size if d[1] > 0 else 1.6 * size)
     ly = min(max(ly, size + 2), h - 4)
-    return draw_text(target.image, lx, ly, label, np.asarray(color)[:3], size, FONT, backdrop=0.5)
+    return draw_text(target.image, lx, ly, label, np.asarray(color)[:3], size, FONT, backdrop=0.5, inside=True)
 
 
 def virtual_eye_direction(clip_from_world: np.ndarray, cop, back: np.ndarray) -> np.ndarray:
@@ -390,7 +396,7 @@ def _virtual_eye(target: raster.Target, primary: Camera, observer: Camera, cop, 
         if 0 <= xy[0] < target.width and 0 <= xy[1] < target.height:
             raster.draw_discs(target, cop[None], color, opts.radius, depth_test=False)
             draw_text(target.image, xy[0] - opts.radius - 4, xy[1] + opts.radius + size, "virtual eye",
-                      color[:3], size, FONT, align="right", backdrop=0.5)
+                      color[:3], size, FONT, align="right", backdrop=0.5, inside=True)
             return
     # off the panel: point from the centre towards it. (x_c, y_c) before the
     # divide keep their sign for points behind the observer too (w_c < 0),
