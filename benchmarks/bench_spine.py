@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
 
-from projrender import io, pipeline
+from projrender import batch, io, pipeline
 from projrender.config import read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,6 +49,8 @@ def job_at_1080p(frames: int, out: Path) -> pipeline.Job:
     raw["image"] = {"width": 1920, "height": 1080, "samples": 1}
     raw["output"] = {"aovs": []}
     raw["panels"] = ["primary"]
+    raw["workers"] = 1  # one process, its two tracing threads: the baseline's setting
+    raw.pop("figure", None)
     raw["sweep"] = {"frames": frames, "vary": {"cameras.primary.O": {"from": 0.0, "to": 1.0}}}
     return pipeline.job_from_dict(raw, out, base_dir=ROOT / "configs")
 
@@ -109,7 +111,7 @@ def main():
             base.frame(0, *rays[0])
         ours, theirs, splits = [], [], []
         for _ in range(args.rounds):  # interleaved rounds: both see the same machine noise
-            summary = pipeline.render_sweep(job)
+            summary = batch.render_sweep(job, force=True)
             ours.append(summary.seconds / summary.frames)
             splits.append({k: v / summary.frames for k, v in summary.timings.items()})
             t0 = time.perf_counter()

@@ -6,7 +6,9 @@
 # (perspective) into parallel ones (orthographic), and the far cubes grow
 # to the size of the near ones.
 name: transition
-output: {aovs: [depth]}          # -> outputs/transition
+output: {aovs: [depth], animation: [mp4, gif], fps: 24}   # -> outputs/transition
+figure: {O: [0, 0.25, 0.5, 0.75, 1], columns: 1, caption: "O = {O:.2f}", dpi: 300}
+workers: 2                       # two processes: about 30% faster than two threads here
 image: {width: 960, height: 540, samples: 1}
 scene:
   background: [0.06, 0.07, 0.09]

@@ -9,11 +9,12 @@ from __future__ import annotations
 import json
 import logging
 import sys
+import time
 from pathlib import Path
 
 import click
 
-from . import __version__, pipeline, projection
+from . import __version__, batch, pipeline, projection
 from .config import ConfigError
 
 EXIT_BAD_INPUT = 2
@@ -36,11 +37,54 @@ def _fail(message: str) -> None:
     sys.exit(EXIT_BAD_INPUT)
 
 
-def _load(config: Path, out: Path | None) -> pipeline.Job:
+def _load(config: Path, out: Path | None, threads: int | None = None) -> pipeline.Job:
     try:
-        return pipeline.load_job(config, out)
+        job = pipeline.load_job(config, out)
     except ConfigError as exc:
         _fail(str(exc))
+    job.threads = threads
+    return job
+
+
+class Progress:
+    """One progress bar for the whole sweep on a terminal (frames done, rate,
+    ETA); plain lines, at most every LOG_SECONDS, in a log; nothing if quiet."""
+
+    LOG_SECONDS = 10.0
+    WIDTH = 30
+
+    def __init__(self, label: str, quiet: bool = False, stream=None):
+        self.label, self.quiet = label, quiet
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty()
+        self.start = self.first = None
+        self.last_line = 0.0
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.quiet:
+            return
+        now = time.monotonic()
+        if self.start is None:
+            self.start, self.first = now, done  # frames already on disk do not count towards the rate
+        rate = (done - self.first) / (now - self.start) if now > self.start and done > self.first else 0.0
+        eta = (total - done) / rate if rate > 0 else None
+        text = f"{done}/{total} frames, {rate:.2f} frames/s, ETA {_clock(eta)}"
+        if self.tty:
+            filled = int(self.WIDTH * done / max(total, 1))
+            bar = "#" * filled + "." * (self.WIDTH - filled)
+            self.stream.write(f"\r{self.label} [{bar}] {text}" + ("\n" if done == total else ""))
+            self.stream.flush()
+        elif done == total or now - self.last_line >= self.LOG_SECONDS or done == self.first:
+            self.stream.write(f"{self.label}: {text}\n")
+            self.stream.flush()
+            self.last_line = now
+
+
+def _clock(seconds) -> str:
+    if seconds is None:
+        return "--:--"
+    m, s = divmod(int(round(seconds)), 60)
+    return f"{m // 60}:{m % 60:02d}:{s:02d}" if m >= 60 else f"{m}:{s:02d}"
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -52,18 +96,68 @@ def main():
 @main.command()
 @click.argument("config", type=click.Path(path_type=Path))
 @click.option("--out", type=click.Path(path_type=Path), help="Output folder (default: output.dir, or outputs/<name>).")
-def render(config: Path, out: Path | None):
-    """Render the sweep described by CONFIG."""
-    _setup_logging()
-    job = _load(config, out)
-    n = len(job.frames)
-    if sys.stderr.isatty():
-        with click.progressbar(length=n, label=f"rendering {job.config.name}", file=sys.stderr) as bar:
-            summary = pipeline.render_sweep(job, progress=bar.update)
-    else:
-        summary = pipeline.render_sweep(job)
-    click.echo(f"{summary.frames} frames in {summary.seconds:.1f} s -> {summary.out_dir} "
-               f"(manifest: {summary.manifest})")
+@click.option("--frames", "frames", metavar="A:B[:S]", help="Render only these frames (a Python slice, or one frame).")
+@click.option("--shard", metavar="K/N", help="Render every N-th frame starting at the K-th (K from 1), for job arrays.")
+@click.option("--workers", type=click.IntRange(min=1), help="Worker processes (default: the config's workers, 1).")
+@click.option("--threads", type=click.IntRange(min=1), help="Tracing threads per worker (default: cores / workers).")
+@click.option("--executor", type=click.Choice(["local", "dask"]), help="Where frames run (default: the config's).")
+@click.option("--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler (implies --executor dask).")
+@click.option("--force", is_flag=True, help="Render every selected frame again, done or not.")
+@click.option("--figure", "figure_only", is_flag=True, help="Render only the figure sheet of the config.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress, no summary.")
+def render(config, out, frames, shard, workers, threads, executor, scheduler, force, figure_only, quiet):
+    """Render the sweep described by CONFIG; frames already done are kept."""
+    _setup_logging(quiet)
+    job = _load(config, out, threads)
+    try:
+        chosen = batch.parse_frames(frames, len(job.frames)) if frames else None
+        part = batch.parse_shard(shard) if shard else None
+        if figure_only:
+            if job.config.figure is None:
+                raise ConfigError(f"{config}: --figure: the config has no figure section")
+            job.out_dir.mkdir(parents=True, exist_ok=True)
+            path = batch.render_figure(job)
+            if not quiet:
+                click.echo(f"figure -> {path}")
+            return
+        summary = batch.render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor,
+                                     scheduler=scheduler, threads=threads, force=force,
+                                     progress=Progress(f"rendering {job.config.name}", quiet))
+    except ConfigError as exc:
+        _fail(str(exc))
+    if quiet:
+        return
+    click.echo(f"{summary.rendered} frames rendered, {summary.skipped} already done, in {summary.seconds:.1f} s "
+               f"-> {summary.out_dir} (manifest: {summary.manifest})")
+    for fmt, a in summary.animations.items():
+        click.echo(f"{fmt}: {summary.out_dir / a['file']} ({a['width']}x{a['height']}, {a['frames']} frames, "
+                   f"{a['bytes'] / 1e6:.1f} MB)")
+    if summary.figure is not None:
+        click.echo(f"figure: {summary.figure}")
+
+
+@main.command()
+@click.argument("folder", type=click.Path(path_type=Path))
+@click.option("--animation", help="Formats to build, e.g. mp4,gif (default: the config's output.animation).")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Frames per second (default: the config's).")
+@click.option("--quiet", "-q", is_flag=True)
+def assemble(folder, animation, fps, quiet):
+    """Merge FOLDER's manifest parts (shards) and build its animations from the frames on disk."""
+    _setup_logging(quiet)
+    formats = None
+    if animation is not None:
+        formats = [f.strip() for f in animation.split(",") if f.strip()]
+        bad = [f for f in formats if f not in ("mp4", "gif")]
+        if bad:
+            _fail(f"--animation: unknown format {bad[0]!r} (mp4, gif)")
+    try:
+        result = batch.assemble(folder, formats, fps)
+    except ConfigError as exc:
+        _fail(str(exc))
+    if not quiet:
+        click.echo(f"{result.frames} frames -> {result.manifest}")
+        for fmt, a in result.animations.items():
+            click.echo(f"{fmt}: {folder / a['file']} ({a['width']}x{a['height']}, {a['bytes'] / 1e6:.1f} MB)")
 
 
 @main.command()

@@ -253,6 +253,8 @@ def layout(panels: list[np.ndarray], mode: str = "row") -> np.ndarray:
     """Place equally sized panels (H, W, 3) in a row, a column or a grid
     (ceil(sqrt(n)) columns, row-major, empty cells black)."""
     n = len(panels)
+    if n == 1:
+        return panels[0]
     h, w = panels[0].shape[:2]
     cols = n if mode == "row" else 1 if mode == "column" else math.ceil(math.sqrt(n))
     rows = math.ceil(n / cols)
@@ -404,3 +406,35 @@ def _virtual_eye(target: raster.Target, primary: Camera, observer: Camera, cop, 
     direction = np.array([clip[0], -clip[1]])
     centre = np.array([target.width / 2.0, target.height / 2.0])
     edge_arrow(target, centre + direction * 1e6 / max(np.hypot(*direction), 1e-300), color, behind_text, size)
+
+
+#: Figure sheets: gap between cells and caption strip height, in text sizes.
+FIGURE_GAP = 0.75
+CAPTION_HEIGHT = 2.2
+FIGURE_BACKGROUND = np.array([0.01, 0.01, 0.012], np.float32)
+
+
+def figure_cell_origin(i: int, columns: int, cell: tuple[int, int], size: int) -> tuple[int, int]:
+    """Top-left (x, y) of cell i of a figure sheet whose cells are (h, w)."""
+    h, w = cell
+    gap = int(round(FIGURE_GAP * size))
+    r, c = divmod(i, columns)
+    return c * (w + gap), r * (h + int(round(CAPTION_HEIGHT * size)) + gap)
+
+
+def figure_sheet(cells: list[np.ndarray], captions: list[str], columns: int, size: int) -> np.ndarray:
+    """Equally sized frames (H, W, 3) in a grid of ``columns``, row-major, each
+    with its caption centred in a strip below it. Returns the sheet, linear."""
+    h, w = cells[0].shape[:2]
+    columns = min(columns, len(cells))
+    rows = math.ceil(len(cells) / columns)
+    gap = int(round(FIGURE_GAP * size))
+    strip = int(round(CAPTION_HEIGHT * size))
+    sheet = np.empty((rows * (h + strip) + (rows - 1) * gap, columns * w + (columns - 1) * gap, 3), np.float32)
+    sheet[:] = FIGURE_BACKGROUND
+    for i, (cell, caption) in enumerate(zip(cells, captions)):
+        x, y = figure_cell_origin(i, columns, (h, w), size)
+        sheet[y:y + h, x:x + w] = cell
+        draw_text(sheet, x + w / 2, y + h + 0.5 * strip + 0.4 * size, caption, TEXT, size, FONT, align="centre",
+                  shadow=False)
+    return sheet

@@ -261,13 +261,36 @@ class SweepConfig(Strict):
         return self
 
 
-AOVS = ("depth",)
+AOVS = ("depth", "normal", "object_id", "coverage")
+ANIMATIONS = ("mp4", "gif")
 
 
 class OutputConfig(Strict):
     dir: str | None = None  # defaults to outputs/<name>
-    aovs: list[Literal[AOVS]] = []
+    aovs: list[Literal[AOVS]] = []  # any: one EXR per panel camera per frame (coverage is its A)
+    exr: Literal["float", "half"] = "float"  # colour and normals; Z and id stay float
+    bit_depth: Literal[8, 16] = 8  # PNG frames
     panels: Literal["combined", "separate"] = "combined"  # separate: each panel also on its own
+    animation: list[Literal[ANIMATIONS]] = []
+    fps: Positive = 24.0
+    gif_width: PositiveInt | None = 960  # GIFs are scaled to this width (null: full size)
+
+
+class FigureConfig(Strict):
+    """A sheet of frames at chosen values of the primary camera's O."""
+
+    O: Annotated[list[Unit], Field(min_length=1)]
+    columns: PositiveInt | None = None  # default: all in one row
+    caption: str = "O = {O:.2f}"
+    dpi: PositiveInt = 300
+
+    @model_validator(mode="after")
+    def _caption_formats(self):
+        try:
+            self.caption.format(O=0.5, u=0.5, frame=0)
+        except (KeyError, IndexError, ValueError) as exc:
+            raise ValueError(f"caption: cannot format {self.caption!r} ({exc}); use {{O}}, {{u}} or {{frame}}") from None
+        return self
 
 
 class ImageConfig(Strict):
@@ -360,6 +383,10 @@ class Config(Strict):
     layout: Literal["row", "column", "grid"] = "row"
     overlay: OverlayConfig = OverlayConfig()
     trace: TraceConfig = TraceConfig()
+    figure: FigureConfig | None = None
+    executor: Literal["local", "dask"] = "local"
+    scheduler: str | None = None  # a dask.distributed scheduler address
+    workers: PositiveInt = 1  # processes (local) or LocalCluster workers (dask without a scheduler)
 
     @model_validator(mode="after")
     def _cameras_and_panels(self):
@@ -374,9 +401,21 @@ class Config(Strict):
         return self
 
     def digest(self) -> str:
-        """sha256 of the canonical JSON of the validated config."""
-        text = json.dumps(self.model_dump(mode="json", by_alias=True), sort_keys=True)
+        """sha256 of the canonical JSON of everything that decides the frames'
+        files (not where they go, how they are scheduled, or what is made of
+        them afterwards: animations and figures)."""
+        data = self.model_dump(mode="json", by_alias=True)
+        for key in NOT_IN_DIGEST:
+            data.pop(key, None)
+        for key in OUTPUT_NOT_IN_DIGEST:
+            data["output"].pop(key, None)
+        text = json.dumps(data, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+#: Keys that do not change any frame's files.
+NOT_IN_DIGEST = ("figure", "executor", "scheduler", "workers")
+OUTPUT_NOT_IN_DIGEST = ("dir", "animation", "fps", "gif_width")
 
 
 # ----------------------------------------------------------------- formatting

@@ -1,9 +1,9 @@
-"""render_frame and render_sweep: the only module that knows every stage.
+"""render_frame and write_frame: the only module that knows every stage of a frame.
 
 A frame is a pure function of (config, frame index): the frame's cameras are
 built from its config, rays are traced through the scene built once per
-sweep, shaded, and written. Nothing carries over between frames but the
-Embree scene.
+process, shaded, overlaid and written. Nothing carries over between frames
+but the Embree scene. Sweeps (resuming, shards, workers) are in ``batch``.
 """
 
 from __future__ import annotations
@@ -14,19 +14,18 @@ import logging
 import threading
 import time
 from contextlib import contextmanager
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from . import __version__, compose, io, overlay, spaces, sweep
+from . import __version__, compose, io, overlay, raster, spaces, sweep
 from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
 from .config import CameraConfig, Config, ConfigError, read_yaml, validate
 from .scene import SceneError, SceneGeometry, build_scene
-from .shade import shade
+from .shade import facing_normals, shade
 from .trace import CHUNK_RAYS, Tracer
 
 log = logging.getLogger("projrender")
@@ -55,9 +54,11 @@ class Job:
     out_dir: Path
     base_dir: Path = Path(".")
     source: str = ""
+    raw: dict = field(default_factory=dict, repr=False)  # the YAML mapping it came from
+    threads: int | None = None  # tracing threads (default: every core)
     _scene: tuple[SceneGeometry, Tracer] | None = field(default=None, repr=False)
 
-    @property
+    @cached_property
     def digest(self) -> str:
         """Config digest plus the bytes of every mesh file: what the pixels depend on."""
         h = hashlib.sha256(self.config.digest().encode())
@@ -76,7 +77,7 @@ class Job:
         if self._scene is None:
             objects = [o.model_dump() for o in self.config.scene.objects]
             geometry = build_scene(objects, self.views(), self.base_dir)
-            tracer = Tracer([(o.vertices, o.faces) for o in geometry.objects])
+            tracer = Tracer([(o.vertices, o.faces) for o in geometry.objects], threads=self.threads)
             self._scene = (geometry, tracer)
         return self._scene
 
@@ -103,7 +104,7 @@ def load_job(path: Path, out_dir: Path | None = None) -> Job:
 
 
 def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path("."),
-                  source: str = "") -> Job:
+                  source: str = "", threads: int | None = None) -> Job:
     """A Job from a config mapping (what the YAML file holds); mesh paths are
     relative to ``base_dir``. Builds the scene, so every error comes first."""
     raw = dict(raw)
@@ -117,7 +118,7 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
             raise ConfigError(f"{source + ': ' if source else ''}scene.objects[{i}].mesh: "
                               f"file not found: {base_dir / mesh}")
     out = Path(out_dir) if out_dir is not None else Path(base.output.dir or f"outputs/{base.name}")
-    job = Job(base, frames, out, base_dir, source)
+    job = Job(base, frames, out, base_dir, source, raw, threads)
     try:
         job.scene()
     except SceneError as exc:
@@ -132,11 +133,16 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
 class View:
     """What one camera sees. rgb : (H, W, 3) float32 linear, premultiplied by
     alpha (background excluded); alpha : (H, W) coverage; depth : (H, W) eye
-    depth -z_e of the nearest hit, 0 where nothing was hit."""
+    depth -z_e of the nearest hit, 0 where nothing was hit; normal : (H, W, 3)
+    unit world normals facing the camera (mean over samples), 0 where empty;
+    object_id : (H, W) the YAML index of the nearest hit's object, -1 where
+    empty. Each AOV is None unless asked for."""
 
     rgb: np.ndarray
     alpha: np.ndarray
-    depth: np.ndarray
+    depth: np.ndarray | None = None
+    normal: np.ndarray | None = None
+    object_id: np.ndarray | None = None
 
     def over(self, background) -> np.ndarray:
         """The image over a linear background colour, (H, W, 3) float32."""
@@ -146,21 +152,26 @@ class View:
 
 
 def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples: int = 1,
-                seed: int = 0, ambient: float = 0.2, depth: bool = False, refine: bool = True,
-                timings: dict | None = None) -> View:
+                seed: int = 0, ambient: float = 0.2, aovs=(), refine: bool = True,
+                object_index: np.ndarray | None = None, timings: dict | None = None) -> View:
     """Trace and shade every pixel of ``camera``; ``samples`` stratified jittered
-    samples per pixel are averaged in linear light. Depth (and its float64
-    refinement) is computed only when asked for.
+    samples per pixel are averaged in linear light. AOVs ('depth', 'normal',
+    'object_id') are computed only when asked for; depth is refined in float64
+    when ``refine``. object_index : (k,) YAML index per geometry id.
 
     The image is cut into bands of rows of about CHUNK_RAYS pixels; each band
-    goes through rays -> Embree -> shading -> depth on one of the tracer's
+    goes through rays -> Embree -> shading -> AOVs on one of the tracer's
     threads, with its arrays in cache. Bands write disjoint rows, so the
     result does not depend on the thread count.
     """
     w, h = camera.width, camera.height
-    rgb = np.zeros((h * w, 3), np.float32)
-    alpha = np.zeros(h * w, np.float32)
-    nearest = np.full(h * w, np.inf)
+    n = w * h
+    want_depth = "depth" in aovs or "object_id" in aovs  # the id is the nearest sample's
+    rgb = np.zeros((n, 3), np.float32)
+    alpha = np.zeros(n, np.float32)
+    nearest = np.full(n, np.inf) if want_depth else None
+    ids = np.full(n, -1, np.int32) if "object_id" in aovs else None
+    normals = np.zeros((n, 3), np.float32) if "normal" in aovs else None
     t_max = np.inf if camera.frustum.infinite else 1.0
     clock = _Clock(timings)
     rows_per_band = max(1, CHUNK_RAYS // w)
@@ -177,14 +188,22 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
             c, a = shade(hits, directions, palette, ambient)
             rgb[sl] += c
             alpha[sl] += a
-        if depth:
-            with clock("depth"):
-                idx = np.flatnonzero(hits.mask)
+        if nearest is None and normals is None:
+            return
+        with clock("aov"):
+            idx = np.flatnonzero(hits.mask)
+            if normals is not None:
+                normals[sl] += facing_normals(hits.normal, directions)
+            if nearest is not None and len(idx):
                 t = hits.t[idx].astype(np.float64)
-                if refine and len(idx):
+                if refine:
                     o64, d64 = _rays64(camera, idx + first, offsets, tracer.origin)
                     t = tracer.refine(o64, d64, hits, idx)
-                nearest[idx + first] = np.minimum(nearest[idx + first], camera.depth_at(t))
+                z = camera.depth_at(t)
+                closer = z < nearest[idx + first]
+                nearest[idx[closer] + first] = z[closer]
+                if ids is not None:
+                    ids[idx[closer] + first] = object_index[hits.geom_id[idx[closer]]]
 
     for k in range(samples):
         offsets = None if samples == 1 else stratified_offsets(k, samples, seed, w, h)
@@ -192,8 +211,15 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
     if samples > 1:
         rgb /= samples
         alpha /= samples
-    z = np.where(np.isfinite(nearest), nearest, 0.0).astype(np.float32)
-    return View(rgb.reshape(h, w, 3), alpha.reshape(h, w), z.reshape(h, w))
+    view = View(rgb.reshape(h, w, 3), alpha.reshape(h, w))
+    if "depth" in aovs:
+        view.depth = np.where(np.isfinite(nearest), nearest, 0.0).astype(np.float32).reshape(h, w)
+    if ids is not None:
+        view.object_id = ids.reshape(h, w)
+    if normals is not None:
+        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        view.normal = np.where(length > 0, normals / np.where(length > 0, length, 1), 0).reshape(h, w, 3)
+    return view
 
 
 def _rays64(camera: Camera, idx: np.ndarray, offsets, origin) -> tuple[np.ndarray, np.ndarray]:
@@ -251,31 +277,44 @@ def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
 
 def render_frame(job: Job, k: int, timings: dict | None = None) -> Frame:
     """Render frame k of the sweep (pure function of the config and k)."""
-    cfg = job.frames[k]
-    _, tracer = job.scene()
+    k = int(k)
+    previous = job.frames[k - 1] if k > 0 else None
+    return render_config(job, job.frames[k], k, previous, timings)
+
+
+def render_config(job: Job, cfg: Config, index: int, previous: Config | None = None,
+                  timings: dict | None = None) -> Frame:
+    """Render one frame's config with the job's scene. ``previous`` (the
+    config of the frame before, if any) decides which matrix entries are
+    highlighted as changed."""
+    geometry, tracer = job.scene()
+    raster.use_threads(tracer.threads)  # every stage keeps to the job's thread budget
+    io.use_threads(tracer.threads)
     palette = job.palette()
     cameras = frame_cameras(cfg)
     primary = cameras["primary"]
     background = spaces.srgb_to_linear(cfg.scene.background)
     observers = [p for p in cfg.panels if p != "primary"]
+    aovs = set(cfg.output.aovs)
+    object_index = np.array([o.index for o in geometry.objects], np.int32)
     options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
-                   refine=cfg.trace.refine, timings=timings)
-    views = {"primary": render_view(tracer, primary, palette, depth="depth" in cfg.output.aovs, **options)}
+                   refine=cfg.trace.refine, object_index=object_index, timings=timings)
+    views = {"primary": render_view(tracer, primary, palette, aovs=aovs, **options)}
     for name in observers:  # observers need depth for the overlays' depth test
-        views[name] = render_view(tracer, cameras[name], palette, depth=True, **options)
+        views[name] = render_view(tracer, cameras[name], palette, aovs=aovs | {"depth"}, **options)
     clock = _Clock(timings)
     with clock("overlay"):
         samples = sample_rays(job, cfg, primary) if observers and cfg.overlay.rays.show else None
         primary_image = views["primary"].over(background)
         size = compose.text_size_px(cfg.image.height, cfg.overlay.labels.size)
-        previous = frame_cameras(job.frames[k - 1])["primary"].clip_from_eye if k > 0 else None
-        matrix = (primary.clip_from_eye, previous)
+        before = frame_cameras(previous)["primary"].clip_from_eye if previous is not None else None
+        matrix = (primary.clip_from_eye, before)
         matrix_in = observers[0] if observers else "primary"  # the live P(O), shown once
         bounds = job.bounds()
         panels = {}
         for name in cfg.panels:
             if name == "primary":
-                img = primary_image.copy()
+                img = primary_image.copy() if observers else primary_image  # the texture stays clean
                 compose.primary_panel(img, primary, samples, cfg.overlay, bounds, size,
                                       matrix if matrix_in == name else None)
             else:
@@ -284,7 +323,7 @@ def render_frame(job: Job, k: int, timings: dict | None = None) -> Frame:
                                        samples, cfg.overlay, bounds, size, matrix if matrix_in == name else None)
             panels[name] = img
         image = compose.layout([panels[p] for p in cfg.panels], cfg.layout)
-    return Frame(k, image, panels, views, cameras, samples)
+    return Frame(index, image, panels, views, cameras, samples)
 
 
 def frame_digits(frames: int) -> int:
@@ -292,18 +331,20 @@ def frame_digits(frames: int) -> int:
 
 
 def frame_files(job: Job, k: int) -> dict[str, str]:
-    """Paths (relative to the output folder) of frame k's files."""
+    """Paths (relative to the output folder) of frame k's files; "frame" is
+    written last and carries the frame's record, so it marks the frame done."""
     d = frame_digits(len(job.frames))
     cfg = job.config
-    files = {"frame": f"frames/frame_{k:0{d}d}.png"}
+    files = {}
     if cfg.output.panels == "separate":
         for name in cfg.panels:
             files[f"panel_{name}"] = f"panels/{name}/frame_{k:0{d}d}.png"
-    if "depth" in cfg.output.aovs:
+    if cfg.output.aovs:
         for name in cfg.panels:
             files[f"aov_{name}"] = f"aov/{name}_{k:0{d}d}.exr"
     if any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show:
         files["sidecar"] = f"rays/frame_{k:0{d}d}.json"
+    files["frame"] = f"frames/frame_{k:0{d}d}.png"
     return files
 
 
@@ -326,27 +367,43 @@ def _json_matrix(m: np.ndarray) -> list:
     return [[float(x) for x in row] for row in m]
 
 
+#: Header keys (PNG text chunks, EXR attributes) every file of a frame carries.
+DIGEST_KEY = "projrender:digest"
+RECORD_KEY = "projrender:record"
+CAMERA_KEY = "projrender:camera"
+
+
+def frame_record(job: Job, frame: Frame) -> dict:
+    """The frame's manifest entry: index, O, files, every camera."""
+    return {"index": frame.index, "O": frame.cameras["primary"].O, "files": frame_files(job, frame.index),
+            "cameras": {name: camera_record(cam) for name, cam in frame.cameras.items()}}
+
+
 def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
-    """Write frame's files atomically; returns its manifest entry."""
+    """Write the frame's files atomically, the frame PNG (which carries the
+    record and marks the frame done) last. Returns the manifest entry."""
     clock = _Clock(timings)
-    files = frame_files(job, frame.index)
-    records = {name: camera_record(cam) for name, cam in frame.cameras.items()}
+    record = frame_record(job, frame)
+    files = record["files"]
     out = job.out_dir
+    cfg = job.config.output
+    digest = job.digest
     with clock("write"):
-        io.write_png(out / files["frame"], io.encode_srgb8(frame.image))
         for name, panel in frame.panels.items():
             if f"panel_{name}" in files:
-                io.write_png(out / files[f"panel_{name}"], io.encode_srgb8(panel))
+                io.write_png(out / files[f"panel_{name}"], io.encode_srgb(panel, cfg.bit_depth),
+                             {DIGEST_KEY: digest, CAMERA_KEY: _dumps(record["cameras"][name])})
         for name, view in frame.views.items():
-            key = f"aov_{name}"
-            if key in files:
-                r, g, b = np.moveaxis(view.rgb, -1, 0)
-                io.write_exr(out / files[key], {"R": r, "G": g, "B": b, "A": view.alpha, "Z": view.depth},
-                             {"projrender:camera": _dumps(records[name]), "projrender:O": float(frame.cameras[name].O),
-                              "projrender:frame": frame.index})
+            if f"aov_{name}" in files:
+                channels, half = aov_channels(view, cfg.exr == "half")
+                io.write_exr(out / files[f"aov_{name}"], channels,
+                             {DIGEST_KEY: digest, CAMERA_KEY: _dumps(record["cameras"][name]),
+                              "projrender:O": float(frame.cameras[name].O), "projrender:frame": frame.index},
+                             half=half)
         if "sidecar" in files and frame.samples is not None:
             geometry, _ = job.scene()
             io.write_json(out / files["sidecar"], {
+                "digest": digest,
                 "frame": frame.index,
                 "camera": "primary",
                 "sampling": job.frames[frame.index].overlay.rays.sampling,
@@ -357,65 +414,24 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                                "hit, near: world; distance: |hit - eye|; depth: -z_eye",
                 "rays": frame.samples.records([o.name for o in geometry.objects]),
             })
-    return {"index": frame.index, "O": frame.cameras["primary"].O, "files": files, "cameras": records}
+        io.write_png(out / files["frame"], io.encode_srgb(frame.image, cfg.bit_depth),
+                     {DIGEST_KEY: digest, RECORD_KEY: _dumps(record)})
+    return record
+
+
+def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[str, ...]]:
+    """EXR channels of a view: R G B A always (A is the coverage AOV), Z, N.X N.Y N.Z
+    and id as computed; with ``half`` the colour and normals are 16-bit."""
+    r, g, b = np.moveaxis(view.rgb, -1, 0)
+    channels = {"R": r, "G": g, "B": b, "A": view.alpha}
+    if view.depth is not None:
+        channels["Z"] = view.depth
+    if view.normal is not None:
+        channels.update({"N.X": view.normal[..., 0], "N.Y": view.normal[..., 1], "N.Z": view.normal[..., 2]})
+    if view.object_id is not None:
+        channels["id"] = view.object_id.astype(np.float32)
+    return channels, (("R", "G", "B", "A", "N.X", "N.Y", "N.Z") if half else ())
 
 
 def _dumps(obj) -> str:
     return json.dumps(obj, sort_keys=True)
-
-
-# ---------------------------------------------------------------------- sweep
-
-
-@dataclass
-class Summary:
-    frames: int
-    seconds: float
-    out_dir: Path
-    manifest: Path
-    warnings: list[str]
-    timings: dict
-
-
-def manifest(job: Job, entries: list[dict]) -> dict:
-    geometry, _ = job.scene()
-    return {
-        "projrender": __version__,
-        "name": job.config.name,
-        "config": job.source,
-        "config_digest": job.digest,
-        "image": job.config.image.model_dump(),
-        "panels": job.config.panels,
-        "scene": {
-            "triangles": geometry.triangle_count,
-            "objects": [{"name": o.name, "triangles": int(len(o.faces)), "segments": o.segments}
-                        for o in geometry.objects],
-            "warnings": geometry.warnings,
-        },
-        "frames": entries,
-    }
-
-
-def render_sweep(job: Job, progress: Callable[[int], None] | None = None) -> Summary:
-    """Render every frame; the PNG/EXR writes of frame k overlap the tracing of
-    frame k + 1 (the writers release the GIL). Writes manifest.json last."""
-    t0 = time.perf_counter()
-    timings: dict = {}
-    entries: list[dict] = []
-    pending: Future | None = None
-    with ThreadPoolExecutor(1) as writer:
-        for k in range(len(job.frames)):
-            frame = render_frame(job, k, timings)
-            if pending is not None:
-                entries.append(pending.result())
-                if progress:
-                    progress(1)
-            pending = writer.submit(write_frame, job, frame, timings)
-        if pending is not None:
-            entries.append(pending.result())
-            if progress:
-                progress(1)
-    path = job.out_dir / "manifest.json"
-    io.write_json(path, manifest(job, entries))
-    geometry, _ = job.scene()
-    return Summary(len(entries), time.perf_counter() - t0, job.out_dir, path, geometry.warnings, timings)

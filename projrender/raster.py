@@ -31,7 +31,9 @@ lies behind that surface stays hidden.
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
 from dataclasses import dataclass
 
 import numba
@@ -46,6 +48,24 @@ DEPTH_BIAS_PX = 1.5
 MAX_SLOPE = 8.0
 #: Segments shorter than this on the screen (pixels) are not drawn.
 MIN_SEGMENT_PX = 1e-6
+
+
+#: numba's default threading layer (workqueue) must not be entered by two
+#: threads of one process at once; drawing is serialised per process.
+_KERNEL_LOCK = threading.RLock()
+
+
+def use_threads(n: int) -> None:
+    """Threads the kernels may use in this (calling) thread: at most ``n``."""
+    numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+
+
+def _serialised(fn):
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with _KERNEL_LOCK:
+            return fn(*args, **kwargs)
+    return wrapper
 
 
 @dataclass
@@ -96,6 +116,7 @@ def footprint(depth: np.ndarray, clip_from_eye: np.ndarray, width: int, height: 
     return 2.0 * w / max(width * abs(p[0, 0]), height * abs(p[1, 1]))
 
 
+@_serialised
 def depth_bias(depth: np.ndarray, clip_from_eye: np.ndarray, width: int, height: int) -> np.ndarray:
     """Per-pixel depth bias, (H, W) float32: DEPTH_BIAS_PX footprints times
     (1 + local slope in footprints per pixel, at most MAX_SLOPE); the slope is
@@ -439,6 +460,8 @@ def _top_left(ax, ay, bx, by):
 
 # ------------------------------------------------------------------ drawing
 
+
+
 _NO_TEXTURE = np.zeros((1, 1, 3), np.float32)
 
 
@@ -451,6 +474,7 @@ def _rgba(colour, n) -> np.ndarray:
     return np.ascontiguousarray(c, np.float64)
 
 
+@_serialised
 def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(0.0, 0.0),
                   depth_test: bool = True) -> int:
     """Antialiased world-space segments, composited over the target.
@@ -477,6 +501,7 @@ def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(
     return len(idx)
 
 
+@_serialised
 def draw_screen_segments(target: Target, a, b, color, width=2.0) -> None:
     """Antialiased segments given in raster coordinates (no depth test): arrows, frames.
 
@@ -506,6 +531,7 @@ def project_points(target: Target, points):
     return ok, xy, target.eye_depth(np.where(ok[:, None], p, 0.0))
 
 
+@_serialised
 def draw_discs(target: Target, points, color, radius=3.0, depth_test: bool = True) -> np.ndarray:
     """Antialiased discs (markers) at world points, each visible or hidden as a
     whole by the depth test at its centre pixel. Returns the mask of drawn points."""
@@ -518,6 +544,7 @@ def draw_discs(target: Target, points, color, radius=3.0, depth_test: bool = Tru
     return ok
 
 
+@_serialised
 def draw_screen_discs(target: Target, xy, color, radius=3.0) -> None:
     """Discs at raster positions (n, 2), no depth test."""
     xy = np.asarray(xy, np.float64).reshape(-1, 2)
@@ -526,6 +553,7 @@ def draw_screen_discs(target: Target, xy, color, radius=3.0) -> None:
                   np.broadcast_to(np.asarray(radius, np.float64), (n,)).copy(), False)
 
 
+@_serialised
 def draw_polygon(target: Target, points, color, texture=None, uv=None, depth_test: bool = True) -> None:
     """A convex planar polygon in world space, flat colour (linear RGBA) or
     textured (texture (h, w, 3) linear, uv (k, 2) in [0, 1], v down; color's
@@ -551,6 +579,7 @@ def draw_polygon(target: Target, points, color, texture=None, uv=None, depth_tes
                       colour, tex, texture is not None, depth_test)
 
 
+@_serialised
 def draw_screen_polygon(target: Target, xy, color) -> None:
     """A convex polygon given in raster coordinates (k, 2), flat colour, no depth test."""
     xy = np.asarray(xy, np.float64).reshape(-1, 2)

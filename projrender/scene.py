@@ -68,6 +68,7 @@ class SceneObject:
     vertices: np.ndarray  # (v, 3) float64, world space
     faces: np.ndarray  # (f, 3) int64
     color: np.ndarray  # (3,) float64, linear RGB
+    index: int = 0  # position in the YAML list (the object_id AOV)
     segments: int | None = None  # tessellation used, for analytic shapes
 
 
@@ -298,7 +299,7 @@ def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: P
         warnings.extend(messages)
         if len(faces):
             color = spaces.srgb_to_linear(obj["color"])  # YAML colours are sRGB-encoded
-            out.append(SceneObject(label, vertices, faces, color, segments))
+            out.append(SceneObject(label, vertices, faces, color, index, segments))
     if not out:
         warnings.append("the scene is empty: frames show the background only")
     for w in warnings:

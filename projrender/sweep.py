@@ -23,7 +23,8 @@ EASE_FUNCTIONS = {
 }
 
 #: Top-level sections that cannot change from frame to frame.
-FIXED_SECTIONS = ("sweep", "image", "output", "name", "panels", "layout", "trace")
+FIXED_SECTIONS = ("sweep", "image", "output", "name", "panels", "layout", "trace", "figure", "executor",
+                  "scheduler", "workers")
 
 
 def frame_parameter(k: int, frames: int) -> float:
@@ -42,6 +43,59 @@ def vary_value(spec, k: int, frames: int):
         return v.tolist()
     v = spec[k]
     return list(v) if isinstance(v, (list, tuple)) else v
+
+
+def value_at(spec, u: float, frames: int):
+    """The value of one ``vary`` entry at a continuous sweep parameter u in [0, 1]
+    (between frames: lists are interpolated linearly between neighbours)."""
+    if isinstance(spec, Range):
+        w = EASE_FUNCTIONS[spec.ease](u)
+        a, b = np.asarray(spec.from_, dtype=np.float64), np.asarray(spec.to, dtype=np.float64)
+        return (b if u >= 1.0 else a + w * (b - a)).tolist()
+    values = np.asarray(spec, dtype=np.float64)
+    p = min(max(u, 0.0), 1.0) * (len(values) - 1)
+    i = min(int(np.floor(p)), len(values) - 2) if len(values) > 1 else 0
+    f = p - i
+    v = values[i] if len(values) == 1 or f == 0 else values[i] + f * (values[i + 1] - values[i])
+    return v.tolist()
+
+
+PRIMARY_O = "cameras.primary.O"
+
+
+def parameter_for_O(base: Config, target: float) -> float:
+    """The sweep parameter u at which the primary camera's O comes closest to
+    ``target`` (0 when O is not varied): where a figure of that O is taken."""
+    spec = base.sweep.vary.get(PRIMARY_O)
+    if spec is None:
+        return 0.0
+    us = np.linspace(0.0, 1.0, 4097)
+    O = np.array([value_at(spec, u, base.sweep.frames) for u in us])
+    i = int(np.argmin(np.abs(O - target)))
+    lo, hi = us[max(i - 1, 0)], us[min(i + 1, len(us) - 1)]
+    for _ in range(60):  # refine inside the bracket (O is monotonic there for every ease)
+        mid = 0.5 * (lo + hi)
+        if (value_at(spec, lo, base.sweep.frames) - target) * (value_at(spec, mid, base.sweep.frames) - target) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def config_at(raw: dict, base: Config, u: float, overrides: dict | None = None, source: str = "") -> Config:
+    """The config between frames at sweep parameter u, with ``overrides``
+    (dotted key -> value) applied last; validated."""
+    data = copy.deepcopy(raw)
+    data.pop("sweep", None)
+    values = {key: value_at(spec, u, base.sweep.frames) for key, spec in base.sweep.vary.items()}
+    values.update(overrides or {})
+    try:
+        for key, value in values.items():
+            _set_path(data, key, value)
+        cfg = validate(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
+    return cfg.model_copy(update={"sweep": base.sweep})
 
 
 def _set_path(data: dict, key: str, value) -> None:

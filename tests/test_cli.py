@@ -158,3 +158,35 @@ def test_warnings_go_to_stderr_and_do_not_fail(tmp_path, cli_env):
     r = subprocess.run([*cli_env, "render", str(cfg), "--out", str(tmp_path / "o")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "warning: " in r.stderr and "dropped 1 of 2 faces (non-finite vertex)" in r.stderr
+
+
+def test_progress_lines_summary_and_quiet(tmp_path, cli_env):
+    cfg = tmp_path / "p.yaml"
+    cfg.write_text(CAMERA + SPHERE + "image: {width: 16, height: 16}\n"
+                   "sweep: {frames: 3, vary: {cameras.primary.O: [0, 0.5, 1]}}\n")
+    r = subprocess.run([*cli_env, "render", str(cfg), "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.strip().splitlines()  # not a terminal: plain log lines, no carriage returns
+    assert lines[-1].startswith("rendering p: 3/3 frames,") and "frames/s" in lines[-1] and "\r" not in r.stderr
+    assert "3 frames rendered, 0 already done" in r.stdout and str(tmp_path / "o") in r.stdout
+    r = subprocess.run([*cli_env, "render", str(cfg), "--out", str(tmp_path / "o"), "--quiet"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout == "" and r.stderr == ""
+    r = subprocess.run([*cli_env, "render", str(cfg), "--out", str(tmp_path / "o"), "--frames", "9"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "--frames: frame 9 is not in the sweep" in r.stderr
+
+
+def test_progress_bar_on_a_terminal():
+    import io as stdio
+
+    class Tty(stdio.StringIO):
+        def isatty(self):
+            return True
+
+    out = Tty()
+    progress = cli.Progress("rendering t", stream=out)
+    for done in range(0, 5):
+        progress(done, 4)
+    text = out.getvalue()
+    assert text.count("\r") == 5 and text.endswith("\n") and "[" + "#" * 30 + "]" in text and "ETA" in text

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import compose, overlay, pipeline, projection, spaces
+from projrender import batch, compose, overlay, pipeline, projection, spaces
 from projrender.camera import Camera
 
 OBJECTS = [
@@ -95,7 +95,7 @@ def test_both_sampling_methods_find_the_same_visible_points(make_job):
 @pytest.mark.parametrize("sampling", ["image", "far-plane"])
 def test_sidecar_rays_check_out_against_the_manifest(make_job, sampling):
     job = observer_job(make_job, 0.6, sampling, sweep={"frames": 2, "vary": {"cameras.primary.O": [0.6, 1.0]}})
-    summary = pipeline.render_sweep(job)
+    summary = batch.render_sweep(job)
     manifest = json.loads(summary.manifest.read_text())
     for entry in manifest["frames"]:
         cam = entry["cameras"]["primary"]

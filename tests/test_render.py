@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import io, pipeline, spaces
+from projrender import batch, io, pipeline, spaces
 from projrender.camera import Camera
 from projrender.trace import Tracer
 
@@ -152,11 +152,13 @@ def test_output_does_not_depend_on_the_thread_count(backdrop):
     images = []
     for threads in (1, 2, 3):
         tracer = Tracer(meshes, threads=threads)
-        view = pipeline.render_view(tracer, cam, palette, samples=4, seed=7, depth=True)
-        images.append((view.rgb, view.depth))
+        view = pipeline.render_view(tracer, cam, palette, samples=4, seed=7, aovs={"depth", "normal", "object_id"},
+                                    object_index=np.arange(len(meshes)))
+        images.append((view.rgb, view.depth, view.normal, view.object_id))
         tracer.close()
-    for rgb, depth in images[1:]:
-        assert np.array_equal(rgb, images[0][0]) and np.array_equal(depth, images[0][1])
+    for other in images[1:]:
+        for a, b in zip(other, images[0]):
+            assert np.array_equal(a, b)
 
 
 def test_samples_antialias_the_silhouette(make_job):
@@ -207,7 +209,7 @@ def test_empty_scene_renders_the_background_with_a_warning(make_job, caplog):
 def test_sweep_writes_frames_aovs_and_manifest(make_job):
     vary = {"cameras.primary.O": {"from": 0.0, "to": 1.0, "ease": "linear"}}
     job = make_job(raw=scene_dict(frames=3, vary=vary, output={"aovs": ["depth"]}))
-    summary = pipeline.render_sweep(job)
+    summary = batch.render_sweep(job)
     m = json.loads(summary.manifest.read_text())
     assert [f["O"] for f in m["frames"]] == [0.0, 0.5, 1.0]
     for entry in m["frames"]:

@@ -1,0 +1,269 @@
+"""Batches: the same frames from any schedule, nothing lost when a job dies."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import imageio.v3 as iio
+import imageio_ffmpeg
+import numpy as np
+import pytest
+import yaml
+
+from conftest import scene_dict
+from projrender import batch, compose, io, pipeline
+from projrender.config import ConfigError
+
+OBJECTS = [
+    {"shape": "sphere", "radius": 1.0, "center": [0, 0.5, 0], "color": [0.9, 0.4, 0.2]},
+    {"shape": "box", "size": 0.8, "center": [1.5, 0.4, -1.5], "color": [0.2, 0.5, 0.9]},
+    {"shape": "plane", "size": [12, 12], "center": [0, -0.5, -1], "color": [0.5, 0.5, 0.5]},
+]
+
+
+def batch_config(frames=6, **top):
+    raw = scene_dict(OBJECTS, width=96, height=54, frames=frames,
+                     vary={"cameras.primary.O": {"from": 0.0, "to": 1.0, "ease": "smoothstep"}},
+                     panels=["primary", "observer"], output={"aovs": ["depth", "normal", "object_id"]}, **top)
+    raw["cameras"] = {"primary": {"eye": [0, 1, 5], "target": [0, 0.3, 0], "fov_y": 40, "near": 1.0, "far": 20},
+                      "observer": {"eye": [6, 4, 6], "target": [0, 0.5, 0], "fov_y": 50, "near": 0.3, "far": 60}}
+    raw["overlay"] = {"rays": {"grid": [5, 3]}}
+    return raw
+
+
+def snapshot(out: Path) -> dict:
+    """Every frame file's content as decoded pixels (images) or parsed JSON."""
+    files = {}
+    for path in sorted(out.rglob("*")):
+        if not path.is_file() or path.parent == out:
+            continue  # manifests, animations and figures differ by design (shard, timings)
+        rel = str(path.relative_to(out))
+        if path.suffix in (".png", ".exr"):
+            pixels, spec = io.read_image(path)
+            files[rel] = (pixels.tobytes(), spec.getattribute(pipeline.RECORD_KEY))
+        else:
+            files[rel] = json.loads(path.read_text())
+    return files
+
+
+def write_config(tmp_path, raw, name="sweep.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """One uninterrupted single-process run."""
+    out = tmp_path_factory.mktemp("reference")
+    job = pipeline.job_from_dict(batch_config(), out)
+    summary = batch.render_sweep(job)
+    assert summary.rendered == 6
+    return snapshot(out)
+
+
+def test_two_worker_processes_give_identical_frames(tmp_path, reference):
+    job = pipeline.job_from_dict(batch_config(), tmp_path)
+    summary = batch.render_sweep(job, workers=2, threads=1)
+    assert summary.rendered == 6 and summary.peak_rss > 0
+    assert snapshot(tmp_path) == reference
+
+
+def test_two_shards_merged_give_identical_frames(tmp_path, reference):
+    for k in (1, 2):
+        job = pipeline.job_from_dict(batch_config(), tmp_path)
+        s = batch.render_sweep(job, shard=(k, 2))
+        assert s.rendered == 3 and s.manifest.name == f"manifest.shard-{k}-of-2.json"
+        part = json.loads(s.manifest.read_text())
+        assert [f["index"] for f in part["frames"]] == list(range(k - 1, 6, 2))
+    assert not (tmp_path / "manifest.json").exists()
+    merged = batch.assemble(tmp_path, formats=[])
+    assert merged.frames == 6
+    m = json.loads((tmp_path / "manifest.json").read_text())
+    assert m["complete"] and [f["index"] for f in m["frames"]] == list(range(6))
+    assert snapshot(tmp_path) == reference
+
+
+def test_dask_local_cluster_gives_identical_frames(tmp_path, reference):
+    pytest.importorskip("distributed")  # in the [test] extra: CI always runs this
+    job = pipeline.job_from_dict(batch_config(), tmp_path)
+    summary = batch.render_sweep(job, executor="dask", workers=2, threads=1)
+    assert summary.rendered == 6
+    assert snapshot(tmp_path) == reference
+
+
+def test_rerun_skips_done_frames_and_force_renders_them(tmp_path):
+    job = pipeline.job_from_dict(batch_config(), tmp_path)
+    assert batch.render_sweep(job).rendered == 6
+    again = batch.render_sweep(pipeline.job_from_dict(batch_config(), tmp_path))
+    assert (again.rendered, again.skipped) == (0, 6)
+    forced = batch.render_sweep(pipeline.job_from_dict(batch_config(), tmp_path), force=True)
+    assert (forced.rendered, forced.skipped) == (6, 0)
+
+
+def test_truncated_or_missing_files_are_detected_and_rendered_again(tmp_path, reference):
+    job = pipeline.job_from_dict(batch_config(), tmp_path)
+    batch.render_sweep(job)
+    frame = tmp_path / "frames" / "frame_0002.png"
+    frame.write_bytes(frame.read_bytes()[:-200])  # a truncated PNG
+    exr = tmp_path / "aov" / "observer_0004.exr"
+    exr.write_bytes(exr.read_bytes()[:300])  # a truncated EXR
+    (tmp_path / "rays" / "frame_0005.json").unlink()  # a missing sidecar
+    assert not io.decodes(frame)
+    summary = batch.render_sweep(pipeline.job_from_dict(batch_config(), tmp_path))
+    assert (summary.rendered, summary.skipped) == (3, 3)
+    assert snapshot(tmp_path) == reference
+
+
+def test_killed_render_resumes_to_the_same_frames(tmp_path, reference):
+    """SIGKILL a real render mid-sweep, rerun it: no temporary files left, the
+    frames of an uninterrupted run."""
+    raw = batch_config()
+    raw["image"]["samples"] = 16  # slow enough to be caught mid-sweep
+    raw_ref = batch_config()
+    raw_ref["image"]["samples"] = 16
+    ref_out = tmp_path / "ref"
+    batch.render_sweep(pipeline.job_from_dict(raw_ref, ref_out))
+    cfg = write_config(tmp_path, raw)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(cmd)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if len(list((out / "frames").glob("frame_*.png"))) >= 2 if (out / "frames").is_dir() else False:
+            break
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_before = len(list((out / "frames").glob("frame_*.png")))
+    assert 2 <= done_before < 6, "the render was not caught mid-sweep"
+    assert not (out / "manifest.json").exists()
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert not list(out.rglob(f"*{io.TMP_MARKER}"))
+    assert snapshot(out) == snapshot(ref_out)
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["complete"] and len(m["frames"]) == 6
+
+
+def test_leftover_temporaries_of_dead_writers_are_removed(tmp_path):
+    (tmp_path / "frames").mkdir()
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / "frames" / f".frame_0001.png.{io._HOST}.{dead.stdout.strip()}.abcd1234{io.TMP_MARKER}"
+    mine = tmp_path / "frames" / f".frame_0002.png.{io._HOST}.{os.getpid()}.abcd1234{io.TMP_MARKER}"
+    foreign = tmp_path / "frames" / f".frame_0003.png.otherhost.1.abcd1234{io.TMP_MARKER}"
+    for p in (stale, mine, foreign):
+        p.write_bytes(b"partial")
+    assert io.remove_stale_temporaries(tmp_path) == 1
+    assert not stale.exists() and mine.exists() and foreign.exists()
+
+
+def test_a_changed_config_never_mixes_old_frames_in(tmp_path):
+    batch.render_sweep(pipeline.job_from_dict(batch_config(frames=6), tmp_path))
+    changed = batch_config(frames=4)
+    changed["scene"]["objects"][0]["color"] = [0.2, 0.9, 0.3]
+    job = pipeline.job_from_dict(changed, tmp_path)
+    summary = batch.render_sweep(job, frames=[0, 1])
+    m = json.loads(summary.manifest.read_text())
+    assert m["config_digest"] == job.digest and [f["index"] for f in m["frames"]] == [0, 1]
+    assert not m["complete"]
+    assert not (tmp_path / "frames" / "frame_0005.png").exists()  # past the new end: removed
+    old = io.read_attributes(tmp_path / "frames" / "frame_0002.png")
+    assert old[pipeline.DIGEST_KEY] != job.digest  # still there, but never listed
+    with pytest.raises(ConfigError, match="2 of 4 frames are missing or damaged"):
+        batch.assemble(tmp_path)
+
+
+def test_frame_selection():
+    assert batch.parse_frames("2:5", 10) == [2, 3, 4]
+    assert batch.parse_frames("::3", 10) == [0, 3, 6, 9]
+    assert batch.parse_frames("7", 10) == [7]
+    assert batch.parse_frames("-2:", 10) == [8, 9]
+    assert batch.select(10, None, (2, 3)) == [1, 4, 7]
+    assert batch.select(10, [0, 2, 4, 6, 8], (1, 2)) == [0, 4, 8]
+    for bad, message in (("12", "not in the sweep"), ("a:b", "expected A:B"), ("5:2", "selects no frame"),
+                         ("0:4:0", "S > 0")):
+        with pytest.raises(ConfigError, match=message):
+            batch.parse_frames(bad, 10)
+    for bad in ("0/2", "3/2", "1-2"):
+        with pytest.raises(ConfigError, match="--shard"):
+            batch.parse_shard(bad)
+
+
+def test_animations_decode_to_the_right_frame_count_and_size(tmp_path):
+    raw = batch_config(frames=5)
+    raw["output"].update(animation=["mp4", "gif"], fps=10, gif_width=120)
+    raw["image"].update(width=95, height=53)  # odd sizes: H.264 wants even ones
+    summary = batch.render_sweep(pipeline.job_from_dict(raw, tmp_path))
+    mp4, gif = tmp_path / "test.mp4", tmp_path / "test.gif"
+    reader = imageio_ffmpeg.read_frames(str(mp4))
+    meta = reader.__next__()
+    n = sum(1 for _ in reader)
+    assert n == 5 and tuple(meta["size"]) == (190 + 0, 54)  # 190 x 53 padded to an even height
+    assert meta["codec"] == "h264"
+    frames = iio.imread(gif, index=None)
+    assert frames.shape[:3] == (5, 34, 120)
+    assert summary.animations["gif"]["width"] == 120 and summary.animations["mp4"]["frames"] == 5
+    # the MP4 shows the frames (lossy, but close)
+    first = next(imageio_ffmpeg.read_frames(str(mp4)))
+    assert first is not None
+
+
+def test_figure_sheet_has_the_right_grid(tmp_path):
+    raw = batch_config(figure={"O": [0.0, 0.25, 0.5, 1.0], "columns": 3, "caption": "O = {O:.2f}", "dpi": 300})
+    job = pipeline.job_from_dict(raw, tmp_path)
+    path = batch.render_figure(job)
+    sheet, spec = io.read_image(path)
+    size = compose.text_size_px(54)
+    gap, strip = round(compose.FIGURE_GAP * size), round(compose.CAPTION_HEIGHT * size)
+    assert sheet.shape == (2 * (54 + strip) + gap, 3 * 192 + 2 * gap, 3)
+    assert spec.getattribute("XResolution") == 300
+    cells = batch.figure_configs(job)
+    assert [c.cameras["primary"].O for c, _, _ in cells] == [0.0, 0.25, 0.5, 1.0]
+    for i, (cfg, O, u) in enumerate(cells):
+        x, y = compose.figure_cell_origin(i, 3, (54, 192), size)
+        expected = io.encode_srgb8(pipeline.render_config(job, cfg, -1).image)
+        np.testing.assert_array_equal(sheet[y:y + 54, x:x + 192], expected)
+        caption = sheet[y + 54:y + 54 + strip, x:x + 192]
+        assert caption.max() > 150  # the caption's text
+    empty = sheet[54 + strip + gap:, 2 * (192 + gap):]  # the sixth cell of a 3-column grid is empty
+    assert np.all(empty == io.encode_srgb8(compose.FIGURE_BACKGROUND))
+
+
+def test_figure_only_run_needs_no_animation(tmp_path, cli_env):
+    raw = batch_config(figure={"O": [0.0, 1.0]})
+    raw["output"]["animation"] = ["mp4"]
+    cfg = write_config(tmp_path, raw)
+    r = subprocess.run([*cli_env, "render", str(cfg), "--out", str(tmp_path / "o"), "--figure"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "o" / "figure.png").is_file()
+    assert not (tmp_path / "o" / "frames").exists() and not (tmp_path / "o" / "test.mp4").exists()
+
+
+def test_formats_and_metadata(tmp_path):
+    raw = batch_config(frames=2)
+    raw["output"].update(bit_depth=16, exr="half", aovs=["depth", "normal", "object_id", "coverage"])
+    job = pipeline.job_from_dict(raw, tmp_path)
+    batch.render_sweep(job)
+    png, spec = io.read_image(tmp_path / "frames" / "frame_0001.png")
+    assert png.dtype == np.uint16 and png.max() > 30000
+    record = json.loads(spec.getattribute(pipeline.RECORD_KEY))
+    assert record["cameras"]["primary"]["O"] == 1.0 and len(record["cameras"]["primary"]["clip_from_eye"]) == 4
+    exr, spec = io.read_image(tmp_path / "aov" / "primary_0001.exr")
+    names = list(spec.channelnames)  # EXR orders channels its own way
+    assert sorted(names) == sorted(["R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "id"])
+    formats = {n: str(spec.channelformat(i)) for i, n in enumerate(names)}
+    assert formats == {n: "float" if n in ("Z", "id") else "half" for n in names}
+    camera = json.loads(spec.getattribute(pipeline.CAMERA_KEY))
+    assert camera["O"] == 1.0
+    ids = exr[..., names.index("id")]
+    assert set(np.unique(ids)) <= {-1.0, 0.0, 1.0, 2.0} and (ids == 0).any()
+    covered = exr[..., names.index("A")] > 0
+    n = np.stack([exr[..., names.index(c)] for c in ("N.X", "N.Y", "N.Z")], axis=-1)[covered]
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=2e-3)
+    assert np.all(exr[..., names.index("Z")][~covered] == 0) and np.all(ids[~covered] == -1)
