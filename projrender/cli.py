@@ -15,6 +15,7 @@ from pathlib import Path
 import click
 
 from . import __version__, batch, pipeline, projection
+from . import compare as compare_mod
 from .config import ConfigError
 
 EXIT_BAD_INPUT = 2
@@ -158,6 +159,44 @@ def assemble(folder, animation, fps, quiet):
         click.echo(f"{result.frames} frames -> {result.manifest}")
         for fmt, a in result.animations.items():
             click.echo(f"{fmt}: {folder / a['file']} ({a['width']}x{a['height']}, {a['bytes'] / 1e6:.1f} MB)")
+
+
+@main.command()
+@click.argument("reference", type=click.Path(path_type=Path))
+@click.argument("result", type=click.Path(path_type=Path))
+@click.option("--fail", "fail_", type=click.FloatRange(min=0), default=compare_mod.DEFAULT_FAIL, show_default=True,
+              help="A pixel fails where a channel differs by more than this.")
+@click.option("--failpercent", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+              help="Percent of failing pixels tolerated.")
+@click.option("--hardfail", type=click.FloatRange(min=0), default=float("inf"),
+              help="Any pixel differing by more than this fails the image.  [default: none]")
+@click.option("--warn", type=click.FloatRange(min=0), default=compare_mod.DEFAULT_WARN, show_default=True)
+@click.option("--warnpercent", type=click.FloatRange(0, 100), default=0.0, show_default=True)
+@click.option("--allow", type=click.IntRange(min=0), default=0, show_default=True, help="Failing pixels tolerated.")
+@click.option("--update", is_flag=True, help="Copy failing or missing references from RESULT, and only those.")
+@click.option("--report", type=click.Path(path_type=Path), help="Write an HTML page and a JSON summary here.")
+@click.option("--quiet", "-q", is_flag=True, help="Print failures only.")
+def compare(reference, result, fail_, failpercent, hardfail, warn, warnpercent, allow, update, report, quiet):
+    """Compare RESULT with REFERENCE (two images, or two folders by relative path) on decoded pixels.
+
+    Exit status: 0 pass (warnings printed), 1 fail, 2 bad usage or unreadable input."""
+    t = compare_mod.Thresholds(fail_, failpercent, hardfail, warn, warnpercent, allow)
+    try:
+        rep = compare_mod.compare_paths(reference, result, t, update=update,
+                                        diff_dir=report / "diff" if report else None)
+    except compare_mod.Unreadable as exc:
+        _fail(str(exc))
+    for r in rep.results:
+        if r.status != "pass" or not quiet:
+            click.echo(f"{r.status.upper():4s} {r.name}: {r.message}" + (f" (diff: {r.diff})" if r.diff else ""))
+    for line in rep.updated:
+        click.echo(line)
+    if report:
+        index, _ = compare_mod.write_report(rep, report, t)
+        click.echo(f"report: {index}")
+    counts = ", ".join(f"{n} {s}" for s, n in sorted(rep.counts.items()))
+    click.echo(f"{len(rep.results)} images: {counts}")
+    sys.exit(1 if rep.failed else 0)
 
 
 @main.command()
