@@ -273,3 +273,26 @@ def matrix(O, fov_y, aspect, frustum, near, far, focus, near_scale, fmt):
 
 def _num(x: float) -> str:
     return "0" if x == 0 else f"{x:.6g}"
+
+
+@main.command()
+@click.option("--quick", is_flag=True, help="Small sizes, every category (under a minute).")
+@click.option("--out", type=click.Path(path_type=Path), default=Path("outputs/bench"), show_default=True)
+def bench(quick, out):
+    """Measure speed against accuracy: bench.json, bench.csv and charts in OUT."""
+    from . import bench as bench_mod
+
+    result = bench_mod.run(quick, out)
+    for category, points in result["categories"].items():
+        click.echo(category)
+        for p in points:
+            mark = " *default" if p["default"] else ""
+            front = " (front)" if p["pareto"] else ""
+            click.echo(f"  {p['label']:42s} {p['time_s']:10.4g} {p['time_unit']:22s} "
+                       f"{p['error']:10.4g} {p['error_unit']}{mark}{front}")
+    slopes = result["slopes"]
+    tp = result["throughput"]
+    click.echo(f"cost growth: time ~ rays^{slopes['rays']:.2f}, ~ triangles^{slopes['triangles']:.2f}")
+    click.echo(f"tracer {tp['projrender_mrays_per_s']:.2f} Mrays/s ({tp['threads']} threads) against one raw "
+               f"embreex call {tp['raw_embreex_one_call_mrays_per_s']:.2f} Mrays/s")
+    click.echo(f"{result['seconds']:.0f} s; results in {out}")

@@ -72,17 +72,11 @@ class Unreadable(OSError):
 
 
 def _read(path: Path) -> tuple[np.ndarray, oiio.ImageSpec]:
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        raise Unreadable(f"{path}: cannot read image ({oiio.geterror() or 'unknown format'})")
+    """Decoded pixels as float32 (8-bit 255 -> 1.0) and the spec; Unreadable if not."""
     try:
-        spec = inp.spec()
-        pixels = inp.read_image("float")  # decoded and normalised: 8-bit 255 -> 1.0
-    finally:
-        inp.close()
-    if pixels is None:
-        raise Unreadable(f"{path}: cannot decode image ({oiio.geterror()})")
-    return np.asarray(pixels, np.float32).reshape(spec.height, spec.width, spec.nchannels), spec
+        return io.read_image(path, as_float=True)
+    except OSError as exc:
+        raise Unreadable(str(exc)) from None
 
 
 def _buf(pixels: np.ndarray) -> oiio.ImageBuf:

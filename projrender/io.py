@@ -206,14 +206,15 @@ def decodes(path: Path) -> bool:
     return ok
 
 
-def read_image(path: Path) -> tuple[np.ndarray, oiio.ImageSpec]:
-    """Read any image OpenImageIO knows: (pixels (H, W, C) in the file's type, spec)."""
+def read_image(path: Path, as_float: bool = False) -> tuple[np.ndarray, oiio.ImageSpec]:
+    """Read any image OpenImageIO knows: (pixels (H, W, C) in the file's type,
+    or float32 normalised to [0, 1] for integer files when ``as_float``; spec)."""
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise OSError(f"{path}: cannot read image ({oiio.geterror()})")
+        raise OSError(f"{path}: cannot read image ({oiio.geterror() or 'unknown format'})")
     try:
         spec = inp.spec()
-        pixels = inp.read_image(spec.format)
+        pixels = inp.read_image("float" if as_float else spec.format)
     finally:
         inp.close()
     if pixels is None:

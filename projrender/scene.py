@@ -105,8 +105,11 @@ def world_from_object(center=(0.0, 0.0, 0.0), rotate=(0.0, 0.0, 0.0), scale=1.0)
 # ----------------------------------------------------------------- tessellation
 
 
-def segments_for(radius: float, tolerance: float) -> int:
-    """Chords around a circle of ``radius`` keeping the sagitta <= ``tolerance``."""
+def segments_for(radius: float, tolerance: float, forced: int | None = None) -> int:
+    """Chords around a circle of ``radius`` keeping the sagitta <= ``tolerance``
+    (or ``forced`` chords, for studies of the rule itself)."""
+    if forced is not None:
+        return int(forced)
     if tolerance >= radius:
         return MIN_SEGMENTS
     n = math.ceil(math.pi / math.acos(1.0 - tolerance / radius))
@@ -128,8 +131,10 @@ def _arc(cx: float, cy: float, radius: float, a0: float, a1: float, n: int) -> n
     return np.column_stack([cx + radius * np.cos(a), cy + radius * np.sin(a)])
 
 
-def shape_mesh(shape: str, params: Mapping, tolerance: float) -> tuple[trimesh.Trimesh, int | None]:
-    """An analytic shape in object space, tessellated to ``tolerance`` (object units).
+def shape_mesh(shape: str, params: Mapping, tolerance: float,
+               segments: int | None = None) -> tuple[trimesh.Trimesh, int | None]:
+    """An analytic shape in object space, tessellated to ``tolerance`` (object
+    units), or with ``segments`` around its curves whatever the tolerance.
 
     Returns (mesh, segments around the main curve, or None for flat shapes).
     """
@@ -142,17 +147,17 @@ def shape_mesh(shape: str, params: Mapping, tolerance: float) -> tuple[trimesh.T
         return trimesh.Trimesh(v, [[0, 2, 1], [0, 3, 2]], process=False), None
     if shape == "sphere":
         r = params["radius"]
-        n = segments_for(r, tolerance * two_ways)
-        n += n % 2  # the profile is half the circle
+        n = segments_for(r, tolerance * two_ways, segments)
+        n += -n % 4  # half the circle in the profile, with a vertex ring on the equator (symmetric)
         return _revolve(_arc(0, 0, r, -math.pi / 2, math.pi / 2, n // 2), n), n
     if shape in ("cylinder", "cone"):
         r, h = params["radius"], params["height"]
-        n = segments_for(r, tolerance)
+        n = segments_for(r, tolerance, segments)
         top = [[r, h / 2], [0, h / 2]] if shape == "cylinder" else [[0, h / 2]]
         return _revolve(np.array([[0, -h / 2], [r, -h / 2]] + top), n), n
     if shape == "capsule":
         r, h = params["radius"], params["height"]
-        n = segments_for(r, tolerance * two_ways)
+        n = segments_for(r, tolerance * two_ways, segments)
         n += n % 4  # each cap is a quarter of the circle
         half = h / 2 - r
         lower = _arc(0, -half, r, -math.pi / 2, 0, n // 4)
@@ -160,8 +165,8 @@ def shape_mesh(shape: str, params: Mapping, tolerance: float) -> tuple[trimesh.T
         return _revolve(np.vstack([lower, upper]), n), n
     if shape == "torus":
         major, minor = params["radii"]
-        n_major = segments_for(major + minor, tolerance * two_ways)
-        n_minor = segments_for(minor, tolerance * two_ways)
+        n_major = segments_for(major + minor, tolerance * two_ways, segments)
+        n_minor = segments_for(minor, tolerance * two_ways, segments)
         ring = _arc(major, 0, minor, -math.pi, math.pi, n_minor)
         ring[-1] = ring[0]  # closed profile
         return _revolve(ring, n_major), n_major

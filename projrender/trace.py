@@ -71,10 +71,12 @@ class Tracer:
     """
 
     def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]], threads: int | None = None,
-                 robust: bool = True):
+                 robust: bool = True, origin=None):
         self.threads = threads or default_threads()
         verts = [np.asarray(v, dtype=np.float64) for v, _ in meshes]
-        if verts:
+        if origin is not None:  # e.g. zeros: raw world coordinates, to show why we rebase
+            self.origin = np.asarray(origin, dtype=np.float64)
+        elif verts:
             allv = np.concatenate(verts)
             self.origin = 0.5 * (allv.min(axis=0) + allv.max(axis=0))
         else:
@@ -170,3 +172,26 @@ class Tracer:
         t64 = hits.t[index].astype(np.float64)
         t64[ok] = (plane[ok, 3] - no[ok]) / nd[ok]
         return t64
+
+
+# Offsetting a spawned ray's origin off the surface (Waechter and Binder, "A
+# Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing Gems,
+# ch. 6): move the float32 hit point along the normal by a number of ULPs
+# (integer steps of the float's bit pattern), and by a fixed amount near 0
+# where ULPs are tiny. Constants from the chapter.
+_ORIGIN = 1.0 / 32.0
+_FLOAT_SCALE = 1.0 / 65536.0
+_INT_SCALE = 256.0
+
+
+def spawn_origins(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Origins for rays leaving surfaces at ``points`` on the side of
+    ``normals`` (both (n, 3), in the rebased frame): far enough that the new
+    ray cannot hit its own triangle again, close enough to miss nothing.
+    Returns (n, 3) float32."""
+    p = np.ascontiguousarray(points, dtype=np.float32)
+    n = np.asarray(normals, dtype=np.float32)
+    of_i = (_INT_SCALE * n).astype(np.int32)
+    bits = p.view(np.int32)
+    p_i = np.where(p < 0, bits - of_i, bits + of_i).view(np.float32)  # ULP steps, away from the surface
+    return np.where(np.abs(p) < _ORIGIN, p + np.float32(_FLOAT_SCALE) * n, p_i).astype(np.float32)

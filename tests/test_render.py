@@ -126,24 +126,6 @@ def test_tessellated_sphere_stays_within_a_quarter_pixel_of_the_silhouette(make_
     assert deviation * ppu > 0.05  # and not absurdly finer than needed
 
 
-def test_same_scene_in_metres_and_millimetres_gives_the_same_picture(make_job):
-    def scaled(k, focus=None):
-        cam = {"eye": [0.6 * k, 0.8 * k, 4 * k], "fov_y": 40, "near": 0.5 * k, "far": 30 * k, "O": 0.5}
-        if focus is not None:
-            cam["focus"] = focus
-        objs = [{"shape": "sphere", "radius": 1.0 * k, "center": [0, 0, 0]},
-                {"shape": "box", "size": 0.7 * k, "center": [1.2 * k, 0.3 * k, -2 * k]},
-                {"shape": "plane", "size": [20 * k, 20 * k], "center": [0, -1 * k, 0], "color": [0.5, 0.5, 0.5]}]
-        return pipeline.render_frame(make_job(objects=objs, camera=cam, width=96, height=72), 0).views["primary"].rgb
-
-    metres, millimetres = scaled(1.0), scaled(1000.0)
-    differs = np.abs(io.encode_srgb8(metres).astype(int) - io.encode_srgb8(millimetres)) > 1
-    assert differs.mean() < 1e-3
-    # the report's blend (focus fixed at one unit) does not survive the change of unit
-    report_m, report_mm = scaled(1.0, focus=1.0), scaled(1000.0, focus=1.0)
-    assert (np.abs(io.encode_srgb8(report_m).astype(int) - io.encode_srgb8(report_mm)) > 1).mean() > 0.05
-
-
 def test_output_does_not_depend_on_the_thread_count(backdrop):
     geometry, _ = backdrop
     meshes = [(o.vertices, o.faces) for o in geometry.objects]
@@ -184,26 +166,6 @@ def test_infinite_far_plane_sees_everything_ahead(make_job):
             view = pipeline.render_frame(make_job(objects=far_away, camera={
                 "eye": [0, 0, 5], "fov_y": 40, "near": 0.5, "far": far, "O": O, "focus": 5}), 0).views["primary"]
             assert bool(view.alpha[24, 32]) is hit, (far, O)
-
-
-def test_inverted_mesh_still_shades(make_job):
-    job = make_job(objects=[{"shape": "box", "size": 1.0, "rotate": [20, 30, 0]}])
-    geometry, tracer = job.scene()
-    obj = geometry.objects[0]
-    flipped = Tracer([(obj.vertices, obj.faces[:, ::-1])])  # every normal points inwards
-    cam = job.views()[0]
-    palette = np.array([obj.color], np.float32)
-    outward = pipeline.render_view(tracer, cam, palette)
-    inward = pipeline.render_view(flipped, cam, palette)
-    np.testing.assert_allclose(outward.rgb, inward.rgb, rtol=1e-6, atol=1e-7)  # winding order changes rounding only
-    assert outward.rgb.max() > 0.3
-
-
-def test_empty_scene_renders_the_background_with_a_warning(make_job, caplog):
-    job = make_job(objects=[], camera={"eye": [0, 0, 5], "near": 0.5, "far": 30})
-    assert any("empty" in w for w in job.scene()[0].warnings)
-    view = pipeline.render_frame(job, 0).views["primary"]
-    assert np.all(view.rgb == 0) and np.all(view.alpha == 0)
 
 
 def test_sweep_writes_frames_aovs_and_manifest(make_job):

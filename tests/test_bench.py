@@ -1,0 +1,53 @@
+"""projrender bench --quick, and the tessellation rule's accuracy claim."""
+
+import csv
+import json
+import math
+
+from click.testing import CliRunner
+
+from projrender import bench, cli
+
+CATEGORIES = ("tessellation", "samples", "hit precision", "antialiasing", "cost growth: rays",
+              "cost growth: triangles")
+
+
+def test_quick_bench_writes_every_category(tmp_path):
+    r = CliRunner().invoke(cli.main, ["bench", "--quick", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    result = json.loads((tmp_path / "bench.json").read_text())
+    for cat in CATEGORIES:
+        points = result["categories"][cat]
+        assert len(points) >= 3, cat
+        for p in points:
+            assert math.isfinite(p["time_s"]) and p["time_s"] > 0 and math.isfinite(p["error"]) and p["error"] >= 0
+        assert sum(p["pareto"] for p in points) >= 1
+    assert sum(p["default"] for p in result["categories"]["tessellation"]) == 1
+    for chart in result["charts"]:
+        assert (tmp_path / chart).stat().st_size > 10_000
+    rows = list(csv.DictReader(open(tmp_path / "bench.csv")))
+    assert len(rows) == sum(len(v) for v in result["categories"].values())
+    assert result["throughput"]["projrender_mrays_per_s"] > 0 and "slopes" in result
+    # the errors say what the methods are for: refinement beats float32, coverage beats point sampling
+    hp = {p["label"]: p["error"] for p in result["categories"]["hit precision"]}
+    assert hp["float32 + float64 refinement"] < hp["float32, rebased"] < hp["float32, world coordinates"]
+    aa = {p["label"]: p["error"] for p in result["categories"]["antialiasing"]}
+    assert aa["box-filter coverage (projrender)"] < aa["4x4 supersampling"] < aa["point sampling (aliased)"]
+    spp = [p["error"] for p in result["categories"]["samples"]]
+    assert spp == sorted(spp, reverse=True)
+
+
+def test_automatic_tessellation_keeps_the_silhouette_within_a_quarter_pixel():
+    triangles = {}
+    for w, h in ((320, 240), (1920, 1080)):
+        cam = bench.sphere_camera(w, h)
+        tracer, segments, tris = bench.sphere_tracer(None, cam)
+        error = bench.silhouette_error_px(tracer, cam, 1.0)
+        assert error < 0.25, (w, h, segments, error)
+        assert error > 0.02  # and not far finer than needed
+        triangles[w] = tris
+    assert triangles[320] < triangles[1920]
+    # the measure can fail: a coarse sphere is well over a quarter pixel off
+    cam = bench.sphere_camera(1920, 1080)
+    tracer, _, _ = bench.sphere_tracer(32, cam)
+    assert bench.silhouette_error_px(tracer, cam, 1.0) > 1.0

@@ -1,0 +1,252 @@
+"""The stability suite: where numerical methods fail (DESIGN section 6, issue 6).
+
+Each case has a number. Where a case can fail silently, a control shows the
+failure the fix prevents (so the test can fail).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from conftest import scene_dict
+from projrender import batch, compare, config, io, pipeline, raster, scene, spaces
+from projrender.camera import Camera
+from projrender.trace import Tracer, spawn_origins
+
+OBJECTS = [
+    {"shape": "sphere", "radius": 1.0, "center": [0, 0, 0], "color": [0.9, 0.5, 0.3]},
+    {"shape": "box", "size": 0.7, "center": [1.2, 0.3, -2], "rotate": [0, 30, 0], "color": [0.3, 0.55, 0.9]},
+    {"shape": "plane", "size": [20, 20], "center": [0, -1, 0], "color": [0.5, 0.5, 0.5]},
+]
+CAMERA = {"eye": [0.6, 0.8, 4], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 30}
+
+
+def moved(offset, k=1.0, **camera):
+    objs = []
+    for o in OBJECTS:
+        o = dict(o)
+        o["center"] = list(np.add(np.multiply(o["center"], k), offset))
+        for key in ("radius", "size"):
+            if key in o:
+                o[key] = np.multiply(o[key], k).tolist()
+        objs.append(o)
+    cam = dict(CAMERA, eye=list(np.add(np.multiply(CAMERA["eye"], k), offset)),
+               target=list(np.add(np.multiply(CAMERA["target"], k), offset)), near=CAMERA["near"] * k,
+               far=CAMERA["far"] * k)
+    cam.update(camera)
+    return scene_dict(objs, cam, width=96, height=72)
+
+
+def picture(make_job, raw):
+    return io.encode_srgb8(pipeline.render_frame(make_job(raw=raw), 0).views["primary"].over((0, 0, 0))).astype(int)
+
+
+@pytest.mark.parametrize("offset", [1e3, 1e4, 1e5, 1e6])
+def test_S01_far_from_the_origin_rebasing_keeps_the_picture(make_job, offset):
+    origin = picture(make_job, moved([0, 0, 0]))
+    far = picture(make_job, moved([offset, -0.5 * offset, 0.7 * offset]))
+    assert (np.abs(far - origin) > 1).mean() < 1e-3
+
+
+def test_S01_control_without_rebasing_float32_puts_rays_on_wrong_triangles(make_job):
+    """The failure rebasing prevents: raw world coordinates cast to float32.
+    Measured on this scene at 96x72: 0.2% of the rays on another triangle than
+    at the origin at 1e4, 3% at 1e5, 16% at 1e6 (and a quarter at 640x480)."""
+    truth_job = make_job(raw=moved([0, 0, 0]))
+    _, truth_tracer = truth_job.scene()
+    truth = truth_tracer.intersect(*truth_job.views()[0].pixel_rays(truth_tracer.origin), 1.0)
+    far_job = make_job(raw=moved([1e6, -5e5, 7e5]))
+    geometry, rebased = far_job.scene()
+    raw = Tracer([(o.vertices, o.faces) for o in geometry.objects], origin=np.zeros(3))
+    cam = far_job.views()[0]
+    for tracer, limit in ((rebased, 1e-3), (raw, None)):
+        hits = tracer.intersect(*cam.pixel_rays(tracer.origin), 1.0)
+        wrong = ((hits.prim_id != truth.prim_id) | (hits.geom_id != truth.geom_id)).mean()
+        if limit is not None:
+            assert wrong <= limit
+        else:
+            assert wrong > 0.1
+
+
+def test_S02_the_same_scene_in_millimetres_and_metres_gives_the_same_picture(make_job):
+    metres = picture(make_job, moved([0, 0, 0], O=0.5))
+    millimetres = picture(make_job, moved([0, 0, 0], k=1000.0, O=0.5))
+    assert (np.abs(metres - millimetres) > 1).mean() < 1e-3
+    # the report's blend (focus one unit) does not survive the change of unit
+    report_m = picture(make_job, moved([0, 0, 0], O=0.5, focus=1.0))
+    report_mm = picture(make_job, moved([0, 0, 0], k=1000.0, O=0.5, focus=1.0))
+    assert (np.abs(report_m - report_mm) > 1).mean() > 0.05
+
+
+def test_S03_O_just_below_one_is_continuous_with_O_one(make_job):
+    near_one = make_job(raw=moved([0, 0, 0], O=1 - 1e-9))
+    one = make_job(raw=moved([0, 0, 0], O=1.0))
+    a, b = near_one.views()[0], one.views()[0]
+    np.testing.assert_allclose(a.clip_from_eye, b.clip_from_eye, rtol=1e-7, atol=1e-9)
+    cop = a.center_of_projection()
+    assert cop is not None and np.linalg.norm(cop - a.eye) == pytest.approx(a.focus * 1e9, rel=1e-6)
+    assert b.center_of_projection() is None
+    pa, pb = picture(make_job, moved([0, 0, 0], O=1 - 1e-9)), picture(make_job, moved([0, 0, 0], O=1.0))
+    assert (np.abs(pa - pb) > 1).mean() < 1e-3
+
+
+@pytest.mark.parametrize("O", [0.0, 0.5, 1.0])
+def test_S04_an_infinite_far_plane_uses_the_limit_matrix(make_job, O):
+    inf = make_job(raw=moved([0, 0, 0], O=O, far=math.inf))
+    cam = inf.views()[0]
+    assert np.isfinite(cam.clip_from_eye).all()
+    if O == 1.0:
+        assert list(cam.clip_from_eye[2]) == [0, 0, 0, -1]  # the singular limit: every depth at z_n = -1
+    big = picture(make_job, moved([0, 0, 0], O=O, far=1e6))
+    assert (np.abs(picture(make_job, moved([0, 0, 0], O=O, far=math.inf)) - big) > 1).mean() < 1e-3
+
+
+def test_S05_rays_through_shared_edges_and_vertices_of_a_closed_mesh_do_not_leak():
+    mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=24)
+    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    edges = np.unique(np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])  # every vertex and edge midpoint
+    rng = np.random.default_rng(4)
+    start = targets * 3.0 + rng.normal(0, 0.2, targets.shape)  # from outside, aimed exactly at them
+    tracer = Tracer([(v, f)], robust=True)
+    o = (start - tracer.origin).astype(np.float32)
+    d = (targets - start).astype(np.float32) * 2.0
+    hits = tracer.intersect(o, d, 1.0)
+    assert hits.mask.all(), f"{(~hits.mask).sum()} of {len(o)} rays leaked through edges or vertices"
+
+
+def test_S06_a_ray_recast_from_a_hit_never_hits_its_own_triangle():
+    mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=48)
+    v, f = np.asarray(mesh.vertices) + [3e3, 0, 0], np.asarray(mesh.faces)
+    tracer = Tracer([(v, f)])
+    cam = Camera.look_at([3e3, 0.5, 4], [3e3, 0, 0], width=64, height=64, near=0.5, far=20)
+    o, d = cam.pixel_rays(tracer.origin)
+    hits = tracer.intersect(o, d, 1.0)
+    m = hits.mask
+    p32 = o[m] + hits.t[m, None] * d[m]  # float32 hit points, as Embree gives them
+    n = hits.normal[m] / np.linalg.norm(hits.normal[m], axis=1)[:, None]
+    n *= np.sign((n * (p32 - (v.mean(0) - tracer.origin))).sum(1))[:, None]  # outward
+    rng = np.random.default_rng(0)
+    out = rng.normal(size=n.shape)
+    out = np.where(((out * n).sum(1) < 0)[:, None], -out, out)  # leaving the (convex) surface
+    out = (out / np.linalg.norm(out, axis=1)[:, None] * 5).astype(np.float32)
+    recast = tracer.intersect(spawn_origins(p32, n), out, 1.0)
+    assert recast.mask.sum() == 0  # nothing but its own surface could be hit: no self-hit at all
+    naive = tracer.intersect(p32.astype(np.float32), out, 1.0)
+    assert naive.mask.mean() > 0.05  # control: without the offset, rays start behind their own triangle
+
+
+def test_S07_inverted_meshes_still_shade(make_job):
+    job = make_job(objects=[{"shape": "box", "size": 1.0, "rotate": [20, 30, 0]}])
+    geometry, tracer = job.scene()
+    obj = geometry.objects[0]
+    flipped = Tracer([(obj.vertices, obj.faces[:, ::-1])])  # every normal inwards
+    cam, palette = job.views()[0], np.array([obj.color], np.float32)
+    outward = pipeline.render_view(tracer, cam, palette, aovs={"normal"})
+    inward = pipeline.render_view(flipped, cam, palette, aovs={"normal"})
+    np.testing.assert_allclose(outward.rgb, inward.rgb, rtol=1e-6, atol=1e-7)
+    assert outward.rgb.max() > 0.3
+    np.testing.assert_allclose(outward.normal, inward.normal, atol=1e-6)  # faced towards the camera
+
+
+@pytest.mark.parametrize("camera,message", [
+    ({"near": 0.0}, "cameras.primary.near: must be > 0"),
+    ({"near": -1.0}, "cameras.primary.near: must be > 0"),
+    ({"near": 2.0, "far": 2.0}, "cameras.primary: far (2.0) must be greater than near (2.0)"),
+    ({"O": -0.1}, "cameras.primary.O: must be in [0, 1], got -0.1"),
+    ({"O": 1.5}, "cameras.primary.O: must be in [0, 1], got 1.5"),
+    ({"eye": [0, 5, 0], "target": [0, 0, 0], "up": [0, 1, 0]},
+     "cameras.primary: eye/target/up: up is parallel to the view direction"),
+])
+def test_S08_bad_projections_are_errors_naming_the_key(camera, message):
+    raw = scene_dict(camera=dict(CAMERA, **camera))
+    with pytest.raises(config.ConfigError) as exc:
+        config.validate(raw)
+    assert message in str(exc.value)
+
+
+def test_S09_a_segment_crossing_the_eye_plane_is_clipped_before_the_divide():
+    cam = Camera.look_at([0, 0, 0], [0, 0, -1], width=160, height=120, near=0.5, far=50)
+    target = raster.Target.blank(np.zeros((120, 160, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
+    keep, screen, inv_w, t = raster.clip_segments(target, np.array([[-1.0, 0, -5]]), np.array([[3.0, 0, 5]]))
+    assert keep[0] and np.all(inv_w > 0)
+    assert screen[0, 0] < screen[0, 2]  # still runs left to right: nothing wrapped round
+    # a point behind the eye divided without clipping lands on the wrong side
+    behind = cam.project(np.array([[3.0, 0, 5]]))[0]
+    assert behind[0] < screen[0, 0]
+    assert raster.clip_segments(target, np.array([[np.nan, 0, -5]]), np.array([[1.0, 0, -5]]))[0].sum() == 0
+
+
+def test_S10_overlay_depth_test_uses_eye_depth_with_a_pixel_bias():
+    cam = Camera.look_at([0, 0, 0], [0, 0, -1], width=160, height=120, near=0.5, far=50)
+    # a wall at depth 10 and one at depth 40: the bias grows with the footprint
+    for depth in (10.0, 40.0):
+        wall = np.full((120, 160), depth, np.float32)
+        t = raster.Target(np.zeros((120, 160, 3), np.float32), wall, cam.clip_from_eye, cam.eye_from_world)
+        fp = raster.footprint(depth, cam.clip_from_eye, 160, 120)
+        on = np.array([[0.0, 0.0, -depth]])
+        just_behind = np.array([[0.0, 0.0, -depth - 3 * fp]])  # three pixels' worth behind the wall
+        assert raster.draw_discs(t, on, (1, 1, 1, 1)).all() and t.image.max() > 0.9
+        t.image[:] = 0
+        raster.draw_discs(t, just_behind, (1, 1, 1, 1))
+        assert t.image.max() == 0
+
+
+def test_S11_a_nan_pixel_fails_a_golden_comparison_whatever_the_thresholds(tmp_path):
+    ref = np.zeros((8, 8), np.float32)
+    res = ref.copy()
+    res[3, 4] = np.inf
+    io.write_exr(tmp_path / "a.exr", {"Y": ref})
+    io.write_exr(tmp_path / "b.exr", {"Y": res})
+    loose = compare.Thresholds(fail=1e30, failpercent=100, warn=1e30, allow=10 ** 9)
+    r = compare.compare_images(tmp_path / "a.exr", tmp_path / "b.exr", loose)
+    assert r.status == "fail" and "non-finite" in r.message
+
+
+def test_S12_an_empty_scene_renders_its_background_with_a_warning(make_job):
+    job = make_job(objects=[])
+    assert any("empty" in w for w in job.scene()[0].warnings)
+    view = pipeline.render_frame(job, 0).views["primary"]
+    assert not view.alpha.any()
+
+
+def test_S13_an_interrupted_batch_never_counts_a_truncated_frame(tmp_path):
+    job = pipeline.job_from_dict(scene_dict(output={"aovs": ["depth"]}), tmp_path)
+    batch.render_sweep(job)
+    files = pipeline.frame_files(job, 0)
+    assert batch.verify_frame(tmp_path, files, job.digest) is not None
+    exr = tmp_path / files["aov_primary"]
+    exr.write_bytes(exr.read_bytes()[: exr.stat().st_size // 2])
+    assert batch.verify_frame(tmp_path, files, job.digest) is None
+
+
+def test_S14_degenerate_nan_bearing_and_empty_meshes_render_with_warnings(make_job, tmp_path):
+    (tmp_path / "bad.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nv 2 2 0\n"
+                                      "f 1 2 3\nf 1 2 4\nf 1 1 2\nf 1 5 5\n")
+    (tmp_path / "empty.obj").write_text("# nothing\n")
+    job = make_job(objects=[{"mesh": "bad.obj", "translate": [-0.5, -0.5, 0]}, {"mesh": "empty.obj"}],
+                   base_dir=tmp_path)
+    geometry, _ = job.scene()
+    text = " | ".join(geometry.warnings)
+    assert "dropped 1 of 4 faces (non-finite vertex)" in text and "dropped 2 of 4 faces (zero area)" in text
+    assert "empty mesh" in text
+    view = pipeline.render_frame(job, 0).views["primary"]
+    assert view.alpha.sum() > 10  # the one good triangle is there
+    m = json.loads(json.dumps(geometry.warnings))  # warnings are plain strings, manifest-ready
+    assert len(m) == len(geometry.warnings)
+
+
+def test_S15_normals_from_embree_are_normalised_and_faced():
+    mesh, _ = scene.shape_mesh("sphere", {"radius": 2.0}, 0.0, segments=32)
+    tracer = Tracer([(np.asarray(mesh.vertices), np.asarray(mesh.faces)[:, ::-1])])  # inside out
+    cam = Camera.look_at([0, 0, 6], [0, 0, 0], width=32, height=32, near=0.5, far=20)
+    o, d = cam.pixel_rays(tracer.origin)
+    hits = tracer.intersect(o, d, 1.0)
+    lengths = np.linalg.norm(hits.normal[hits.mask], axis=1)
+    assert np.ptp(lengths) > 1e-3  # Embree's Ng is not unit length...
+    from projrender.shade import facing_normals
+    n = facing_normals(hits.normal[hits.mask], d[hits.mask])
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1, atol=1e-6)  # ...ours is
+    assert np.all((n * d[hits.mask]).sum(1) < 0)  # and faces the ray
