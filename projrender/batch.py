@@ -27,6 +27,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
+from xml.etree import ElementTree
 
 import numpy as np
 
@@ -39,7 +40,7 @@ log = logging.getLogger("projrender")
 MANIFEST = "manifest.json"
 FIGURE = "figure.png"
 #: Subfolders whose numbered files belong to frames (stale ones are removed).
-FRAME_FOLDERS = ("frames", "aov", "rays", "panels")
+FRAME_FOLDERS = ("frames", "aov", "rays", "panels", "vector")
 
 
 # ------------------------------------------------------------------ selection
@@ -108,6 +109,13 @@ def verify_frame(out_dir: Path, files: dict[str, str], digest: str) -> dict | No
                 if json.loads(path.read_text()).get("digest") != digest:
                     return None
             except (OSError, ValueError):
+                return None
+            continue
+        if path.suffix == ".svg":
+            try:
+                if ElementTree.parse(path).getroot().get("data-projrender-digest") != digest:
+                    return None
+            except (OSError, ElementTree.ParseError):
                 return None
             continue
         if key != "frame":

@@ -53,15 +53,18 @@ class Camera:
     O: float = 0.0
     focus: float = 1.0
     near_scale: str = "focus"
+    sheared_from_eye: np.ndarray | None = None  # an oblique shear in eye space, applied before P(O)
+    screen: np.ndarray | None = None  # (4, 3) world corners of an off-axis screen, for drawing
 
     @classmethod
     def look_at(cls, eye, target, up=(0.0, 1.0, 0.0), *, width: int, height: int,
                 fov_y: float | None = 40.0, frustum=None, near: float = 0.1,
                 far: float = 100.0, focus: float | None = None,
-                near_scale: str = "focus", O: float = 0.0) -> "Camera":
+                near_scale: str = "focus", O: float = 0.0, oblique=None) -> "Camera":
         """Build a camera from a pose and either fov_y (degrees, symmetric,
         aspect = width / height) or frustum = (l, r, b, t) at the near plane.
-        focus defaults to |target - eye|."""
+        focus defaults to |target - eye|; oblique = (angle_deg, factor) shears
+        eye space about the focus plane (``projection.oblique_shear``)."""
         eye_from_world = spaces.look_at(eye, target, up)
         if frustum is not None:
             fr = Frustum(*map(float, frustum), near, far)
@@ -69,17 +72,39 @@ class Camera:
             fr = Frustum.from_fov(fov_y, width / height, near, far)
         if focus is None:
             focus = float(np.linalg.norm(np.subtract(target, eye)))
-        return cls(eye_from_world, fr, int(width), int(height), float(O), float(focus), near_scale)
+        shear = None if oblique is None else projection.oblique_shear(*oblique, about=focus)
+        return cls(eye_from_world, fr, int(width), int(height), float(O), float(focus), near_scale, shear)
+
+    @classmethod
+    def from_screen(cls, eye, lower_left, lower_right, upper_left, *, width: int, height: int,
+                    near: float = 0.1, far: float = 100.0, focus: float | None = None,
+                    near_scale: str = "focus", O: float = 0.0, oblique=None) -> "Camera":
+        """An off-axis camera for a physical screen seen from ``eye`` (Kooima's
+        generalised perspective projection); focus defaults to the eye's
+        distance to the screen's plane, so the screen keeps its place in the
+        image for every O and its corners map to the ndc corners."""
+        eye_from_world, (l, r, b, t), dist = projection.screen_frustum(eye, lower_left, lower_right, upper_left, near)
+        focus = dist if focus is None else float(focus)
+        shear = None if oblique is None else projection.oblique_shear(*oblique, about=focus)
+        corners = np.array([lower_left, lower_right, np.add(lower_right, np.subtract(upper_left, lower_left)),
+                            upper_left], np.float64)
+        return cls(eye_from_world, Frustum(l, r, b, t, near, far), int(width), int(height), float(O), focus,
+                   near_scale, shear, corners)
 
     def with_(self, **changes) -> "Camera":
         return replace(self, **changes)
 
     # ---------------------------------------------------------------- matrices
 
+    def _projection(self, fr: Frustum) -> np.ndarray:
+        m = projection.blended(fr, self.O, self.focus, self.near_scale)
+        return m if self.sheared_from_eye is None else m @ self.sheared_from_eye
+
     @cached_property
     def clip_from_eye(self) -> np.ndarray:
-        """P(O), (4, 4) float64 (the limit matrix when far = inf)."""
-        return projection.blended(self.frustum, self.O, self.focus, self.near_scale)
+        """P(O) (times the oblique shear, if any), (4, 4) float64 (the limit
+        matrix when far = inf)."""
+        return self._projection(self.frustum)
 
     @cached_property
     def world_from_eye(self) -> np.ndarray:
@@ -102,8 +127,7 @@ class Camera:
         fr = self.frustum
         if fr.infinite:
             fr = replace(fr, far=self.ray_far)
-        clip_from_eye = projection.blended(fr, self.O, self.focus, self.near_scale)
-        return self.world_from_eye @ np.linalg.inv(clip_from_eye)
+        return self.world_from_eye @ np.linalg.inv(self._projection(fr))
 
     @property
     def eye(self) -> np.ndarray:

@@ -7,13 +7,14 @@ Masks are cached by (text, size, font): titles and matrix entries repeat.
 
 from __future__ import annotations
 
+import html
 import math
 from functools import lru_cache
 
 import numpy as np
 import OpenImageIO as oiio
 
-from . import overlay, raster, spaces
+from . import ndc, overlay, projection, raster, spaces
 from .camera import Camera
 
 FONT = "DroidSans"
@@ -27,6 +28,10 @@ MIN_TEXT_PX = 11
 MATRIX_CHANGE_TOLERANCE = 1e-9
 
 TEXT = np.array([0.92, 0.92, 0.92])  # linear
+SCREEN_COLOR = (0.9, 0.9, 0.95, 1.0)
+#: In the ndc panel the near face shows the primary image over the warped
+#: scene it is made of: half transparent, so both are seen.
+NDC_IMAGE_PLANE_OPACITY = 0.5
 DIM = np.array([0.45, 0.45, 0.45])
 HIGHLIGHT = np.array([1.0, 0.55, 0.05])
 SHADOW = np.array([0.0, 0.0, 0.0])
@@ -80,6 +85,9 @@ def draw_text(image: np.ndarray, x: float, y: float, text: str, color=TEXT, size
     if shadow:
         _blend(image, mask * 0.75, x0 + 1, y0 + 1, SHADOW)
     _blend(image, mask, x0, y0, np.asarray(color, np.float32))
+    rec = raster.recorder()
+    if rec is not None:  # the baseline origin where the text really went
+        rec.texts.append((x0 - dx, y0 - dy, text, size, font, np.asarray(color, np.float64)[:3]))
     return (x0, y0, x0 + mask.shape[1], y0 + mask.shape[0])
 
 
@@ -98,6 +106,10 @@ def fill_rect(image, x0, y0, x1, y1, color, alpha: float) -> None:
     x0, x1, y0, y1 = max(0, int(x0)), min(w, int(x1)), max(0, int(y0)), min(h, int(y1))
     if x0 < x1 and y0 < y1:
         image[y0:y1, x0:x1] = image[y0:y1, x0:x1] * (1 - alpha) + np.asarray(color, np.float32) * alpha
+        rec = raster.recorder()
+        if rec is not None:
+            rec.polygons.append((np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float),
+                                 np.append(np.asarray(color, np.float64)[:3], alpha)))
 
 
 # ----------------------------------------------------------------- labels
@@ -158,6 +170,9 @@ def legend(image: np.ndarray, colors: np.ndarray, lo: float, hi: float, name: st
     for i in range(bar_h):
         c = colors[min(k - 1, int((bar_h - 1 - i) / max(bar_h - 1, 1) * (k - 1) + 0.5)), :3]
         image[y0 + i, x0:x1] = c
+    rec = raster.recorder()
+    if rec is not None:
+        rec.images.append((x0, y0, image[y0:y0 + bar_h, x0:x1].copy()))
     draw_text(image, x0 - 4, y0 + size // 2, f"{hi:.3g}", TEXT, size, FONT, align="right")
     draw_text(image, x0 - 4, y1, f"{lo:.3g}", TEXT, size, FONT, align="right")
     draw_text(image, x1, y1 + size + 2, name, TEXT, size, FONT, align="right")
@@ -249,20 +264,82 @@ def virtual_eye_direction(clip_from_world: np.ndarray, cop, back: np.ndarray) ->
 # ------------------------------------------------------------------ layout
 
 
+def layout_grid(n: int, mode: str = "row") -> tuple[int, int]:
+    """(rows, columns) of ``n`` panels laid out as a row, a column or a grid
+    (ceil(sqrt(n)) columns)."""
+    cols = n if mode == "row" else 1 if mode == "column" else math.ceil(math.sqrt(n))
+    return math.ceil(n / cols), cols
+
+
 def layout(panels: list[np.ndarray], mode: str = "row") -> np.ndarray:
-    """Place equally sized panels (H, W, 3) in a row, a column or a grid
-    (ceil(sqrt(n)) columns, row-major, empty cells black)."""
+    """Place equally sized panels (H, W, 3) by ``layout_grid``, row-major,
+    empty cells black."""
     n = len(panels)
     if n == 1:
         return panels[0]
     h, w = panels[0].shape[:2]
-    cols = n if mode == "row" else 1 if mode == "column" else math.ceil(math.sqrt(n))
-    rows = math.ceil(n / cols)
+    rows, cols = layout_grid(n, mode)
     out = np.zeros((rows * h, cols * w, 3), np.float32)
     for i, p in enumerate(panels):
         r, c = divmod(i, cols)
         out[r * h:(r + 1) * h, c * w:(c + 1) * w] = p
     return out
+
+
+# ------------------------------------------------------------------ vectors
+
+
+def _svg_colour(rgba) -> str:
+    r, g, b = (int(round(float(v) * 255)) for v in spaces.linear_to_srgb(np.asarray(rgba, np.float64)[:3]))
+    return f"#{r:02x}{g:02x}{b:02x}"
+
+
+def _png_data(linear: np.ndarray) -> str:
+    import base64
+
+    import imageio.v3 as iio
+
+    srgb = (spaces.linear_to_srgb(linear) * 255.0 + 0.5).astype(np.uint8)
+    return "data:image/png;base64," + base64.b64encode(iio.imwrite("<bytes>", srgb, extension=".png")).decode()
+
+
+def svg(recorders: list[raster.Recorder], size: tuple[int, int], mode: str, digest: str) -> str:
+    """An SVG document of the frame: each panel's raster layer (areas, the
+    traced scene) as an embedded PNG, and on top its lines, markers, label
+    backdrops and texts as vectors, in raster coordinates (pixel centres at
+    +0.5, y down). ``size``: a panel's (height, width)."""
+    h, w = size
+    rows, cols = layout_grid(len(recorders), mode)
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" '
+           f'width="{cols * w}" height="{rows * h}" viewBox="0 0 {cols * w} {rows * h}" '
+           f'data-projrender-digest="{digest}">']
+    for i, rec in enumerate(recorders):
+        r, c = divmod(i, cols)
+        out.append(f'<g class="panel" transform="translate({c * w} {r * h})">')
+        if rec.base is not None:
+            out.append(f'<image x="0" y="0" width="{w}" height="{h}" xlink:href="{_png_data(rec.base)}"/>')
+        for x, y, pixels in rec.images:
+            out.append(f'<image x="{x}" y="{y}" width="{pixels.shape[1]}" height="{pixels.shape[0]}" '
+                       f'xlink:href="{_png_data(pixels)}"/>')
+        for pts, rgba in rec.polygons:
+            p = " ".join(f"{x:.3f},{y:.3f}" for x, y in pts)
+            out.append(f'<polygon points="{p}" fill="{_svg_colour(rgba)}" fill-opacity="{float(rgba[3]):.3f}"/>')
+        for x0, y0, x1, y1, rgba, width, (on, off) in rec.lines:
+            dash = f' stroke-dasharray="{on:.3f} {off:.3f}"' if on > 0 and off > 0 else ""
+            out.append(f'<line x1="{x0:.3f}" y1="{y0:.3f}" x2="{x1:.3f}" y2="{y1:.3f}" stroke="{_svg_colour(rgba)}" '
+                       f'stroke-opacity="{float(rgba[3]):.3f}" stroke-width="{width:.3f}" stroke-linecap="butt"'
+                       f'{dash}/>')
+        for x, y, radius, rgba in rec.discs:
+            out.append(f'<circle cx="{x:.3f}" cy="{y:.3f}" r="{radius:.3f}" fill="{_svg_colour(rgba)}" '
+                       f'fill-opacity="{float(rgba[3]):.3f}"/>')
+        for x, y, text, size_px, font, rgb in rec.texts:
+            family = "Droid Sans Mono, monospace" if "Mono" in font else "Droid Sans, sans-serif"
+            weight = ' font-weight="bold"' if "Bold" in font else ""
+            out.append(f'<text x="{x:.1f}" y="{y:.1f}" font-family="{family}" font-size="{size_px}"{weight} '
+                       f'fill="{_svg_colour(rgb)}">{html.escape(text)}</text>')
+        out.append("</g>")
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
 
 
 # ------------------------------------------------------------------ panels
@@ -278,12 +355,13 @@ def ray_colors(samples: overlay.RaySamples, rays, primary: Camera, bounds) -> tu
     if rays.color_by == "none":
         return np.tile(np.append(_linear(rays.color), 1.0), (n, 1)), None
     lo, hi = rays.range or overlay.value_range(primary, bounds[0], bounds[1], rays.color_by)
-    return overlay.colormap_rgba(rays.colormap, overlay.ray_values(samples, rays.color_by), lo, hi), (lo, hi)
+    return overlay.colormap_rgba(rays.colormap, overlay.ray_values(samples, rays.color_by, primary), lo, hi), (lo, hi)
 
 
 def primary_panel(image: np.ndarray, primary: Camera, samples: overlay.RaySamples | None, opts, bounds,
                   size: int, matrix: tuple | None = None) -> None:
     """Decorate the primary panel in place: sampled pixels, title, O, matrix."""
+    raster.record_base(image)
     target = raster.Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
     if samples is not None and opts.rays.show and opts.rays.pixels:
         colors, _ = ray_colors(samples, opts.rays, primary, bounds)
@@ -313,57 +391,96 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
                    primary_image: np.ndarray, samples: overlay.RaySamples | None, opts, bounds, size: int,
                    matrix: tuple | None = None) -> None:
     """Draw the primary camera at work, seen from ``observer``, into ``image``
-    (in place). depth : (H, W) the observer's traced eye depth (0 = nothing).
-    Order: volume faces, image plane, volume edges, probes, rays and their
-    continuations, markers, the virtual eye; then titles, matrix, legend and
-    per-ray labels on top."""
+    (in place). depth : (H, W) the observer's traced eye depth (0 = nothing)."""
     target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
                            observer.clip_from_eye, observer.eye_from_world)
+    scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size)
+    cop, _ = overlay.virtual_eye(primary)
+    if opts.virtual_eye.show:
+        _virtual_eye(target, primary, observer, cop, opts.virtual_eye, size)
+    _panel_text(target, name, observer, samples, opts, size, matrix, scale, lambda p: p)
+
+
+def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Camera, primary_image: np.ndarray,
+              samples: overlay.RaySamples | None, opts, bounds, size: int, divide: float,
+              matrix: tuple | None = None) -> None:
+    """The same overlays in display space (x_n, y_n, -z_n) / w^divide: the view
+    volume is the cube at divide 1, every projection ray is parallel to z,
+    and the centre of projection has gone to infinity."""
+    target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
+                           viewer.clip_from_eye, viewer.eye_from_world)
+
+    def space(p):
+        return ndc.display_from_world(p, primary.clip_from_world, divide)
+
+    scale = _primary_at_work(target, space, primary, primary_image, samples, opts, bounds, size, extend=False,
+                             image_opacity=NDC_IMAGE_PLANE_OPACITY)
+    name = "ndc" if divide == 1.0 else ("clip space" if divide == 0.0 else f"divide^{divide:.2f}")
+    _panel_text(target, name, viewer, samples, opts, size, matrix, scale, space)
+
+
+def _primary_at_work(target: raster.Target, space, primary: Camera, primary_image, samples, opts, bounds,
+                     size: int, extend: bool = True, image_opacity: float = 1.0):
+    """Volume faces, image plane, volume edges, an off-axis screen, probes,
+    rays and their continuations to the centre of projection, markers; world
+    points go through ``space`` into the target's 3-D space first. Returns the
+    colour scale of the rays (or None)."""
     far_depth = opts.view_volume.far or _scene_far(primary, bounds)
     vv = opts.view_volume
-    corners = overlay.view_volume(primary, far_depth)
+    corners = space(overlay.view_volume(primary, far_depth))
     vv_color = _linear(vv.color)
     if vv.show and vv.faces and vv.opacity > 0:
         for face in overlay.VOLUME_FACES:
             raster.draw_polygon(target, corners[face], np.append(vv_color, vv.opacity))
     if opts.image_plane.show:
         quad, uv = overlay.near_plane_quad(primary)
-        raster.draw_polygon(target, quad, (1.0, 1.0, 1.0, opts.image_plane.opacity), texture=primary_image, uv=uv)
+        raster.draw_polygon(target, space(quad), (1.0, 1.0, 1.0, opts.image_plane.opacity * image_opacity),
+                            texture=primary_image, uv=uv)
+    raster.record_base(target.image)  # areas stay raster; lines, markers and text can be vectors
     if vv.show and vv.edges:
         e = overlay.VOLUME_EDGES
         raster.draw_segments(target, corners[e[:, 0]], corners[e[:, 1]], np.append(vv_color, 0.9), width=vv.width)
+    if primary.screen is not None:  # an off-axis camera's physical screen
+        s = space(primary.screen)
+        raster.draw_segments(target, s, np.roll(s, -1, axis=0), SCREEN_COLOR, width=max(2.0, vv.width * 1.5))
     cop, _ = overlay.virtual_eye(primary)
     rays = opts.rays
-    scale = None
-    if samples is not None and rays.show:
-        colors, scale = ray_colors(samples, rays, primary, bounds)
-        m = samples.mask
-        dash = (0.9 * size / 2, 0.6 * size / 2)
-        if samples.probe_start is not None and rays.probes:
-            probe_end = np.where(np.isfinite(samples.probe_hit), samples.probe_hit, samples.near)
-            faint = np.column_stack([colors[:, :3] * 0.8, np.full(len(samples), 0.45)])
-            raster.draw_segments(target, samples.probe_start, probe_end, faint, width=1.0, dash=dash)
-        if rays.misses and (~m).any():
-            raster.draw_segments(target, samples.near[~m], samples.far[~m], (0.5, 0.5, 0.5, 0.35), width=1.0,
-                                 dash=dash)
-        raster.draw_segments(target, samples.hit[m], samples.near[m], colors[m], width=rays.width)
-        if rays.extend and cop is not None:
-            tail = np.column_stack([colors[m, :3], np.full(m.sum(), 0.55)])
-            raster.draw_segments(target, samples.near[m], np.broadcast_to(cop, (m.sum(), 3)), tail,
-                                 width=max(1.0, rays.width * 0.7), dash=dash)
-        if rays.markers:
-            raster.draw_discs(target, samples.hit[m], colors[m], rays.marker_radius)
-    if opts.virtual_eye.show:
-        _virtual_eye(target, primary, observer, cop, opts.virtual_eye, size)
-    # screen-space text last, on top of the geometry
-    reserved = _labels(image, name, observer, opts.labels, size, matrix)
+    if samples is None or not rays.show:
+        return None
+    colors, scale = ray_colors(samples, rays, primary, bounds)
+    m = samples.mask
+    dash = (0.9 * size / 2, 0.6 * size / 2)
+    hit, near = space(samples.hit), space(samples.near)
+    if samples.probe_start is not None and rays.probes:
+        probe_end = np.where(np.isfinite(samples.probe_hit), samples.probe_hit, samples.near)
+        faint = np.column_stack([colors[:, :3] * 0.8, np.full(len(samples), 0.45)])
+        raster.draw_segments(target, space(samples.probe_start), space(probe_end), faint, width=1.0, dash=dash)
+    if rays.misses and (~m).any():
+        raster.draw_segments(target, near[~m], space(samples.far)[~m], (0.5, 0.5, 0.5, 0.35), width=1.0, dash=dash)
+    raster.draw_segments(target, hit[m], near[m], colors[m], width=rays.width)
+    if extend and rays.extend and cop is not None:
+        tail = np.column_stack([colors[m, :3], np.full(m.sum(), 0.55)])
+        raster.draw_segments(target, near[m], np.broadcast_to(space(cop[None])[0], (m.sum(), 3)), tail,
+                             width=max(1.0, rays.width * 0.7), dash=dash)
+    if rays.markers:
+        raster.draw_discs(target, hit[m], colors[m], rays.marker_radius)
+    return scale
+
+
+def _panel_text(target: raster.Target, name: str, cam: Camera, samples, opts, size: int, matrix, scale,
+                space) -> None:
+    """Titles, matrix, legend and the per-ray labels, on top of the geometry."""
+    image = target.image
+    rays = opts.rays
+    reserved = _labels(image, name, cam, opts.labels, size, matrix)
     if scale is not None and rays.legend:
         ramp = overlay.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
         reserved.append(legend(image, ramp, scale[0], scale[1], rays.color_by, size))
     if samples is not None and rays.show and rays.labels:
         m = samples.mask
-        _, xy, _ = raster.project_points(target, np.where(m[:, None], samples.hit, np.nan))
-        xy[~_visible(target, samples.hit, m)] = np.nan
+        hit = space(np.where(m[:, None], samples.hit, np.nan))
+        _, xy, _ = raster.project_points(target, hit)
+        xy[~_visible(target, hit, m & np.isfinite(hit).all(1))] = np.nan
         place_labels(image, xy, [f"{d:.2f}" for d in samples.distance], max(MIN_TEXT_PX, int(size * 0.8)),
                      reserved)
 
@@ -438,3 +555,69 @@ def figure_sheet(cells: list[np.ndarray], captions: list[str], columns: int, siz
         draw_text(sheet, x + w / 2, y + h + 0.5 * strip + 0.4 * size, caption, TEXT, size, FONT, align="centre",
                   shadow=False)
     return sheet
+
+
+# ------------------------------------------------------------------ depth panel
+
+
+def depth_chart(camera: Camera, fmt: str, far_depth: float, samples: overlay.RaySamples | None = None,
+                points: int = 400) -> dict:
+    """What the depth panel plots: eye depths from near to ``far_depth``, z_n
+    under the camera's P(O) (and, for reference, under P(0) and P(1) of the
+    same frustum), the smallest distinguishable depth step of a ``fmt``
+    buffer at each depth, and the sampled hits (depth, z_n)."""
+    n = camera.frustum.near
+    depth = np.linspace(n, far_depth, points)
+    out = {"depth": depth, "z_n": projection.ndc_depth(camera.clip_from_eye, depth),
+           "resolution": projection.depth_resolution(camera.clip_from_eye, depth, fmt)}
+    for label, O in (("z_n_perspective", 0.0), ("z_n_orthographic", 1.0)):
+        out[label] = projection.ndc_depth(camera.with_(O=O).clip_from_eye, depth)
+    if samples is not None:
+        m = samples.mask
+        out["hits"] = np.column_stack([samples.depth[m], projection.ndc_depth(camera.clip_from_eye, samples.depth[m])])
+    return out
+
+
+def depth_panel(width: int, height: int, camera: Camera, samples, fmt: str, far_depth: float, size: int,
+                background) -> np.ndarray:
+    """The depth panel, drawn with matplotlib: z_n against eye depth for the
+    current O (P(0) and P(1) dashed), the sampled hits, and on a log axis the
+    depth resolution of a ``fmt`` buffer. Returns (H, W, 3) float32 linear."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
+
+    data = depth_chart(camera, fmt, far_depth, samples)
+    bg = tuple(spaces.linear_to_srgb(np.asarray(background, np.float64)))
+    fg, dim, accent, res_colour = "#e8e8e8", "#8a8a8a", "#ffb347", "#7fb3ff"
+    dpi = 100.0
+    fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi, facecolor=bg)
+    FigureCanvasAgg(fig)
+    fs = max(6.0, size * 0.75 * 72 / dpi)
+    ax = fig.add_axes((0.11, 0.16, 0.72, 0.68), facecolor=bg)
+    ax.plot(data["depth"], data["z_n_perspective"], "--", color=dim, lw=0.9, label="O = 0")
+    ax.plot(data["depth"], data["z_n_orthographic"], ":", color=dim, lw=0.9, label="O = 1")
+    ax.plot(data["depth"], data["z_n"], color=accent, lw=1.8, label=f"O = {camera.O:.2f}")
+    if "hits" in data and len(data["hits"]):
+        ax.plot(data["hits"][:, 0], data["hits"][:, 1], "o", ms=max(2.0, size / 5), color=accent,
+                markeredgecolor="black", markeredgewidth=0.5, label="sampled hits")
+    ax.set_xlim(data["depth"][0], data["depth"][-1])
+    ax.set_ylim(-1.05, 1.05)
+    ax.set_xlabel("eye depth  -z_e", color=fg, fontsize=fs)
+    ax.set_ylabel("z_n", color=accent, fontsize=fs)
+    ax2 = ax.twinx()
+    ax2.semilogy(data["depth"], data["resolution"], color=res_colour, lw=1.2)
+    ax2.yaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels would run off the panel
+    ax2.set_ylabel(f"smallest Δz, {fmt}", color=res_colour, fontsize=fs)
+    for a in (ax, ax2):
+        a.tick_params(colors=fg, labelsize=fs * 0.9)
+        for spine in a.spines.values():
+            spine.set_color(dim)
+    ax.legend(loc="lower right", fontsize=fs * 0.85, facecolor=bg, edgecolor=dim, labelcolor=fg)
+    ax.set_title(f"depth: z_n against eye depth, O = {camera.O:.3f}", color=fg, fontsize=fs * 1.1)
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())[:height, :width, :3]
+    return spaces.srgb_to_linear(rgba / 255.0).astype(np.float32)

@@ -24,7 +24,7 @@ from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Fiel
 from pydantic_core import PydanticCustomError
 
 from . import spaces
-from .projection import NEAR_SCALE_MODES, Frustum
+from .projection import DEPTH_FORMATS, NEAR_SCALE_MODES, OBLIQUE_PRESETS, Frustum, screen_frustum
 
 
 class ConfigError(ValueError):
@@ -190,6 +190,42 @@ class SceneConfig(Strict):
 # ---------------------------------------------------------------------- cameras
 
 
+def _non_negative(v: float) -> float:
+    if not v >= 0:
+        raise ValueError(f"must be >= 0, got {v}")
+    return v
+
+
+class ObliqueConfig(Strict):
+    angle: Finite = 45.0  # degrees from +x of the receding axis on the screen
+    factor: Annotated[float, AfterValidator(_finite), AfterValidator(_non_negative)] = 0.5  # 1 cavalier, 1/2 cabinet
+
+
+class ProjectionConfig(Strict):
+    """Extras composed with P(O) in eye space."""
+
+    oblique: Annotated[Union[Annotated[Literal[tuple(OBLIQUE_PRESETS)], Tag("preset")],
+                             Annotated[ObliqueConfig, Tag("shear")]],
+                       Discriminator(lambda v: "preset" if isinstance(v, str) else "shear")] | None = None
+
+    @property
+    def oblique_shear(self) -> tuple[float, float] | None:
+        """(angle, factor) of the oblique shear, or None."""
+        if self.oblique is None:
+            return None
+        if isinstance(self.oblique, str):
+            return OBLIQUE_PRESETS[self.oblique]
+        return self.oblique.angle, self.oblique.factor
+
+
+class ScreenConfig(Strict):
+    """A physical screen (off-axis projection): three corners seen from the front."""
+
+    lower_left: Vec3
+    lower_right: Vec3
+    upper_left: Vec3
+
+
 class CameraConfig(Strict):
     eye: Vec3
     target: Vec3 = (0.0, 0.0, 0.0)
@@ -201,6 +237,8 @@ class CameraConfig(Strict):
     focus: Positive | None = None  # defaults to |target - eye|
     near_scale: Literal[NEAR_SCALE_MODES] = "focus"
     O: Unit = 0.0
+    projection: ProjectionConfig | None = None
+    screen: ScreenConfig | None = None  # an off-axis camera: the eye looks at this screen
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -208,6 +246,16 @@ class CameraConfig(Strict):
             raise ValueError("give fov_y or frustum, not both")
         if not self.far > self.near:
             raise ValueError(f"far ({self.far}) must be greater than near ({self.near})")
+        if self.screen is not None:
+            given = sorted({"fov_y", "frustum", "target", "up"} & self.model_fields_set)
+            if given:
+                raise ValueError(f"screen: the screen decides the view; do not give {', '.join(given)}")
+            s = self.screen
+            try:
+                screen_frustum(self.eye, s.lower_left, s.lower_right, s.upper_left, self.near)
+            except ValueError as exc:
+                raise ValueError(str(exc)) from None
+            return self
         try:
             spaces.look_at(self.eye, self.target, self.up)
         except ValueError as exc:
@@ -274,6 +322,7 @@ class OutputConfig(Strict):
     animation: list[Literal[ANIMATIONS]] = []
     fps: Positive = 24.0
     gif_width: PositiveInt | None = 960  # GIFs are scaled to this width (null: full size)
+    vector: Literal["svg"] | None = None  # also each frame's lines, markers and labels as SVG
 
 
 class FigureConfig(Strict):
@@ -331,7 +380,7 @@ class ImagePlaneOverlay(Toggle):
     opacity: Unit = 0.95
 
 
-COLOR_BY = ("none", "distance", "depth")
+COLOR_BY = ("none", "distance", "depth", "ndc-depth")
 
 
 class RaysOverlay(Toggle):
@@ -372,6 +421,41 @@ class OverlayConfig(Strict):
     labels: LabelsOverlay = LabelsOverlay()
 
 
+# ----------------------------------------------------------------- panel kinds
+
+PANEL_KINDS = ("ndc", "depth")
+
+
+class NdcPanelConfig(Strict):
+    """The canonical view volume panel: the scene as P(O) maps it, seen by its
+    own camera in display space (x_n, y_n, -z_n), where the ndc cube is [-1, 1]^3."""
+
+    eye: Vec3 = (3.4, 2.6, 4.6)
+    target: Vec3 = (0.0, 0.0, 0.0)
+    up: Vec3 = (0.0, 1.0, 0.0)
+    fov_y: Annotated[float, AfterValidator(_finite), AfterValidator(_fov)] = 40.0
+    stage: Literal["clip", "ndc"] | None = None  # shorthand for divide 0 or 1
+    divide: Unit = 1.0  # xyz_c / w_c^divide: 0 clip space, 1 ndc; sweep it to animate the divide
+
+    @model_validator(mode="after")
+    def _stage(self):
+        if self.stage is not None:
+            if "divide" in self.model_fields_set:
+                raise ValueError("give stage or divide, not both")
+            object.__setattr__(self, "divide", 0.0 if self.stage == "clip" else 1.0)
+        try:
+            spaces.look_at(self.eye, self.target, self.up)
+        except ValueError as exc:
+            raise ValueError(f"eye/target/up: {exc}") from None
+        return self
+
+
+class DepthPanelConfig(Strict):
+    """The depth panel: z_n against eye depth, and a depth buffer's resolution."""
+
+    format: Literal[DEPTH_FORMATS] = "unorm24"
+
+
 class Config(Strict):
     name: str = "projrender"
     output: OutputConfig = OutputConfig()
@@ -382,6 +466,8 @@ class Config(Strict):
     panels: list[str] = ["primary"]
     layout: Literal["row", "column", "grid"] = "row"
     overlay: OverlayConfig = OverlayConfig()
+    ndc_panel: NdcPanelConfig = NdcPanelConfig()
+    depth_panel: DepthPanelConfig = DepthPanelConfig()
     trace: TraceConfig = TraceConfig()
     figure: FigureConfig | None = None
     executor: Literal["local", "dask"] = "local"
@@ -394,10 +480,15 @@ class Config(Strict):
             raise ValueError("cameras: a 'primary' camera is required")
         if not self.panels:
             raise ValueError("panels: list at least one panel")
+        for name in PANEL_KINDS:
+            if name in self.cameras:
+                raise ValueError(f"cameras: '{name}' is a panel kind; give the camera another name")
         for i, p in enumerate(self.panels):
-            if p not in self.cameras:
-                raise PydanticCustomError("panel", "panels[{i}]: no camera named '{p}' (cameras: {names})",
-                                          {"i": i, "p": p, "names": ", ".join(self.cameras)})
+            if p not in self.cameras and p not in PANEL_KINDS:
+                raise PydanticCustomError("panel", "panels[{i}]: no camera or panel kind named '{p}' "
+                                                   "(cameras: {names}; kinds: {kinds})",
+                                          {"i": i, "p": p, "names": ", ".join(self.cameras),
+                                           "kinds": ", ".join(PANEL_KINDS)})
         return self
 
     def digest(self) -> str:

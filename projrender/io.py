@@ -176,6 +176,12 @@ def write_json(path: Path, obj) -> None:
             f.write("\n")
 
 
+def write_text(path: Path, text: str) -> None:
+    """Write a text file (SVG, say), atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
 def read_attributes(path: Path) -> dict | None:
     """The header of an image without decoding its pixels: width, height,
     channels and every extra attribute; None if the file cannot be opened."""

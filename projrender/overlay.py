@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import spaces
+from . import projection, spaces
 from .camera import Camera
 from .trace import Tracer
 
@@ -179,8 +179,7 @@ def view_volume(camera: Camera, far_depth: float | None = None) -> np.ndarray:
     VOLUME_CORNERS_NDC order: world_from_clip of the ndc cube's corners. For
     far = inf the far face is drawn at eye depth ``far_depth``."""
     if not camera.frustum.infinite:
-        from .projection import unproject
-        return unproject(camera.world_from_clip, VOLUME_CORNERS_NDC)
+        return projection.unproject(camera.world_from_clip, VOLUME_CORNERS_NDC)
     near = volume_points(camera, VOLUME_CORNERS_NDC[:4, 0], VOLUME_CORNERS_NDC[:4, 1], camera.frustum.near)
     far = volume_points(camera, VOLUME_CORNERS_NDC[:4, 0], VOLUME_CORNERS_NDC[:4, 1], far_depth)
     return np.vstack([near, far])
@@ -203,14 +202,22 @@ def virtual_eye(camera: Camera) -> tuple[np.ndarray | None, np.ndarray]:
 # ------------------------------------------------------------------ colours
 
 
-def ray_values(samples: RaySamples, color_by: str) -> np.ndarray:
-    """The quantity rays are coloured by: distance |hit - eye| or eye depth. (n,)"""
-    return samples.distance if color_by == "distance" else samples.depth
+def ray_values(samples: RaySamples, color_by: str, camera: Camera) -> np.ndarray:
+    """The quantity rays are coloured by: distance |hit - eye|, eye depth, or
+    ndc depth z_n under the camera's P(O). (n,)"""
+    if color_by == "distance":
+        return samples.distance
+    if color_by == "ndc-depth":
+        return projection.ndc_depth(camera.clip_from_eye, samples.depth)
+    return samples.depth
 
 
 def value_range(camera: Camera, centre: np.ndarray, radius: float, color_by: str) -> tuple[float, float]:
     """A colour scale that does not jump from frame to frame: the distance (or
-    depth) range of the scene's bounding sphere from this camera."""
+    depth) range of the scene's bounding sphere from this camera; [-1, 1] for
+    ndc depth."""
+    if color_by == "ndc-depth":
+        return -1.0, 1.0
     if color_by == "distance":
         d = float(np.linalg.norm(centre - camera.eye))
     else:

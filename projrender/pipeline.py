@@ -13,17 +13,17 @@ import json
 import logging
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__, compose, io, overlay, raster, spaces, sweep
+from . import __version__, compose, io, ndc, overlay, raster, spaces, sweep
 from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
-from .config import CameraConfig, Config, ConfigError, read_yaml, validate
+from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate
 from .scene import SceneError, SceneGeometry, build_scene
 from .shade import facing_normals, shade
 from .trace import CHUNK_RAYS, Tracer
@@ -33,9 +33,15 @@ log = logging.getLogger("projrender")
 
 def camera_from_config(c: CameraConfig, width: int, height: int) -> Camera:
     """The Camera a validated camera config describes, at a panel's resolution."""
+    oblique = c.projection.oblique_shear if c.projection is not None else None
+    if c.screen is not None:
+        s = c.screen
+        return Camera.from_screen(c.eye, s.lower_left, s.lower_right, s.upper_left, width=width, height=height,
+                                  near=c.near, far=c.far, focus=c.focus, near_scale=c.near_scale, O=c.O,
+                                  oblique=oblique)
     return Camera.look_at(c.eye, c.target, c.up, width=width, height=height, fov_y=c.fov_y,
                           frustum=c.frustum, near=c.near, far=c.far, focus=c.focus_distance,
-                          near_scale=c.near_scale, O=c.O)
+                          near_scale=c.near_scale, O=c.O, oblique=oblique)
 
 
 def frame_cameras(cfg: Config) -> dict[str, Camera]:
@@ -262,6 +268,7 @@ class Frame:
     views: dict[str, View]
     cameras: dict[str, Camera]  # every camera of the frame
     samples: RaySamples | None = None  # the primary camera's sampled rays, if any panel shows them
+    vectors: list | None = None  # per panel, what was drawn (raster.Recorder), for output.vector
 
 
 def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
@@ -294,7 +301,8 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     cameras = frame_cameras(cfg)
     primary = cameras["primary"]
     background = spaces.srgb_to_linear(cfg.scene.background)
-    observers = [p for p in cfg.panels if p != "primary"]
+    observers = [p for p in cfg.panels if p in cfg.cameras and p != "primary"]
+    kinds = [p for p in cfg.panels if p in PANEL_KINDS]
     aovs = set(cfg.output.aovs)
     object_index = np.array([o.index for o in geometry.objects], np.int32)
     options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
@@ -304,26 +312,77 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
         views[name] = render_view(tracer, cameras[name], palette, aovs=aovs | {"depth"}, **options)
     clock = _Clock(timings)
     with clock("overlay"):
-        samples = sample_rays(job, cfg, primary) if observers and cfg.overlay.rays.show else None
+        samples = sample_rays(job, cfg, primary) if (observers or kinds) and cfg.overlay.rays.show else None
         primary_image = views["primary"].over(background)
         size = compose.text_size_px(cfg.image.height, cfg.overlay.labels.size)
         before = frame_cameras(previous)["primary"].clip_from_eye if previous is not None else None
         matrix = (primary.clip_from_eye, before)
-        matrix_in = observers[0] if observers else "primary"  # the live P(O), shown once
+        matrix_in = (observers + [k for k in kinds if k == "ndc"] + ["primary"])[0]  # the live P(O), shown once
         bounds = job.bounds()
-        panels = {}
+        far_depth = cfg.overlay.view_volume.far or compose._scene_far(primary, bounds)
+        panels, vectors = {}, []
         for name in cfg.panels:
-            if name == "primary":
-                img = primary_image.copy() if observers else primary_image  # the texture stays clean
-                compose.primary_panel(img, primary, samples, cfg.overlay, bounds, size,
-                                      matrix if matrix_in == name else None)
-            else:
-                img = views[name].over(background)
-                compose.observer_panel(img, views[name].depth, cameras[name], name, primary, primary_image,
-                                       samples, cfg.overlay, bounds, size, matrix if matrix_in == name else None)
+            shown = matrix if matrix_in == name else None
+            rec = raster.Recorder() if cfg.output.vector else None
+            with raster.recording(rec) if rec is not None else nullcontext():
+                img = _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, background, size,
+                                  bounds, far_depth)
+            if rec is not None:
+                if rec.base is None:
+                    rec.base = img.copy()  # a panel drawn as raster only (the depth chart)
+                vectors.append(rec)
             panels[name] = img
         image = compose.layout([panels[p] for p in cfg.panels], cfg.layout)
-    return Frame(index, image, panels, views, cameras, samples)
+    return Frame(index, image, panels, views, cameras, samples, vectors if cfg.output.vector else None)
+
+
+def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, background, size, bounds, far_depth):
+    """One panel's image: the primary camera's, an observer's, ndc or depth."""
+    primary = cameras["primary"]
+    if name == "primary":
+        img = primary_image.copy() if len(cfg.panels) > 1 else primary_image  # the texture stays clean
+        compose.primary_panel(img, primary, samples, cfg.overlay, bounds, size, shown)
+    elif name == "ndc":
+        img = render_ndc_panel(job, cfg, primary, samples, primary_image, background, size, shown)
+    elif name == "depth":
+        img = compose.depth_panel(cfg.image.width, cfg.image.height, primary, samples, cfg.depth_panel.format,
+                                  far_depth, size, background)
+    else:
+        img = views[name].over(background)
+        compose.observer_panel(img, views[name].depth, cameras[name], name, primary, primary_image, samples,
+                               cfg.overlay, bounds, size, shown)
+    return img
+
+
+def ndc_viewer(cfg: Config) -> Camera:
+    """The camera that looks at the ndc panel's display space."""
+    o = cfg.ndc_panel
+    return Camera.look_at(o.eye, o.target, o.up, width=cfg.image.width, height=cfg.image.height, fov_y=o.fov_y,
+                          near=NDC_VIEWER_NEAR, far=NDC_VIEWER_FAR)
+
+
+#: The ndc viewer's depth range: display space is a few units across.
+NDC_VIEWER_NEAR, NDC_VIEWER_FAR = 0.01, 1000.0
+
+
+def render_ndc_panel(job: Job, cfg: Config, primary: Camera, samples, primary_image, background, size: int,
+                     matrix) -> np.ndarray:
+    """The scene warped by P(O) (``ndc.warp_meshes``) into display space,
+    traced by the ndc viewer (a fresh Embree scene per frame: P(O) changes),
+    with the primary camera's overlays mapped the same way."""
+    geometry, world = job.scene()
+    divide = cfg.ndc_panel.divide
+    warped = ndc.warp_meshes([(o.vertices, o.faces) for o in geometry.objects], primary.clip_from_world, divide)
+    keep = [i for i, (_, f) in enumerate(warped) if len(f)]
+    tracer = Tracer([warped[i] for i in keep], threads=world.threads)
+    viewer = ndc_viewer(cfg)
+    view = render_view(tracer, viewer, job.palette()[keep], samples=cfg.image.samples, seed=cfg.image.seed,
+                       ambient=cfg.scene.ambient, aovs={"depth"}, refine=False)
+    tracer.close()
+    img = view.over(background)
+    compose.ndc_panel(img, view.depth, viewer, primary, primary_image, samples, cfg.overlay, job.bounds(), size,
+                      divide, matrix)
+    return img
 
 
 def frame_digits(frames: int) -> int:
@@ -341,9 +400,12 @@ def frame_files(job: Job, k: int) -> dict[str, str]:
             files[f"panel_{name}"] = f"panels/{name}/frame_{k:0{d}d}.png"
     if cfg.output.aovs:
         for name in cfg.panels:
-            files[f"aov_{name}"] = f"aov/{name}_{k:0{d}d}.exr"
+            if name in cfg.cameras:
+                files[f"aov_{name}"] = f"aov/{name}_{k:0{d}d}.exr"
     if any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show:
         files["sidecar"] = f"rays/frame_{k:0{d}d}.json"
+    if cfg.output.vector == "svg":
+        files["vector"] = f"vector/frame_{k:0{d}d}.svg"
     files["frame"] = f"frames/frame_{k:0{d}d}.png"
     return files
 
@@ -414,6 +476,10 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                                "hit, near: world; distance: |hit - eye|; depth: -z_eye",
                 "rays": frame.samples.records([o.name for o in geometry.objects]),
             })
+        if "vector" in files and frame.vectors is not None:
+            io.write_text(out / files["vector"], compose.svg(frame.vectors, (job.config.image.height,
+                                                                             job.config.image.width),
+                                                             job.config.layout, digest))
         io.write_png(out / files["frame"], io.encode_srgb(frame.image, cfg.bit_depth),
                      {DIGEST_KEY: digest, RECORD_KEY: _dumps(record)})
     return record

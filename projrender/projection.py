@@ -179,3 +179,110 @@ def unproject(x_from_clip: np.ndarray, ndc: np.ndarray) -> np.ndarray:
     ndc = np.asarray(ndc, dtype=np.float64).reshape(-1, 3)
     h = ndc @ x_from_clip[:, :3].T + x_from_clip[:, 3]
     return h[:, :3] / h[:, 3:4]
+
+
+# ------------------------------------------------------------------ oblique
+
+#: Named oblique projections: (angle of the receding axis in degrees, factor).
+OBLIQUE_PRESETS = {"cavalier": (45.0, 1.0), "cabinet": (45.0, 0.5)}
+
+
+def oblique_shear(angle_deg: float, factor: float, about: float = 0.0) -> np.ndarray:
+    """sheared_from_eye: the shear in eye space that makes an oblique projection.
+
+    A point moved by s into the scene (z_e -> z_e - s) moves by factor * s
+    along the screen direction at ``angle_deg`` from +x; the plane z_e =
+    -about (the focus plane, say) does not move. Composed as
+    clip_from_eye = P(O) @ sheared_from_eye, so with P_o (O = 1) a cube seen
+    face-on shows its receding edges at the angle with ``factor`` times their
+    length: cavalier (1) or cabinet (1/2). (4, 4) float64.
+    """
+    a = np.radians(angle_deg)
+    kx, ky = factor * np.cos(a), factor * np.sin(a)
+    m = np.eye(4)
+    m[0, 2], m[0, 3] = -kx, -kx * about
+    m[1, 2], m[1, 3] = -ky, -ky * about
+    return m
+
+
+# ------------------------------------------------------------------ off-axis screens
+
+#: |screen edges' cosine| above this means the three corners do not make a rectangle.
+RECTANGLE_TOLERANCE = 1e-6
+
+
+def screen_frustum(eye, lower_left, lower_right, upper_left, near: float):
+    """Kooima's generalised perspective projection for a physical screen.
+
+    eye, lower_left, lower_right, upper_left : (3,) world points (the screen's
+    corners as seen from the front). Returns (eye_from_world (4, 4), (l, r, b,
+    t) at the near plane, distance from the eye to the screen's plane). The
+    camera looks along the screen's normal; the frustum passes through the
+    screen's edges, so P_p maps the corners to the ndc corners exactly.
+    """
+    pe, pa, pb, pc = (np.asarray(p, np.float64) for p in (eye, lower_left, lower_right, upper_left))
+    vr, vu = pb - pa, pc - pa
+    if np.linalg.norm(vr) == 0 or np.linalg.norm(vu) == 0:
+        raise ValueError("screen: corners must be distinct")
+    vr, vu = vr / np.linalg.norm(vr), vu / np.linalg.norm(vu)
+    if abs(vr @ vu) > RECTANGLE_TOLERANCE:
+        raise ValueError(f"screen: the corners must make a rectangle (edges at {np.degrees(np.arccos(vr @ vu)):.3f} deg)")
+    vn = np.cross(vr, vu)
+    va, vb, vc = pa - pe, pb - pe, pc - pe
+    dist = -(va @ vn)
+    if not dist > 0:
+        raise ValueError("screen: the eye must be in front of the screen (on the side its normal points to)")
+    rot = np.vstack([vr, vu, vn])
+    eye_from_world = np.eye(4)
+    eye_from_world[:3, :3] = rot
+    eye_from_world[:3, 3] = -rot @ pe
+    k = near / dist
+    return eye_from_world, (vr @ va * k, vr @ vb * k, vu @ va * k, vu @ vc * k), dist
+
+
+# ------------------------------------------------------------------ depth precision
+
+DEPTH_FORMATS = ("unorm16", "unorm24", "float32", "float32-reversed")
+
+
+def ndc_depth(clip_from_eye: np.ndarray, depth) -> np.ndarray:
+    """z_n of eye depth -z_e = ``depth`` (any shape): (A z_e + B) / (C z_e + D)
+    from rows 2 and 3 of the matrix (they involve z_e alone)."""
+    p = np.asarray(clip_from_eye, np.float64)
+    z = -np.asarray(depth, np.float64)
+    return (p[2, 2] * z + p[2, 3]) / (p[3, 2] * z + p[3, 3])
+
+
+def ndc_depth_slope(clip_from_eye: np.ndarray, depth) -> np.ndarray:
+    """|d z_n / d depth| at eye depth ``depth``: |A D - B C| / (C z_e + D)^2."""
+    p = np.asarray(clip_from_eye, np.float64)
+    z = -np.asarray(depth, np.float64)
+    return np.abs(p[2, 2] * p[3, 3] - p[2, 3] * p[3, 2]) / (p[3, 2] * z + p[3, 3]) ** 2
+
+
+def stored_depth(z_n, fmt: str) -> np.ndarray:
+    """The value a depth buffer of format ``fmt`` stores for z_n (window depth
+    (z_n + 1) / 2 in [0, 1]; reversed: 1 minus that), before quantising."""
+    w = (np.asarray(z_n, np.float64) + 1.0) / 2.0
+    return 1.0 - w if fmt == "float32-reversed" else w
+
+
+def depth_step(stored, fmt: str) -> np.ndarray:
+    """Quantisation step of the stored depth value: 1 / (2^bits - 1) for unorm,
+    the float32 spacing at the value for float formats."""
+    stored = np.asarray(stored, np.float64)
+    if fmt == "unorm16":
+        return np.full_like(stored, 1.0 / 65535.0)
+    if fmt == "unorm24":
+        return np.full_like(stored, 1.0 / 16777215.0)
+    if fmt in ("float32", "float32-reversed"):
+        return np.spacing(stored.astype(np.float32)).astype(np.float64)
+    raise ValueError(f"depth format must be one of {', '.join(DEPTH_FORMATS)}, got {fmt!r}")
+
+
+def depth_resolution(clip_from_eye: np.ndarray, depth, fmt: str) -> np.ndarray:
+    """The smallest distinguishable change of eye depth at ``depth`` (scene
+    units) in a buffer of format ``fmt``: step(stored) / |d stored / d depth|,
+    with d stored / d depth = |d z_n / d depth| / 2."""
+    z_n = ndc_depth(clip_from_eye, depth)
+    return depth_step(stored_depth(z_n, fmt), fmt) / (0.5 * ndc_depth_slope(clip_from_eye, depth))

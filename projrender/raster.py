@@ -31,10 +31,12 @@ lies behind that surface stays hidden.
 
 from __future__ import annotations
 
+import contextvars
 import functools
 import math
 import threading
-from dataclasses import dataclass
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -66,6 +68,79 @@ def _serialised(fn):
         with _KERNEL_LOCK:
             return fn(*args, **kwargs)
     return wrapper
+
+
+# ------------------------------------------------------------------ recording
+
+
+@dataclass
+class Recorder:
+    """The screen-space primitives of one panel as they are drawn, for vector
+    output: the raster layer under them (``base``), lines (only their visible
+    runs), discs, polygons, small images and texts. Colours linear RGBA."""
+
+    base: np.ndarray | None = None
+    lines: list = field(default_factory=list)  # (x0, y0, x1, y1, rgba, width, (on, off))
+    discs: list = field(default_factory=list)  # (x, y, radius, rgba)
+    polygons: list = field(default_factory=list)  # ((k, 2) points, rgba)
+    images: list = field(default_factory=list)  # (x, y, (h, w, 3) linear pixels)
+    texts: list = field(default_factory=list)  # (x, y, text, size, font, rgb, align)
+
+
+_RECORDER: contextvars.ContextVar = contextvars.ContextVar("projrender_recorder", default=None)
+
+
+@contextmanager
+def recording(recorder: Recorder):
+    """Record what is drawn inside the block (in this thread) into ``recorder``."""
+    token = _RECORDER.set(recorder)
+    try:
+        yield recorder
+    finally:
+        _RECORDER.reset(token)
+
+
+def recorder() -> Recorder | None:
+    return _RECORDER.get()
+
+
+def record_base(image: np.ndarray) -> None:
+    """The raster layer the recorded primitives go on top of: a copy of ``image`` now."""
+    rec = _RECORDER.get()
+    if rec is not None:
+        rec.base = image.copy()
+
+
+#: Visible runs of depth-tested lines are found by testing points this far
+#: apart (pixels) along each line.
+RUN_STEP_PX = 0.5
+
+
+def _visible_runs(target, screen, inv_w, t, eye_z, test):
+    """For each clipped segment, the sub-segments that pass the depth test, as
+    (index, s0, s1) screen parameters; a segment visible all along gives
+    (k, 0, 1) exactly."""
+    runs = []
+    for k in range(len(screen)):
+        ax, ay, bx, by = screen[k]
+        length = math.hypot(bx - ax, by - ay)
+        if length < MIN_SEGMENT_PX:
+            continue
+        if not test:
+            runs.append((k, 0.0, 1.0))
+            continue
+        s = np.linspace(0.0, 1.0, max(2, int(math.ceil(length / RUN_STEP_PX)) + 1))
+        u = s * inv_w[k, 1] / ((1 - s) * inv_w[k, 0] + s * inv_w[k, 1])
+        tw = t[k, 0] + (t[k, 1] - t[k, 0]) * u
+        z = eye_z[k, 0] + (eye_z[k, 1] - eye_z[k, 0]) * tw
+        px = np.clip(np.floor(ax + s * (bx - ax)).astype(int), 0, target.width - 1)
+        py = np.clip(np.floor(ay + s * (by - ay)).astype(int), 0, target.height - 1)
+        vis = z <= target.visible_to[py, px]
+        edges = np.flatnonzero(np.diff(np.concatenate([[False], vis, [False]]).astype(int)))
+        for a, b in zip(edges[::2], edges[1::2] - 1):
+            if b > a:
+                runs.append((k, float(s[a]), float(s[b])))
+    return runs
 
 
 @dataclass
@@ -495,6 +570,16 @@ def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(
     keep, screen, inv_w, t = clip_segments(target, p0, p1)
     idx = np.flatnonzero(keep)
     eye_z = np.column_stack([target.eye_depth(p0[idx]), target.eye_depth(p1[idx])])
+    rec = _RECORDER.get()
+    if rec is not None:
+        for k, s0, s1 in _visible_runs(target, screen, inv_w, t, eye_z, depth_test):
+            a, b = screen[k, :2], screen[k, 2:]
+            mid = 0.5 * (s0 + s1)  # vector lines are one colour: the run's middle
+            u = mid * inv_w[k, 1] / ((1 - mid) * inv_w[k, 0] + mid * inv_w[k, 1])
+            tw = t[k, 0] + (t[k, 1] - t[k, 0]) * u
+            rgba = c0[idx[k]] + (c1[idx[k]] - c0[idx[k]]) * tw
+            rec.lines.append((*(a + s0 * (b - a)), *(a + s1 * (b - a)), rgba, float(width[idx[k]]),
+                              tuple(dash[idx[k]])))
     _segments_kernel(target.image, target.visible_to, screen, inv_w, t, eye_z,
                      c0[idx], c1[idx], np.ascontiguousarray(width[idx]), np.ascontiguousarray(dash[idx]),
                      depth_test)
@@ -514,6 +599,11 @@ def draw_screen_segments(target: Target, a, b, color, width=2.0) -> None:
     a2, b2 = (a + s0[:, None] * (b - a))[ok], (a + s1[:, None] * (b - a))[ok]
     m = len(a2)
     c = _rgba(color, n)[ok]
+    widths = np.broadcast_to(np.asarray(width, np.float64), (n,))[ok]
+    rec = _RECORDER.get()
+    if rec is not None:
+        for k in range(m):
+            rec.lines.append((*a2[k], *b2[k], c[k], float(widths[k]), (0.0, 0.0)))
     _segments_kernel(target.image, target.visible_to, np.column_stack([a2, b2]), np.ones((m, 2)),
                      np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c,
                      np.broadcast_to(np.asarray(width, np.float64), (n,))[ok].copy(), np.zeros((m, 2)), False)
@@ -539,6 +629,13 @@ def draw_discs(target: Target, points, color, radius=3.0, depth_test: bool = Tru
     n = len(ok)
     c = _rgba(color, n)
     r = np.broadcast_to(np.asarray(radius, np.float64), (n,))
+    rec = _RECORDER.get()
+    if rec is not None:
+        for k in np.flatnonzero(ok):
+            ix, iy = int(math.floor(xy[k, 0])), int(math.floor(xy[k, 1]))
+            inside = 0 <= ix < target.width and 0 <= iy < target.height
+            if not depth_test or not inside or z[k] <= target.visible_to[iy, ix]:
+                rec.discs.append((float(xy[k, 0]), float(xy[k, 1]), float(r[k]), c[k]))
     _discs_kernel(target.image, target.visible_to, xy[ok], z[ok], c[ok], np.ascontiguousarray(r[ok]),
                   depth_test)
     return ok
@@ -549,8 +646,12 @@ def draw_screen_discs(target: Target, xy, color, radius=3.0) -> None:
     """Discs at raster positions (n, 2), no depth test."""
     xy = np.asarray(xy, np.float64).reshape(-1, 2)
     n = len(xy)
-    _discs_kernel(target.image, target.visible_to, xy, np.zeros(n), _rgba(color, n),
-                  np.broadcast_to(np.asarray(radius, np.float64), (n,)).copy(), False)
+    c = _rgba(color, n)
+    r = np.broadcast_to(np.asarray(radius, np.float64), (n,)).copy()
+    rec = _RECORDER.get()
+    if rec is not None:
+        rec.discs.extend((float(x), float(y), float(rk), ck) for (x, y), rk, ck in zip(xy, r, c))
+    _discs_kernel(target.image, target.visible_to, xy, np.zeros(n), c, r, False)
 
 
 @_serialised
@@ -583,6 +684,9 @@ def draw_polygon(target: Target, points, color, texture=None, uv=None, depth_tes
 def draw_screen_polygon(target: Target, xy, color) -> None:
     """A convex polygon given in raster coordinates (k, 2), flat colour, no depth test."""
     xy = np.asarray(xy, np.float64).reshape(-1, 2)
+    rec = _RECORDER.get()
+    if rec is not None:
+        rec.polygons.append((xy.copy(), _rgba(color, 1)[0]))
     fan = np.array([[0, i, i + 1] for i in range(1, len(xy) - 1)])
     n = len(fan)
     _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]), np.ones((n, 3)),

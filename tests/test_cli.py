@@ -39,7 +39,7 @@ BAD_CONFIGS = {
         "sweep.vary.cameras.primary.near.to: far (10.0) must be greater than near (20.0)"),
     "yaml syntax": ("cameras: [primary: {eye\n", "YAML syntax error at line"),
     "no primary": ("cameras:\n  top: {eye: [0, 5, 0.1]}\n", "cameras: a 'primary' camera is required"),
-    "unknown panel": (CAMERA + "panels: [primary, side]\n", "panels[1]: no camera named 'side'"),
+    "unknown panel": (CAMERA + "panels: [primary, side]\n", "panels[1]: no camera or panel kind named 'side'"),
     "colour out of range": (CAMERA + "scene: {objects: [{shape: box, color: [1, 2, 0]}]}\n",
                             "scene.objects[0].color[1]: must be in [0, 1], got 2.0"),
     "top-level typo": (CAMERA + "scenes: {}\n", "unknown key 'scenes'; did you mean 'scene'?"),
