@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, pipeline, raster, scene, spaces
-from .camera import Camera, stratified_offsets
+from .camera import Camera
 from .trace import CHUNK_RAYS, Tracer
 
 #: Radial lines along which a silhouette is bisected, and the bisection depth.

@@ -86,8 +86,9 @@ def _buf(pixels: np.ndarray) -> oiio.ImageBuf:
     return buf
 
 
-def compare_images(reference: Path, result: Path, t: Thresholds = Thresholds(), name: str | None = None) -> Result:
+def compare_images(reference: Path, result: Path, t: Thresholds | None = None, name: str | None = None) -> Result:
     """Compare two image files. Raises Unreadable for an input that does not decode."""
+    t = t or Thresholds()
     name = name or Path(result).name
     ref, ref_spec = _read(reference)
     res, res_spec = _read(result)
@@ -183,13 +184,14 @@ def _images(folder: Path) -> dict[str, Path]:
             if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES and io.TMP_MARKER not in p.name}
 
 
-def compare_paths(reference: Path, result: Path, t: Thresholds = Thresholds(), update: bool = False,
+def compare_paths(reference: Path, result: Path, t: Thresholds | None = None, update: bool = False,
                   diff_dir: Path | None = None) -> Report:
     """Compare two images or two folders. A result without a reference fails
     (unless updating); a reference without a result fails. With ``update``,
     failing and missing references are replaced by the results (and only
     those). Difference images of failures go to ``diff_dir`` (default: beside
     the result). Raises Unreadable for an input that does not decode."""
+    t = t or Thresholds()
     reference, result = Path(reference), Path(result)
     if result.is_dir() != reference.is_dir() and reference.exists():
         raise Unreadable(f"{reference} and {result}: compare two images or two folders, not one of each")

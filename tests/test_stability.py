@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import batch, compare, config, io, pipeline, raster, scene, spaces
+from projrender import batch, compare, config, io, pipeline, raster, scene
 from projrender.camera import Camera
 from projrender.trace import Tracer, spawn_origins
 
