@@ -425,7 +425,7 @@ def _primary_at_work(target: raster.Target, space, primary: Camera, primary_imag
     rays and their continuations to the centre of projection, markers; world
     points go through ``space`` into the target's 3-D space first. Returns the
     colour scale of the rays (or None)."""
-    far_depth = opts.view_volume.far or _scene_far(primary, bounds)
+    far_depth = opts.view_volume.far or scene_far(primary, bounds)
     vv = opts.view_volume
     corners = space(overlay.view_volume(primary, far_depth))
     vv_color = _linear(vv.color)
@@ -495,7 +495,7 @@ def _visible(target: raster.Target, points: np.ndarray, mask: np.ndarray) -> np.
     return ok & inside & (z <= target.visible_to[iy, ix])
 
 
-def _scene_far(primary: Camera, bounds) -> float:
+def scene_far(primary: Camera, bounds) -> float:
     """Eye depth where an infinite view volume is cut for drawing: just past the scene."""
     if not primary.frustum.infinite:
         return primary.frustum.far

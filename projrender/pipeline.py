@@ -278,7 +278,7 @@ def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
     if rays.sampling == "image":
         return overlay.trace_pixels(tracer, primary, overlay.grid_pixels(primary.width, primary.height, rays.grid))
     far = primary.frustum.far if not primary.frustum.infinite else \
-        (cfg.overlay.view_volume.far or compose._scene_far(primary, job.bounds()))
+        (cfg.overlay.view_volume.far or compose.scene_far(primary, job.bounds()))
     return overlay.trace_far_plane(tracer, primary, rays.grid, far)
 
 
@@ -319,7 +319,7 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
         matrix = (primary.clip_from_eye, before)
         matrix_in = (observers + [k for k in kinds if k == "ndc"] + ["primary"])[0]  # the live P(O), shown once
         bounds = job.bounds()
-        far_depth = cfg.overlay.view_volume.far or compose._scene_far(primary, bounds)
+        far_depth = cfg.overlay.view_volume.far or compose.scene_far(primary, bounds)
         panels, vectors = {}, []
         for name in cfg.panels:
             shown = matrix if matrix_in == name else None
