@@ -397,7 +397,7 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
     scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size)
     cop, _ = overlay.virtual_eye(primary)
     if opts.virtual_eye.show:
-        _virtual_eye(target, primary, observer, cop, opts.virtual_eye, size)
+        _virtual_eye(target, primary, cop, opts.virtual_eye, size)
     _panel_text(target, name, observer, samples, opts, size, matrix, scale, lambda p: p)
 
 
@@ -488,11 +488,8 @@ def _panel_text(target: raster.Target, name: str, cam: Camera, samples, opts, si
 def _visible(target: raster.Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """Which world points pass the depth test at their pixel (for labels)."""
     ok, xy, z = raster.project_points(target, np.where(mask[:, None], points, 0.0))
-    ok &= mask
-    ix = np.clip(np.floor(np.nan_to_num(xy[:, 0])).astype(int), 0, target.width - 1)
-    iy = np.clip(np.floor(np.nan_to_num(xy[:, 1])).astype(int), 0, target.height - 1)
-    inside = (xy[:, 0] >= 0) & (xy[:, 0] < target.width) & (xy[:, 1] >= 0) & (xy[:, 1] < target.height)
-    return ok & inside & (z <= target.visible_to[iy, ix])
+    inside, visible = target.centre_test(xy, z)
+    return ok & mask & inside & visible
 
 
 def scene_far(primary: Camera, bounds) -> float:
@@ -504,7 +501,7 @@ def scene_far(primary: Camera, bounds) -> float:
     return max(2.0 * primary.frustum.near, depth + radius)
 
 
-def _virtual_eye(target: raster.Target, primary: Camera, observer: Camera, cop, opts, size: int) -> None:
+def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int) -> None:
     """A marker on the centre of projection, or an arrow at the edge towards it."""
     color = np.append(_linear(opts.color), 1.0)
     clip = virtual_eye_direction(target.clip_from_world, cop, primary.world_from_eye[:3, 2])

@@ -100,9 +100,3 @@ def warp_meshes(meshes, clip_from_world: np.ndarray, divide: float = 1.0) -> lis
         soup = display_from_clip(tri.reshape(-1, 4), divide)
         out.append((soup, np.arange(len(soup)).reshape(-1, 3)))
     return out
-
-
-#: Display-space corners of the ndc cube, in overlay.VOLUME_CORNERS_NDC order.
-def volume_corners(clip_from_world: np.ndarray, world_corners: np.ndarray, divide: float = 1.0) -> np.ndarray:
-    """The primary camera's view volume in display space: (8, 3)."""
-    return display_from_world(world_corners, clip_from_world, divide)

@@ -40,6 +40,12 @@ VOLUME_EDGES = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7],
 VOLUME_FACES = np.array([[0, 1, 2, 3], [4, 7, 6, 5], [0, 4, 5, 1], [1, 5, 6, 2], [2, 6, 7, 3], [3, 7, 4, 0]])
 
 
+#: Where the far end of an unbounded ray (far = inf) is drawn: this many times
+#: its length to the stand-in far plane (``camera.INFINITE_FAR_STAND_IN`` near
+#: distances), well past any scene a near plane of that size looks at.
+UNBOUNDED_RAY_EXTENT = 1e3
+
+
 @dataclass
 class RaySamples:
     """Sampled projection rays of one camera (arrays aligned, n rays).
@@ -116,7 +122,7 @@ def trace_pixels(tracer: Tracer, camera: Camera, pixels: np.ndarray) -> RaySampl
         t = tracer.refine(o64[idx], d64[idx], hits, idx)
         hit[idx] = tracer.origin + o64[idx] + t[:, None] * d64[idx]
     near = tracer.origin + o64
-    far = near + (d64 if not camera.frustum.infinite else d64 * 1e3)
+    far = near + (d64 if not camera.frustum.infinite else d64 * UNBOUNDED_RAY_EXTENT)
     eye_z = spaces.transform_points(camera.eye_from_world, np.where(np.isfinite(hit), hit, 0.0))[:, 2]
     mask = hits.mask
     return RaySamples(

@@ -87,8 +87,9 @@ class Job:
             self._scene = (geometry, tracer)
         return self._scene
 
+    @cached_property
     def bounds(self) -> tuple[np.ndarray, float]:
-        """Bounding sphere (centre (3,), radius) of the scene's geometry."""
+        """Bounding sphere (centre (3,), radius) of the scene's geometry (once per process)."""
         geometry, _ = self.scene()
         if not geometry.objects:
             return np.zeros(3), 1.0
@@ -278,7 +279,7 @@ def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
     if rays.sampling == "image":
         return overlay.trace_pixels(tracer, primary, overlay.grid_pixels(primary.width, primary.height, rays.grid))
     far = primary.frustum.far if not primary.frustum.infinite else \
-        (cfg.overlay.view_volume.far or compose.scene_far(primary, job.bounds()))
+        (cfg.overlay.view_volume.far or compose.scene_far(primary, job.bounds))
     return overlay.trace_far_plane(tracer, primary, rays.grid, far)
 
 
@@ -315,10 +316,11 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
         samples = sample_rays(job, cfg, primary) if (observers or kinds) and cfg.overlay.rays.show else None
         primary_image = views["primary"].over(background)
         size = compose.text_size_px(cfg.image.height, cfg.overlay.labels.size)
-        before = frame_cameras(previous)["primary"].clip_from_eye if previous is not None else None
+        before = (camera_from_config(previous.cameras["primary"], cfg.image.width, cfg.image.height).clip_from_eye
+                  if previous is not None else None)
         matrix = (primary.clip_from_eye, before)
         matrix_in = (observers + [k for k in kinds if k == "ndc"] + ["primary"])[0]  # the live P(O), shown once
-        bounds = job.bounds()
+        bounds = job.bounds
         far_depth = cfg.overlay.view_volume.far or compose.scene_far(primary, bounds)
         panels, vectors = {}, []
         for name in cfg.panels:
@@ -380,7 +382,7 @@ def render_ndc_panel(job: Job, cfg: Config, primary: Camera, samples, primary_im
                        ambient=cfg.scene.ambient, aovs={"depth"}, refine=False)
     tracer.close()
     img = view.over(background)
-    compose.ndc_panel(img, view.depth, viewer, primary, primary_image, samples, cfg.overlay, job.bounds(), size,
+    compose.ndc_panel(img, view.depth, viewer, primary, primary_image, samples, cfg.overlay, job.bounds, size,
                       divide, matrix)
     return img
 

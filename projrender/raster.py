@@ -160,9 +160,22 @@ class Target:
     def __post_init__(self):
         self.clip_from_world = self.clip_from_eye @ self.eye_from_world
         self.height, self.width = self.depth.shape
-        self.bias = depth_bias(self.depth, self.clip_from_eye, self.width, self.height)
+        if np.isfinite(self.depth).any():
+            self.bias = depth_bias(self.depth, self.clip_from_eye, self.width, self.height)
+        else:  # nothing traced (a blank target): no surface, no bias to compute
+            self.bias = np.zeros_like(self.depth, dtype=np.float32)
         #: a fragment at eye depth z is visible where z <= visible_to (one read per pixel)
         self.visible_to = (self.depth + self.bias).astype(np.float32)
+
+    def centre_test(self, xy: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(inside the panel, visible) of points at raster ``xy`` (n, 2) and eye
+        depth ``z`` (n,), by the depth test at their centre pixel (the test a
+        marker takes as a whole); points off the panel count as visible."""
+        xy = np.nan_to_num(np.asarray(xy, np.float64), nan=-1.0)
+        inside = (xy[:, 0] >= 0) & (xy[:, 0] < self.width) & (xy[:, 1] >= 0) & (xy[:, 1] < self.height)
+        ix = np.clip(np.floor(xy[:, 0]).astype(int), 0, self.width - 1)
+        iy = np.clip(np.floor(xy[:, 1]).astype(int), 0, self.height - 1)
+        return inside, ~inside | (np.asarray(z) <= self.visible_to[iy, ix])
 
     @classmethod
     def blank(cls, image, clip_from_eye, eye_from_world) -> "Target":
@@ -631,11 +644,8 @@ def draw_discs(target: Target, points, color, radius=3.0, depth_test: bool = Tru
     r = np.broadcast_to(np.asarray(radius, np.float64), (n,))
     rec = _RECORDER.get()
     if rec is not None:
-        for k in np.flatnonzero(ok):
-            ix, iy = int(math.floor(xy[k, 0])), int(math.floor(xy[k, 1]))
-            inside = 0 <= ix < target.width and 0 <= iy < target.height
-            if not depth_test or not inside or z[k] <= target.visible_to[iy, ix]:
-                rec.discs.append((float(xy[k, 0]), float(xy[k, 1]), float(r[k]), c[k]))
+        shown = ok & (target.centre_test(xy, z)[1] if depth_test else True)
+        rec.discs.extend((float(xy[k, 0]), float(xy[k, 1]), float(r[k]), c[k]) for k in np.flatnonzero(shown))
     _discs_kernel(target.image, target.visible_to, xy[ok], z[ok], c[ok], np.ascontiguousarray(r[ok]),
                   depth_test)
     return ok

@@ -91,11 +91,6 @@ def homogeneous(b_from_a: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ b_from_a[:, :3].T + b_from_a[:, 3]
 
 
-def transform_vectors(b_from_a: np.ndarray, vectors: np.ndarray) -> np.ndarray:
-    """Apply the linear 3x3 part of an affine 4x4 matrix. (n, 3) -> (n, 3)."""
-    return np.asarray(vectors, dtype=np.float64).reshape(-1, 3) @ b_from_a[:3, :3].T
-
-
 # --------------------------------------------------------------------------
 # poses
 

@@ -85,17 +85,23 @@ def parameter_for_O(base: Config, target: float) -> float:
 def config_at(raw: dict, base: Config, u: float, overrides: dict | None = None, source: str = "") -> Config:
     """The config between frames at sweep parameter u, with ``overrides``
     (dotted key -> value) applied last; validated."""
-    data = copy.deepcopy(raw)
-    data.pop("sweep", None)
     values = {key: value_at(spec, u, base.sweep.frames) for key, spec in base.sweep.vary.items()}
     values.update(overrides or {})
     try:
-        for key, value in values.items():
-            _set_path(data, key, value)
-        cfg = validate(data)
+        cfg = validate(_with_values(raw, values))
     except ConfigError as exc:
         raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
     return cfg.model_copy(update={"sweep": base.sweep})
+
+
+def _with_values(raw: dict, values: dict) -> dict:
+    """A copy of the YAML mapping with each dotted key set to its value (and
+    without the sweep, which the frames do not validate again)."""
+    data = copy.deepcopy(raw)
+    data.pop("sweep", None)
+    for key, value in values.items():
+        _set_path(data, key, value)
+    return data
 
 
 def _set_path(data: dict, key: str, value) -> None:
@@ -145,11 +151,8 @@ def frame_configs(raw: dict, base: Config, source: str = "") -> list[Config]:
     for k in order:
         if configs[k] is not None:
             continue
-        data = copy.deepcopy(raw)
-        data.pop("sweep", None)
         try:
-            for key, spec in sweep.vary.items():
-                _set_path(data, key, vary_value(spec, k, sweep.frames))
+            data = _with_values(raw, {key: vary_value(spec, k, sweep.frames) for key, spec in sweep.vary.items()})
         except ConfigError as exc:
             raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
         try:

@@ -60,7 +60,7 @@ def test_warped_hits_in_the_ndc_panel_are_P_of_the_world_hits(make_job, O, divid
 def test_ndc_cube_corners_are_where_the_frustum_corners_map(make_job):
     for O in (0.0, 0.4, 1.0):
         cam = job_with(make_job, O).views()[0]
-        corners = ndc.volume_corners(cam.clip_from_world, overlay.view_volume(cam))
+        corners = ndc.display_from_world(overlay.view_volume(cam), cam.clip_from_world)
         np.testing.assert_allclose(corners, overlay.VOLUME_CORNERS_NDC * [1, 1, -1], atol=1e-9)
 
 
