@@ -28,13 +28,15 @@ class _Warnings(logging.Handler):
 
 def _setup_logging(quiet: bool = False) -> None:
     log = logging.getLogger("projrender")
-    log.handlers[:] = [] if quiet else [_Warnings()]
+    log.handlers[:] = [logging.NullHandler() if quiet else _Warnings()]  # none at all: logging's last resort prints
     log.setLevel(logging.WARNING)
     log.propagate = False
 
 
 def _fail(message: str) -> None:
-    click.echo(f"error: {message}", err=True)
+    """Each line of ``message`` as an ``error:`` line; exit status 2."""
+    for line in str(message).splitlines() or [""]:
+        click.echo(f"error: {line}", err=True)
     sys.exit(EXIT_BAD_INPUT)
 
 

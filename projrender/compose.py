@@ -157,14 +157,21 @@ def matrix_label(image: np.ndarray, m: np.ndarray, previous: np.ndarray | None, 
     return (int(x - 6), int(top - 4), int(x + width + 6), int(y_bottom + line * 0.4))
 
 
-def legend(image: np.ndarray, colors: np.ndarray, lo: float, hi: float, name: str, size: int = 12) -> tuple:
-    """A vertical colour bar (colors (k, 4) linear, bottom = lo) at the right edge."""
+#: A colour bar shorter than this (pixels) says nothing: the legend is left out.
+MIN_LEGEND_BAR_PX = 8
+
+
+def legend(image: np.ndarray, colors: np.ndarray, lo: float, hi: float, name: str, size: int = 12) -> tuple | None:
+    """A vertical colour bar (colors (k, 4) linear, bottom = lo) at the right
+    edge; its box, or None when the panel is too small to hold it."""
     h, w = image.shape[:2]
-    bar_h = max(40, h // 4)
     bar_w = max(8, size * 2 // 3)
     x1 = w - max(8, size)
     x0 = x1 - bar_w
     y1 = h - max(8, size) - size
+    bar_h = min(max(40, h // 4), y1 - size)  # room above for the upper value
+    if bar_h < MIN_LEGEND_BAR_PX or x0 < 0:
+        return None
     y0 = y1 - bar_h
     k = len(colors)
     for i in range(bar_h):
@@ -475,7 +482,9 @@ def _panel_text(target: raster.Target, name: str, cam: Camera, samples, opts, si
     reserved = _labels(image, name, cam, opts.labels, size, matrix)
     if scale is not None and rays.legend:
         ramp = overlay.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
-        reserved.append(legend(image, ramp, scale[0], scale[1], rays.color_by, size))
+        box = legend(image, ramp, scale[0], scale[1], rays.color_by, size)
+        if box is not None:
+            reserved.append(box)
     if samples is not None and rays.show and rays.labels:
         m = samples.mask
         hit = space(np.where(m[:, None], samples.hit, np.nan))

@@ -15,15 +15,18 @@ import difflib
 import hashlib
 import json
 import math
+import reprlib
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 import yaml
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag,
                       ValidationError, model_validator)
 from pydantic_core import PydanticCustomError
 
 from . import spaces
+from .camera import Camera
 from .projection import DEPTH_FORMATS, NEAR_SCALE_MODES, OBLIQUE_PRESETS, Frustum, screen_frustum
 
 
@@ -34,10 +37,23 @@ class ConfigError(ValueError):
 # ------------------------------------------------------------------ value types
 
 
+#: Largest magnitude of any number in a config (coordinates, lengths, angles):
+#: squares and products of two such numbers stay far inside float64, and
+#: float64 still resolves 1/8 of a unit at 1e15. Beyond it the maths overflows.
+MAX_MAGNITUDE = 1e15
+
+
 def _finite(v: float) -> float:
     if not math.isfinite(v):
         raise ValueError(f"must be a finite number, got {v}")
+    if abs(v) > MAX_MAGNITUDE:
+        raise ValueError(f"must be within ±{MAX_MAGNITUDE:.0e}, got {v:.6g}")
     return v
+
+
+def _finite_or_inf(v: float) -> float:
+    """A far plane: a number within the magnitude limit, or +inf (unbounded)."""
+    return v if v == math.inf else _finite(v)
 
 
 def _positive(v: float) -> float:
@@ -87,9 +103,9 @@ class Strict(BaseModel):
             known = sorted(f.alias or name for name, f in cls.model_fields.items())
             for key in data:
                 if key not in known:
-                    close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+                    close = difflib.get_close_matches(str(key)[:MAX_EXCERPT], known, n=1, cutoff=0.6)
                     hint = f"; did you mean '{close[0]}'?" if close else f"; known keys: {', '.join(known)}"
-                    raise PydanticCustomError("unknown_key", "unknown key '{key}'{hint}", {"key": key, "hint": hint})
+                    raise PydanticCustomError("unknown_key", "unknown key {key}{hint}", {"key": _quoted(key), "hint": hint})
         return data
 
 
@@ -233,7 +249,7 @@ class CameraConfig(Strict):
     fov_y: Annotated[float, AfterValidator(_finite), AfterValidator(_fov)] = 40.0
     frustum: tuple[Finite, Finite, Finite, Finite] | None = None  # l, r, b, t at the near plane
     near: Positive = 0.1
-    far: Annotated[float, AfterValidator(_positive)] = 100.0  # may be .inf
+    far: Annotated[float, AfterValidator(_positive), AfterValidator(_finite_or_inf)] = 100.0  # may be .inf
     focus: Positive | None = None  # defaults to |target - eye|
     near_scale: Literal[NEAR_SCALE_MODES] = "focus"
     O: Unit = 0.0
@@ -273,6 +289,37 @@ class CameraConfig(Strict):
         if self.focus is not None:
             return self.focus
         return math.dist(self.eye, self.target)
+
+    def camera(self, width: int, height: int) -> Camera:
+        """The Camera this config describes, at a panel's resolution: the one
+        function that turns camera keys into matrices (validation and
+        rendering both use it)."""
+        oblique = self.projection.oblique_shear if self.projection is not None else None
+        if self.screen is not None:
+            s = self.screen
+            return Camera.from_screen(self.eye, s.lower_left, s.lower_right, s.upper_left, width=width,
+                                      height=height, near=self.near, far=self.far, focus=self.focus,
+                                      near_scale=self.near_scale, O=self.O, oblique=oblique)
+        return Camera.look_at(self.eye, self.target, self.up, width=width, height=height, fov_y=self.fov_y,
+                              frustum=self.frustum, near=self.near, far=self.far, focus=self.focus_distance,
+                              near_scale=self.near_scale, O=self.O, oblique=oblique)
+
+
+def camera_problem(c: CameraConfig, width: int, height: int) -> str | None:
+    """Why camera ``c`` cannot be rendered at width x height, or None: its
+    matrices (clip_from_world and its inverse) must exist and be finite.
+    Catches what the per-key rules cannot: a near plane so close that the
+    frustum collapses in float64, a shear or ratio that overflows."""
+    with np.errstate(all="ignore"):
+        try:
+            cam = c.camera(width, height)
+            matrices = (cam.clip_from_world, cam.world_from_clip)
+        except (ValueError, ZeroDivisionError, OverflowError, np.linalg.LinAlgError) as exc:
+            return f"these keys give no usable projection ({exc})"
+        if not all(np.isfinite(m).all() for m in matrices):
+            return ("near, far, frustum, focus and projection give a projection matrix with non-finite entries "
+                    "(the numbers are too far apart for float64); bring them closer together")
+    return None
 
 
 # ------------------------------------------------------------- sweep and output
@@ -337,7 +384,7 @@ class FigureConfig(Strict):
     def _caption_formats(self):
         try:
             self.caption.format(O=0.5, u=0.5, frame=0)
-        except (KeyError, IndexError, ValueError) as exc:
+        except Exception as exc:  # str.format can raise almost anything (AttributeError for {O.x})
             raise ValueError(f"caption: cannot format {self.caption!r} ({exc}); use {{O}}, {{u}} or {{frame}}") from None
         return self
 
@@ -383,6 +430,16 @@ class ImagePlaneOverlay(Toggle):
 COLOR_BY = ("none", "distance", "depth", "ndc-depth")
 
 
+def _known_colormap(name: str) -> str:
+    from matplotlib import colormaps  # the registry the overlays draw from
+
+    if name not in colormaps:
+        close = difflib.get_close_matches(name, list(colormaps), n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else " (see matplotlib's colormap list)"
+        raise ValueError(f"unknown colormap {_excerpt(name)}{hint}")
+    return name
+
+
 class RaysOverlay(Toggle):
     grid: tuple[PositiveInt, PositiveInt] = (9, 5)
     sampling: Literal["image", "far-plane"] = "image"
@@ -395,7 +452,7 @@ class RaysOverlay(Toggle):
     width: Positive = 1.5
     color: Color = (1.0, 0.82, 0.3)
     color_by: Literal[COLOR_BY] = "none"
-    colormap: str = "viridis"  # any matplotlib colormap
+    colormap: Annotated[str, AfterValidator(_known_colormap)] = "viridis"  # any matplotlib colormap
     range: tuple[Finite, Finite] | None = None  # of color_by; default from the scene's bounds
     legend: bool = True
     labels: bool = False  # per-ray distance labels, placed so they do not overlap
@@ -419,6 +476,29 @@ class OverlayConfig(Strict):
     rays: RaysOverlay = RaysOverlay()
     virtual_eye: VirtualEyeOverlay = VirtualEyeOverlay()
     labels: LabelsOverlay = LabelsOverlay()
+
+
+# ---------------------------------------------------------------------- limits
+
+#: Peak bytes per panel pixel of rendering and writing one frame: measured
+#: 49-83 (primary alone to two panels with every AOV), with a margin.
+BYTES_PER_PANEL_PIXEL = 96
+#: Bytes per pixel of a figure sheet (float32 RGB) and per sampled ray
+#: (its record, segments and label), for the same estimate.
+BYTES_PER_SHEET_PIXEL = 12
+BYTES_PER_SAMPLED_RAY = 1024
+GIB = 1 << 30
+
+
+class LimitsConfig(Strict):
+    """Resource ceilings, checked before anything is allocated or written.
+    They keep a typo (``width: 100000``) from taking the machine down; raise
+    them for a job that really needs more."""
+
+    frames: PositiveInt = 10_000  # frames in a sweep (each is validated up front)
+    memory_gib: Positive = 8.0  # estimated peak memory of one frame (or the figure sheet) per process
+    rays: PositiveInt = 100_000  # sampled projection rays per frame (overlay.rays.grid)
+    samples: PositiveInt = 1024  # image.samples
 
 
 # ----------------------------------------------------------------- panel kinds
@@ -456,6 +536,10 @@ class DepthPanelConfig(Strict):
     format: Literal[DEPTH_FORMATS] = "unorm24"
 
 
+#: More worker processes than any machine has cores is a typo.
+MAX_WORKERS = 1024
+
+
 class Config(Strict):
     name: str = "projrender"
     output: OutputConfig = OutputConfig()
@@ -472,7 +556,8 @@ class Config(Strict):
     figure: FigureConfig | None = None
     executor: Literal["local", "dask"] = "local"
     scheduler: str | None = None  # a dask.distributed scheduler address
-    workers: PositiveInt = 1  # processes (local) or LocalCluster workers (dask without a scheduler)
+    workers: Annotated[int, Field(ge=1, le=MAX_WORKERS)] = 1  # processes (local) or LocalCluster workers
+    limits: LimitsConfig = LimitsConfig()
 
     @model_validator(mode="after")
     def _cameras_and_panels(self):
@@ -491,6 +576,40 @@ class Config(Strict):
                                            "kinds": ", ".join(PANEL_KINDS)})
         return self
 
+    @model_validator(mode="after")
+    def _cameras_render(self):
+        for name, c in self.cameras.items():
+            problem = camera_problem(c, self.image.width, self.image.height)
+            if problem:
+                raise ValueError(f"cameras.{name}: {problem}")
+        return self
+
+    @model_validator(mode="after")
+    def _within_limits(self):
+        lim, img = self.limits, self.image
+        if self.sweep.frames > lim.frames:
+            raise ValueError(f"sweep.frames: {self.sweep.frames} frames exceed limits.frames ({lim.frames}); "
+                             f"raise limits.frames to render more")
+        if img.samples > lim.samples:
+            raise ValueError(f"image.samples: {img.samples} exceeds limits.samples ({lim.samples}); "
+                             f"raise limits.samples if you mean it")
+        rays = self.overlay.rays.grid[0] * self.overlay.rays.grid[1]
+        if self.overlay.rays.show and rays > lim.rays:
+            raise ValueError(f"overlay.rays.grid: {rays} sampled rays exceed limits.rays ({lim.rays}); "
+                             f"use a smaller grid or raise limits.rays")
+        pixels = img.width * img.height
+        need = len(self.panels) * pixels * BYTES_PER_PANEL_PIXEL + rays * BYTES_PER_SAMPLED_RAY
+        what = f"a frame of {len(self.panels)} panel(s) of {img.width}x{img.height} pixels"
+        if self.figure is not None:
+            sheet = len(self.figure.O) * len(self.panels) * pixels * BYTES_PER_SHEET_PIXEL
+            if sheet > need:
+                need, what = need + sheet, f"the figure sheet of {len(self.figure.O)} frames"
+        if need > lim.memory_gib * GIB:
+            raise ValueError(f"image: {what} needs about {need / GIB:.3g} GiB (limits.memory_gib: "
+                             f"{lim.memory_gib:g}); lower image.width and image.height (or the panels, "
+                             f"or figure.O), or raise limits.memory_gib")
+        return self
+
     def digest(self) -> str:
         """sha256 of the canonical JSON of everything that decides the frames'
         files (not where they go, how they are scheduled, or what is made of
@@ -505,14 +624,14 @@ class Config(Strict):
 
 
 #: Keys that do not change any frame's files.
-NOT_IN_DIGEST = ("figure", "executor", "scheduler", "workers")
+NOT_IN_DIGEST = ("figure", "executor", "scheduler", "workers", "limits")
 OUTPUT_NOT_IN_DIGEST = ("dir", "animation", "fps", "gif_width")
 
 
 # ----------------------------------------------------------------- formatting
 
 #: union members pydantic names in error locations; they are not YAML keys
-_UNION_TAGS = {"number", "list", "range"}
+_UNION_TAGS = {"number", "list", "range", "shear", "preset"}
 #: rules whose message starts with the sub-key it is about ('vary.x: ...')
 _SUBKEY_RULES = ("vary_length", "panel")
 
@@ -533,6 +652,21 @@ def format_loc(loc) -> str:
     return out
 
 
+#: Longest quotation of a bad value in an error message: a message names the
+#: value, it does not reproduce it (a YAML alias bomb expands to megabytes).
+MAX_EXCERPT = 60
+_SHORT_REPR = reprlib.Repr()
+for _attr, _n in dict(maxlevel=2, maxdict=3, maxlist=4, maxtuple=4, maxset=3, maxstring=MAX_EXCERPT, maxlong=24,
+                      maxother=MAX_EXCERPT).items():
+    setattr(_SHORT_REPR, _attr, _n)
+
+
+def _excerpt(value) -> str:
+    """A short, bounded repr of any value, for error messages."""
+    text = _SHORT_REPR.repr(value)
+    return text if len(text) <= MAX_EXCERPT else text[:MAX_EXCERPT - 3] + "..."
+
+
 def _message(err: dict) -> str:
     kind, ctx = err["type"], err.get("ctx") or {}
     if kind == "value_error":
@@ -548,7 +682,7 @@ def _message(err: dict) -> str:
         return "required key is missing"
     text = err["msg"]
     if "input" in err and kind not in ("unknown_key",) + _SUBKEY_RULES:
-        text += f", got {err['input']!r}"
+        text += f", got {_excerpt(err['input'])}"
     return text
 
 
@@ -571,34 +705,151 @@ def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
 
 # ---------------------------------------------------------------------- loading
 
+#: Deepest nesting of YAML lists and mappings: a config needs about six; the
+#: parser recurses per level, and Python's stack ends near a thousand.
+MAX_YAML_DEPTH = 64
+#: Most values a config may hold once its aliases are expanded: vary lists
+#: with one value per frame at limits.frames stay far below it; an alias
+#: bomb (a few hundred bytes naming each other) does not.
+MAX_YAML_VALUES = 2_000_000
+#: Longest integer literal: Python refuses to convert 4300 digits or more,
+#: and no key of a config needs more than a handful.
+MAX_INT_DIGITS = 100
+
+
+def with_source(source: str, text: str) -> str:
+    """Prefix every line of an error text with the file (or other source) it is about."""
+    if not source:
+        return text
+    return "\n".join(f"{source}: {line}" for line in text.splitlines())
+
+
+def _quoted(value) -> str:
+    return "'" + str(value)[:MAX_EXCERPT] + ("...'" if len(str(value)) > MAX_EXCERPT else "'")
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing what would crash or mislead later:
+    duplicate keys (PyYAML keeps the last silently), nesting deeper than
+    MAX_YAML_DEPTH and integer literals longer than MAX_INT_DIGITS."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_YAML_DEPTH} levels",
+                                                  self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                if isinstance(key_node, yaml.ScalarNode) and key_node.tag != "tag:yaml.org,2002:merge":
+                    line = key_node.start_mark.line + 1
+                    if key_node.value in seen:
+                        raise yaml.constructor.ConstructorError(
+                            None, None, f"key {_quoted(key_node.value)} is given twice (lines {seen[key_node.value]} "
+                                        f"and {line}); keep one", key_node.start_mark)
+                    seen[key_node.value] = line
+        return super().construct_mapping(node, deep)
+
+    def construct_yaml_int(self, node):
+        digits = sum(ch.isdigit() for ch in str(node.value))
+        if digits > MAX_INT_DIGITS:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"an integer of {digits} digits (at most {MAX_INT_DIGITS})", node.start_mark)
+        return super().construct_yaml_int(node)
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _Loader.construct_yaml_int)
+
+
+def _expanded_size(data, limit: int) -> int:
+    """How many values ``data`` holds with every alias expanded (shared
+    objects counted each time they are reached), stopping past ``limit``.
+    Linear in the number of distinct objects: sizes are memoised by identity."""
+    sizes: dict[int, int] = {}
+
+    def size(node) -> int:
+        if not isinstance(node, (dict, list)):
+            return 1
+        key = id(node)
+        if key not in sizes:
+            sizes[key] = limit + 1  # a cycle (impossible with the safe loader) counts as too big
+            children = node.items() if isinstance(node, dict) else ((None, v) for v in node)
+            total = 1
+            for k, v in children:
+                total += size(k) + size(v) if k is not None else size(v)
+                if total > limit:
+                    break
+            sizes[key] = total
+        return sizes[key]
+
+    return size(data)
+
+
+def parse_yaml(text: str | bytes, source: str = "") -> dict:
+    """The mapping a config text holds, or ConfigError (one line, with line
+    and column where the parser knows them). bytes must be UTF-8."""
+    where = f"{source}: " if source else ""
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = text[:exc.start].count(b"\n") + 1
+            column = exc.start - (text.rfind(b"\n", 0, exc.start) + 1) + 1
+            raise ConfigError(f"{where}not UTF-8 text: byte 0x{text[exc.start]:02x} at line {line}, "
+                              f"column {column}") from None
+    try:
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        if mark is None and hasattr(exc, "position"):  # a reader error: a character YAML does not allow
+            line = text[:exc.position].count("\n")
+            mark = yaml.Mark("", exc.position, line, exc.position - (text.rfind("\n", 0, exc.position) + 1),
+                             None, None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or getattr(exc, "reason", None) or str(exc)
+        problem = " ".join(str(problem).split())[:2 * MAX_EXCERPT]
+        kind = "YAML syntax error" if isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError)) \
+            else "YAML error"
+        raise ConfigError(f"{where}{kind}{at}: {problem}") from None
+    except RecursionError:
+        raise ConfigError(f"{where}YAML error: nested too deeply (at most {MAX_YAML_DEPTH} levels)") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}the top level must be a mapping of keys, got {type(data).__name__}")
+    if _expanded_size(data, MAX_YAML_VALUES) > MAX_YAML_VALUES:
+        raise ConfigError(f"{where}the YAML expands to more than {MAX_YAML_VALUES} values "
+                          f"(aliases repeating aliases?); a config needs far fewer")
+    return data
+
 
 def read_yaml(path: Path) -> dict:
     """The YAML mapping of a config file, or ConfigError naming the file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_bytes()
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read config ({exc.strerror or exc})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ConfigError(f"{path}: YAML syntax error{where}: {problem}") from None
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: the top level must be a mapping of keys, got {type(data).__name__}")
+    data = parse_yaml(text, str(path))
     data.setdefault("name", path.stem)
     return data
 
 
 def validate(data: dict, prefix: str = "", source: str = "") -> Config:
-    """Validate a raw mapping; ConfigError with key paths on failure."""
+    """Validate a raw mapping; ConfigError with key paths on failure (one
+    line per problem, each starting with ``source``)."""
     try:
-        return Config.model_validate(data)
+        with np.errstate(all="ignore"):  # overflow is judged by the rules, not printed by numpy
+            return Config.model_validate(data)
     except ValidationError as exc:
-        text = format_validation_error(exc, prefix)
-        raise ConfigError(f"{source}: {text}" if source and "\n" not in text else
-                          (f"{source}:\n{text}" if source else text)) from None
+        raise ConfigError(with_source(source, format_validation_error(exc, prefix))) from None
+    except RecursionError:
+        raise ConfigError(with_source(source, f"nested too deeply (at most {MAX_YAML_DEPTH} levels)")) from None

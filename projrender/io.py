@@ -10,6 +10,7 @@ file's extension).
 from __future__ import annotations
 
 import json
+import math
 import os
 import socket
 import time
@@ -168,11 +169,38 @@ def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | No
     _write_image(path, stack, "openexr", spec)
 
 
+#: How non-finite numbers are written in JSON, which has none: as strings
+#: (a far plane at infinity reads "inf"), so every file stays strict JSON.
+NONFINITE_JSON = {math.inf: "inf", -math.inf: "-inf"}
+NAN_JSON = "nan"
+
+
+def json_safe(obj):
+    """``obj`` with every non-finite float replaced by "inf", "-inf" or "nan"
+    (NONFINITE_JSON), and numpy scalars and arrays by Python numbers and lists."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return NAN_JSON if math.isnan(obj) else NONFINITE_JSON[obj]
+    return obj
+
+
+def dumps(obj, **kwargs) -> str:
+    """Strict JSON text of ``obj`` (non-finite numbers as strings, json_safe)."""
+    return json.dumps(json_safe(obj), allow_nan=False, **kwargs)
+
+
 def write_json(path: Path, obj) -> None:
-    """Write JSON (sorted keys, 2-space indent), atomically."""
+    """Write strict JSON (sorted keys, 2-space indent; json_safe), atomically."""
     with atomic_path(path) as tmp:
         with open(tmp, "w") as f:
-            json.dump(obj, f, indent=2, sort_keys=True, allow_nan=False)
+            f.write(dumps(obj, indent=2, sort_keys=True))
             f.write("\n")
 
 

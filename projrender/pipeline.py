@@ -23,7 +23,7 @@ import numpy as np
 from . import __version__, compose, io, ndc, overlay, raster, spaces, sweep
 from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
-from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate
+from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate, with_source
 from .scene import SceneError, SceneGeometry, build_scene
 from .shade import facing_normals, shade
 from .trace import CHUNK_RAYS, Tracer
@@ -33,15 +33,7 @@ log = logging.getLogger("projrender")
 
 def camera_from_config(c: CameraConfig, width: int, height: int) -> Camera:
     """The Camera a validated camera config describes, at a panel's resolution."""
-    oblique = c.projection.oblique_shear if c.projection is not None else None
-    if c.screen is not None:
-        s = c.screen
-        return Camera.from_screen(c.eye, s.lower_left, s.lower_right, s.upper_left, width=width, height=height,
-                                  near=c.near, far=c.far, focus=c.focus, near_scale=c.near_scale, O=c.O,
-                                  oblique=oblique)
-    return Camera.look_at(c.eye, c.target, c.up, width=width, height=height, fov_y=c.fov_y,
-                          frustum=c.frustum, near=c.near, far=c.far, focus=c.focus_distance,
-                          near_scale=c.near_scale, O=c.O, oblique=oblique)
+    return c.camera(width, height)
 
 
 def frame_cameras(cfg: Config) -> dict[str, Camera]:
@@ -121,16 +113,31 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
     base_dir = Path(base_dir)
     for i, obj in enumerate(base.scene.objects):
         mesh = getattr(obj, "mesh", None)
-        if mesh and not (base_dir / mesh).is_file():
-            raise ConfigError(f"{source + ': ' if source else ''}scene.objects[{i}].mesh: "
-                              f"file not found: {base_dir / mesh}")
+        if mesh:
+            try:
+                found = (base_dir / mesh).is_file()
+            except OSError as exc:  # e.g. a name longer than the filesystem allows
+                raise ConfigError(with_source(source, f"scene.objects[{i}].mesh: cannot read "
+                                                      f"{_short_path(base_dir / mesh)}: {exc.strerror}")) from None
+            if not found:
+                raise ConfigError(with_source(source, f"scene.objects[{i}].mesh: file not found: "
+                                                      f"{_short_path(base_dir / mesh)}"))
     out = Path(out_dir) if out_dir is not None else Path(base.output.dir or f"outputs/{base.name}")
     job = Job(base, frames, out, base_dir, source, raw, threads)
     try:
         job.scene()
     except SceneError as exc:
-        raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
+        raise ConfigError(with_source(source, str(exc))) from None
     return job
+
+
+#: Longest path quoted in a message (a user's typo can be kilobytes long).
+MAX_QUOTED_PATH = 120
+
+
+def _short_path(path: Path) -> str:
+    text = str(path)
+    return text if len(text) <= MAX_QUOTED_PATH else text[:MAX_QUOTED_PATH // 2] + "..." + text[-MAX_QUOTED_PATH // 2:]
 
 
 # ---------------------------------------------------------------------- views
@@ -455,8 +462,10 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
     with clock("write"):
         for name, panel in frame.panels.items():
             if f"panel_{name}" in files:
-                io.write_png(out / files[f"panel_{name}"], io.encode_srgb(panel, cfg.bit_depth),
-                             {DIGEST_KEY: digest, CAMERA_KEY: _dumps(record["cameras"][name])})
+                head = {DIGEST_KEY: digest}
+                if name in record["cameras"]:  # camera panels; ndc and depth panels have no camera of their own
+                    head[CAMERA_KEY] = _dumps(record["cameras"][name])
+                io.write_png(out / files[f"panel_{name}"], io.encode_srgb(panel, cfg.bit_depth), head)
         for name, view in frame.views.items():
             if f"aov_{name}" in files:
                 channels, half = aov_channels(view, cfg.exr == "half")
@@ -502,4 +511,4 @@ def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[s
 
 
 def _dumps(obj) -> str:
-    return json.dumps(obj, sort_keys=True)
+    return io.dumps(obj, sort_keys=True)

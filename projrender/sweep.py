@@ -13,7 +13,7 @@ from __future__ import annotations
 import copy
 import numpy as np
 
-from .config import Config, ConfigError, Range, validate
+from .config import Config, ConfigError, Range, validate, with_source
 
 EASE_FUNCTIONS = {
     "linear": lambda u: u,
@@ -24,7 +24,7 @@ EASE_FUNCTIONS = {
 
 #: Top-level sections that cannot change from frame to frame.
 FIXED_SECTIONS = ("sweep", "image", "output", "name", "panels", "layout", "trace", "figure", "executor",
-                  "scheduler", "workers")
+                  "scheduler", "workers", "limits")
 
 
 def frame_parameter(k: int, frames: int) -> float:
@@ -90,7 +90,7 @@ def config_at(raw: dict, base: Config, u: float, overrides: dict | None = None, 
     try:
         cfg = validate(_with_values(raw, values))
     except ConfigError as exc:
-        raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
+        raise ConfigError(with_source(source, str(exc))) from None
     return cfg.model_copy(update={"sweep": base.sweep})
 
 
@@ -143,7 +143,7 @@ def frame_configs(raw: dict, base: Config, source: str = "") -> list[Config]:
     for key in sweep.vary:
         if key.split(".")[0] in FIXED_SECTIONS:
             message = f"sweep.vary.{key}: '{key.split('.')[0]}' is the same for every frame and cannot be varied"
-            raise ConfigError(f"{source}: {message}" if source else message)
+            raise ConfigError(with_source(source, message))
     if not sweep.vary:
         return [base] * sweep.frames
     order = [0, sweep.frames - 1] + list(range(1, sweep.frames - 1))  # endpoints first: clearest errors
@@ -154,7 +154,7 @@ def frame_configs(raw: dict, base: Config, source: str = "") -> list[Config]:
         try:
             data = _with_values(raw, {key: vary_value(spec, k, sweep.frames) for key, spec in sweep.vary.items()})
         except ConfigError as exc:
-            raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
+            raise ConfigError(with_source(source, str(exc))) from None
         try:
             cfg = validate(data)
         except ConfigError as exc:
@@ -178,5 +178,4 @@ def _blame(message: str, vary: dict, k: int, frames: int, source: str) -> str:
             lines.append(f"{_where(culprit, vary[culprit], k, frames)}: {rule}")
         else:
             lines.append(f"sweep.vary (frame {k}): {line}")
-    text = "\n".join(lines)
-    return f"{source}: {text}" if source else text
+    return with_source(source, "\n".join(lines))

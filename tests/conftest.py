@@ -1,12 +1,24 @@
 import copy
+import os
 import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from projrender import pipeline
 
 ROOT = Path(__file__).resolve().parents[1]
+
+#: Property-based tests: a fixed, derandomised profile for CI (the same cases
+#: every run, about a minute for the config fuzz) and a long one for local runs.
+FUZZ_EXAMPLES_CI = 500
+FUZZ_EXAMPLES_DEV = 5000
+_QUIET_CHECKS = [HealthCheck.too_slow, HealthCheck.function_scoped_fixture, HealthCheck.data_too_large]
+settings.register_profile("ci", max_examples=FUZZ_EXAMPLES_CI, derandomize=True, deadline=None, database=None,
+                          suppress_health_check=_QUIET_CHECKS)
+settings.register_profile("dev", max_examples=FUZZ_EXAMPLES_DEV, deadline=None, suppress_health_check=_QUIET_CHECKS)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 def scene_dict(objects=None, camera=None, width=64, height=48, frames=1, vary=None, **top):

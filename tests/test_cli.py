@@ -44,6 +44,33 @@ BAD_CONFIGS = {
                             "scene.objects[0].color[1]: must be in [0, 1], got 2.0"),
     "top-level typo": (CAMERA + "scenes: {}\n", "unknown key 'scenes'; did you mean 'scene'?"),
     "not a mapping": ("- a\n- b\n", "the top level must be a mapping"),
+    # what a careless or adversarial user tried (each crashed or hung before)
+    "not UTF-8": (b"name: t\xff\n" + CAMERA.encode(), "not UTF-8 text: byte 0xff at line 1, column 8"),
+    "4301-digit integer": (CAMERA + "sweep: {frames: " + "9" * 4301 + "}\n",
+                           "YAML error at line 3, column 17: an integer of 4301 digits (at most 100)"),
+    "1000 nested lists": (CAMERA + "x: " + "[" * 1000 + "]" * 1000 + "\n", "nested deeper than 64 levels"),
+    "frames 2**64 + 1": (CAMERA + f"sweep: {{frames: {2 ** 64 + 1}}}\n",
+                         f"sweep.frames: {2 ** 64 + 1} frames exceed limits.frames (10000)"),
+    "subnormal near": ("cameras:\n  primary: {eye: [0, 0, 5], near: 5e-324}\n",
+                       "cameras.primary: these keys give no usable projection"),
+    "eye at 1e308": ("cameras:\n  primary: {eye: [0, 0, 1e308]}\n",
+                     "cameras.primary.eye[2]: must be within ±1e+15, got 1e+308"),
+    "far 1e308": ("cameras:\n  primary: {eye: [0, 0, 5], far: 1e308}\n", "cameras.primary.far: must be within"),
+    "oblique factor 1e308": ("cameras:\n  primary: {eye: [0, 0, 5], projection: {oblique: {factor: 1e308}}}\n",
+                             "cameras.primary.projection.oblique.factor: must be within"),
+    "unknown colormap": (CAMERA + "overlay: {rays: {colormap: viridls}}\n",
+                         "overlay.rays.colormap: unknown colormap 'viridls'; did you mean 'viridis'?"),
+    "caption attribute": (CAMERA + "figure: {O: [0, 1], caption: '{O.x}'}\n", "caption: cannot format '{O.x}'"),
+    "huge image": (CAMERA + "image: {width: 100000, height: 100000}\n",
+                   "image: a frame of 1 panel(s) of 100000x100000 pixels needs about 894 GiB "
+                   "(limits.memory_gib: 8); lower image.width and image.height"),
+    "huge ray grid": (CAMERA + "overlay: {rays: {grid: [100000, 100000]}}\n",
+                      "overlay.rays.grid: 10000000000 sampled rays exceed limits.rays (100000)"),
+    "duplicate key": (CAMERA + "image: {width: 8}\nimage: {height: 8}\n",
+                      "key 'image' is given twice (lines 3 and 4); keep one"),
+    "alias bomb": (CAMERA + "a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n"
+                   + "".join(f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 8))
+                   + "panels: *a7\n", "the YAML expands to more than 2000000 values"),
 }
 
 
@@ -58,13 +85,48 @@ def run_in_process(args, cwd, monkeypatch):
 def test_bad_config_exits_2_naming_the_key(tmp_path, monkeypatch, case, command):
     text, expected = BAD_CONFIGS[case]
     (tmp_path / "garbage.obj").write_bytes(b"\x00\xff not a mesh \x00" * 10)
-    (tmp_path / "bad.yaml").write_text(text)
+    (tmp_path / "bad.yaml").write_bytes(text if isinstance(text, bytes) else text.encode())
     args = [command, "bad.yaml"] + (["--out", "out"] if command == "render" else [])
     r = run_in_process(args, tmp_path, monkeypatch)
     assert r.exit_code == 2, r.output
     assert isinstance(r.exception, SystemExit)  # a clean exit, not an uncaught error
     assert r.stderr.startswith("error: bad.yaml: ") and expected in r.stderr
     assert not (tmp_path / "out").exists() and not (tmp_path / "outputs").exists()  # nothing written
+
+
+def test_several_errors_are_several_error_lines(tmp_path, monkeypatch):
+    (tmp_path / "bad.yaml").write_text("cameras:\n  primary: {eye: [0, 0, 5], O: 2, fov_y: 400}\n"
+                                       "image: {width: 0}\n")
+    r = run_in_process(["validate", "bad.yaml"], tmp_path, monkeypatch)
+    assert r.exit_code == 2
+    lines = r.stderr.splitlines()
+    assert len(lines) == 3 and all(line.startswith("error: bad.yaml: ") for line in lines), r.stderr
+    assert {line.split(": ")[2] for line in lines} == {"image.width", "cameras.primary.fov_y", "cameras.primary.O"}
+
+
+def test_an_alias_bomb_gives_a_short_message_in_bounded_time(tmp_path, monkeypatch):
+    """458 bytes that expand to 9^7 strings: the message quotes, it does not expand."""
+    bomb = "a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + "".join(
+        f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 6))
+    (tmp_path / "bad.yaml").write_text(bomb + CAMERA + "image: {width: *a5}\n")  # 59049 strings, not a width
+    r = run_in_process(["validate", "bad.yaml"], tmp_path, monkeypatch)
+    assert r.exit_code == 2 and len(r.stderr) < 600, r.stderr[:2000]
+
+
+def test_valid_configs_at_the_edges_render(tmp_path, monkeypatch):
+    """far = inf (strict JSON: "inf"), separate files of ndc and depth panels,
+    a legend in a panel too small for it (left out), no numpy warning."""
+    (tmp_path / "ok.yaml").write_text(
+        "cameras:\n  primary: {eye: [0, 0, 5], near: 0.5, far: .inf}\n  observer: {eye: [6, 3, 6]}\n" + SPHERE
+        + "image: {width: 24, height: 6}\npanels: [primary, observer, ndc, depth]\n"
+          "output: {panels: separate}\noverlay: {rays: {color_by: depth, grid: [2, 2]}}\n")
+    r = run_in_process(["render", "ok.yaml", "--out", "out", "-q"], tmp_path, monkeypatch)
+    assert r.exit_code == 0 and r.stderr == "", r.output
+    text = (tmp_path / "out" / "manifest.json").read_text()
+    manifest = json.loads(text, parse_constant=lambda c: pytest.fail(f"manifest has {c}: not strict JSON"))
+    assert manifest["config_data"]["cameras"]["primary"]["far"] == "inf"
+    for name in ("primary", "observer", "ndc", "depth"):
+        assert (tmp_path / "out" / "panels" / name / "frame_0000.png").is_file()
 
 
 def test_bad_config_in_a_real_process_has_no_traceback(tmp_path, cli_env):
