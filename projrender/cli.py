@@ -19,6 +19,8 @@ from . import compare as compare_mod
 from .config import ConfigError
 
 EXIT_BAD_INPUT = 2
+#: A render that produced unusable pixels (NaN or inf): the config was fine, the result is not.
+EXIT_RENDER_FAILED = 1
 
 
 class _Warnings(logging.Handler):
@@ -126,6 +128,9 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
                                      progress=Progress(f"rendering {job.config.name}", quiet))
     except ConfigError as exc:
         _fail(str(exc))
+    except pipeline.NonFiniteColour as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(EXIT_RENDER_FAILED)
     if quiet:
         return
     click.echo(f"{summary.rendered} frames rendered, {summary.skipped} already done, in {summary.seconds:.1f} s "
@@ -173,29 +178,44 @@ def assemble(folder, animation, fps, quiet):
 @click.option("--warn", type=click.FloatRange(min=0), default=compare_mod.DEFAULT_WARN, show_default=True)
 @click.option("--warnpercent", type=click.FloatRange(0, 100), default=0.0, show_default=True)
 @click.option("--allow", type=click.IntRange(min=0), default=0, show_default=True, help="Failing pixels tolerated.")
-@click.option("--update", is_flag=True, help="Copy failing or missing references from RESULT, and only those.")
-@click.option("--report", type=click.Path(path_type=Path), help="Write an HTML page and a JSON summary here.")
-@click.option("--quiet", "-q", is_flag=True, help="Print failures only.")
+@click.option("--update", is_flag=True,
+              help="Make REFERENCE equal to RESULT: add, replace or delete each differing reference "
+                   "(never from a result with NaN or inf), printing each change.")
+@click.option("--report", type=click.Path(path_type=Path),
+              help="Write index.html, summary.json and difference images here (nothing is written without it).")
+@click.option("--quiet", "-q", is_flag=True,
+              help="Print only the failing images and, if any failed, the counts line; nothing on a pass.")
 def compare(reference, result, fail_, failpercent, hardfail, warn, warnpercent, allow, update, report, quiet):
     """Compare RESULT with REFERENCE (two images, or two folders by relative path) on decoded pixels.
 
     Exit status: 0 pass (warnings printed), 1 fail, 2 bad usage or unreadable input."""
     t = compare_mod.Thresholds(fail_, failpercent, hardfail, warn, warnpercent, allow)
+    if report is not None:
+        try:
+            compare_mod.check_output_folder(report, reference, result)
+        except compare_mod.BadOutputFolder as exc:
+            _fail(f"--report {report}: {exc}")
     try:
         rep = compare_mod.compare_paths(reference, result, t, update=update,
                                         diff_dir=report / "diff" if report else None)
     except compare_mod.Unreadable as exc:
         _fail(str(exc))
     for r in rep.results:
-        if r.status != "pass" or not quiet:
+        if r.failed or not quiet:
             click.echo(f"{r.status.upper():4s} {r.name}: {r.message}" + (f" (diff: {r.diff})" if r.diff else ""))
-    for line in rep.updated:
-        click.echo(line)
+    if not quiet:
+        for line in rep.updated:
+            click.echo(line)
     if report:
-        index, _ = compare_mod.write_report(rep, report, t)
-        click.echo(f"report: {index}")
-    counts = ", ".join(f"{n} {s}" for s, n in sorted(rep.counts.items()))
-    click.echo(f"{len(rep.results)} images: {counts}")
+        try:
+            index, _ = compare_mod.write_report(rep, report, t)
+        except OSError as exc:
+            _fail(f"--report {report}: cannot write the report ({exc})")
+        if not quiet:
+            click.echo(f"report: {index}")
+    if rep.failed or not quiet:
+        counts = ", ".join(f"{n} {s}" for s, n in sorted(rep.counts.items()))
+        click.echo(f"{len(rep.results)} images: {counts}")
     sys.exit(1 if rep.failed else 0)
 
 

@@ -446,6 +446,7 @@ def frame_record(job: Job, frame: Frame) -> dict:
 def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
     """Write the frame's files atomically, the frame PNG (which carries the
     record and marks the frame done) last. Returns the manifest entry."""
+    check_finite(frame)
     clock = _Clock(timings)
     record = frame_record(job, frame)
     files = record["files"]
@@ -503,3 +504,18 @@ def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[s
 
 def _dumps(obj) -> str:
     return json.dumps(obj, sort_keys=True)
+
+
+class NonFiniteColour(RuntimeError):
+    """A rendered colour buffer holds NaN or inf (the PNG encoder would make it black)."""
+
+
+def check_finite(frame: Frame) -> None:
+    """Raise NonFiniteColour, naming the frame and panel, if any colour
+    buffer of ``frame`` (its panels, then the composed image) has a NaN or inf."""
+    buffers = list(frame.panels.items()) + [("layout", frame.image)]
+    for name, pixels in buffers:
+        bad = int((~np.isfinite(pixels)).any(axis=-1).sum())
+        if bad:
+            raise NonFiniteColour(f"frame {frame.index}, panel {name}: {bad} non-finite pixels (NaN or inf) "
+                                  f"in the colour buffer")

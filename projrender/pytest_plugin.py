@@ -14,10 +14,16 @@ arguments of ``@pytest.mark.projrender(...)``, overridden by those of the call
 
 Command-line options:
 
-``--projrender-update``       copy failing or missing references from the
-                              render instead of failing (and say which);
+``--projrender-update``       make each reference folder equal to the render:
+                              add, replace or delete the differing images
+                              (never from a render with NaN or inf); the
+                              changes are listed in the terminal summary,
+                              no ``-s`` needed;
 ``--projrender-report DIR``   where failing tests write their HTML report
                               (default: inside the test's temporary folder).
+
+Difference images and reports are written outside both the render and the
+reference folders.
 
 projrender's heavy modules are imported by the fixture, not at pytest start.
 """
@@ -32,13 +38,28 @@ import pytest
 def pytest_addoption(parser):
     group = parser.getgroup("projrender", "golden-image tests of projrender renders")
     group.addoption("--projrender-update", action="store_true", default=False,
-                    help="replace failing or missing reference images with the new renders")
+                    help="make the reference folders equal to the renders (add, replace, delete images)")
     group.addoption("--projrender-report", default=None, metavar="DIR",
                     help="write the HTML report of failing comparisons under DIR")
 
 
+#: The reference changes of this session, per test, for the terminal summary.
+_CHANGES = pytest.StashKey[list]()
+
+
 def pytest_configure(config):
     config.addinivalue_line("markers", "projrender(**thresholds): compare thresholds for projrender_golden")
+    config.stash[_CHANGES] = []
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    changes = config.stash.get(_CHANGES, [])
+    if changes:
+        terminalreporter.section("projrender references updated")
+        for test, lines in changes:
+            terminalreporter.write_line(f"{test}:")
+            for line in lines:
+                terminalreporter.write_line(f"  {line}")
 
 
 @pytest.fixture
@@ -74,7 +95,7 @@ def projrender_golden(request, tmp_path):
             updated += rep.updated
         report = cmp.Report(results, updated)
         if updated:
-            print("\n".join(["projrender references updated:"] + updated))
+            request.config.stash[_CHANGES].append((request.node.nodeid, updated))
         if report.failed:
             where = Path(report_root) / request.node.name if report_root else tmp_path / "report"
             index, _ = cmp.write_report(report, where, t)
