@@ -28,6 +28,11 @@ TEST = textwrap.dedent("""\
         projrender_golden("lesson.yaml", "golden/first", frames="0:1")
     """)
 
+CUT = textwrap.dedent("""\
+    def test_cut(projrender_golden):
+        projrender_golden("lesson.yaml", "golden/lesson", frames="0:1")
+    """)
+
 
 def test_plugin_passes_fails_and_updates(pytester):
     pytester.makefile(".yaml", lesson=CONFIG)
@@ -50,9 +55,22 @@ def test_plugin_passes_fails_and_updates(pytester):
     r.stdout.fnmatch_lines(["*FAIL frames/frame_0000.png: * pixels * differ by more than*",
                             "*report: *index.html*", "*--projrender-update*"])
     assert (pytester.path / "report" / "test_lesson" / "index.html").is_file()
-    # accept the change: only the failing references are rewritten
-    r = pytester.runpytest("--projrender-update", "-s")
+    # accept the change: only the failing references are rewritten, and the
+    # terminal summary says which without -s
+    r = pytester.runpytest("--projrender-update")
     r.assert_outcomes(passed=3)
-    r.stdout.fnmatch_lines(["*updated: *golden/lesson/frames/frame_0000.png*"])
+    r.stdout.fnmatch_lines(["*projrender references updated*", "test_lesson.py::test_lesson:",
+                            "  updated: *golden/lesson/frames/frame_0000.png*"])
     r = pytester.runpytest()
     r.assert_outcomes(passed=3)
+    # cut the sweep to one frame: the update removes the reference of the frame that went
+    pytester.makepyfile(test_cut=CUT)
+    r = pytester.runpytest("test_cut.py")
+    r.assert_outcomes(failed=1)
+    r.stdout.fnmatch_lines(["*FAIL frames/frame_0001.png: missing result*"])
+    r = pytester.runpytest("test_cut.py", "--projrender-update")
+    r.assert_outcomes(passed=1)
+    r.stdout.fnmatch_lines(["  removed: *golden/lesson/frames/frame_0001.png*"])
+    assert sorted(p.name for p in (pytester.path / "golden/lesson/frames").iterdir()) == ["frame_0000.png"]
+    r = pytester.runpytest("test_cut.py")
+    r.assert_outcomes(passed=1)
