@@ -47,7 +47,7 @@ IMAGE_SUFFIXES = (".png", ".exr", ".tif", ".tiff", ".jpg", ".jpeg", ".hdr")
 #: Images with more pixels than this (a 4K square) get no preview in a report:
 #: decoding them would take gigabytes for a picture the browser shrinks anyway.
 PREVIEW_MAX_PIXELS = 4096 * 4096
-#: Colour map of depth previews (dark near... bright far), and the colour of
+#: Colour map of depth previews (near dark, far bright), and the colour of
 #: their NaN or infinite pixels (green: magma has none).
 DEPTH_COLORMAP = "magma"
 DEPTH_BAD_RGB = (0.0, 1.0, 0.0)
@@ -240,7 +240,7 @@ def check_output_folder(folder: Path, *compared: Path) -> None:
     target = folder.resolve()
     for c in compared:
         c = Path(c).resolve()
-        if c.is_dir() and target.is_relative_to(c):
+        if not c.is_file() and target.is_relative_to(c):  # a folder, or one --update may create
             raise BadOutputFolder(f"is inside the compared folder {c}; choose a folder outside both")
     if folder.exists() and not folder.is_dir():
         raise BadOutputFolder("is a file, not a folder")
@@ -252,7 +252,8 @@ def check_output_folder(folder: Path, *compared: Path) -> None:
     try:
         os.rmdir(tempfile.mkdtemp(prefix=f".projrender-probe{io.TMP_MARKER}", dir=ancestor))
     except OSError as exc:
-        raise BadOutputFolder(f"cannot write under {ancestor} ({exc.strerror or exc})") from None
+        raise BadOutputFolder(f"cannot write under {ancestor} ({exc.strerror or exc}); "
+                              f"choose a writable folder") from None
 
 
 # ------------------------------------------------------------------ folders
