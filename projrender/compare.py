@@ -250,7 +250,7 @@ def check_output_folder(folder: Path, *compared: Path) -> None:
     if not ancestor.is_dir():
         raise BadOutputFolder(f"{ancestor} is a file, not a folder")
     try:
-        os.rmdir(tempfile.mkdtemp(prefix=f".projrender-probe{io.TMP_MARKER}", dir=ancestor))
+        os.rmdir(tempfile.mkdtemp(prefix=".projrender-probe-", suffix=io.TMP_MARKER, dir=ancestor))
     except OSError as exc:
         raise BadOutputFolder(f"cannot write under {ancestor} ({exc.strerror or exc}); "
                               f"choose a writable folder") from None
