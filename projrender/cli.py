@@ -10,6 +10,7 @@ import json
 import logging
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import click
@@ -96,6 +97,13 @@ def _clock(seconds) -> str:
 @click.version_option(__version__, prog_name="projrender")
 def main():
     """Render figures and animations that explain camera projection."""
+    warnings.showwarning = _one_line_warning
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    """A Python warning (a library's, or numpy's) as one ``warning:`` line
+    through the log, never the two-line form with a source excerpt."""
+    logging.getLogger("projrender").warning(f"{category.__name__}: {message}")
 
 
 @main.command()

@@ -112,7 +112,10 @@ def segments_for(radius: float, tolerance: float, forced: int | None = None) -> 
         return int(forced)
     if tolerance >= radius:
         return MIN_SEGMENTS
-    n = math.ceil(math.pi / math.acos(1.0 - tolerance / radius))
+    angle = math.acos(1.0 - tolerance / radius) if tolerance > 0 else 0.0
+    if not angle > 0:  # a tolerance below float64's resolution of the radius: as fine as allowed
+        return MAX_SEGMENTS
+    n = math.ceil(math.pi / angle)
     return int(min(max(n, MIN_SEGMENTS), MAX_SEGMENTS))
 
 
