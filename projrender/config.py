@@ -305,6 +305,12 @@ class CameraConfig(Strict):
                               near_scale=self.near_scale, O=self.O, oblique=oblique)
 
 
+#: Largest condition number of P(O): inverting it (rays by unprojection)
+#: loses about log10 of it of float64's 16 digits; past 1e12 fewer than four
+#: remain. Ordinary cameras are below 1e7 (near 1e-3, far 1e4).
+MAX_PROJECTION_CONDITION = 1e12
+
+
 def camera_problem(c: CameraConfig, width: int, height: int) -> str | None:
     """Why camera ``c`` cannot be rendered at width x height, or None: its
     matrices (clip_from_world and its inverse) must exist and be finite.
@@ -319,6 +325,11 @@ def camera_problem(c: CameraConfig, width: int, height: int) -> str | None:
         if not all(np.isfinite(m).all() for m in matrices):
             return ("near, far, frustum, focus and projection give a projection matrix with non-finite entries "
                     "(the numbers are too far apart for float64); bring them closer together")
+        condition = np.linalg.cond(cam.clip_from_eye)
+        if not condition <= MAX_PROJECTION_CONDITION:
+            return (f"near, far, frustum, focus and projection give a projection matrix that float64 cannot "
+                    f"invert reliably (condition number {condition:.2g}); bring the near plane, the frustum "
+                    f"and the far plane closer together in scale")
     return None
 
 
