@@ -107,7 +107,8 @@ class Placement(Strict):
     @model_validator(mode="after")
     def _one_offset(self):
         if self.center is not None and self.translate is not None:
-            raise ValueError("give center or translate, not both (they are the same key)")
+            raise ValueError("give center (where the bounding-box centre goes) or translate "
+                             "(where the origin goes), not both")
         return self
 
 

@@ -24,7 +24,7 @@ from . import __version__, compose, io, ndc, overlay, raster, spaces, sweep
 from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
 from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate
-from .scene import SceneError, SceneGeometry, build_scene
+from .scene import SceneError, SceneGeometry, build_scene, float32_frame, mesh_file_problem
 from .shade import facing_normals, shade
 from .trace import CHUNK_RAYS, Tracer
 
@@ -83,7 +83,8 @@ class Job:
         if self._scene is None:
             objects = [o.model_dump() for o in self.config.scene.objects]
             geometry = build_scene(objects, self.views(), self.base_dir)
-            tracer = Tracer([(o.vertices, o.faces) for o in geometry.objects], threads=self.threads)
+            tracer = Tracer([(o.vertices, o.faces) for o in geometry.objects], threads=self.threads,
+                            origin=float32_frame(geometry, self.views()))
             self._scene = (geometry, tracer)
         return self._scene
 
@@ -121,9 +122,9 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
     base_dir = Path(base_dir)
     for i, obj in enumerate(base.scene.objects):
         mesh = getattr(obj, "mesh", None)
-        if mesh and not (base_dir / mesh).is_file():
-            raise ConfigError(f"{source + ': ' if source else ''}scene.objects[{i}].mesh: "
-                              f"file not found: {base_dir / mesh}")
+        problem = mesh and mesh_file_problem(base_dir / mesh)
+        if problem:
+            raise ConfigError(f"{source + ': ' if source else ''}scene.objects[{i}].mesh: {problem}")
     out = Path(out_dir) if out_dir is not None else Path(base.output.dir or f"outputs/{base.name}")
     job = Job(base, frames, out, base_dir, source, raw, threads)
     try:

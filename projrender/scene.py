@@ -1,10 +1,15 @@
 """YAML objects -> trimesh meshes in world space (float64), checked and reported.
 
 Analytic shapes are surfaces of revolution of a 2-D profile about their own
-+y axis (sphere, cylinder, cone, torus, capsule), or flat (box, plane). Their
-``center`` is the centre of their bounding box; the transform is
-world_from_object = T(center) @ Rz @ Ry @ Rx @ S(scale) (``rotate`` in degrees,
-applied about x first, then y, then z).
++y axis (sphere, cylinder, cone, torus, capsule), or flat (box, plane), centred on their origin. The transform is
+world_from_object = T(translate) @ Rz @ Ry @ Rx @ S(scale) (``rotate`` in
+degrees, applied about x first, then y, then z): ``translate`` moves the
+object's (or the file's) origin; ``center`` instead chooses translate so that
+the centre of the world bounding box of the rotated, scaled object lands there.
+
+Nothing here depends on the unit of length: shapes are revolved without any
+absolute tolerance, boxes are made at unit size and scaled, and the cleanup
+tolerance is relative to each object's size.
 
 Tessellation rule (chord error <= CHORD_TOLERANCE_PX at the closest camera
 distance of the sweep): for every camera that renders a panel in any frame,
@@ -51,6 +56,21 @@ MAX_SEGMENTS = 1024
 #: rebased coordinates, so Embree could not intersect them reliably anyway.
 DEGENERATE_AREA_TOLERANCE = 1e-14
 
+#: Chord tolerances this close give the same segment counts (but at a ceil
+#: boundary): a centred symmetric shape is not tessellated twice.
+SAME_TOLERANCE_RTOL = 1e-9
+
+#: Vertices per object (an even stride through its list) tested against each
+#: view when choosing the float32 frame: enough to find what a camera sees,
+#: and the cost stays linear in views rather than in triangles.
+FRAME_SAMPLES = 4096
+#: Largest float32 spacing of the rebased coordinates, in pixels at the
+#: point, tolerated for geometry a camera sees (or a camera's own rays).
+FLOAT32_PRECISION_PX = 0.1
+
+#: Largest float32 (Embree skips triangles with a vertex beyond it).
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
 SHAPES = ("sphere", "box", "cylinder", "cone", "torus", "capsule", "plane")
 #: Shapes curved in two directions get half the tolerance in each.
 _CURVED_TWO_WAYS = ("sphere", "torus", "capsule")
@@ -74,6 +94,8 @@ class SceneObject:
 
 @dataclass
 class SceneGeometry:
+    """The scene's objects and the warnings (for stderr and the manifest)."""
+
     objects: list[SceneObject]
     warnings: list[str] = field(default_factory=list)
 
@@ -85,8 +107,8 @@ class SceneGeometry:
 # -------------------------------------------------------------------- transform
 
 
-def world_from_object(center=(0.0, 0.0, 0.0), rotate=(0.0, 0.0, 0.0), scale=1.0) -> np.ndarray:
-    """T(center) @ Rz @ Ry @ Rx @ S(scale), (4, 4) float64; rotate in degrees."""
+def world_from_object(translate=(0.0, 0.0, 0.0), rotate=(0.0, 0.0, 0.0), scale=1.0) -> np.ndarray:
+    """T(translate) @ Rz @ Ry @ Rx @ S(scale), (4, 4) float64; rotate in degrees."""
     rx, ry, rz = np.radians(np.asarray(rotate, dtype=np.float64))
 
     def rot(axis, a):
@@ -98,7 +120,7 @@ def world_from_object(center=(0.0, 0.0, 0.0), rotate=(0.0, 0.0, 0.0), scale=1.0)
 
     m = np.eye(4)
     m[:3, :3] = rot(2, rz) @ rot(1, ry) @ rot(0, rx) @ np.diag(np.broadcast_to(np.asarray(scale, float), (3,)))
-    m[:3, 3] = center
+    m[:3, 3] = translate
     return m
 
 
@@ -107,21 +129,60 @@ def world_from_object(center=(0.0, 0.0, 0.0), rotate=(0.0, 0.0, 0.0), scale=1.0)
 
 def segments_for(radius: float, tolerance: float, forced: int | None = None) -> int:
     """Chords around a circle of ``radius`` keeping the sagitta <= ``tolerance``
-    (or ``forced`` chords, for studies of the rule itself)."""
+    (or ``forced`` chords, for studies of the rule itself). Any positive radius
+    and tolerance give a count in [MIN_SEGMENTS, MAX_SEGMENTS]."""
     if forced is not None:
         return int(forced)
-    if tolerance >= radius:
+    ratio = tolerance / radius if radius > 0 else math.inf
+    if not ratio < 1.0:  # also inf and nan: the coarsest polygon is within tolerance
         return MIN_SEGMENTS
-    n = math.ceil(math.pi / math.acos(1.0 - tolerance / radius))
+    half_angle = math.acos(1.0 - ratio)
+    if half_angle <= 0.0:  # ratio below float64's resolution of 1 - ratio: as fine as allowed
+        return MAX_SEGMENTS
+    n = math.ceil(math.pi / half_angle)
     return int(min(max(n, MIN_SEGMENTS), MAX_SEGMENTS))
 
 
 def _revolve(profile: np.ndarray, sections: int) -> trimesh.Trimesh:
-    """Revolve an (r, h) polyline about the object's +y axis, outward normals."""
-    mesh = trimesh.creation.revolve(np.asarray(profile, dtype=np.float64), sections=sections)
-    if mesh.volume < 0:
-        mesh.invert()
-    # trimesh revolves about +z; the object's axis is +y: (x, y, z) -> (x, z, -y)
+    """Revolve an (r, h) polyline (m, 2) about the object's +y axis into
+    ``sections`` slices, outward normals.
+
+    Points with r == 0 lie on the axis and become one vertex; a profile whose
+    last point repeats the first is closed (a torus). No tolerance is involved,
+    so the mesh is the same at every size (trimesh's revolve drops triangles
+    below an absolute area, which loses whole millimetre-sized spheres).
+    """
+    profile = np.asarray(profile, dtype=np.float64)
+    closed = len(profile) > 2 and np.array_equal(profile[0], profile[-1])
+    if closed:
+        profile = profile[:-1]
+    theta = np.linspace(0.0, 2.0 * math.pi, sections + 1)[:-1]
+    ring = np.column_stack([np.cos(theta), np.sin(theta)])  # (sections, 2)
+    index = np.empty((len(profile), sections), np.int64)  # vertex of profile point i at angle k
+    vertices = []
+    for i, (r, h) in enumerate(profile):
+        start = sum(len(v) for v in vertices)
+        if r == 0.0:
+            vertices.append(np.array([[0.0, 0.0, h]]))
+            index[i] = start
+        else:
+            vertices.append(np.column_stack([ring * r, np.full(sections, h)]))
+            index[i] = start + np.arange(sections)
+    pairs = [(i, i + 1) for i in range(len(profile) - 1)] + ([(len(profile) - 1, 0)] if closed else [])
+    k0, k1 = np.arange(sections), (np.arange(sections) + 1) % sections
+    faces = []
+    for a, b in pairs:  # the quad (a, k0) (a, k1) (b, k1) (b, k0), cut along (a, k1)-(b, k0)
+        faces.append(np.column_stack([index[a, k0], index[b, k0], index[a, k1]]))
+        faces.append(np.column_stack([index[a, k1], index[b, k0], index[b, k1]]))
+    faces = np.concatenate(faces)
+    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])]
+    vertices = np.concatenate(vertices)
+    size = np.abs(vertices).max()
+    tri = vertices[faces] / (size if size > 0 else 1.0)  # unit size: no overflow at 1e300
+    if np.einsum("ij,ij->", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) < 0:  # 6 x signed volume
+        faces = faces[:, ::-1]
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    # revolved about +z; the object's axis is +y: (x, y, z) -> (x, z, -y)
     mesh.apply_transform(np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]]))
     return mesh
 
@@ -140,7 +201,9 @@ def shape_mesh(shape: str, params: Mapping, tolerance: float,
     """
     two_ways = 0.5 if shape in _CURVED_TWO_WAYS else 1.0
     if shape == "box":
-        return trimesh.creation.box(extents=np.broadcast_to(np.asarray(params["size"], float), (3,))), None
+        unit = trimesh.creation.box(extents=(1.0, 1.0, 1.0))  # trimesh merges vertices within 1e-8: unit size
+        size = np.broadcast_to(np.asarray(params["size"], float), (3,))
+        return trimesh.Trimesh(np.asarray(unit.vertices) * size, np.asarray(unit.faces), process=False), None
     if shape == "plane":
         sx, sz = params["size"]
         v = np.array([[-sx, 0, -sz], [sx, 0, -sz], [sx, 0, sz], [-sx, 0, sz]]) / 2.0
@@ -149,7 +212,9 @@ def shape_mesh(shape: str, params: Mapping, tolerance: float,
         r = params["radius"]
         n = segments_for(r, tolerance * two_ways, segments)
         n += -n % 4  # half the circle in the profile, with a vertex ring on the equator (symmetric)
-        return _revolve(_arc(0, 0, r, -math.pi / 2, math.pi / 2, n // 2), n), n
+        profile = _arc(0, 0, r, -math.pi / 2, math.pi / 2, n // 2)
+        profile[[0, -1], 0] = 0.0  # the poles are on the axis (cos(pi / 2) is 6e-17, not 0)
+        return _revolve(profile, n), n
     if shape in ("cylinder", "cone"):
         r, h = params["radius"], params["height"]
         n = segments_for(r, tolerance, segments)
@@ -162,7 +227,9 @@ def shape_mesh(shape: str, params: Mapping, tolerance: float,
         half = h / 2 - r
         lower = _arc(0, -half, r, -math.pi / 2, 0, n // 4)
         upper = _arc(0, half, r, 0, math.pi / 2, n // 4)
-        return _revolve(np.vstack([lower, upper]), n), n
+        profile = np.vstack([lower, upper])
+        profile[[0, -1], 0] = 0.0  # the poles are on the axis
+        return _revolve(profile, n), n
     if shape == "torus":
         major, minor = params["radii"]
         n_major = segments_for(major + minor, tolerance * two_ways, segments)
@@ -188,27 +255,85 @@ def bounding_radius(shape: str, params: Mapping) -> float:
 
 def max_pixels_per_unit(center: np.ndarray, radius: float, views: Iterable[Camera]) -> float:
     """Largest magnification (pixels per scene unit) any view can give a point
-    inside the sphere (center (3,), radius), at its closest eye depth >= near."""
+    inside the sphere (center (3,), radius), at its closest eye depth >= near.
+
+    Where the arithmetic overflows (an eye at 1e308), the depth is unknown and
+    the near plane is assumed; an infinite magnification returns inf (the
+    finest tessellation)."""
     best = 0.0
     for cam in views:
-        depth = -(cam.eye_from_world[2, :3] @ center + cam.eye_from_world[2, 3])
         fr = cam.frustum
-        if depth + radius < fr.near or depth - radius > fr.far:
-            continue  # entirely outside the depth range of this view
-        best = max(best, cam.pixels_per_unit(max(fr.near, depth - radius)))
+        with np.errstate(over="ignore", invalid="ignore"):  # non-finite results are handled below
+            depth = float(-(cam.eye_from_world[2, :3] @ center + cam.eye_from_world[2, 3]))
+            if not math.isfinite(depth):
+                closest = fr.near
+            elif depth + radius < fr.near or depth - radius > fr.far:
+                continue  # entirely outside the depth range of this view
+            else:
+                closest = max(fr.near, depth - radius)
+            m = float(cam.pixels_per_unit(closest))
+        if m == math.inf:
+            return math.inf
+        if math.isfinite(m):
+            best = max(best, m)
     return best
 
 
 # ------------------------------------------------------------------ mesh files
 
 
+def mesh_file_problem(path: Path) -> str | None:
+    """Why the mesh file ``path`` cannot be opened ("file not found: PATH",
+    "cannot read PATH: File name too long", ...), or None if it is a file."""
+    try:
+        if Path(path).is_file():
+            return None
+    except OSError as exc:  # e.g. ENAMETOOLONG, EACCES: is_file only swallows "missing"
+        return f"cannot read {path}: {exc.strerror or exc}"
+    return f"file not found: {path}"
+
+
+def _read_obj_faces(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and faces of an OBJ file with the indices as written (0-based,
+    negative ones resolved, polygons fanned into triangles), for files that
+    trimesh's loader refuses because a face index is out of range: the bad
+    faces are then dropped and counted by clean_triangles. Returns
+    (vertices (v, 3) float64, faces (f, 3) int64)."""
+    vertices, faces = [], []
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            parts = line.split()
+            if not parts:
+                continue
+            if parts[0] == "v" and len(parts) >= 4:
+                vertices.append([float(x) for x in parts[1:4]])
+            elif parts[0] == "f" and len(parts) >= 4:
+                idx = [int(p.split("/")[0]) for p in parts[1:]]
+                idx = [i - 1 if i > 0 else len(vertices) + i for i in idx]  # 1-based, or relative if < 0
+                faces.extend([idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1))
+    return np.asarray(vertices, np.float64).reshape(-1, 3), np.asarray(faces, np.int64).reshape(-1, 3)
+
+
 def load_mesh_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Any format trimesh reads (OBJ, PLY, STL, glTF/GLB, ...), scenes flattened
     with their node transforms. Returns (vertices (v, 3) float64, faces (f, 3)
-    int64), unprocessed so that bad geometry can be reported."""
+    int64), unprocessed so that bad geometry can be reported. Every failure
+    is a SceneError naming the file."""
+    problem = mesh_file_problem(path)
+    if problem is not None:
+        raise SceneError(problem)
     try:
         loaded = trimesh.load_scene(str(path), process=False)
         mesh = loaded.to_mesh()
+    except OSError as exc:
+        raise SceneError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except IndexError as exc:
+        if path.suffix.lower() != ".obj":
+            raise SceneError(f"{path}: cannot read mesh (a face index is out of range: {exc})") from None
+        try:  # trimesh's OBJ loader fails on a face index out of range: read the faces as written
+            return _read_obj_faces(path)
+        except (OSError, ValueError) as exc2:
+            raise SceneError(f"{path}: cannot read mesh ({type(exc2).__name__}: {exc2})") from None
     except (ModuleNotFoundError, UnicodeDecodeError):
         # trimesh guesses the encoding of undecodable text with an optional module
         raise SceneError(f"{path}: cannot read mesh (not valid {path.suffix or 'mesh'} data)") from None
@@ -247,14 +372,18 @@ def clean_triangles(vertices: np.ndarray, faces: np.ndarray, label: str) -> tupl
     drop(finite[faces].all(axis=1), "non-finite vertex")
     if len(faces):
         tri = vertices[faces]
-        diag2 = float(np.sum((tri.reshape(-1, 3).max(0) - tri.reshape(-1, 3).min(0)) ** 2))
+        lo, hi = tri.reshape(-1, 3).min(0), tri.reshape(-1, 3).max(0)
+        half = hi / 2.0 - lo / 2.0  # halves first: no overflow at 1e308
+        unit = float(half.max()) or 1.0
+        tri = (tri / 2.0 - lo / 2.0) / unit  # in [0, 2]: no under- or overflow at any size
+        diag2 = float(np.sum((half / unit) ** 2))
         area2 = np.sum(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) ** 2, axis=1)
         drop(area2 > (2.0 * DEGENERATE_AREA_TOLERANCE * diag2) ** 2, "zero area")
     if not len(faces):
         messages.append(f"{label}: no renderable faces left; skipped")
         return vertices[:0], faces, messages
     edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
+    _, counts = np.unique(edges[:, 0] * len(vertices) + edges[:, 1], return_counts=True)  # one key per edge
     shared = int((counts > 2).sum())
     if shared:
         messages.append(f"{label}: non-manifold ({shared} edges shared by more than two faces); rendered as is")
@@ -265,43 +394,80 @@ def clean_triangles(vertices: np.ndarray, faces: np.ndarray, label: str) -> tupl
 # -------------------------------------------------------------------- building
 
 
+def _label(obj: Mapping, index: int) -> str:
+    return obj.get("name") or (f"objects[{index}] ({obj['shape']})" if obj.get("shape")
+                               else f"objects[{index}] ({obj['mesh']})")
+
+
+def _object_tolerance(obj: Mapping, origin: np.ndarray, views: Sequence[Camera], tolerance_px: float) -> float:
+    """Chord tolerance (object units) of an analytic shape whose origin is at ``origin`` (3,)."""
+    smax = float(np.max(np.abs(np.broadcast_to(np.asarray(obj.get("scale", 1.0), float), (3,)))))
+    ppu = max_pixels_per_unit(origin, bounding_radius(obj["shape"], obj) * smax, views)
+    return (tolerance_px / ppu / smax) if ppu > 0 else math.inf
+
+
+def _placed_shape(obj: Mapping, m: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, int | None]:
+    """An analytic shape tessellated to ``tol`` and placed by ``m`` (4, 4).
+    Returns (world vertices (v, 3), faces (f, 3), segments)."""
+    mesh, segments = shape_mesh(obj["shape"], obj, tol)
+    with np.errstate(invalid="ignore", over="ignore"):  # non-finite results are dropped by clean_triangles
+        vertices = np.asarray(mesh.vertices) @ m[:3, :3].T + m[:3, 3]
+    return vertices, np.asarray(mesh.faces), segments
+
+
+def _bbox_centre(vertices: np.ndarray) -> np.ndarray:
+    """Centre of the bounding box of (v, 3) vertices, (3,)."""
+    return 0.5 * vertices.min(axis=0) + 0.5 * vertices.max(axis=0)  # halves first: no overflow
+
+
 def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: Path = Path("."),
                 tolerance_px: float = CHORD_TOLERANCE_PX) -> SceneGeometry:
     """Turn the YAML object list into world-space meshes.
 
-    objects : mappings with 'shape' or 'mesh' and the placement keys
-    (center/translate, rotate, scale, color as sRGB in [0, 1]); views : every
+    objects : mappings with 'shape' or 'mesh' and the placement keys (center
+    or translate, rotate, scale, color as sRGB in [0, 1]); views : every
     camera that renders a panel in any frame (for the tessellation rule);
     base_dir : where relative mesh paths start.
+
+    ``translate`` moves the object's origin; ``center`` moves the object so
+    that the centre of the bounding box of its world vertices (after rotate,
+    scale and the dropping of bad faces) is exactly ``center``.
     """
     out, warnings = [], []
     for index, obj in enumerate(objects):
-        label = obj.get("name") or (f"objects[{index}] ({obj['shape']})" if obj.get("shape")
-                                    else f"objects[{index}] ({obj['mesh']})")
-        center = np.asarray(obj.get("center") or obj.get("translate") or (0, 0, 0), dtype=np.float64)
-        scale = obj.get("scale", 1.0)
-        m = world_from_object(center, obj.get("rotate", (0, 0, 0)), scale)
+        label = _label(obj, index)
+        center = None if obj.get("center") is None else np.asarray(obj["center"], dtype=np.float64)
+        translate = np.asarray(obj.get("translate") or (0.0, 0.0, 0.0), dtype=np.float64)
+        m = world_from_object(translate, obj.get("rotate", (0, 0, 0)), obj.get("scale", 1.0))
         segments = None
         if obj.get("shape"):
-            smax = float(np.max(np.abs(np.broadcast_to(np.asarray(scale, float), (3,)))))
-            ppu = max_pixels_per_unit(center, bounding_radius(obj["shape"], obj) * smax, views)
-            tol = (tolerance_px / ppu / smax) if ppu > 0 else math.inf
-            mesh, segments = shape_mesh(obj["shape"], obj, tol)
+            tol = _object_tolerance(obj, translate if center is None else center, views, tolerance_px)
+            vertices, faces, segments = _placed_shape(obj, m, tol)
+            if center is not None:  # the origin is off the bbox centre (a turned cone): tessellate where it lands
+                with np.errstate(invalid="ignore", over="ignore"):
+                    landed = _object_tolerance(obj, center - _bbox_centre(vertices), views, tolerance_px)
+                if not math.isclose(landed, tol, rel_tol=SAME_TOLERANCE_RTOL):
+                    vertices, faces, segments = _placed_shape(obj, m, landed)
             if segments == MAX_SEGMENTS:
                 warnings.append(f"{label}: tessellation capped at {MAX_SEGMENTS} segments; "
                                 f"chord error may exceed {tolerance_px} px at the closest view")
-            vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
         else:
             try:
                 vertices, faces = load_mesh_file(base_dir / obj["mesh"])
             except SceneError as exc:
                 raise SceneError(f"scene.objects[{index}].mesh: {exc}") from None
-        with np.errstate(invalid="ignore", over="ignore"):  # non-finite input is dropped below
-            vertices = vertices @ m[:3, :3].T + m[:3, 3]
+            with np.errstate(invalid="ignore", over="ignore"):  # non-finite input is dropped below
+                vertices = vertices @ m[:3, :3].T + m[:3, 3]
         if np.linalg.det(m[:3, :3]) < 0:
             faces = faces[:, ::-1]  # a mirroring scale keeps the winding outward
         vertices, faces, messages = clean_triangles(vertices, faces, label)
         warnings.extend(messages)
+        if len(faces) and center is not None:
+            with np.errstate(invalid="ignore", over="ignore"):
+                vertices = vertices + (center - _bbox_centre(vertices))
+            if not np.isfinite(vertices).all():
+                warnings.append(f"{label}: moving it to center {center.tolist()} overflows float64; skipped")
+                continue
         if len(faces):
             color = spaces.srgb_to_linear(obj["color"])  # YAML colours are sRGB-encoded
             out.append(SceneObject(label, vertices, faces, color, index, segments))
@@ -310,3 +476,90 @@ def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: P
     for w in warnings:
         log.warning(w)
     return SceneGeometry(out, warnings)
+
+
+# ------------------------------------------------------------ the float32 frame
+
+
+def _samples(vertices: np.ndarray) -> np.ndarray:
+    """At most FRAME_SAMPLES of (v, 3) vertices, an even stride through them."""
+    return vertices[:: max(1, -(-len(vertices) // FRAME_SAMPLES))]
+
+
+def _visible(cam: Camera, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Which of (n, 3) world points are inside the view volume of ``cam``, and
+    their eye depths. Returns (mask (n,), depth (n,))."""
+    eye = points @ cam.eye_from_world[:3, :3].T + cam.eye_from_world[:3, 3]
+    clip = np.column_stack([eye, np.ones(len(eye))]) @ cam.clip_from_eye.T
+    depth, w = -eye[:, 2], clip[:, 3]
+    fr = cam.frustum
+    inside = (depth >= fr.near) & (depth <= fr.far) & (w > 0)
+    inside &= (np.abs(clip[:, 0]) <= w) & (np.abs(clip[:, 1]) <= w)
+    return inside, depth
+
+
+def float32_frame(geometry: SceneGeometry, views: Sequence[Camera]) -> np.ndarray:
+    """The origin (3,) float64 of the float32 frame Embree traces in, chosen
+    so that what the cameras see is precise; warns (log and
+    ``geometry.warnings``) about what is not.
+
+    Float32 resolves a coordinate to about 6e-8 of its magnitude, so the
+    precision of a hit depends on its distance from the frame's origin. The
+    origin is the centre of the bounding box of the geometry inside the view
+    volume of at least one view (tested on up to FRAME_SAMPLES vertices per
+    object, in float64, for every camera of every frame in ``views``): what no
+    camera sees (a far-away object outside every view) does not pull it away.
+    If no vertex is inside any view (the camera looks between a large plane's
+    corners, or at nothing), it is the first view's eye, where the rays start.
+
+    The warning: for each object a camera sees, the float32 spacing at the
+    larger of |point - origin| and |camera's near-plane centre - origin| (the
+    rays start there) is converted into pixels at the point's depth
+    (``Camera.pixels_per_unit``); above FLOAT32_PRECISION_PX the object is
+    named. Objects far apart that the cameras see together cannot all be
+    precise in one float32 frame. Objects with vertices beyond float32's
+    range from the origin (not rendered) are named too.
+    """
+    views = list(views)
+    objects = geometry.objects
+    if not objects:
+        return np.zeros(3)
+    samples = [_samples(o.vertices) for o in objects]
+    seen = []  # per object: list of (view, mask, depth)
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    with np.errstate(over="ignore", invalid="ignore"):  # a point that overflows is not inside any view
+        for pts in samples:
+            per_view = []
+            for cam in views:
+                mask, depth = _visible(cam, pts)
+                if mask.any():
+                    per_view.append((cam, mask, depth))
+                    lo, hi = np.minimum(lo, pts[mask].min(0)), np.maximum(hi, pts[mask].max(0))
+            seen.append(per_view)
+    if np.all(lo <= hi):
+        origin = 0.5 * lo + 0.5 * hi  # halves first: no overflow near 1e308
+    else:  # nothing seen: precise rays at least (and large triangles around the camera)
+        origin = views[0].eye if views else _bbox_centre(np.concatenate([o.vertices for o in objects]))
+    for obj, pts, per_view in zip(objects, samples, seen):
+        with np.errstate(over="ignore", invalid="ignore"):
+            lost = ~(np.abs(obj.vertices - origin) <= FLOAT32_MAX).all(axis=1)
+        if lost.any():
+            message = (f"{obj.name}: {int(lost.sum())} of {len(lost)} vertices are beyond float32's range "
+                       f"(3.4e38) from what the cameras see; their triangles are not rendered")
+            geometry.warnings.append(message)
+            log.warning(message)
+        worst = 0.0
+        for cam, mask, depth in per_view:
+            start = cam.plane_bases[0][0]  # the near-plane centre: where the camera's rays start
+            with np.errstate(over="ignore", invalid="ignore"):
+                reach = np.maximum(np.abs(pts[mask] - origin).max(1), np.abs(start - origin).max())
+                spacing = np.spacing(reach.astype(np.float32)).astype(np.float64)
+                px = spacing * cam.pixels_per_unit(depth[mask])
+            worst = max(worst, float(np.where(np.isfinite(px), px, np.inf).max()))  # beyond float32: inf
+        if worst > FLOAT32_PRECISION_PX:
+            message = (f"{obj.name}: float32 resolves it only to {worst:.2g} px where a camera sees it "
+                       f"(limit {FLOAT32_PRECISION_PX} px): the cameras see objects too far apart for one "
+                       f"float32 frame; move them closer or keep the far ones out of view")
+            geometry.warnings.append(message)
+            log.warning(message)
+    return origin

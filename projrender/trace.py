@@ -2,9 +2,11 @@
 
 Embree works in float32. Far from the origin float32 puts rays on the wrong
 triangle (at 1e5 units about a third of them), so the scene is rebased: the
-vertices are moved, in float64, to a local origin at the centre of the scene's
-bounding box before the cast to float32, and rays are built in that frame by
-the camera (``Camera.pixel_rays(origin=tracer.origin)``). trimesh's own
+vertices are moved, in float64, to a local origin before the cast to float32,
+and rays are built in that frame by the camera
+(``Camera.pixel_rays(origin=tracer.origin)``). The pipeline passes the origin
+``scene.float32_frame`` chooses, at what the cameras see; by default it is the
+centre of the scene's bounding box. trimesh's own
 ``intersects_first`` casts to float32 first and is therefore not used.
 
 The Embree scene is created with the robust flag set explicitly, so rays
@@ -85,12 +87,15 @@ class Tracer:
         self._scene = rtcore_scene.EmbreeScene(robust=robust)  # robust: no leaks at shared edges
         planes = []  # per triangle (n_x, n_y, n_z, n . v0), float64 rebased, for refinement
         for v, f in meshes:
-            local = v - self.origin
             faces = np.ascontiguousarray(f, dtype=np.int32)
-            mesh_construction.TriangleMesh(self._scene, np.ascontiguousarray(local, dtype=np.float32), faces)
-            tri = local[faces]
-            normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-            planes.append(np.column_stack([normal, np.einsum("ij,ij->i", normal, tri[:, 0])]))
+            # beyond float32's range (1e300 units away) vertices become inf and
+            # Embree skips their triangles; scene.float32_frame warns if a camera sees them
+            with np.errstate(over="ignore", invalid="ignore"):
+                local = v - self.origin
+                mesh_construction.TriangleMesh(self._scene, np.ascontiguousarray(local, dtype=np.float32), faces)
+                tri = local[faces]
+                normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+                planes.append(np.column_stack([normal, np.einsum("ij,ij->i", normal, tri[:, 0])]))
         self._planes = np.concatenate(planes) if planes else np.zeros((0, 4))
         self._first_face = np.cumsum([0] + [len(f) for _, f in meshes])[:-1]
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None

@@ -1,6 +1,7 @@
 """Scene building: shapes, placement, mesh files, tessellation rule, bad geometry."""
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,7 @@ import trimesh
 
 from projrender import pipeline, scene
 from projrender.camera import Camera
-from projrender.config import SHAPE_MODELS
+from projrender.config import SHAPE_MODELS, ConfigError
 
 VIEW = Camera.look_at([0, 0, 10], [0, 0, 0], width=320, height=240, near=0.5, far=50)
 
@@ -134,3 +135,92 @@ def test_bad_mesh_file_renders_with_warnings(make_job, tmp_path):
     text = " | ".join(geometry.warnings)
     assert "non-finite vertex" in text and "zero area" in text and "empty" in text
     assert pipeline.render_frame(job, 0).image.max() > 0
+
+
+# ---------------------------------------------------------- center, translate
+
+def _far_box(tmp_path, offset=(100.0, 200.0, -50.0)):
+    """An OBJ box whose vertices are all far from the file's origin."""
+    box = trimesh.creation.box(extents=[1, 2, 3])
+    box.apply_translation(offset)
+    box.export(tmp_path / "far.obj")
+    return np.asarray(offset)
+
+
+def test_center_puts_the_bounding_box_centre_there_translate_moves_the_origin(tmp_path):
+    offset = _far_box(tmp_path)
+    placement = {"rotate": [10, 20, 30], "scale": [2.0, 1.0, 0.5]}
+    centred = build({"mesh": "far.obj", "center": [1, 2, 3]} | placement, base_dir=tmp_path).objects[0]
+    np.testing.assert_allclose((centred.vertices.min(0) + centred.vertices.max(0)) / 2, [1, 2, 3], atol=1e-9)
+    moved = build({"mesh": "far.obj", "translate": [1, 2, 3]} | placement, base_dir=tmp_path).objects[0]
+    m = scene.world_from_object([1, 2, 3], placement["rotate"], placement["scale"])
+    file_vertices = trimesh.load(tmp_path / "far.obj", process=False).vertices
+    expected = np.asarray(file_vertices) @ m[:3, :3].T + m[:3, 3]  # world = T(translate) Rz Ry Rx S object
+    np.testing.assert_allclose(np.sort(moved.vertices, axis=0), np.sort(expected, axis=0), atol=1e-9)
+    # same shape, same orientation: only where it goes differs
+    np.testing.assert_allclose(np.ptp(moved.vertices, axis=0), np.ptp(centred.vertices, axis=0), atol=1e-9)
+    assert np.linalg.norm((moved.vertices.min(0) + moved.vertices.max(0)) / 2 - [1, 2, 3]) > 100
+
+
+def test_center_of_a_turned_cone_is_its_bounding_box_centre():
+    """A cone's origin is the middle of its axis; turned, its bounding box is not centred there."""
+    o = build({"shape": "cone", "radius": 0.5, "height": 2, "rotate": [0, 0, 45], "center": [1, 2, 3]}).objects[0]
+    np.testing.assert_allclose((o.vertices.min(0) + o.vertices.max(0)) / 2, [1, 2, 3], atol=1e-9)
+    t = build({"shape": "cone", "radius": 0.5, "height": 2, "rotate": [0, 0, 45], "translate": [1, 2, 3]}).objects[0]
+    assert np.linalg.norm((t.vertices.min(0) + t.vertices.max(0)) / 2 - [1, 2, 3]) > 0.1
+
+
+def test_center_and_translate_together_are_an_error():
+    with pytest.raises(Exception, match="give center .* or translate .*not both"):
+        SHAPE_MODELS["sphere"].model_validate({"shape": "sphere", "center": [0, 0, 0], "translate": [1, 0, 0]})
+
+
+# -------------------------------------------------------------- bad mesh files
+
+def test_an_obj_face_with_an_index_out_of_range_is_dropped_and_counted(make_job, tmp_path):
+    (tmp_path / "two.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\nf 1 2 99\n")
+    job = make_job(objects=[{"mesh": "two.obj"}], base_dir=tmp_path)
+    geometry, _ = job.scene()
+    assert [len(o.faces) for o in geometry.objects] == [1]
+    assert any("dropped 1 of 2 faces (vertex index out of range)" in w for w in geometry.warnings)
+    assert pipeline.render_frame(job, 0).views["primary"].alpha.sum() > 10
+
+
+def test_a_mesh_file_name_too_long_is_an_error_naming_the_key(make_job, tmp_path):
+    name = "a" * 300 + ".obj"
+    with pytest.raises(ConfigError) as exc:
+        make_job(objects=[{"mesh": name}], base_dir=tmp_path)
+    assert "scene.objects[0].mesh: cannot read" in str(exc.value) and "File name too long" in str(exc.value)
+    with pytest.raises(scene.SceneError, match=r"scene.objects\[0\].mesh: cannot read .*File name too long"):
+        build({"mesh": name}, base_dir=tmp_path)
+
+
+# ------------------------------------------------------------------ odd sizes
+
+@pytest.mark.parametrize("obj,views,kept", [
+    # the chord rule divided by acos(1) = 0; float64 cannot tell the tube's points apart at 1e16: dropped
+    ({"shape": "torus", "radii": [1e16, 0.25]}, (VIEW,), False),
+    ({"shape": "torus", "radii": [1e300, 1e-300]}, (VIEW,), False),
+    ({"shape": "sphere", "radius": 1e300}, (), True),  # () : the coarsest tessellation, to stay fast
+    ({"shape": "sphere", "radius": 1e-300}, (VIEW,), True),  # its area underflowed to 0: "degenerate"
+])
+def test_huge_and_tiny_sizes_build_without_exceptions_or_numpy_warnings(obj, views, kept):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a numpy RuntimeWarning would be an exception here
+        geometry = build(obj, views)
+    assert (geometry.triangle_count > 0) == kept
+    assert all(np.isfinite(o.vertices).all() for o in geometry.objects)
+    for o in geometry.objects:
+        assert o.segments is None or scene.MIN_SEGMENTS <= o.segments <= scene.MAX_SEGMENTS
+
+
+def test_an_eye_at_1e308_does_not_overflow_the_tessellation_rule():
+    far_eye = np.eye(4)
+    far_eye[2, 3] = -1e308  # eye at z = 1e308 looking down -z
+    cam = Camera(far_eye, VIEW.frustum, 64, 48)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m = scene.max_pixels_per_unit(np.array([0.0, 0.0, -1e308]), 1.0, [cam])
+        o = build({"shape": "sphere", "radius": 1.0, "center": [0, 0, -1e308]}, [cam]).objects[0]
+    assert m == math.inf or m >= 0
+    assert scene.MIN_SEGMENTS <= o.segments <= scene.MAX_SEGMENTS
