@@ -2,6 +2,7 @@
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
@@ -191,32 +192,38 @@ def test_depth_bias_is_measured_in_pixels_not_raw_depth():
 
 
 def test_output_does_not_depend_on_the_order_of_bands():
-    """The kernel is split over row bands on threads; each pixel still sees the
-    segments in order, so overlapping translucent segments blend the same."""
-    cam = camera()
+    """The kernel splits the image into ROW_BANDS bands of ceil(H / ROW_BANDS)
+    rows, drawn on the threads in any order; each pixel still sees the
+    segments in their order, so overlapping translucent segments blend to the
+    same bits whatever the thread count (the order the bands run in) and
+    wherever the band edges fall (another image height moves them)."""
     rng = np.random.default_rng(3)
-    p0 = rng.uniform([-2, -1.5, -6], [2, 1.5, -4], (300, 3))
-    p1 = p0 + rng.normal(0, 0.8, (300, 3))
-    col = np.column_stack([rng.random((300, 3)), np.full(300, 0.5)])
+    n = 300
+    col = np.column_stack([rng.random((n, 3)), np.full(n, 0.5)])
+    cam = camera()
+    p0 = rng.uniform([-2, -1.5, -6], [2, 1.5, -4], (n, 3))
+    p1 = p0 + rng.normal(0, 0.8, (n, 3))
+    before = numba.get_num_threads()
     images = []
-    for bands in (1, 8):
-        t = blank(cam)
-        old = raster.ROW_BANDS
-        try:
-            raster._segments_kernel.py_func.__globals__["ROW_BANDS"] = bands
-            raster._segments_kernel.py_func(t.image, t.visible_to, *_prepared(t, p0, p1, col))
-        finally:
-            raster._segments_kernel.py_func.__globals__["ROW_BANDS"] = old
-        images.append(t.image)
-    t = blank(cam)
-    raster.draw_segments(t, p0, p1, col, width=2.0)
+    try:
+        for threads in (1, numba.config.NUMBA_NUM_THREADS):
+            raster.use_threads(threads)
+            t = blank(cam)
+            raster.draw_segments(t, p0, p1, col, width=2.5)
+            images.append(t.image)
+    finally:
+        raster.use_threads(before)
+    assert images[0].max() > 0.5 and (images[0] > 0).mean() > 0.2  # many overlapping segments drawn
     np.testing.assert_array_equal(images[0], images[1])
-    np.testing.assert_allclose(t.image, images[0], atol=1e-6)
-
-
-def _prepared(t, p0, p1, col):
-    keep, screen, inv_w, tt = raster.clip_segments(t, p0, p1)
-    idx = np.flatnonzero(keep)
-    eye_z = np.column_stack([t.eye_depth(p0[idx]), t.eye_depth(p1[idx])])
-    n = len(idx)
-    return screen, inv_w, tt, eye_z, col[idx], col[idx], np.full(n, 2.0), np.zeros((n, 2)), True
+    # screen segments well inside both images (nothing clipped): a taller image moves the band edges
+    a = rng.uniform([4, 4], [W - 4, H - 4], (n, 2))
+    b = np.clip(a + rng.normal(0, 40, (n, 2)), 4, [W - 4, H - 4])
+    tall = H + 37
+    assert -(-H // raster.ROW_BANDS) != -(-tall // raster.ROW_BANDS)
+    short_t = raster.Target.blank(np.zeros((H, W, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
+    tall_t = raster.Target.blank(np.zeros((tall, W, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
+    raster.draw_screen_segments(short_t, a, b, col, width=3.0)
+    raster.draw_screen_segments(tall_t, a, b, col, width=3.0)
+    assert short_t.image.max() > 0.5
+    np.testing.assert_array_equal(tall_t.image[:H], short_t.image)
+    assert not tall_t.image[H + 1:].any()

@@ -250,3 +250,54 @@ def test_S15_normals_from_embree_are_normalised_and_faced():
     n = facing_normals(hits.normal[hits.mask], d[hits.mask])
     np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1, atol=1e-6)  # ...ours is
     assert np.all((n * d[hits.mask]).sum(1) < 0)  # and faces the ray
+
+
+@pytest.mark.parametrize("k", [1e-2, 1e-3])
+def test_S16_small_scenes_keep_every_triangle_and_pixel(make_job, k):
+    """The same scene in metres and scaled by k (cameras too): trimesh's revolve
+    dropped triangles below an absolute area of 1e-8 (at 1920x1080 8% of
+    the sphere's at k = 0.01, the whole sphere at 0.001)."""
+    def scaled(scale, width, height):
+        raw = moved([0, 0, 0], k=scale)
+        raw["image"].update(width=width, height=height)
+        return make_job(raw=raw)
+
+    def counts(job):
+        geometry, _ = job.scene()
+        return [len(o.faces) for o in geometry.objects], geometry.warnings
+
+    assert counts(scaled(k, 1920, 1080)) == (counts(scaled(1.0, 1920, 1080))[0], [])  # the tessellation alone
+    metres, small = scaled(1.0, 240, 180), scaled(k, 240, 180)
+    assert counts(small) == (counts(metres)[0], [])
+    np.testing.assert_array_equal(pipeline.render_frame(small, 0).views["primary"].alpha > 0,
+                                  pipeline.render_frame(metres, 0).views["primary"].alpha > 0)
+
+
+def _far_box_scene(far_box_center, camera):
+    objects = [{"shape": "sphere", "radius": 1.0, "center": [0, 0, 0], "color": [1, 1, 1]}]
+    if far_box_center is not None:
+        objects.append({"shape": "box", "size": 0.1, "center": far_box_center, "name": "far box"})
+    return scene_dict(objects, camera, width=96, height=72)
+
+
+def test_S17_an_object_no_camera_sees_does_not_cost_precision_where_the_cameras_look(make_job):
+    """A 0.1 box 1e7 units away, outside every view: rebased to the scene's
+    bounding-box centre (5e6 away), float32 turned the sphere into a blocky blob."""
+    camera = {"eye": [0, 0, 5], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 30}
+    alone = make_job(raw=_far_box_scene(None, camera))
+    with_box = make_job(raw=_far_box_scene([1e7, 0, 0], camera))
+    mask = pipeline.render_frame(alone, 0).views["primary"].alpha > 0
+    box_mask = pipeline.render_frame(with_box, 0).views["primary"].alpha > 0
+    assert mask.sum() > 500
+    assert (mask != box_mask).sum() <= 4  # a handful of silhouette pixels at most
+    assert not any("float32" in w for w in with_box.scene()[0].warnings)  # the box is seen by no camera
+
+
+def test_S17_visible_geometry_float32_cannot_place_is_named_in_a_warning(make_job):
+    """The far box inside the view volume (far = 1e8): the cameras see objects
+    1e7 apart, so no float32 frame is precise for both; the sphere near the
+    camera is the one that suffers, the far box (1e5 units per pixel) is fine."""
+    camera = {"eye": [0, 0, 5], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 1e8}
+    job = make_job(raw=_far_box_scene([3e6, 0, -1e7], camera))
+    warnings = [w for w in job.scene()[0].warnings if "float32" in w]
+    assert len(warnings) == 1 and warnings[0].startswith("objects[0] (sphere): float32 resolves it only to")
