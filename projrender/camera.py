@@ -212,7 +212,7 @@ class Camera:
         ndc = spaces.transform_points(self.clip_from_world, points_world)
         return spaces.raster_from_ndc(ndc, self.width, self.height)
 
-    @property
+    @cached_property
     def max_off_axis_secant(self) -> float:
         """1 / cos of the largest angle between a corner ray and the view axis
         (-z_e): how much more a displacement across a ray is magnified at the

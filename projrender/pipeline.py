@@ -82,9 +82,10 @@ class Job:
         """The scene geometry and its Embree tracer, built once per process."""
         if self._scene is None:
             objects = [o.model_dump() for o in self.config.scene.objects]
-            geometry = build_scene(objects, self.views(), self.base_dir)
+            views = self.views()
+            geometry = build_scene(objects, views, self.base_dir)
             tracer = Tracer([(o.vertices, o.faces) for o in geometry.objects], threads=self.threads,
-                            origin=float32_frame(geometry, self.views()))
+                            origin=float32_frame(geometry, views))
             self._scene = (geometry, tracer)
         return self._scene
 

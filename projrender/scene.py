@@ -525,41 +525,38 @@ def float32_frame(geometry: SceneGeometry, views: Sequence[Camera]) -> np.ndarra
     if not objects:
         return np.zeros(3)
     samples = [_samples(o.vertices) for o in objects]
-    seen = []  # per object: list of (view, mask, depth)
-    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    points = np.concatenate(samples)  # (n, 3), every object's samples
+    owner = np.repeat(np.arange(len(objects)), [len(p) for p in samples])  # (n,) object index
+    seen = []  # per view that sees something: (view, indices into points, depths)
     with np.errstate(over="ignore", invalid="ignore"):  # a point that overflows is not inside any view
-        for pts in samples:
-            per_view = []
-            for cam in views:
-                mask, depth = _visible(cam, pts)
-                if mask.any():
-                    per_view.append((cam, mask, depth))
-                    lo, hi = np.minimum(lo, pts[mask].min(0)), np.maximum(hi, pts[mask].max(0))
-            seen.append(per_view)
-    if np.all(lo <= hi):
-        origin = 0.5 * lo + 0.5 * hi  # halves first: no overflow near 1e308
+        for cam in views:
+            mask, depth = _visible(cam, points)
+            if mask.any():
+                seen.append((cam, np.flatnonzero(mask), depth[mask]))
+    if seen:
+        inside = points[np.unique(np.concatenate([idx for _, idx, _ in seen]))]
+        origin = 0.5 * inside.min(axis=0) + 0.5 * inside.max(axis=0)  # halves first: no overflow near 1e308
     else:  # nothing seen: precise rays at least (and large triangles around the camera)
-        origin = views[0].eye if views else _bbox_centre(np.concatenate([o.vertices for o in objects]))
-    for obj, pts, per_view in zip(objects, samples, seen):
+        origin = views[0].eye if views else _bbox_centre(points)
+    worst = np.zeros(len(objects))  # per object: float32 spacing in pixels where a camera sees it
+    with np.errstate(over="ignore", invalid="ignore"):
+        for cam, idx, depth in seen:
+            start = cam.plane_bases[0][0]  # the near-plane centre: where the camera's rays start
+            reach = np.maximum(np.abs(points[idx] - origin).max(axis=1), np.abs(start - origin).max())
+            px = np.spacing(reach.astype(np.float32)).astype(np.float64) * cam.pixels_per_unit(depth)
+            np.maximum.at(worst, owner[idx], np.where(np.isfinite(px), px, np.inf))  # beyond float32: inf
+    for obj, bad in zip(objects, worst):
         with np.errstate(over="ignore", invalid="ignore"):
             lost = ~(np.abs(obj.vertices - origin) <= FLOAT32_MAX).all(axis=1)
+        messages = []
         if lost.any():
-            message = (f"{obj.name}: {int(lost.sum())} of {len(lost)} vertices are beyond float32's range "
-                       f"(3.4e38) from what the cameras see; their triangles are not rendered")
-            geometry.warnings.append(message)
-            log.warning(message)
-        worst = 0.0
-        for cam, mask, depth in per_view:
-            start = cam.plane_bases[0][0]  # the near-plane centre: where the camera's rays start
-            with np.errstate(over="ignore", invalid="ignore"):
-                reach = np.maximum(np.abs(pts[mask] - origin).max(1), np.abs(start - origin).max())
-                spacing = np.spacing(reach.astype(np.float32)).astype(np.float64)
-                px = spacing * cam.pixels_per_unit(depth[mask])
-            worst = max(worst, float(np.where(np.isfinite(px), px, np.inf).max()))  # beyond float32: inf
-        if worst > FLOAT32_PRECISION_PX:
-            message = (f"{obj.name}: float32 resolves it only to {worst:.2g} px where a camera sees it "
-                       f"(limit {FLOAT32_PRECISION_PX} px): the cameras see objects too far apart for one "
-                       f"float32 frame; move them closer or keep the far ones out of view")
+            messages.append(f"{obj.name}: {int(lost.sum())} of {len(lost)} vertices are beyond float32's range "
+                            f"(3.4e38) from what the cameras see; their triangles are not rendered")
+        if bad > FLOAT32_PRECISION_PX:
+            messages.append(f"{obj.name}: float32 resolves it only to {bad:.2g} px where a camera sees it "
+                            f"(limit {FLOAT32_PRECISION_PX} px): the cameras see objects too far apart for one "
+                            f"float32 frame; move them closer or keep the far ones out of view")
+        for message in messages:
             geometry.warnings.append(message)
             log.warning(message)
     return origin
