@@ -24,7 +24,7 @@ from . import __version__, compose, io, ndc, overlay, raster, spaces, sweep
 from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
 from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate, with_source
-from .scene import SceneError, SceneGeometry, build_scene
+from .scene import SceneError, SceneGeometry, build_scene, float32_frame, mesh_file_problem
 from .shade import facing_normals, shade
 from .trace import CHUNK_RAYS, Tracer
 
@@ -74,8 +74,10 @@ class Job:
         """The scene geometry and its Embree tracer, built once per process."""
         if self._scene is None:
             objects = [o.model_dump() for o in self.config.scene.objects]
-            geometry = build_scene(objects, self.views(), self.base_dir)
-            tracer = Tracer([(o.vertices, o.faces) for o in geometry.objects], threads=self.threads)
+            views = self.views()
+            geometry = build_scene(objects, views, self.base_dir)
+            tracer = Tracer([(o.vertices, o.faces) for o in geometry.objects], threads=self.threads,
+                            origin=float32_frame(geometry, views))
             self._scene = (geometry, tracer)
         return self._scene
 
@@ -113,15 +115,9 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
     base_dir = Path(base_dir)
     for i, obj in enumerate(base.scene.objects):
         mesh = getattr(obj, "mesh", None)
-        if mesh:
-            try:
-                found = (base_dir / mesh).is_file()
-            except OSError as exc:  # e.g. a name longer than the filesystem allows
-                raise ConfigError(with_source(source, f"scene.objects[{i}].mesh: cannot read "
-                                                      f"{_short_path(base_dir / mesh)}: {exc.strerror}")) from None
-            if not found:
-                raise ConfigError(with_source(source, f"scene.objects[{i}].mesh: file not found: "
-                                                      f"{_short_path(base_dir / mesh)}"))
+        problem = mesh and mesh_file_problem(base_dir / mesh)
+        if problem:
+            raise ConfigError(with_source(source, f"scene.objects[{i}].mesh: {problem}"))
     out = Path(out_dir) if out_dir is not None else Path(base.output.dir or f"outputs/{base.name}")
     job = Job(base, frames, out, base_dir, source, raw, threads)
     try:
@@ -130,14 +126,6 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
         raise ConfigError(with_source(source, str(exc))) from None
     return job
 
-
-#: Longest path quoted in a message (a user's typo can be kilobytes long).
-MAX_QUOTED_PATH = 120
-
-
-def _short_path(path: Path) -> str:
-    text = str(path)
-    return text if len(text) <= MAX_QUOTED_PATH else text[:MAX_QUOTED_PATH // 2] + "..." + text[-MAX_QUOTED_PATH // 2:]
 
 
 # ---------------------------------------------------------------------- views
