@@ -326,7 +326,8 @@ def camera_problem(c: CameraConfig, width: int, height: int) -> str | None:
         if not all(np.isfinite(m).all() for m in matrices):
             return ("near, far, frustum, focus and projection give a projection matrix with non-finite entries "
                     "(the numbers are too far apart for float64); bring them closer together")
-        condition = np.linalg.cond(cam.clip_from_eye)
+        # the matrix rays are unprojected with (far = inf: the stand-in far plane; P(1) itself is singular there)
+        condition = np.linalg.cond(cam.eye_from_world @ cam.world_from_clip)
         if not condition <= MAX_PROJECTION_CONDITION:
             return (f"near, far, frustum, focus and projection give a projection matrix that float64 cannot "
                     f"invert reliably (condition number {condition:.2g}); bring the near plane, the frustum "

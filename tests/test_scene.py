@@ -15,8 +15,11 @@ from projrender.config import SHAPE_MODELS, ConfigError
 VIEW = Camera.look_at([0, 0, 10], [0, 0, 0], width=320, height=240, near=0.5, far=50)
 
 
-def build(obj, views=(VIEW,), base_dir="."):
-    full = SHAPE_MODELS[obj["shape"]].model_validate(obj).model_dump() if "shape" in obj else \
+def build(obj, views=(VIEW,), base_dir=".", validated=True):
+    """build_scene of one object; ``validated=False`` skips the config's rules
+    (sizes beyond its magnitude limit), to test the scene code's own robustness."""
+    model = SHAPE_MODELS[obj["shape"]] if "shape" in obj else None
+    full = (model.model_validate(obj).model_dump() if validated else model.model_construct().model_dump() | obj) if model else \
         {"color": (0.8, 0.8, 0.8)} | obj
     return scene.build_scene([full], list(views), Path(base_dir))
 
@@ -207,7 +210,7 @@ def test_a_mesh_file_name_too_long_is_an_error_naming_the_key(make_job, tmp_path
 def test_huge_and_tiny_sizes_build_without_exceptions_or_numpy_warnings(obj, views, kept):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a numpy RuntimeWarning would be an exception here
-        geometry = build(obj, views)
+        geometry = build(obj, views, validated=False)  # the config refuses these sizes; the scene code copes anyway
     assert (geometry.triangle_count > 0) == kept
     assert all(np.isfinite(o.vertices).all() for o in geometry.objects)
     for o in geometry.objects:
@@ -221,6 +224,6 @@ def test_an_eye_at_1e308_does_not_overflow_the_tessellation_rule():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         m = scene.max_pixels_per_unit(np.array([0.0, 0.0, -1e308]), 1.0, [cam])
-        o = build({"shape": "sphere", "radius": 1.0, "center": [0, 0, -1e308]}, [cam]).objects[0]
+        o = build({"shape": "sphere", "radius": 1.0, "center": [0, 0, -1e308]}, [cam], validated=False).objects[0]
     assert m == math.inf or m >= 0
     assert scene.MIN_SEGMENTS <= o.segments <= scene.MAX_SEGMENTS
