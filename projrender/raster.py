@@ -518,6 +518,8 @@ def _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, te
                     continue
                 l0, l1, l2 = e0 / area, e1 / area, e2 / area
                 iw = l0 * inv_w[k, 0] + l1 * inv_w[k, v1] + l2 * inv_w[k, v2]
+                if not iw > 0.0:  # on the eye plane (1/w = 0) nothing is defined: a NaN uv would index anywhere
+                    continue
                 if test:
                     z = (l0 * z_w[k, 0] + l1 * z_w[k, v1] + l2 * z_w[k, v2]) / iw
                     if z > visible_to[py, px]:
@@ -526,6 +528,8 @@ def _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, te
                 if textured:
                     u = (l0 * uv_w[k, 0, 0] + l1 * uv_w[k, v1, 0] + l2 * uv_w[k, v2, 0]) / iw * tw - 0.5
                     v = (l0 * uv_w[k, 0, 1] + l1 * uv_w[k, v1, 1] + l2 * uv_w[k, v2, 1]) / iw * th - 0.5
+                    if not (math.isfinite(u) and math.isfinite(v)):
+                        continue  # int() of a NaN is undefined: never index the texture with it
                     u = min(max(u, 0.0), tw - 1.0)
                     v = min(max(v, 0.0), th - 1.0)
                     iu, iv = min(int(u), tw - 2) if tw > 1 else 0, min(int(v), th - 2) if th > 1 else 0
@@ -710,6 +714,7 @@ def prefilter(texture: np.ndarray, screen_extent: float) -> np.ndarray:
     not alias. texture : (h, w, 3); screen_extent : the diagonal of its
     on-screen bounding box in pixels."""
     k = int(np.hypot(*texture.shape[:2]) // max(screen_extent, 1.0))
+    k = min(k, texture.shape[0], texture.shape[1])  # a wide, short image keeps at least one row
     if k < 2:
         return texture
     return _box_down(np.ascontiguousarray(texture, np.float32), k)

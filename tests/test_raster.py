@@ -178,6 +178,23 @@ def test_textured_quad_maps_the_texture_perspective_correctly():
     assert abs((left[0] + right[0]) / 2 - mid[0]) > 20  # screen-linear mapping would be wrong here
 
 
+def test_a_wide_short_texture_drawn_small_stays_defined():
+    """A 960x12 primary image on a quad a few pixels across: the one-level
+    mipmap once had zero rows, and the kernel read whatever memory lay
+    beyond it (NaN pixels that changed from run to run)."""
+    tex = np.full((12, 960, 3), 0.25, np.float32)
+    assert raster.prefilter(tex, 5.0).shape[:2] == (1, 80) and np.all(raster.prefilter(tex, 5.0) == 0.25)
+    cam = camera()
+    quad = np.array([[-0.05, 0.01, -4], [0.05, 0.01, -4], [0.05, -0.01, -4], [-0.05, -0.01, -4.0]])
+    images = []
+    for _ in range(3):
+        t = blank(cam)
+        raster.draw_polygon(t, quad, (1, 1, 1, 1), texture=tex, uv=np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]]))
+        images.append(t.image)
+    assert np.isfinite(images[0]).all() and (images[0] == 0.25).any()
+    assert all(np.array_equal(images[0], other) for other in images[1:])
+
+
 def test_depth_bias_is_measured_in_pixels_not_raw_depth():
     cam = camera()
     near, far = blank(cam, np.full((H, W), 2.0)), blank(cam, np.full((H, W), 50.0))
