@@ -20,7 +20,7 @@ import time
 import pytest
 import yaml
 from click.testing import CliRunner
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 from projrender import cli
@@ -92,6 +92,10 @@ NASTY = [math.nan, math.inf, -math.inf, 0.0, -0.0, 5e-324, 1e-300, 1e308, -1e308
          [1e308] * 3, {"from": 0, "to": 1}, {"show": False}, [[[[[[1]]]]]]]
 
 
+#: Factors of a plausible numeric edit: tiny and huge, signs, near-identity.
+TWEAKS = [0.0, 1e-9, 1e-3, 0.1, 0.5, 0.999999, 1.000001, 2.0, 10.0, 1e3, 1e6, -1.0, -0.5]
+
+
 def _paths(node, prefix=()):
     """Every (path, value) below ``node``, in a fixed order."""
     out = []
@@ -131,9 +135,13 @@ def mutated_configs(draw):
         paths = _paths(data)
         path, value = paths[draw(st.integers(0, len(paths) - 1))]
         parent, last = _parent(data, path), path[-1]
-        op = draw(st.sampled_from(["replace", "replace", "replace", "delete", "unknown", "nest", "length",
-                                   "number"]))
-        if op == "replace":
+        op = draw(st.sampled_from(["replace", "replace", "delete", "unknown", "nest", "length", "number",
+                                   "tweak", "tweak", "tweak"]))
+        if op == "tweak" and isinstance(value, (int, float)) and not isinstance(value, bool):
+            # a plausible edit (a scale or an edge value): most of these still render
+            parent[last] = type(value)(value * draw(st.sampled_from(TWEAKS))) if value else draw(st.sampled_from(
+                [1e-9, 1e-3, 1, 7]))
+        elif op == "replace":
             parent[last] = copy.deepcopy(draw(st.sampled_from(NASTY)))
         elif op == "number":
             parent[last] = draw(st.one_of(st.floats(allow_nan=True, allow_infinity=True),
@@ -151,7 +159,7 @@ def mutated_configs(draw):
                 value.append(copy.deepcopy(value[-1]) if value else 0)
         notes.append(f"{op} {'.'.join(map(str, path))}")
     text = yaml.safe_dump(data, allow_unicode=True, sort_keys=False).encode()
-    kind = draw(st.sampled_from(["none", "none", "bomb", "bytes", "duplicate", "truncate", "anchor"]))
+    kind = draw(st.sampled_from(["none"] * 5 + ["bomb", "bytes", "duplicate", "truncate", "anchor"]))
     lines = text.split(b"\n")
     if kind == "bomb":
         width, depth = draw(st.integers(2, 12)), draw(st.integers(2, 9))
@@ -201,6 +209,7 @@ def test_mutated_configs_validate_and_render_or_fail_cleanly(tmp_path_factory, c
     _check_clean(checked, out, notes, "validate")
     rendered = runner.invoke(cli.main, ["render", str(cfg), "--out", str(out), "--frames", "0:2", "--quiet"])
     _check_clean(rendered, out, notes, "render")
+    event(f"render exit status {rendered.exit_code}")  # --hypothesis-show-statistics: how many cases render
     assert (checked.exit_code == 0) == (rendered.exit_code == 0), f"validate and render disagree after {notes}"
     if rendered.exit_code == 0:
         assert any((out / "frames").glob("frame_*.png")), f"render succeeded but wrote no frame after {notes}"
