@@ -17,17 +17,24 @@ its index, and each is written under its own name.
 
 from __future__ import annotations
 
+import collections
+import ctypes
+import fcntl
 import hashlib
 import json
 import logging
 import os
 import resource
+import signal
+import socket
+import sys
+import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
-from xml.etree import ElementTree
 
 import numpy as np
 
@@ -41,6 +48,129 @@ MANIFEST = "manifest.json"
 FIGURE = "figure.png"
 #: Subfolders whose numbered files belong to frames (stale ones are removed).
 FRAME_FOLDERS = ("frames", "aov", "rays", "panels", "vector")
+#: The output folder's lock (not an output: it stays, unlocked, after a run).
+LOCK_FILE = ".projrender.lock"
+#: Test hook: "kill-at:K" makes the process that wrote frame K SIGKILL itself
+#: right after; "interrupt-at:K" sends SIGINT to the render (to its process
+#: group when it leads one, like Ctrl-C) when frame K is reported done.
+#: Read in _fault only; unset, nothing happens.
+FAULT_ENV = "PROJRENDER_FAULT"
+
+
+def _fault(kind: str, k: int) -> bool:
+    """Whether the fault hook asks for ``kind`` at frame k."""
+    text = os.environ.get(FAULT_ENV, "")
+    name, _, frame = text.partition(":")
+    return name == kind and frame.strip().isdigit() and int(frame) == k
+
+
+def _after_write(k: int) -> None:
+    if _fault("kill-at", k):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _after_finish(k: int) -> None:
+    if _fault("interrupt-at", k):
+        if os.getpgrp() == os.getpid():
+            os.killpg(os.getpgrp(), signal.SIGINT)
+        else:
+            os.kill(os.getpid(), signal.SIGINT)
+
+
+# ------------------------------------------------------------------ failures
+
+
+class WorkerDied(RuntimeError):
+    """A worker process ended (a signal, an exit) while rendering ``frame``."""
+
+    def __init__(self, frame: int, exitcode: int | None):
+        self.frame, self.exitcode = frame, exitcode
+        self.done = self.total = 0  # set by render_sweep: frames of the selection on disk
+        super().__init__(frame, exitcode)
+
+    @property
+    def cause(self) -> str:
+        if self.exitcode is not None and self.exitcode < 0:
+            try:
+                return signal.Signals(-self.exitcode).name
+            except ValueError:
+                return f"signal {-self.exitcode}"
+        return f"exit status {self.exitcode}"
+
+    def __str__(self) -> str:
+        return (f"worker rendering frame {self.frame} died ({self.cause}); {self.done} of {self.total} "
+                f"frames are done; run again to finish")
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT (Ctrl-C) stopped a sweep; ``done`` of ``total`` frames are on disk."""
+
+    def __init__(self, done: int, total: int):
+        self.done, self.total = done, total
+        super().__init__(done, total)
+
+    def __str__(self) -> str:
+        return f"interrupted after {self.done} of {self.total} frames; run again to finish"
+
+
+# ------------------------------------------------------------------ output folder
+
+
+def prepare_output(out_dir: Path, label: str = "output folder") -> None:
+    """Create the output folder (and its parents) and check that files can be
+    written in it, before anything is rendered. ``label`` names the setting in
+    messages (e.g. --out). Raises ConfigError."""
+    out = Path(out_dir)
+    where = f"{label} {out}"
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{where}: is a file, not a folder; give a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{where}: cannot create it ({exc.strerror}); give a writable folder") from None
+    for name in FRAME_FOLDERS:
+        if (out / name).exists() and not (out / name).is_dir():
+            raise ConfigError(f"{where}: {name} is a file, not a folder; move it away")
+    try:
+        io.check_writable(out)
+    except OSError as exc:
+        raise ConfigError(f"{where}: cannot write there ({exc.strerror}); give a writable folder") from None
+
+
+@contextmanager
+def output_lock(out_dir: Path, wait: bool = False, shared: bool = False):
+    """Hold the output folder's lock (flock on LOCK_FILE, which names the
+    holder's pid, host and start time) while the block runs. Another holder
+    means ConfigError, or waiting for it with ``wait``. ``shared``: shards of
+    a job array may hold it together; a whole render or assemble may not."""
+    out = Path(out_dir)
+    path = out / LOCK_FILE
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise ConfigError(f"{out}: cannot create its lock file {LOCK_FILE} ({exc.strerror})") from None
+    try:
+        mode = fcntl.LOCK_SH if shared else fcntl.LOCK_EX
+        try:
+            fcntl.flock(fd, mode if wait else mode | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ConfigError(f"{out}: locked by {_lock_holder(fd)}; wait for it or use --wait") from None
+        holder = {"pid": os.getpid(), "host": socket.gethostname(),
+                  "started": time.strftime("%Y-%m-%d %H:%M:%S %Z", time.localtime())}
+        if not shared:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, (json.dumps(holder) + "\n").encode(), 0)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _lock_holder(fd: int) -> str:
+    try:
+        h = json.loads(os.pread(fd, 4096, 0).decode())
+        return f"process {int(h['pid'])} on {h['host']} (started {h['started']})"
+    except (OSError, ValueError, KeyError, TypeError):
+        return "another process"
 
 
 # ------------------------------------------------------------------ selection
@@ -88,43 +218,58 @@ def select(count: int, frames: list[int] | None = None, shard: tuple[int, int] |
 # ------------------------------------------------------------------ resuming
 
 
-def verify_frame(out_dir: Path, files: dict[str, str], digest: str) -> dict | None:
-    """The record of a frame that is done (every file there, readable to the
-    last pixel, made from the config with ``digest``), or None."""
-    frame = Path(out_dir) / files["frame"]
+#: Keys of a frame record (the frame PNG's projrender:record) that verification reads.
+RECORD_KEYS = {"index": int, "files": dict, "sha256": dict, "cameras": dict}
+
+
+def read_record(head: dict) -> dict | None:
+    """The frame record in a frame PNG's header, or None if it is not JSON or
+    lacks a key of RECORD_KEYS."""
+    try:
+        record = json.loads(head[RECORD_KEY])
+    except (KeyError, TypeError, ValueError):
+        return None
+    if not isinstance(record, dict) or not all(isinstance(record.get(k), t) for k, t in RECORD_KEYS.items()):
+        return None
+    return record
+
+
+def verify_frame(out_dir: Path, files: dict[str, str], digest: str, warn: bool = True) -> dict | None:
+    """The record of a frame that is done, or None. Done: the frame PNG ends
+    with IEND, decodes to the last pixel and carries ``digest`` and a record
+    naming ``files``; every other file is there with the sha256 the record
+    gives. A header that cannot be read is logged (with ``warn``)."""
+    out_dir = Path(out_dir)
+    frame = out_dir / files["frame"]
     if not frame.is_file():
         return None
     head = io.read_attributes(frame)
-    if head is None or head.get(DIGEST_KEY) != digest or RECORD_KEY not in head:
+    if head is None or head.get(DIGEST_KEY) != digest:
         return None
-    record = json.loads(head[RECORD_KEY])
-    if record.get("files") != files:
+    record = read_record(head)
+    if record is None:
+        if warn:
+            log.warning(f"{_frame_label(files)}: header unreadable; rendering it again")
+        return None
+    if record["files"] != files:
         return None
     for key, rel in files.items():
-        path = Path(out_dir) / rel
-        if not path.is_file():
-            return None
-        if path.suffix == ".json":
-            try:
-                if json.loads(path.read_text()).get("digest") != digest:
-                    return None
-            except (OSError, ValueError):
-                return None
+        if key == "frame":
             continue
-        if path.suffix == ".svg":
-            try:
-                if ElementTree.parse(path).getroot().get("data-projrender-digest") != digest:
-                    return None
-            except (OSError, ElementTree.ParseError):
+        path = out_dir / rel
+        try:
+            if not path.is_file() or record["sha256"].get(key) != io.sha256_file(path):
                 return None
-            continue
-        if key != "frame":
-            h = io.read_attributes(path)
-            if h is None or h.get(DIGEST_KEY) != digest:
-                return None
-        if not io.decodes(path):
+        except OSError:
             return None
+    if not io.png_complete(frame) or not io.decodes(frame):
+        return None
     return record
+
+
+def _frame_label(files: dict[str, str]) -> str:
+    stem = Path(files["frame"]).stem.rsplit("_", 1)[-1]
+    return f"frame {int(stem)}" if stem.isdigit() else files["frame"]
 
 
 def remove_stale_frames(job: Job) -> int:
@@ -139,6 +284,32 @@ def remove_stale_frames(job: Job) -> int:
                 path.unlink()
                 removed += 1
     return removed
+
+
+def remove_stale_outputs(job: Job, old_animations: set[str]) -> int:
+    """After a complete render: remove the files in FRAME_FOLDERS that the
+    config does not make (AOVs, separate panels or SVGs turned off, another
+    frame count), and the animations an earlier manifest recorded that this
+    config does not make (another name or format). Logs what went."""
+    keep = {rel for k in range(len(job.frames)) for rel in pipeline.frame_files(job, k).values()}
+    current = {f"{job.config.name}.{fmt}" for fmt in job.config.output.animation}
+    gone: dict[str, int] = {}
+    for folder in FRAME_FOLDERS:
+        root = job.out_dir / folder
+        for path in sorted(root.rglob("*")) if root.is_dir() else ():
+            rel = path.relative_to(job.out_dir).as_posix()
+            if path.is_file() and rel not in keep and io.TMP_MARKER not in path.name:
+                path.unlink()
+                gone[folder + "/"] = gone.get(folder + "/", 0) + 1
+    for name in sorted(old_animations - current):
+        path = job.out_dir / name
+        if Path(name).name == name and path.is_file():
+            path.unlink()
+            gone[name] = gone.get(name, 0) + 1
+    n = sum(gone.values())
+    if n:
+        log.warning(f"removed {n} stale file{'s' if n > 1 else ''} ({', '.join(gone)})")
+    return n
 
 
 # ------------------------------------------------------------------ workers
@@ -180,7 +351,141 @@ def render_task(spec: JobSpec, k: int) -> tuple[dict, int]:
     frame's record and the process's peak resident memory in bytes."""
     job = _process_job(spec)
     record = pipeline.write_frame(job, pipeline.render_frame(job, k))
+    _after_write(k)
     return record, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+#: Linux prctl option: a signal for this process when its parent dies.
+PR_SET_PDEATHSIG = 1
+#: How often a worker checks that its parent is still there (the portable
+#: guard, for systems without prctl): an orphan exits within this.
+PARENT_POLL_SECONDS = 0.5
+#: Exit status of a worker whose parent is gone.
+EXIT_ORPHANED = 3
+#: How long a worker may take to stop when asked (it finishes its frame).
+STOP_SECONDS = 10.0
+
+
+def _guard_parent(parent: int) -> None:
+    """End this process as soon as ``parent`` dies: SIGKILL from the kernel
+    on Linux (PR_SET_PDEATHSIG), and everywhere a thread polling getppid."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(EXIT_ORPHANED)
+
+    if os.getppid() != parent:  # died before prctl took effect
+        os._exit(EXIT_ORPHANED)
+    threading.Thread(target=watch, name="projrender-parent-guard", daemon=True).start()
+
+
+def _worker_main(conn, spec: JobSpec, parent: int) -> None:
+    """A worker process: render the frames the parent sends until it sends
+    None; send back ("done", k, record, rss) or ("error", k, exception)."""
+    _guard_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the parent decides
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))  # finally blocks remove temporaries
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)  # never hold the parent's stdout (a pipe to tee must end with the parent)
+    os.close(devnull)
+    while True:
+        try:
+            k = conn.recv()
+        except EOFError:
+            return
+        if k is None:
+            return
+        try:
+            record, rss = render_task(spec, k)
+        except Exception as exc:
+            try:
+                conn.send(("error", k, exc))
+            except Exception:  # an exception that does not pickle
+                conn.send(("error", k, RuntimeError(f"frame {k}: {type(exc).__name__}: {exc}")))
+            return
+        conn.send(("done", k, record, rss))
+
+
+@dataclass
+class _Worker:
+    process: object  # multiprocessing.Process
+    conn: object  # its end of the pipe
+    frame: int | None = None  # the frame it renders
+
+
+def _run_processes(job: Job, todo: list[int], workers: int, threads: int | None, finished) -> int:
+    """A pool of ``workers`` processes (spawned: no threads or Embree state is
+    forked); each builds the scene once and renders many frames, one at a
+    time, sent over a pipe. A worker that dies is reported (WorkerDied) with
+    the frame it was rendering; the others are stopped."""
+    import multiprocessing
+    from multiprocessing.connection import wait as wait_any
+
+    ctx = multiprocessing.get_context("spawn")
+    spec = JobSpec.of(job, _threads_per_worker(workers, threads))
+    queue = collections.deque(todo)
+    pool: list[_Worker] = []
+    peak = 0
+
+    def give(w: _Worker) -> None:
+        w.frame = queue.popleft() if queue else None
+        w.conn.send(w.frame)
+
+    ok = False
+    try:
+        for _ in range(min(workers, len(todo))):
+            mine, theirs = ctx.Pipe()
+            proc = ctx.Process(target=_worker_main, args=(theirs, spec, os.getpid()), daemon=True)
+            proc.start()
+            theirs.close()
+            pool.append(_Worker(proc, mine))
+        for w in pool:
+            give(w)
+        while any(w.frame is not None for w in pool):
+            busy = [w for w in pool if w.frame is not None]
+            ready = wait_any([w.conn for w in busy] + [w.process.sentinel for w in busy])
+            for w in busy:
+                if w.conn in ready or w.conn.poll():
+                    try:
+                        message = w.conn.recv()
+                    except EOFError:
+                        message = None
+                    if message is None:
+                        w.process.join(STOP_SECONDS)
+                        raise WorkerDied(w.frame, w.process.exitcode)
+                    if message[0] == "error":
+                        raise message[2]
+                    _, _, record, rss = message
+                    peak = max(peak, rss)
+                    finished(record)
+                    give(w)
+                elif w.process.sentinel in ready:
+                    w.process.join(STOP_SECONDS)
+                    raise WorkerDied(w.frame, w.process.exitcode)
+        ok = True
+    finally:
+        _stop(pool, graceful=ok)
+    return peak
+
+
+def _stop(pool: list[_Worker], graceful: bool) -> None:
+    """End every worker: asked (they are idle) or, after a failure, SIGTERM
+    (a worker's temporaries go with it), then SIGKILL if it lingers."""
+    for w in pool:
+        if not graceful and w.process.is_alive():
+            w.process.terminate()
+    for w in pool:
+        w.process.join(STOP_SECONDS)
+        if w.process.is_alive():
+            w.process.kill()
+            w.process.join()
+        w.conn.close()
 
 
 # ------------------------------------------------------------------ sweeps
@@ -199,23 +504,37 @@ class Summary:
     animations: dict = field(default_factory=dict)
     figure: Path | None = None
     peak_rss: int = 0  # bytes, the largest of any process that rendered
+    threads: int = 0  # tracing threads per process
 
 
 def render_sweep(job: Job, *, frames: list[int] | None = None, shard: tuple[int, int] | None = None,
                  workers: int | None = None, executor: str | None = None, scheduler: str | None = None,
                  threads: int | None = None, force: bool = False,
-                 progress: Callable[[int, int], None] | None = None) -> Summary:
+                 progress: Callable[[int, int], None] | None = None, wait: bool = False,
+                 out_label: str = "output folder") -> Summary:
     """Render the selected frames that are not done yet, then write the
     manifest (or this shard's part) and, for a complete sweep, the animations
-    and the figure. progress(done, total) is called as frames finish."""
+    and the figure. progress(done, total) is called as frames finish.
+
+    The output folder is checked (prepare_output, ``out_label`` naming it)
+    and locked (output_lock; ``wait`` for another holder) first. When the
+    sweep stops early the frames done stay, with a manifest listing them:
+    Ctrl-C raises Interrupted, a dead worker WorkerDied (both with the count
+    done), a failed write io.WriteError."""
+    prepare_output(job.out_dir, out_label)
+    with output_lock(job.out_dir, wait=wait, shared=shard is not None):
+        return _sweep(job, frames, shard, workers, executor, scheduler, threads, force, progress)
+
+
+def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force, progress) -> Summary:
     t0 = time.perf_counter()
     cfg = job.config
     workers = workers or cfg.workers
     executor = executor or ("dask" if scheduler or cfg.scheduler else cfg.executor)
     scheduler = scheduler or cfg.scheduler
-    job.out_dir.mkdir(parents=True, exist_ok=True)
     io.remove_stale_temporaries(job.out_dir)
     manifest_path = job.out_dir / (MANIFEST if shard is None else f"manifest.shard-{shard[0]}-of-{shard[1]}.json")
+    old_animations = _animation_files(read_manifest(manifest_path))
     _drop_if_stale(manifest_path, job.digest)
     if shard is None:
         remove_stale_frames(job)
@@ -239,15 +558,24 @@ def render_sweep(job: Job, *, frames: list[int] | None = None, shard: tuple[int,
         done_count[0] += 1
         if progress:
             progress(done_count[0], total)
+        _after_finish(record["index"])
 
-    if executor == "dask":
-        peak = _run_dask(job, todo, scheduler, workers, threads, finished)
-    elif workers > 1 and len(todo) > 1:
-        peak = _run_processes(job, todo, workers, threads, finished)
-    else:
-        peak = _run_here(job, todo, timings, finished)
+    try:
+        if executor == "dask":
+            peak = _run_dask(job, todo, scheduler, workers, threads, finished)
+        elif workers > 1 and len(todo) > 1:
+            peak = _run_processes(job, todo, workers, threads, finished)
+        else:
+            peak = _run_here(job, todo, timings, finished)
+    except BaseException as exc:
+        done = _salvage(job, selection, shard, manifest_path, old_animations)
+        if isinstance(exc, KeyboardInterrupt):
+            raise Interrupted(done, total) from None
+        if isinstance(exc, WorkerDied):
+            exc.done, exc.total = done, total
+        raise
     summary = Summary(total, len(todo), skipped, 0.0, job.out_dir, None, job.scene()[0].warnings, timings,
-                      peak_rss=peak)
+                      peak_rss=peak, threads=_threads_used(job, executor, workers, threads, len(todo)))
     entries = [records[k] for k in sorted(records)]
     if shard is None:
         entries = _all_done(job, records)  # resumed frames outside the selection count too
@@ -258,10 +586,35 @@ def render_sweep(job: Job, *, frames: list[int] | None = None, shard: tuple[int,
             summary.figure = job.out_dir / FIGURE
             if todo or not _figure_current(job):
                 render_figure(job)
-    io.write_json(manifest_path, manifest(job, entries, shard, summary.animations))
+        if complete:
+            remove_stale_outputs(job, old_animations)
+            old_animations = set()
+    io.write_json(manifest_path, manifest(job, entries, shard, summary.animations, old_animations))
     summary.manifest = manifest_path
     summary.seconds = time.perf_counter() - t0
     return summary
+
+
+def _threads_used(job: Job, executor: str, workers: int, threads: int | None, todo: int) -> int:
+    """Tracing threads per process of this run."""
+    if executor == "dask" or (workers > 1 and todo > 1):
+        return _threads_per_worker(workers, threads)
+    return job.scene()[1].threads
+
+
+def _salvage(job: Job, selection: list[int], shard, manifest_path: Path, old_animations: set[str]) -> int:
+    """After a sweep stopped early (workers already ended): remove the dead
+    writers' temporaries, list the frames done in the manifest (if it can be
+    written) and return how many of the selection are done."""
+    io.remove_stale_temporaries(job.out_dir)
+    done = {k: r for k in range(len(job.frames))
+            if (r := verify_frame(job.out_dir, pipeline.frame_files(job, k), job.digest, warn=False)) is not None}
+    entries = [done[k] for k in sorted(done) if shard is None or k in selection]
+    try:
+        io.write_json(manifest_path, manifest(job, entries, shard, {}, old_animations))
+    except OSError:
+        pass  # a full disk: the frames on disk still count on the next run
+    return sum(1 for k in selection if k in done)
 
 
 def _animation_settings(job: Job) -> dict:
@@ -273,12 +626,12 @@ def _animations(job: Job, entries: list[dict], manifest_path: Path, changed: boo
     """The animations of a complete sweep, encoded again only if a frame was
     rendered, a file is missing, or the settings changed since the manifest."""
     out = job.config.output
-    previous = {}
-    if manifest_path.is_file():
-        previous = json.loads(manifest_path.read_text()).get("animations", {})
+    previous = (read_manifest(manifest_path) or {}).get("animations")
+    previous = previous if isinstance(previous, dict) else {}
     settings = _animation_settings(job)
     current = {fmt: a for fmt, a in previous.items()
-               if fmt in out.animation and a.get("settings") == settings and (job.out_dir / a["file"]).is_file()}
+               if fmt in out.animation and isinstance(a, dict) and a.get("settings") == settings
+               and a.get("file") == f"{job.config.name}.{fmt}" and (job.out_dir / a["file"]).is_file()}
     todo = list(out.animation) if changed else [f for f in out.animation if f not in current]
     if todo:
         made = animate(job.out_dir, entries, todo, out.fps, out.gif_width, job.config.name)
@@ -302,21 +655,37 @@ def _figure_current(job: Job) -> bool:
     return head is not None and head.get(FIGURE_KEY) == _figure_digest(job) and io.decodes(job.out_dir / FIGURE)
 
 
+def read_manifest(path: Path) -> dict | None:
+    """A manifest's JSON object, or None (missing, unreadable, not JSON, not an object)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _animation_files(m: dict | None) -> set[str]:
+    """The animation files a manifest records (its own and earlier stale ones)."""
+    if m is None:
+        return set()
+    animations = m.get("animations") if isinstance(m.get("animations"), dict) else {}
+    files = {a.get("file") for a in animations.values() if isinstance(a, dict)}
+    stale = m.get("stale_animations") if isinstance(m.get("stale_animations"), list) else []
+    return {f for f in files | set(stale) if isinstance(f, str)}
+
+
 def _drop_if_stale(path: Path, digest: str) -> None:
-    """A manifest from another config must not outlive a restarted render."""
-    if path.is_file():
-        try:
-            stale = json.loads(path.read_text()).get("config_digest") != digest
-        except (OSError, ValueError):
-            stale = True
-        if stale:
-            path.unlink()
+    """A manifest from another config (or one that cannot be read) must not
+    outlive a restarted render."""
+    m = read_manifest(path)
+    if path.is_file() and (m is None or m.get("config_digest") != digest):
+        path.unlink()
 
 
 def _all_done(job: Job, records: dict[int, dict]) -> list[dict]:
     out = []
     for k in range(len(job.frames)):
-        record = records.get(k) or verify_frame(job.out_dir, pipeline.frame_files(job, k), job.digest)
+        record = records.get(k) or verify_frame(job.out_dir, pipeline.frame_files(job, k), job.digest, warn=False)
         if record is not None:
             out.append(record)
     return out
@@ -325,13 +694,18 @@ def _all_done(job: Job, records: dict[int, dict]) -> list[dict]:
 def _run_here(job: Job, todo: list[int], timings: dict, finished) -> int:
     """In this process: frame k + 1 renders while frame k is written (the
     writers release the GIL)."""
+    def write(frame: pipeline.Frame) -> dict:
+        record = pipeline.write_frame(job, frame, timings)
+        _after_write(frame.index)
+        return record
+
     pending: Future | None = None
     with ThreadPoolExecutor(1) as writer:
         for k in todo:
             frame = pipeline.render_frame(job, k, timings)
             if pending is not None:
                 finished(pending.result())
-            pending = writer.submit(pipeline.write_frame, job, frame, timings)
+            pending = writer.submit(write, frame)
         if pending is not None:
             finished(pending.result())
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
@@ -351,18 +725,6 @@ def _collect(futures: list[Future], finished) -> int:
             peak = max(peak, rss)
             finished(record)
     return peak
-
-
-def _run_processes(job: Job, todo: list[int], workers: int, threads: int | None, finished) -> int:
-    """A pool of ``workers`` processes (spawned: no threads or Embree state is
-    forked); each builds the scene once and renders many frames."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    spec = JobSpec.of(job, _threads_per_worker(workers, threads))
-    with ProcessPoolExecutor(max_workers=min(workers, len(todo)),
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
-        return _collect([pool.submit(render_task, spec, k) for k in todo], finished)
 
 
 def _run_dask(job: Job, todo: list[int], scheduler: str | None, workers: int, threads: int | None,
@@ -396,7 +758,9 @@ def _run_dask(job: Job, todo: list[int], scheduler: str | None, workers: int, th
 
 
 def manifest(job: Job, entries: list[dict], shard: tuple[int, int] | None = None,
-             animations: dict | None = None) -> dict:
+             animations: dict | None = None, stale_animations: set[str] = frozenset()) -> dict:
+    """The manifest; ``stale_animations``: animations of an earlier config,
+    removed once this sweep is complete."""
     geometry, _ = job.scene()
     return {
         "projrender": __version__,
@@ -416,6 +780,7 @@ def manifest(job: Job, entries: list[dict], shard: tuple[int, int] | None = None
             "warnings": geometry.warnings,
         },
         "animations": animations or {},
+        "stale_animations": sorted(stale_animations),
         "frames": entries,
     }
 
@@ -427,10 +792,23 @@ class Assembled:
     animations: dict
 
 
-def assemble(out_dir: Path, formats: list[str] | None = None, fps: float | None = None) -> Assembled:
+#: Keys every manifest (part) has, with their types, for assemble.
+MANIFEST_KEYS = {"config_digest": str, "frame_count": int, "config_data": dict}
+
+
+def assemble(out_dir: Path, formats: list[str] | None = None, fps: float | None = None,
+             wait: bool = False) -> Assembled:
     """Merge the manifest parts in ``out_dir`` (shards, or an earlier run) into
-    manifest.json, checking every frame on disk, and build the animations."""
+    manifest.json, checking every frame on disk, and build the animations.
+    Holds the folder's lock (``wait``: for another holder)."""
     out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise ConfigError(f"{out_dir}: not a folder; give a render's output folder")
+    with output_lock(out_dir, wait=wait):
+        return _assemble(out_dir, formats, fps)
+
+
+def _assemble(out_dir: Path, formats: list[str] | None, fps: float | None) -> Assembled:
     parts = sorted(out_dir.glob("manifest.shard-*.json"))
     if (out_dir / MANIFEST).is_file():
         parts.append(out_dir / MANIFEST)
@@ -438,10 +816,13 @@ def assemble(out_dir: Path, formats: list[str] | None = None, fps: float | None 
         raise ConfigError(f"{out_dir}: no manifest.json or manifest.shard-*.json to assemble")
     loaded = []
     for p in parts:
-        try:
-            loaded.append(json.loads(p.read_text()))
-        except (OSError, ValueError) as exc:
-            raise ConfigError(f"{p}: cannot read manifest ({exc})") from None
+        m = read_manifest(p)
+        bad = "not a JSON object" if m is None else next(
+            (f"{k}: missing or not {t.__name__}" for k, t in MANIFEST_KEYS.items() if not isinstance(m.get(k), t)),
+            None)
+        if bad:
+            raise ConfigError(f"{p}: not a projrender manifest ({bad}); render again to write it")
+        loaded.append(m)
     digests = {m["config_digest"] for m in loaded}
     if len(digests) > 1:
         names = ", ".join(p.name for p in parts)
@@ -449,7 +830,11 @@ def assemble(out_dir: Path, formats: list[str] | None = None, fps: float | None 
                           f"render the shards again with one config")
     first = loaded[0]
     digest, count = first["config_digest"], first["frame_count"]
-    cfg = Config.model_validate(first["config_data"])
+    try:
+        cfg = Config.model_validate(first["config_data"])
+    except ValueError as exc:
+        detail = str(exc).splitlines()[1] if len(str(exc).splitlines()) > 1 else str(exc)
+        raise ConfigError(f"{parts[0]}: config_data: not a valid config ({detail}); render again") from None
     light = Job(cfg, [cfg] * count, out_dir)  # for file names only: no scene needed
     entries, missing = [], []
     for k in range(count):

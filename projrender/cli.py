@@ -19,6 +19,10 @@ from . import compare as compare_mod
 from .config import ConfigError
 
 EXIT_BAD_INPUT = 2
+#: A render that stopped (a dead worker, a failed write): what is done stays.
+EXIT_FAILED = 1
+#: Stopped by SIGINT (Ctrl-C), as shells report it (128 + 2).
+EXIT_INTERRUPTED = 130
 
 
 class _Warnings(logging.Handler):
@@ -33,18 +37,16 @@ def _setup_logging(quiet: bool = False) -> None:
     log.propagate = False
 
 
-def _fail(message: str) -> None:
+def _fail(message: str, status: int = EXIT_BAD_INPUT) -> None:
     click.echo(f"error: {message}", err=True)
-    sys.exit(EXIT_BAD_INPUT)
+    sys.exit(status)
 
 
 def _load(config: Path, out: Path | None, threads: int | None = None) -> pipeline.Job:
     try:
-        job = pipeline.load_job(config, out)
+        return pipeline.load_job(config, out, threads)
     except ConfigError as exc:
         _fail(str(exc))
-    job.threads = threads
-    return job
 
 
 class Progress:
@@ -105,30 +107,31 @@ def main():
 @click.option("--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler (implies --executor dask).")
 @click.option("--force", is_flag=True, help="Render every selected frame again, done or not.")
 @click.option("--figure", "figure_only", is_flag=True, help="Render only the figure sheet of the config.")
+@click.option("--wait", is_flag=True, help="Wait for another render of the output folder to end.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress, no summary.")
-def render(config, out, frames, shard, workers, threads, executor, scheduler, force, figure_only, quiet):
-    """Render the sweep described by CONFIG; frames already done are kept."""
+def render(config, out, frames, shard, workers, threads, executor, scheduler, force, figure_only, wait, quiet):
+    """Render the sweep described by CONFIG; frames already done are kept.
+
+    Exit status: 0 done, 1 stopped (a dead worker, a failed write: run again
+    to finish), 2 bad input, 130 interrupted."""
     _setup_logging(quiet)
-    job = _load(config, out, threads)
     try:
-        chosen = batch.parse_frames(frames, len(job.frames)) if frames else None
-        part = batch.parse_shard(shard) if shard else None
-        if figure_only:
-            if job.config.figure is None:
-                raise ConfigError(f"{config}: --figure: the config has no figure section")
-            job.out_dir.mkdir(parents=True, exist_ok=True)
-            path = batch.render_figure(job)
-            if not quiet:
-                click.echo(f"figure -> {path}")
-            return
-        summary = batch.render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor,
-                                     scheduler=scheduler, threads=threads, force=force,
-                                     progress=Progress(f"rendering {job.config.name}", quiet))
+        job = _load(config, out, threads)
+        summary = _render(job, config, out, frames, shard, workers, threads, executor, scheduler, force,
+                          figure_only, wait, quiet)
+    except KeyboardInterrupt as exc:
+        message = str(exc) if isinstance(exc, batch.Interrupted) else "interrupted; run again to finish"
+        click.echo(("\n" if sys.stderr.isatty() else "") + message, err=True)
+        sys.exit(EXIT_INTERRUPTED)
     except ConfigError as exc:
         _fail(str(exc))
-    if quiet:
+    except (batch.WorkerDied, OSError) as exc:
+        _fail(str(exc), EXIT_FAILED)
+    if quiet or summary is None:
         return
+    plural = "s" if summary.threads != 1 else ""
     click.echo(f"{summary.rendered} frames rendered, {summary.skipped} already done, in {summary.seconds:.1f} s "
+               f"with {summary.threads} tracing thread{plural} per process "
                f"-> {summary.out_dir} (manifest: {summary.manifest})")
     for fmt, a in summary.animations.items():
         click.echo(f"{fmt}: {summary.out_dir / a['file']} ({a['width']}x{a['height']}, {a['frames']} frames, "
@@ -137,12 +140,32 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
         click.echo(f"figure: {summary.figure}")
 
 
+def _render(job, config, out, frames, shard, workers, threads, executor, scheduler, force, figure_only, wait,
+            quiet) -> batch.Summary | None:
+    label = "--out" if out is not None else ("output.dir" if job.config.output.dir else "output folder")
+    chosen = batch.parse_frames(frames, len(job.frames)) if frames else None
+    part = batch.parse_shard(shard) if shard else None
+    if figure_only:
+        if job.config.figure is None:
+            raise ConfigError(f"{config}: --figure: the config has no figure section")
+        batch.prepare_output(job.out_dir, label)
+        with batch.output_lock(job.out_dir, wait=wait):
+            path = batch.render_figure(job)
+        if not quiet:
+            click.echo(f"figure -> {path}")
+        return None
+    return batch.render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor,
+                              scheduler=scheduler, threads=threads, force=force, wait=wait, out_label=label,
+                              progress=Progress(f"rendering {job.config.name}", quiet))
+
+
 @main.command()
 @click.argument("folder", type=click.Path(path_type=Path))
 @click.option("--animation", help="Formats to build, e.g. mp4,gif (default: the config's output.animation).")
 @click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Frames per second (default: the config's).")
+@click.option("--wait", is_flag=True, help="Wait for a render of FOLDER to end.")
 @click.option("--quiet", "-q", is_flag=True)
-def assemble(folder, animation, fps, quiet):
+def assemble(folder, animation, fps, wait, quiet):
     """Merge FOLDER's manifest parts (shards) and build its animations from the frames on disk."""
     _setup_logging(quiet)
     formats = None
@@ -152,9 +175,14 @@ def assemble(folder, animation, fps, quiet):
         if bad:
             _fail(f"--animation: unknown format {bad[0]!r} (mp4, gif)")
     try:
-        result = batch.assemble(folder, formats, fps)
+        result = batch.assemble(folder, formats, fps, wait=wait)
     except ConfigError as exc:
         _fail(str(exc))
+    except OSError as exc:
+        _fail(str(exc), EXIT_FAILED)
+    except KeyboardInterrupt:
+        click.echo("interrupted; run again to finish", err=True)
+        sys.exit(EXIT_INTERRUPTED)
     if not quiet:
         click.echo(f"{result.frames} frames -> {result.manifest}")
         for fmt, a in result.animations.items():

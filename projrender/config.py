@@ -15,6 +15,7 @@ import difflib
 import hashlib
 import json
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
@@ -64,6 +65,23 @@ def scalar_or_list(scalar, sequence):
         Union[Annotated[scalar, Tag("number")], Annotated[sequence, Tag("list")]],
         Discriminator(lambda v: "list" if isinstance(v, (list, tuple)) else "number"),
     ]
+
+
+#: A job name is a plain file stem (outputs/<name>, <name>.mp4): letters,
+#: digits, _ first, then also . + - and spaces; no path separator, no "..".
+NAME_RULE = re.compile(r"\w[\w.+ -]*")
+
+
+def _file_stem(v: str) -> str:
+    if not NAME_RULE.fullmatch(v) or ".." in v:
+        raise ValueError(f"must be a plain file name (letters, digits, _ . + - and spaces; no / or ..), got {v!r}")
+    return v
+
+
+def _no_parent(v: str | None) -> str | None:
+    if v is not None and ".." in Path(v).parts:
+        raise ValueError(f"must not climb out with '..', got {v!r}")
+    return v
 
 
 Finite = Annotated[float, AfterValidator(_finite)]
@@ -314,7 +332,7 @@ ANIMATIONS = ("mp4", "gif")
 
 
 class OutputConfig(Strict):
-    dir: str | None = None  # defaults to outputs/<name>
+    dir: Annotated[str | None, AfterValidator(_no_parent)] = None  # defaults to outputs/<name>
     aovs: list[Literal[AOVS]] = []  # any: one EXR per panel camera per frame (coverage is its A)
     exr: Literal["float", "half"] = "float"  # colour and normals; Z and id stay float
     bit_depth: Literal[8, 16] = 8  # PNG frames
@@ -457,7 +475,7 @@ class DepthPanelConfig(Strict):
 
 
 class Config(Strict):
-    name: str = "projrender"
+    name: Annotated[str, AfterValidator(_file_stem)] = "projrender"
     output: OutputConfig = OutputConfig()
     image: ImageConfig = ImageConfig()
     scene: SceneConfig = SceneConfig()

@@ -9,9 +9,13 @@ file's extension).
 
 from __future__ import annotations
 
+import errno
+import hashlib
+import itertools
 import json
 import os
 import socket
+import subprocess
 import time
 import uuid
 from contextlib import contextmanager
@@ -62,13 +66,49 @@ def fsync_dir(folder: Path) -> None:
         os.close(fd)
 
 
+class WriteError(OSError):
+    """A file could not be written (its temporary is gone, the final name
+    untouched). Built as WriteError(errno, reason, path), so it pickles."""
+
+    def __str__(self) -> str:
+        if self.errno in NO_SPACE_ERRNOS:
+            return f"no space left on device writing {self.filename}"
+        return f"cannot write {self.filename}: {self.strerror}"
+
+
+#: errno values that mean the device (or the user's quota) is full.
+NO_SPACE_ERRNOS = (errno.ENOSPC, errno.EDQUOT)
+#: Text of the tools' messages (OpenImageIO, ffmpeg) for a full device.
+NO_SPACE_TEXT = "No space left on device"
+
+
+def _write_error(final: Path, exc: OSError | None = None, reason: str = "") -> WriteError:
+    """A WriteError for ``final``: the errno of ``exc``, or ENOSPC when the
+    reason says so or the folder's device has no free block left (some
+    writers lose a failed write silently)."""
+    code = exc.errno if exc is not None and exc.errno else None
+    reason = reason or (exc.strerror if exc is not None and exc.strerror else str(exc or "write failed"))
+    if code is None and (NO_SPACE_TEXT in reason or _device_full(final.parent)):
+        code = errno.ENOSPC
+    return WriteError(code or errno.EIO, reason, str(final))
+
+
+def _device_full(folder: Path) -> bool:
+    try:
+        return os.statvfs(folder).f_bavail == 0
+    except OSError:
+        return False
+
+
 @contextmanager
 def atomic_path(final: Path):
-    """Yield a temporary path beside ``final``; on success it replaces ``final``."""
+    """Yield a temporary path beside ``final``; on success it replaces ``final``.
+    Any failure (of the writer, fsync or rename) removes the temporary, leaves
+    ``final`` as it was and raises WriteError naming ``final``."""
     final = Path(final)
-    final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.parent / f".{final.name}.{_HOST}.{os.getpid()}.{uuid.uuid4().hex[:8]}{TMP_MARKER}"
     try:
+        final.parent.mkdir(parents=True, exist_ok=True)
         yield tmp
         fd = os.open(tmp, os.O_RDONLY)
         try:
@@ -77,9 +117,23 @@ def atomic_path(final: Path):
             os.close(fd)
         os.replace(tmp, final)
         fsync_dir(final.parent)
+    except WriteError:
+        raise
+    except OSError as exc:
+        raise _write_error(final, exc) from None
     finally:
-        if tmp.exists():
+        try:
             tmp.unlink()
+        except FileNotFoundError:
+            pass
+
+
+def check_writable(folder: Path) -> None:
+    """Create and remove a temporary file in ``folder``; raises OSError if it cannot."""
+    probe = Path(folder) / f".probe.{_HOST}.{os.getpid()}.{uuid.uuid4().hex[:8]}{TMP_MARKER}"
+    fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    os.close(fd)
+    probe.unlink()
 
 
 #: A temporary file from another host is left alone this long (its writer may
@@ -121,15 +175,39 @@ def use_threads(n: int) -> None:
     oiio.attribute("exr_threads", int(n))
 
 
+#: The last 12 bytes of every complete PNG: the empty IEND chunk and its CRC.
+PNG_IEND = b"\x00\x00\x00\x00IEND\xaeB`\x82"
+
+
+def png_complete(path: Path) -> bool:
+    """Whether the file ends with a PNG's IEND chunk (decoders may accept a
+    file cut short before it; a failed write may leave one)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            if f.tell() < len(PNG_IEND):
+                return False
+            f.seek(-len(PNG_IEND), os.SEEK_END)
+            return f.read() == PNG_IEND
+    except OSError:
+        return False
+
+
 def _write_image(path: Path, pixels: np.ndarray, fmt: str, spec: oiio.ImageSpec) -> None:
+    """OpenImageIO does not report every failed write (a PNG on a full disk
+    comes out cut short, with success): the result of open, write_image and
+    close is checked, and a PNG must end with IEND, before the rename."""
     with atomic_path(path) as tmp:
         out = oiio.ImageOutput.create(fmt)
         if out is None or not out.open(str(tmp), spec):
-            raise OSError(f"{path}: cannot open for writing ({oiio.geterror()})")
+            raise _write_error(path, reason=(out.geterror() if out is not None else "") or oiio.geterror()
+                               or "cannot open for writing")
         ok = out.write_image(np.ascontiguousarray(pixels))
-        out.close()
-        if not ok:
-            raise OSError(f"{path}: write failed ({oiio.geterror()})")
+        reason = out.geterror()
+        closed = out.close()
+        reason = reason or out.geterror() or oiio.geterror()
+        if not (ok and closed) or (fmt == "png" and not png_complete(tmp)):
+            raise _write_error(path, reason=reason or "write failed")
 
 
 def write_png(path: Path, pixels: np.ndarray, attributes: dict | None = None) -> None:
@@ -163,6 +241,7 @@ def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | No
     if "Z" in names:
         spec.z_channel = names.index("Z")
     spec.attribute("compression", "zip")
+    spec.attribute("DateTime", "")  # OpenImageIO would stamp the time (capDate): same frame, same bytes
     for k, v in (attributes or {}).items():
         spec.attribute(k, v)
     _write_image(path, stack, "openexr", spec)
@@ -170,16 +249,25 @@ def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | No
 
 def write_json(path: Path, obj) -> None:
     """Write JSON (sorted keys, 2-space indent), atomically."""
-    with atomic_path(path) as tmp:
-        with open(tmp, "w") as f:
-            json.dump(obj, f, indent=2, sort_keys=True, allow_nan=False)
-            f.write("\n")
+    text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
+    write_text(path, text)
 
 
 def write_text(path: Path, text: str) -> None:
-    """Write a text file (SVG, say), atomically."""
+    """Write a text file (SVG, JSON), atomically; every write and the close
+    are checked (a failure raises WriteError)."""
     with atomic_path(path) as tmp:
-        tmp.write_text(text)
+        with open(tmp, "w") as f:
+            f.write(text)
+
+
+def sha256_file(path: Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 def read_attributes(path: Path) -> dict | None:
@@ -242,24 +330,42 @@ def _even(frame: np.ndarray) -> np.ndarray:
 MP4_CRF = 18
 
 
-def write_mp4(path: Path, frames, fps: float) -> tuple[int, int]:
-    """Encode (H, W, 3) uint8 sRGB frames as H.264 MP4 (yuv420p, even size,
-    faststart), atomically, through imageio-ffmpeg. Returns the encoded size."""
+def _ffmpeg(path: Path, args: list[str], frames, size: tuple[int, int], fps: float) -> None:
+    """Pipe (H, W, 3) uint8 frames of ``size`` (w, h) through ffmpeg ``args``
+    into ``path``, atomically; ffmpeg's exit status is checked."""
     import imageio_ffmpeg
 
+    w, h = size
+    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
+           "-s", f"{w}x{h}", "-r", str(float(fps)), "-i", "-", *args]
+    with atomic_path(path) as tmp:
+        proc = subprocess.Popen(cmd + [str(tmp)], stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE)
+        try:
+            for frame in frames:
+                proc.stdin.write(np.ascontiguousarray(frame).tobytes())
+        except BrokenPipeError:
+            pass  # ffmpeg stopped: its status and message say why
+        finally:
+            try:
+                proc.stdin.close()
+            except BrokenPipeError:
+                pass
+            err = proc.stderr.read().decode(errors="replace").strip()
+            status = proc.wait()
+        if status != 0:
+            raise _write_error(path, reason=err.splitlines()[-1] if err else f"ffmpeg exited with {status}")
+
+
+def write_mp4(path: Path, frames, fps: float) -> tuple[int, int]:
+    """Encode (H, W, 3) uint8 sRGB frames as H.264 MP4 (yuv420p, even size,
+    faststart), atomically, with imageio-ffmpeg's ffmpeg. Returns the encoded size."""
     frames = iter(frames)
     first = _even(next(frames))
     h, w = first.shape[:2]
-    with atomic_path(path) as tmp:
-        writer = imageio_ffmpeg.write_frames(
-            str(tmp), (w, h), fps=float(fps), codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
-            quality=None, macro_block_size=1,
-            output_params=["-crf", str(MP4_CRF), "-preset", "medium", "-movflags", "+faststart", "-f", "mp4"])
-        writer.send(None)
-        writer.send(np.ascontiguousarray(first))
-        for frame in frames:
-            writer.send(np.ascontiguousarray(_even(frame)))
-        writer.close()
+    args = ["-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", str(MP4_CRF), "-preset", "medium",
+            "-movflags", "+faststart", "-f", "mp4"]
+    _ffmpeg(path, args, itertools.chain([first], map(_even, frames)), (w, h), fps)
     return w, h
 
 
@@ -269,10 +375,6 @@ def write_gif(path: Path, frames, fps: float, width: int | None = None) -> tuple
     stats of the frame differences) and maps every frame onto it with an
     ordered dither, so colours do not flicker between frames and flat areas
     compress well. ``width``: scale to this width (Lanczos), even height."""
-    import subprocess
-
-    import imageio_ffmpeg
-
     frames = iter(frames)
     first = next(frames)
     h, w = first.shape[:2]
@@ -280,18 +382,6 @@ def write_gif(path: Path, frames, fps: float, width: int | None = None) -> tuple
     out_h = max(2, int(round(h * out_w / w / 2)) * 2)
     chain = (f"scale={out_w}:{out_h}:flags=lanczos,split[a][b];[a]palettegen=stats_mode=diff[p];"
              f"[b][p]paletteuse=dither=bayer:bayer_scale=4:diff_mode=rectangle")
-    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
-           "-s", f"{w}x{h}", "-r", str(float(fps)), "-i", "-", "-filter_complex", chain, "-loop", "0", "-f", "gif"]
-    with atomic_path(path) as tmp:
-        proc = subprocess.Popen(cmd + [str(tmp)], stdin=subprocess.PIPE, stderr=subprocess.PIPE)
-        try:
-            proc.stdin.write(np.ascontiguousarray(first).tobytes())
-            for frame in frames:
-                proc.stdin.write(np.ascontiguousarray(frame).tobytes())
-            proc.stdin.close()
-        except BrokenPipeError:
-            pass
-        err = proc.stderr.read().decode(errors="replace")
-        if proc.wait() != 0:
-            raise OSError(f"{path}: ffmpeg could not write the GIF: {err.strip()}")
+    args = ["-filter_complex", chain, "-loop", "0", "-f", "gif"]
+    _ffmpeg(path, args, itertools.chain([first], frames), (w, h), fps)
     return out_w, out_h

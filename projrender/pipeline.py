@@ -66,12 +66,17 @@ class Job:
 
     @cached_property
     def digest(self) -> str:
-        """Config digest plus the bytes of every mesh file: what the pixels depend on."""
+        """Config digest plus what the loaders made of every object (vertices,
+        faces and colour after building the scene, so a glTF's external
+        ``.bin`` or an OBJ's ``.mtl`` counts too): what the pixels depend on."""
         h = hashlib.sha256(self.config.digest().encode())
         h.update(__version__.encode())
-        for obj in self.config.scene.objects:
-            if getattr(obj, "mesh", None):
-                h.update((self.base_dir / obj.mesh).read_bytes())
+        geometry, _ = self.scene()
+        for o in geometry.objects:
+            for array in (o.vertices, o.faces, o.color):
+                a = np.ascontiguousarray(array)
+                h.update(f"{a.dtype.str}{a.shape}".encode())
+                h.update(a.tobytes())
         return h.hexdigest()
 
     def views(self) -> list[Camera]:
@@ -103,11 +108,12 @@ class Job:
         return np.array([o.color for o in geometry.objects], dtype=np.float32).reshape(-1, 3)
 
 
-def load_job(path: Path, out_dir: Path | None = None) -> Job:
+def load_job(path: Path, out_dir: Path | None = None, threads: int | None = None) -> Job:
     """Validate a config file completely (every frame, every mesh file) before
-    anything is written. Raises ConfigError naming the file or key."""
+    anything is written; the scene's tracer uses ``threads`` (default: every
+    core). Raises ConfigError naming the file or key."""
     path = Path(path)
-    return job_from_dict(read_yaml(path), out_dir, path.parent, str(path))
+    return job_from_dict(read_yaml(path), out_dir, path.parent, str(path), threads)
 
 
 def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path("."),
@@ -438,7 +444,8 @@ CAMERA_KEY = "projrender:camera"
 
 
 def frame_record(job: Job, frame: Frame) -> dict:
-    """The frame's manifest entry: index, O, files, every camera."""
+    """The frame's manifest entry: index, O, files, every camera (the files'
+    sha256 are added by write_frame)."""
     return {"index": frame.index, "O": frame.cameras["primary"].O, "files": frame_files(job, frame.index),
             "cameras": {name: camera_record(cam) for name, cam in frame.cameras.items()}}
 
@@ -482,6 +489,8 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
             io.write_text(out / files["vector"], compose.svg(frame.vectors, (job.config.image.height,
                                                                              job.config.image.width),
                                                              job.config.layout, digest))
+        # every file but the frame PNG, as written: a file changed later no longer matches
+        record["sha256"] = {key: io.sha256_file(out / rel) for key, rel in files.items() if key != "frame"}
         io.write_png(out / files["frame"], io.encode_srgb(frame.image, cfg.bit_depth),
                      {DIGEST_KEY: digest, RECORD_KEY: _dumps(record)})
     return record
