@@ -390,7 +390,7 @@ def _worker_main(conn, spec: JobSpec, parent: int) -> None:
     None; send back ("done", k, record, rss) or ("error", k, exception)."""
     _guard_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the parent decides
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))  # finally blocks remove temporaries
+    signal.signal(signal.SIGTERM, _stop_worker)
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)  # never hold the parent's stdout (a pipe to tee must end with the parent)
     os.close(devnull)
@@ -410,6 +410,15 @@ def _worker_main(conn, spec: JobSpec, parent: int) -> None:
                 conn.send(("error", k, RuntimeError(f"frame {k}: {type(exc).__name__}: {exc}")))
             return
         conn.send(("done", k, record, rss))
+
+
+def _stop_worker(signum, frame) -> None:
+    """SIGTERM: the parent stops this worker; unwinding runs the finally
+    blocks that remove temporaries. What a writer cut short prints is noise."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 2)
+    os.close(devnull)
+    sys.exit(128 + signum)
 
 
 @dataclass

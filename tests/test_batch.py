@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import imageio.v3 as iio
@@ -89,7 +88,6 @@ def test_two_shards_merged_give_identical_frames(tmp_path, reference):
 
 
 def test_dask_local_cluster_gives_identical_frames(tmp_path, reference):
-    pytest.importorskip("distributed")  # in the [test] extra: CI always runs this
     job = pipeline.job_from_dict(batch_config(), tmp_path)
     summary = batch.render_sweep(job, executor="dask", workers=2, threads=1)
     assert summary.rendered == 6
@@ -120,32 +118,24 @@ def test_truncated_or_missing_files_are_detected_and_rendered_again(tmp_path, re
 
 
 def test_killed_render_resumes_to_the_same_frames(tmp_path, reference):
-    """SIGKILL a real render mid-sweep, rerun it: no temporary files left, the
-    frames of an uninterrupted run."""
-    raw = batch_config()
-    raw["image"]["samples"] = 16  # slow enough to be caught mid-sweep
-    raw_ref = batch_config()
-    raw_ref["image"]["samples"] = 16
-    ref_out = tmp_path / "ref"
-    batch.render_sweep(pipeline.job_from_dict(raw_ref, ref_out))
-    cfg = write_config(tmp_path, raw)
+    """A real render SIGKILLs itself right after writing frame 2 (the fault
+    hook): exactly frames 0 to 2 are done, no temporary is left, and the
+    rerun ends with the frames of an uninterrupted run."""
+    cfg = write_config(tmp_path, batch_config())
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(out), "--quiet"]
-    proc = subprocess.Popen(cmd)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        if len(list((out / "frames").glob("frame_*.png"))) >= 2 if (out / "frames").is_dir() else False:
-            break
-        time.sleep(0.01)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
-    done_before = len(list((out / "frames").glob("frame_*.png")))
-    assert 2 <= done_before < 6, "the render was not caught mid-sweep"
-    assert not (out / "manifest.json").exists()
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    env = dict(os.environ, **{batch.FAULT_ENV: "kill-at:2"})
+    assert subprocess.run(cmd, env=env).returncode == -signal.SIGKILL
+    assert sorted(p.name for p in (out / "frames").iterdir()) == ["frame_0000.png", "frame_0001.png",
+                                                                  "frame_0002.png"]
+    job = pipeline.job_from_dict(batch_config(), out)
+    assert [k for k in range(6) if batch.verify_frame(out, pipeline.frame_files(job, k), job.digest)] == [0, 1, 2]
+    assert not list(out.rglob(f"*{io.TMP_MARKER}")) and not (out / "manifest.json").exists()
+    env.pop(batch.FAULT_ENV)
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
     assert not list(out.rglob(f"*{io.TMP_MARKER}"))
-    assert snapshot(out) == snapshot(ref_out)
+    assert snapshot(out) == reference
     m = json.loads((out / "manifest.json").read_text())
     assert m["complete"] and len(m["frames"]) == 6
 
@@ -194,6 +184,15 @@ def test_frame_selection():
             batch.parse_shard(bad)
 
 
+#: Mean absolute error (8-bit levels) of an MP4 frame against its PNG: CRF 18
+#: on these tiny frames, full of 1-pixel overlay lines that yuv420p's
+#: half-resolution chroma smears, measured 4.1 to 5.4.
+MP4_FRAME_ERROR = 6.5
+#: ... and at least this against the frame at the other end of the sweep
+#: (O = 0 against O = 1; measured 25).
+MP4_OTHER_FRAME_ERROR = 15.0
+
+
 def test_animations_decode_to_the_right_frame_count_and_size(tmp_path):
     raw = batch_config(frames=5)
     raw["output"].update(animation=["mp4", "gif"], fps=10, gif_width=120)
@@ -202,15 +201,19 @@ def test_animations_decode_to_the_right_frame_count_and_size(tmp_path):
     mp4, gif = tmp_path / "test.mp4", tmp_path / "test.gif"
     reader = imageio_ffmpeg.read_frames(str(mp4))
     meta = reader.__next__()
-    n = sum(1 for _ in reader)
-    assert n == 5 and tuple(meta["size"]) == (190 + 0, 54)  # 190 x 53 padded to an even height
+    w, h = meta["size"]
+    assert (w, h) == (190, 54)  # 190 x 53 padded to an even height
     assert meta["codec"] == "h264"
+    decoded = [np.frombuffer(b, np.uint8).reshape(h, w, 3)[:53].astype(float) for b in reader]
+    assert len(decoded) == 5
     frames = iio.imread(gif, index=None)
     assert frames.shape[:3] == (5, 34, 120)
     assert summary.animations["gif"]["width"] == 120 and summary.animations["mp4"]["frames"] == 5
-    # the MP4 shows the frames (lossy, but close)
-    first = next(imageio_ffmpeg.read_frames(str(mp4)))
-    assert first is not None
+    pngs = [io.read_image(tmp_path / "frames" / f"frame_000{k}.png")[0][..., :3].astype(float) for k in range(5)]
+    error = np.array([[np.abs(video - png).mean() for png in pngs] for video in decoded])
+    # each MP4 frame shows its own PNG (lossy, but close), nearer than any other
+    assert list(error.argmin(axis=1)) == list(range(5)) and np.all(np.diag(error) < MP4_FRAME_ERROR)
+    assert error[0, 4] > MP4_OTHER_FRAME_ERROR
 
 
 def test_figure_sheet_has_the_right_grid(tmp_path):
