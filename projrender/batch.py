@@ -443,8 +443,13 @@ def _run_processes(job: Job, todo: list[int], workers: int, threads: int | None,
     peak = 0
 
     def give(w: _Worker) -> None:
-        w.frame = queue.popleft() if queue else None
-        w.conn.send(w.frame)
+        frame = queue.popleft() if queue else None
+        try:
+            w.conn.send(frame)
+        except OSError:  # it died between two frames
+            w.process.join(STOP_SECONDS)
+            raise WorkerDied(w.frame if frame is None else frame, w.process.exitcode) from None
+        w.frame = frame
 
     ok = False
     try:
@@ -576,29 +581,31 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
             peak = _run_processes(job, todo, workers, threads, finished)
         else:
             peak = _run_here(job, todo, timings, finished)
+        summary = Summary(total, len(todo), skipped, 0.0, job.out_dir, None, job.scene()[0].warnings, timings,
+                          peak_rss=peak, threads=_threads_used(job, executor, workers, threads, len(todo)))
+        entries = [records[k] for k in sorted(records)]
+        if shard is None:
+            entries = _all_done(job, records)  # resumed frames outside the selection count too
+            complete = len(entries) == len(job.frames)
+            if complete and cfg.output.animation:
+                summary.animations = _animations(job, entries, manifest_path, changed=bool(todo))
+            if complete and cfg.figure is not None:
+                summary.figure = job.out_dir / FIGURE
+                if todo or not _figure_current(job):
+                    render_figure(job)
+            if complete:
+                remove_stale_outputs(job, old_animations)
+                old_animations = set()
+        io.write_json(manifest_path, manifest(job, entries, shard, summary.animations, old_animations))
     except BaseException as exc:
-        done = _salvage(job, selection, shard, manifest_path, old_animations)
+        if isinstance(exc, ConfigError):
+            raise  # bad input (say, no Dask): nothing to salvage, nothing written
+        done = _salvage(job, records, selection, shard, manifest_path, old_animations)
         if isinstance(exc, KeyboardInterrupt):
             raise Interrupted(done, total) from None
         if isinstance(exc, WorkerDied):
             exc.done, exc.total = done, total
         raise
-    summary = Summary(total, len(todo), skipped, 0.0, job.out_dir, None, job.scene()[0].warnings, timings,
-                      peak_rss=peak, threads=_threads_used(job, executor, workers, threads, len(todo)))
-    entries = [records[k] for k in sorted(records)]
-    if shard is None:
-        entries = _all_done(job, records)  # resumed frames outside the selection count too
-        complete = len(entries) == len(job.frames)
-        if complete and cfg.output.animation:
-            summary.animations = _animations(job, entries, manifest_path, changed=bool(todo))
-        if complete and cfg.figure is not None:
-            summary.figure = job.out_dir / FIGURE
-            if todo or not _figure_current(job):
-                render_figure(job)
-        if complete:
-            remove_stale_outputs(job, old_animations)
-            old_animations = set()
-    io.write_json(manifest_path, manifest(job, entries, shard, summary.animations, old_animations))
     summary.manifest = manifest_path
     summary.seconds = time.perf_counter() - t0
     return summary
@@ -611,13 +618,20 @@ def _threads_used(job: Job, executor: str, workers: int, threads: int | None, to
     return job.scene()[1].threads
 
 
-def _salvage(job: Job, selection: list[int], shard, manifest_path: Path, old_animations: set[str]) -> int:
+def _salvage(job: Job, records: dict[int, dict], selection: list[int], shard, manifest_path: Path,
+             old_animations: set[str]) -> int:
     """After a sweep stopped early (workers already ended): remove the dead
     writers' temporaries, list the frames done in the manifest (if it can be
-    written) and return how many of the selection are done."""
+    written) and return how many of the selection are done. ``records``: the
+    frames known done; the others are checked (a worker may have written one
+    it never reported)."""
     io.remove_stale_temporaries(job.out_dir)
-    done = {k: r for k in range(len(job.frames))
-            if (r := verify_frame(job.out_dir, pipeline.frame_files(job, k), job.digest, warn=False)) is not None}
+    done = dict(records)
+    for k in range(len(job.frames)):
+        if k not in done:
+            record = verify_frame(job.out_dir, pipeline.frame_files(job, k), job.digest, warn=False)
+            if record is not None:
+                done[k] = record
     entries = [done[k] for k in sorted(done) if shard is None or k in selection]
     try:
         io.write_json(manifest_path, manifest(job, entries, shard, {}, old_animations))

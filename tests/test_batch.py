@@ -124,14 +124,14 @@ def test_killed_render_resumes_to_the_same_frames(tmp_path, reference):
     cfg = write_config(tmp_path, batch_config())
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(out), "--quiet"]
-    env = dict(os.environ, **{batch.FAULT_ENV: "kill-at:2"})
+    env = dict(os.environ, PROJRENDER_FAULT="kill-at:2")  # the fault hook (batch.FAULT_ENV)
     assert subprocess.run(cmd, env=env).returncode == -signal.SIGKILL
     assert sorted(p.name for p in (out / "frames").iterdir()) == ["frame_0000.png", "frame_0001.png",
                                                                   "frame_0002.png"]
     job = pipeline.job_from_dict(batch_config(), out)
     assert [k for k in range(6) if batch.verify_frame(out, pipeline.frame_files(job, k), job.digest)] == [0, 1, 2]
     assert not list(out.rglob(f"*{io.TMP_MARKER}")) and not (out / "manifest.json").exists()
-    env.pop(batch.FAULT_ENV)
+    env.pop("PROJRENDER_FAULT")
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
     assert not list(out.rglob(f"*{io.TMP_MARKER}"))

@@ -23,6 +23,10 @@ from conftest import scene_dict
 from projrender import batch, io, pipeline
 from projrender.config import ConfigError
 
+#: The fault-injection hook's variable (batch.FAULT_ENV, spelled out as the README documents it).
+FAULT_ENV = "PROJRENDER_FAULT"
+#: A PNG's closing IEND chunk (length, type, CRC).
+IEND = b"\x00\x00\x00\x00IEND\xaeB`\x82"
 #: Frames of the small sweep most tests render.
 FRAMES = 6
 #: Seconds a process may take to react (exit, reach EOF) on a loaded 2-core machine.
@@ -58,7 +62,7 @@ def snapshot(out: Path) -> dict:
 def done_frames(out: Path, raw: dict) -> list[int]:
     job = pipeline.job_from_dict(raw, out)
     return [k for k in range(len(job.frames))
-            if batch.verify_frame(out, pipeline.frame_files(job, k), job.digest, warn=False) is not None]
+            if batch.verify_frame(out, pipeline.frame_files(job, k), job.digest) is not None]
 
 
 def temporaries(out: Path) -> list[Path]:
@@ -67,10 +71,10 @@ def temporaries(out: Path) -> list[Path]:
 
 def cli(*args, fault=None, **kw):
     env = dict(os.environ)
-    env.pop(batch.FAULT_ENV, None)
+    env.pop(FAULT_ENV, None)
     env.pop("PROJRENDER_THREADS", None)
     if fault:
-        env[batch.FAULT_ENV] = fault
+        env[FAULT_ENV] = fault
     return subprocess.run([sys.executable, "-m", "projrender", *map(str, args)], capture_output=True, text=True,
                           env=env, **kw)
 
@@ -252,7 +256,7 @@ WRITERS = {
 def test_every_writer_reports_a_full_disk_and_leaves_nothing(tmp_path, fmt):
     with tmpfs(tmp_path / "disk", "256k") as disk:
         _fill(disk)
-        with pytest.raises(io.WriteError) as info:
+        with pytest.raises(OSError) as info:
             WRITERS[fmt](disk)
         assert info.value.errno == errno.ENOSPC
         assert str(info.value).startswith("no space left on device writing ")
@@ -271,7 +275,7 @@ def test_a_render_onto_a_full_disk_stops_and_resumes_once_space_is_freed(tmp_pat
         done = done_frames(out, small_config())
         assert len(done) < FRAMES and not temporaries(out)
         for png in out.rglob("*.png"):  # nothing cut short under a final name
-            assert io.png_complete(png) and io.decodes(png), png
+            assert png.read_bytes().endswith(IEND) and io.decodes(png), png
         subprocess.run(["mount", "-o", "remount,size=8m", str(disk)], check=True)
         r = cli("render", cfg, "--out", out, "--quiet")
         assert r.returncode == 0, r.stderr
@@ -316,7 +320,7 @@ def test_changed_or_cut_files_are_not_done(tmp_path):
     pixels, spec = io.read_image(panel)
     io.write_png(panel, 255 - pixels, {a.name: a.value for a in spec.extra_attribs if a.name.startswith("projrender:")})
     frame = out / "frames" / "frame_0002.png"
-    frame.write_bytes(frame.read_bytes()[:-len(io.PNG_IEND)])  # no IEND: decoders still accept it
+    frame.write_bytes(frame.read_bytes()[:-len(IEND)])  # no IEND: decoders still accept it
     assert io.decodes(frame)
     summary = batch.render_sweep(pipeline.job_from_dict(raw, out))
     assert (summary.rendered, summary.skipped) == (3, 1)
