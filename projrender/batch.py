@@ -861,7 +861,7 @@ def _assemble(out_dir: Path, formats: list[str] | None, fps: float | None) -> As
     light = Job(cfg, [cfg] * count, out_dir)  # for file names only: no scene needed
     entries, missing = [], []
     for k in range(count):
-        record = verify_frame(out_dir, pipeline.frame_files(light, k), digest)
+        record = verify_frame(out_dir, pipeline.frame_files(light, k), digest, warn=False)  # listed below
         (entries.append(record) if record is not None else missing.append(k))
     if missing:
         raise ConfigError(f"{out_dir}: {len(missing)} of {count} frames are missing or damaged "

@@ -263,12 +263,13 @@ def test_every_writer_reports_a_full_disk_and_leaves_nothing(tmp_path, fmt):
         assert sorted(p.name for p in disk.iterdir()) == ["filler"]
 
 
-def test_a_render_onto_a_full_disk_stops_and_resumes_once_space_is_freed(tmp_path, clean):
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_render_onto_a_full_disk_stops_and_resumes_once_space_is_freed(tmp_path, clean, workers):
     cfg = write_config(tmp_path, small_config())
     pages = sum(-(-len(data) // PAGE) for data in clean.values())
     with tmpfs(tmp_path / "disk", f"{pages // 2 * PAGE // 1024}k") as disk:  # room for about half the frames
         out = disk / "out"
-        r = cli("render", cfg, "--out", out, "--quiet")
+        r = cli("render", cfg, "--out", out, "--workers", workers, "--threads", "1", "--quiet")
         assert r.returncode == 1, r.stderr
         assert re.fullmatch(rf"error: no space left on device writing {re.escape(str(out))}/\S+\n", r.stderr), \
             r.stderr
@@ -280,6 +281,15 @@ def test_a_render_onto_a_full_disk_stops_and_resumes_once_space_is_freed(tmp_pat
         r = cli("render", cfg, "--out", out, "--quiet")
         assert r.returncode == 0, r.stderr
         assert snapshot(out) == clean
+
+
+def test_a_file_that_cannot_be_put_in_place_stops_the_render(tmp_path):
+    cfg, out = write_config(tmp_path, small_config(frames=2)), tmp_path / "out"
+    (out / "frames" / "frame_0001.png").mkdir(parents=True)  # a folder where the frame goes
+    r = cli("render", cfg, "--out", out, "--quiet")
+    assert r.returncode == 1, r.stderr
+    assert r.stderr == f"error: cannot write {out}/frames/frame_0001.png: Is a directory\n"
+    assert done_frames(out, small_config(frames=2)) == [0] and not temporaries(out)
 
 
 # ------------------------------------------------------------------ file faults
@@ -371,8 +381,9 @@ def test_a_frame_with_an_unreadable_record_is_rendered_again(tmp_path):
     io.write_png(frame, pixels, {pipeline.DIGEST_KEY: spec.getattribute(pipeline.DIGEST_KEY),
                                  pipeline.RECORD_KEY: "{not json"})
     r = cli("assemble", out)
-    assert r.returncode == 2 and "1 of 2 frames are missing or damaged (1)" in r.stderr, r.stderr
-    assert "Traceback" not in r.stderr
+    assert r.returncode == 2, r.stderr
+    assert re.fullmatch(r"error: \S+: 1 of 2 frames are missing or damaged \(1\); render them [^\n]*\n", r.stderr), \
+        r.stderr
     r = cli("render", cfg, "--out", out)
     assert r.returncode == 0, r.stderr
     assert r.stderr.count("warning: frame 1: header unreadable; rendering it again\n") == 1, r.stderr
