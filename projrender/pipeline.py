@@ -67,8 +67,9 @@ class Job:
     @cached_property
     def digest(self) -> str:
         """Config digest plus what the loaders made of every object (vertices,
-        faces and colour after building the scene, so a glTF's external
-        ``.bin`` or an OBJ's ``.mtl`` counts too): what the pixels depend on."""
+        faces and colour after building the scene, so the files a mesh file
+        refers to, such as a glTF's external ``.bin``, count too): what the
+        pixels depend on."""
         h = hashlib.sha256(self.config.digest().encode())
         h.update(__version__.encode())
         geometry, _ = self.scene()
