@@ -51,9 +51,9 @@ FRAME_FOLDERS = ("frames", "aov", "rays", "panels", "vector")
 #: The output folder's lock (not an output: it stays, unlocked, after a run).
 LOCK_FILE = ".projrender.lock"
 #: Test hook: "kill-at:K" makes the process that wrote frame K SIGKILL itself
-#: right after; "interrupt-at:K" sends SIGINT to the render (to its process
-#: group when it leads one, like Ctrl-C) when frame K is reported done.
-#: Read in _fault only; unset, nothing happens.
+#: right after; "interrupt-after:N" sends SIGINT to the render (to its process
+#: group when it leads one, like Ctrl-C) once N frames rendered by this run
+#: are reported done. Read in _fault only; unset, nothing happens.
 FAULT_ENV = "PROJRENDER_FAULT"
 
 
@@ -69,8 +69,8 @@ def _after_write(k: int) -> None:
         os.kill(os.getpid(), signal.SIGKILL)
 
 
-def _after_finish(k: int) -> None:
-    if _fault("interrupt-at", k):
+def _after_finish(rendered: int) -> None:
+    if _fault("interrupt-after", rendered):
         if os.getpgrp() == os.getpid():
             os.killpg(os.getpgrp(), signal.SIGINT)
         else:
@@ -572,7 +572,7 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
         done_count[0] += 1
         if progress:
             progress(done_count[0], total)
-        _after_finish(record["index"])
+        _after_finish(done_count[0] - skipped)
 
     try:
         if executor == "dask":

@@ -109,15 +109,16 @@ def test_a_dead_worker_is_named_and_a_rerun_finishes(tmp_path, clean):
 
 @pytest.mark.parametrize("workers", [1, 2])
 def test_ctrl_c_stops_cleanly_and_a_rerun_finishes(tmp_path, clean, workers):
-    """SIGINT to the render's process group (what Ctrl-C does) once frame 1 is done."""
+    """SIGINT to the render's process group (what Ctrl-C does) once 2 frames are done."""
     cfg, out = write_config(tmp_path, small_config()), tmp_path / "out"
     args = ["render", cfg, "--out", out, "--workers", workers, "--threads", "1", "--quiet"]
-    r = cli(*args, fault="interrupt-at:1", start_new_session=True)
+    r = cli(*args, fault="interrupt-after:2", start_new_session=True)
     assert r.returncode == 130, r.stderr
     m = re.fullmatch(r"interrupted after (\d) of 6 frames; run again to finish\n", r.stderr)
     assert m, r.stderr
     done = done_frames(out, small_config())
-    assert int(m.group(1)) == len(done) < FRAMES and 1 in done
+    # 2 reported, and at most one more in flight per worker written before they stopped
+    assert int(m.group(1)) == len(done) and 2 <= len(done) <= 2 + workers
     if workers == 1:
         assert done == [0, 1]  # frame 2 was rendered but never written
     assert not temporaries(out)
