@@ -39,7 +39,8 @@ import numpy as np
 
 from . import __version__, pipeline, raster, scene, spaces
 from .camera import Camera
-from .trace import CHUNK_RAYS, Tracer
+from .reference import ReferenceTracer
+from .trace import CHUNK_RAYS, EmbreeTracer, Tracer
 
 #: Radial lines along which a silhouette is bisected, and the bisection depth.
 SILHOUETTE_ANGLES = 90
@@ -139,7 +140,7 @@ def sphere_tracer(segments: int | None, camera: Camera, radius: float = 1.0) -> 
     else:
         mesh, n = scene.shape_mesh("sphere", {"radius": radius}, 0.0, segments=segments)
         v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    return Tracer([(v, f)], threads=1), n, len(f)
+    return EmbreeTracer([(v, f)], threads=1), n, len(f)
 
 
 def tessellation(quick: bool) -> list[Point]:
@@ -233,8 +234,23 @@ def hit_precision(quick: bool) -> list[Point]:
         return float(np.abs(cam.project(points) - centres[index]).max())
 
     out = []
-    world = Tracer([(v, f)], threads=1, origin=np.zeros(3))
-    rebased = Tracer([(v, f)], threads=1)
+    world = EmbreeTracer([(v, f)], threads=1, origin=np.zeros(3))
+    rebased = EmbreeTracer([(v, f)], threads=1)
+    reference = ReferenceTracer([(v, f)], threads=1, origin=rebased.origin)
+    o_ref = o64w - reference.origin
+    reference.cast(o_ref[:10], d64[:10], 1.0)  # compile
+
+    def exact():
+        hits = reference.cast(o_ref, d64, 1.0)
+        m = hits.mask
+        return hits, reference.origin + o_ref[m] + hits.t[m, None] * d64[m]
+
+    t_ref, (truth, x_ref) = best_time(exact, 1)
+
+    def wrong(hits) -> float:
+        """Share of the rays on another triangle than the float64 reference's."""
+        return float(((hits.prim_id != truth.prim_id) | (hits.geom_id != truth.geom_id)).mean())
+
     for label, tracer in (("float32, world coordinates", world), ("float32, rebased", rebased)):
         o32 = (o64w - tracer.origin).astype(np.float32)
         d32 = d64.astype(np.float32)
@@ -243,11 +259,12 @@ def hit_precision(quick: bool) -> list[Point]:
         def run():
             hits = tracer.cast(o32, d32, 1.0)
             m = hits.mask
-            return m, tracer.origin + o32[m].astype(np.float64) + hits.t[m, None].astype(np.float64) * d32[m]
+            return hits, tracer.origin + o32[m].astype(np.float64) + hits.t[m, None].astype(np.float64) * d32[m]
 
-        t, (m, x) = best_time(run, 3)
-        out.append(Point("hit precision", label, t / n_rays * 1e6, error(x, np.flatnonzero(m)), "s per Mray",
-                         "px (reprojection, max)", extra={"rays_per_s": n_rays / t}))
+        t, (hits, x) = best_time(run, 3)
+        out.append(Point("hit precision", label, t / n_rays * 1e6, error(x, np.flatnonzero(hits.mask)), "s per Mray",
+                         "px (reprojection, max)",
+                         extra={"rays_per_s": n_rays / t, "wrong_triangles_vs_reference": wrong(hits)}))
     o32 = (o64w - rebased.origin).astype(np.float32)
     d32 = d64.astype(np.float32)
 
@@ -261,6 +278,9 @@ def hit_precision(quick: bool) -> list[Point]:
     t, (idx, x) = best_time(refined, 3)
     out.append(Point("hit precision", "float32 + float64 refinement", t / n_rays * 1e6, error(x, idx), "s per Mray",
                      "px (reprojection, max)", default=True, extra={"rays_per_s": n_rays / t}))
+    out.append(Point("hit precision", "float64 reference tracer (BVH, numba)", t_ref / n_rays * 1e6,
+                     error(x_ref, np.flatnonzero(truth.mask)), "s per Mray", "px (reprojection, max)",
+                     extra={"rays_per_s": n_rays / t_ref, "wrong_triangles_vs_reference": 0.0}))
     import trimesh
     from trimesh.ray.ray_triangle import RayMeshIntersector
 
@@ -350,7 +370,7 @@ def line_antialiasing(quick: bool) -> list[Point]:
 def cost_growth(quick: bool) -> tuple[list[Point], dict]:
     points = []
     mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=64)
-    tracer_mt = Tracer([(np.asarray(mesh.vertices), np.asarray(mesh.faces))])
+    tracer_mt = EmbreeTracer([(np.asarray(mesh.vertices), np.asarray(mesh.faces))])
     exps = range(14, 19) if quick else range(14, 22)
     for e in exps:
         side = int(round(math.sqrt(2 ** e)))
@@ -390,7 +410,7 @@ def throughput(quick: bool) -> dict:
     cam = sphere_camera(640, 480) if quick else sphere_camera(1920, 1080)
     mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=128)
     v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    tracer = Tracer([(v, f)])
+    tracer = EmbreeTracer([(v, f)])
     o, d = cam.pixel_rays(tracer.origin)
     tracer.intersect(o[:10], d[:10], 1.0)
     t_ours, _ = best_time(lambda: tracer.intersect(o, d, 1.0), 3)

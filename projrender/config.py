@@ -28,6 +28,7 @@ from pydantic_core import PydanticCustomError
 
 from . import spaces
 from .camera import Camera
+from .trace import BACKENDS
 from .projection import DEPTH_FORMATS, NEAR_SCALE_MODES, OBLIQUE_PRESETS, Frustum, screen_frustum
 
 
@@ -429,6 +430,7 @@ class ImageConfig(Strict):
 
 class TraceConfig(Strict):
     refine: bool = True  # float64 re-intersection of every hit with its triangle
+    backend: Literal[BACKENDS] = "embree"  # reference: float64 BVH, exact and slow (tests, accuracy studies)
 
 
 # ---------------------------------------------------------------------- overlay

@@ -26,7 +26,7 @@ from .overlay import RaySamples
 from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate, with_source
 from .scene import SceneError, SceneGeometry, build_scene, float32_frame, mesh_file_problem
 from .shade import facing_normals, shade
-from .trace import CHUNK_RAYS, Tracer
+from .trace import CHUNK_RAYS, Tracer, make_tracer
 
 log = logging.getLogger("projrender")
 
@@ -77,13 +77,13 @@ class Job:
         return [cam for cfg in self.frames for name, cam in frame_cameras(cfg).items() if name in cfg.panels]
 
     def scene(self) -> tuple[SceneGeometry, Tracer]:
-        """The scene geometry and its Embree tracer, built once per process."""
+        """The scene geometry and its tracer (``trace.backend``), built once per process."""
         if self._scene is None:
             objects = [o.model_dump() for o in self.config.scene.objects]
             views = self.views()
             geometry = build_scene(objects, views, self.base_dir)
-            tracer = Tracer([(o.vertices, o.faces) for o in geometry.objects], threads=self.threads,
-                            origin=float32_frame(geometry, views))
+            tracer = make_tracer(self.config.trace.backend, [(o.vertices, o.faces) for o in geometry.objects],
+                                 threads=self.threads, origin=float32_frame(geometry, views))
             self._scene = (geometry, tracer)
         return self._scene
 
@@ -372,13 +372,13 @@ NDC_VIEWER_NEAR, NDC_VIEWER_FAR = 0.01, 1000.0
 def render_ndc_panel(job: Job, cfg: Config, primary: Camera, samples, primary_image, background, size: int,
                      matrix) -> np.ndarray:
     """The scene warped by P(O) (``ndc.warp_meshes``) into display space,
-    traced by the ndc viewer (a fresh Embree scene per frame: P(O) changes),
-    with the primary camera's overlays mapped the same way."""
+    traced by the ndc viewer (a fresh scene of the job's backend per frame:
+    P(O) changes), with the primary camera's overlays mapped the same way."""
     geometry, world = job.scene()
     divide = cfg.ndc_panel.divide
     warped = ndc.warp_meshes([(o.vertices, o.faces) for o in geometry.objects], primary.clip_from_world, divide)
     keep = [i for i, (_, f) in enumerate(warped) if len(f)]
-    tracer = Tracer([warped[i] for i in keep], threads=world.threads)
+    tracer = make_tracer(cfg.trace.backend, [warped[i] for i in keep], threads=world.threads)
     viewer = ndc_viewer(cfg)
     view = render_view(tracer, viewer, job.palette()[keep], samples=cfg.image.samples, seed=cfg.image.seed,
                        ambient=cfg.scene.ambient, aovs={"depth"}, refine=False)

@@ -1,4 +1,9 @@
-"""Ray casting: one rebased Embree scene, traced on every core (DESIGN sections 3, 6).
+"""Ray casting: the Tracer protocol, its factory, and the Embree backend.
+
+Every backend (``trace.backend``: ``embree``, this module's EmbreeTracer,
+the default; ``reference``, projrender.reference's float64 BVH) takes the
+same rays in the same rebased frame and returns the same Hits. See
+docs/design.md, "Precision".
 
 Embree works in float32. Far from the origin float32 puts rays on the wrong
 triangle (at 1e5 units about a third of them), so the scene is rebased: the
@@ -22,7 +27,7 @@ from __future__ import annotations
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Protocol, Sequence
 
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
@@ -65,38 +70,121 @@ class Hits:
         return self.geom_id != MISS
 
 
-class Tracer:
-    """One Embree scene over a list of triangle meshes, built once per sweep.
+Meshes = Sequence[tuple[np.ndarray, np.ndarray]]
 
-    meshes : sequence of (vertices (v, 3) float64 world, faces (f, 3) int);
-    the geometry id of a hit is the index in this sequence.
+
+class Tracer(Protocol):
+    """What the renderer needs of a ray tracer; every backend provides it.
+
+    A tracer is built once from meshes, a sequence of (vertices (v, 3)
+    float64 world, faces (f, 3) int) whose index is the hit's geometry id,
+    and works in a rebased frame: rays are given relative to ``origin``.
     """
 
-    def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]], threads: int | None = None,
-                 robust: bool = True, origin=None):
+    origin: np.ndarray  # (3,) float64: world position of the frame's origin
+    threads: int  # the thread budget it was given
+
+    @property
+    def empty(self) -> bool:
+        """No triangle at all (every ray misses)."""
+
+    def cast(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
+        """Nearest hit of each of n rays ((n, 3) each, rebased frame) in [0, t_max], on this thread."""
+
+    def intersect(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
+        """``cast`` for any number of rays, on every thread of the budget."""
+
+    def map(self, fn, items) -> list:
+        """[fn(item) for item in items] on the tracer's threads, in item order."""
+
+    def planes(self, geom_id: np.ndarray, prim_id: np.ndarray) -> np.ndarray:
+        """(n, n . v0) of the given triangles in the rebased frame, (m, 4) float64."""
+
+    def refine(self, origins: np.ndarray, directions: np.ndarray, hits: Hits, index: np.ndarray) -> np.ndarray:
+        """float64 t of the rays ``index`` against the triangles they hit, (m,)."""
+
+    def close(self) -> None:
+        """Release threads and native memory."""
+
+
+#: The backends of ``trace.backend``.
+BACKENDS = ("embree", "reference")
+
+
+def make_tracer(backend: str, meshes: Meshes, threads: int | None = None, origin=None) -> Tracer:
+    """The tracer of ``backend`` over ``meshes`` (see Tracer), rebased at
+    ``origin`` (default: the meshes' bounding-box centre)."""
+    if backend == "embree":
+        return EmbreeTracer(meshes, threads=threads, origin=origin)
+    if backend == "reference":
+        from .reference import ReferenceTracer
+
+        return ReferenceTracer(meshes, threads=threads, origin=origin)
+    raise ValueError(f"unknown tracer backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+
+
+def scene_origin(meshes: Meshes) -> np.ndarray:
+    """Centre of the bounding box of every vertex of ``meshes``, (3,) float64 (zeros if none)."""
+    verts = [np.asarray(v, dtype=np.float64).reshape(-1, 3) for v, _ in meshes]
+    if not sum(len(v) for v in verts):
+        return np.zeros(3)
+    allv = np.concatenate(verts)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return 0.5 * (allv.min(axis=0) + allv.max(axis=0))
+
+
+def triangle_planes(local_meshes: Meshes) -> np.ndarray:
+    """Per triangle (n_x, n_y, n_z, n . v0) with n = (v1 - v0) x (v2 - v0),
+    unnormalised, for meshes already in the rebased frame; (total, 4) float64."""
+    planes = []
+    for v, f in local_meshes:
+        with np.errstate(over="ignore", invalid="ignore"):  # vertices beyond float range: see EmbreeTracer
+            tri = np.asarray(v, np.float64)[np.asarray(f, np.int64)]
+            normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+            planes.append(np.column_stack([normal, np.einsum("ij,ij->i", normal, tri[:, 0])]))
+    return np.concatenate(planes) if planes else np.zeros((0, 4))
+
+
+def refine_with_planes(plane: np.ndarray, origins: np.ndarray, directions: np.ndarray,
+                       t: np.ndarray) -> np.ndarray:
+    """t = (n . v0 - n . o) / (n . d) in float64 for m rays against their
+    triangles' planes ((m, 4)); where the ray grazes the plane (|cos| below
+    GRAZING_TOLERANCE) the given t is kept. Returns (m,) float64."""
+    o = np.asarray(origins, dtype=np.float64)
+    d = np.asarray(directions, dtype=np.float64)
+    nd = np.einsum("ij,ij->i", plane[:, :3], d)
+    no = np.einsum("ij,ij->i", plane[:, :3], o)
+    scale = np.sqrt(np.einsum("ij,ij->i", plane[:, :3], plane[:, :3]) * np.einsum("ij,ij->i", d, d))
+    ok = np.abs(nd) > GRAZING_TOLERANCE * scale
+    t64 = np.asarray(t, dtype=np.float64).copy()
+    t64[ok] = (plane[ok, 3] - no[ok]) / nd[ok]
+    return t64
+
+
+class EmbreeTracer:
+    """The Tracer protocol on one Embree scene (embreex), built once per sweep.
+
+    meshes : sequence of (vertices (v, 3) float64 world, faces (f, 3) int);
+    the geometry id of a hit is the index in this sequence. origin : the
+    rebased frame's origin (default the bounding-box centre; zeros gives raw
+    world coordinates, to show why we rebase).
+    """
+
+    def __init__(self, meshes: Meshes, threads: int | None = None, robust: bool = True, origin=None):
         self.threads = threads or default_threads()
-        verts = [np.asarray(v, dtype=np.float64) for v, _ in meshes]
-        if origin is not None:  # e.g. zeros: raw world coordinates, to show why we rebase
-            self.origin = np.asarray(origin, dtype=np.float64)
-        elif verts:
-            allv = np.concatenate(verts)
-            self.origin = 0.5 * (allv.min(axis=0) + allv.max(axis=0))
-        else:
-            self.origin = np.zeros(3)
+        self.origin = scene_origin(meshes) if origin is None else np.asarray(origin, dtype=np.float64)
         self.robust = robust
         self._scene = rtcore_scene.EmbreeScene(robust=robust)  # robust: no leaks at shared edges
-        planes = []  # per triangle (n_x, n_y, n_z, n . v0), float64 rebased, for refinement
+        local = []
         for v, f in meshes:
             faces = np.ascontiguousarray(f, dtype=np.int32)
             # beyond float32's range (1e300 units away) vertices become inf and
             # Embree skips their triangles; scene.float32_frame warns if a camera sees them
             with np.errstate(over="ignore", invalid="ignore"):
-                local = v - self.origin
-                mesh_construction.TriangleMesh(self._scene, np.ascontiguousarray(local, dtype=np.float32), faces)
-                tri = local[faces]
-                normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-                planes.append(np.column_stack([normal, np.einsum("ij,ij->i", normal, tri[:, 0])]))
-        self._planes = np.concatenate(planes) if planes else np.zeros((0, 4))
+                rebased = np.asarray(v, np.float64) - self.origin
+                mesh_construction.TriangleMesh(self._scene, np.ascontiguousarray(rebased, dtype=np.float32), faces)
+            local.append((rebased, faces))
+        self._planes = triangle_planes(local)  # float64 rebased, for refinement
         self._first_face = np.cumsum([0] + [len(f) for _, f in meshes])[:-1]
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
 
@@ -110,7 +198,7 @@ class Tracer:
             self._pool = None
 
     def __getstate__(self):
-        raise TypeError("a Tracer holds an Embree scene; build one per process")
+        raise TypeError("an EmbreeTracer holds an Embree scene; build one per process")
 
     # ------------------------------------------------------------------ casting
 
@@ -162,21 +250,13 @@ class Tracer:
 
         origins, directions : (m, 3) float64 rays (rebased frame) for the hits
         in ``index`` (int array into ``hits``). Embree has already found the
-        triangle, so only its plane is needed: t = (n . v0 - n . o) / (n . d),
-        with the planes precomputed in float64 when the scene was built. Exact
-        to float64 where Embree's float32 t is good to about 1e-7 relative.
+        triangle, so only its plane is needed (``refine_with_planes``), with
+        the planes precomputed in float64 when the scene was built. Exact to
+        float64 where Embree's float32 t is good to about 1e-7 relative.
         Returns (m,) float64.
         """
-        plane = self.planes(hits.geom_id[index], hits.prim_id[index])
-        o = np.asarray(origins, dtype=np.float64)
-        d = np.asarray(directions, dtype=np.float64)
-        nd = np.einsum("ij,ij->i", plane[:, :3], d)
-        no = np.einsum("ij,ij->i", plane[:, :3], o)
-        scale = np.sqrt(np.einsum("ij,ij->i", plane[:, :3], plane[:, :3]) * np.einsum("ij,ij->i", d, d))
-        ok = np.abs(nd) > GRAZING_TOLERANCE * scale
-        t64 = hits.t[index].astype(np.float64)
-        t64[ok] = (plane[ok, 3] - no[ok]) / nd[ok]
-        return t64
+        return refine_with_planes(self.planes(hits.geom_id[index], hits.prim_id[index]), origins, directions,
+                                  hits.t[index])
 
 
 # Offsetting a spawned ray's origin off the surface (Waechter and Binder, "A

@@ -10,7 +10,7 @@ import pytest
 from conftest import scene_dict
 from projrender import compose, config, ndc, overlay, pipeline, projection, raster, spaces
 from projrender.camera import Camera
-from projrender.trace import Tracer
+from projrender.trace import EmbreeTracer
 
 OBJECTS = [
     {"shape": "sphere", "radius": 0.8, "center": [0, 0.3, 0], "color": [0.9, 0.5, 0.3]},
@@ -45,7 +45,7 @@ def test_warped_hits_in_the_ndc_panel_are_P_of_the_world_hits(make_job, O, divid
     clip = np.column_stack([samples.hit[m], np.ones(m.sum())]) @ primary.clip_from_world.T
     np.testing.assert_allclose(expected[:, :2], (clip[:, :2] / clip[:, 3:] ** divide), rtol=1e-12)
     warped = ndc.warp_meshes([(o.vertices, o.faces) for o in geometry.objects], primary.clip_from_world, divide)
-    tracer = Tracer([w for w in warped if len(w[1])])
+    tracer = EmbreeTracer([w for w in warped if len(w[1])])
     top = expected.copy()
     top[:, 2] = 50.0  # in front of everything, on the same display-space line (rays are parallel to z)
     o = (top - tracer.origin).astype(np.float32)

@@ -9,7 +9,7 @@ import pytest
 from conftest import scene_dict
 from projrender import batch, io, pipeline, spaces
 from projrender.camera import Camera
-from projrender.trace import Tracer
+from projrender.trace import EmbreeTracer
 
 #: reprojection of a hit to its pixel centre (issue 2)
 REPROJECTION_TOLERANCE_PX = 1e-3
@@ -133,7 +133,7 @@ def test_output_does_not_depend_on_the_thread_count(backdrop):
     cam = Camera.look_at([0.5, 1.0, 6.0], [0, 0, 0], width=320, height=240, O=0.3, near=0.5, far=40)
     images = []
     for threads in (1, 2, 3):
-        tracer = Tracer(meshes, threads=threads)
+        tracer = EmbreeTracer(meshes, threads=threads)
         view = pipeline.render_view(tracer, cam, palette, samples=4, seed=7, aovs={"depth", "normal", "object_id"},
                                     object_index=np.arange(len(meshes)))
         images.append((view.rgb, view.depth, view.normal, view.object_id))

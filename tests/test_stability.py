@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import batch, compare, config, io, pipeline, raster, scene
+from projrender import batch, compare, config, io, pipeline, raster, scene, spaces
 from projrender.camera import Camera
-from projrender.trace import Tracer, spawn_origins
+from projrender.reference import ReferenceTracer
+from projrender.trace import EmbreeTracer, spawn_origins
 
 OBJECTS = [
     {"shape": "sphere", "radius": 1.0, "center": [0, 0, 0], "color": [0.9, 0.5, 0.3]},
@@ -51,16 +52,19 @@ def test_S01_far_from_the_origin_rebasing_keeps_the_picture(make_job, offset):
 
 
 def test_S01_control_without_rebasing_float32_puts_rays_on_wrong_triangles(make_job):
-    """The failure rebasing prevents: raw world coordinates cast to float32.
-    Measured on this scene at 96x72: 0.2% of the rays on another triangle than
-    at the origin at 1e4, 3% at 1e5, 16% at 1e6 (and a quarter at 640x480)."""
-    truth_job = make_job(raw=moved([0, 0, 0]))
-    _, truth_tracer = truth_job.scene()
-    truth = truth_tracer.intersect(*truth_job.views()[0].pixel_rays(truth_tracer.origin), 1.0)
+    """The failure rebasing prevents: raw world coordinates cast to float32,
+    measured against the float64 reference tracer on the same far scene and
+    float64 rays. Measured on this scene at 96x72: 16% of the rays on another
+    triangle at 1e6 (and a quarter at 640x480); rebased, at most 0.1%."""
     far_job = make_job(raw=moved([1e6, -5e5, 7e5]))
     geometry, rebased = far_job.scene()
-    raw = Tracer([(o.vertices, o.faces) for o in geometry.objects], origin=np.zeros(3))
+    meshes = [(o.vertices, o.faces) for o in geometry.objects]
     cam = far_job.views()[0]
+    reference = ReferenceTracer(meshes, origin=rebased.origin)
+    xs, ys = spaces.pixel_centres_ndc(cam.width, cam.height)
+    o64, d64 = cam.rays_ndc(xs[None, :], ys[:, None], reference.origin)
+    truth = reference.cast(o64.reshape(-1, 3), d64.reshape(-1, 3), 1.0)
+    raw = EmbreeTracer(meshes, origin=np.zeros(3))
     for tracer, limit in ((rebased, 1e-3), (raw, None)):
         hits = tracer.intersect(*cam.pixel_rays(tracer.origin), 1.0)
         wrong = ((hits.prim_id != truth.prim_id) | (hits.geom_id != truth.geom_id)).mean()
@@ -110,7 +114,7 @@ def test_S05_rays_through_shared_edges_and_vertices_of_a_closed_mesh_do_not_leak
     targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])  # every vertex and edge midpoint
     rng = np.random.default_rng(4)
     start = targets * 3.0 + rng.normal(0, 0.2, targets.shape)  # from outside, aimed exactly at them
-    tracer = Tracer([(v, f)], robust=True)
+    tracer = EmbreeTracer([(v, f)], robust=True)
     o = (start - tracer.origin).astype(np.float32)
     d = (targets - start).astype(np.float32) * 2.0
     hits = tracer.intersect(o, d, 1.0)
@@ -120,7 +124,7 @@ def test_S05_rays_through_shared_edges_and_vertices_of_a_closed_mesh_do_not_leak
 def test_S06_a_ray_recast_from_a_hit_never_hits_its_own_triangle():
     mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=48)
     v, f = np.asarray(mesh.vertices) + [3e3, 0, 0], np.asarray(mesh.faces)
-    tracer = Tracer([(v, f)])
+    tracer = EmbreeTracer([(v, f)])
     cam = Camera.look_at([3e3, 0.5, 4], [3e3, 0, 0], width=64, height=64, near=0.5, far=20)
     o, d = cam.pixel_rays(tracer.origin)
     hits = tracer.intersect(o, d, 1.0)
@@ -142,7 +146,7 @@ def test_S07_inverted_meshes_still_shade(make_job):
     job = make_job(objects=[{"shape": "box", "size": 1.0, "rotate": [20, 30, 0]}])
     geometry, tracer = job.scene()
     obj = geometry.objects[0]
-    flipped = Tracer([(obj.vertices, obj.faces[:, ::-1])])  # every normal inwards
+    flipped = EmbreeTracer([(obj.vertices, obj.faces[:, ::-1])])  # every normal inwards
     cam, palette = job.views()[0], np.array([obj.color], np.float32)
     outward = pipeline.render_view(tracer, cam, palette, aovs={"normal"})
     inward = pipeline.render_view(flipped, cam, palette, aovs={"normal"})
@@ -240,7 +244,7 @@ def test_S14_degenerate_nan_bearing_and_empty_meshes_render_with_warnings(make_j
 
 def test_S15_normals_from_embree_are_normalised_and_faced():
     mesh, _ = scene.shape_mesh("sphere", {"radius": 2.0}, 0.0, segments=32)
-    tracer = Tracer([(np.asarray(mesh.vertices), np.asarray(mesh.faces)[:, ::-1])])  # inside out
+    tracer = EmbreeTracer([(np.asarray(mesh.vertices), np.asarray(mesh.faces)[:, ::-1])])  # inside out
     cam = Camera.look_at([0, 0, 6], [0, 0, 0], width=32, height=32, near=0.5, far=20)
     o, d = cam.pixel_rays(tracer.origin)
     hits = tracer.intersect(o, d, 1.0)

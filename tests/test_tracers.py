@@ -1,0 +1,97 @@
+"""The Tracer protocol's backends: the float64 reference is exact, and Embree agrees with it."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from projrender import pipeline, scene
+from projrender.config import read_yaml
+from projrender.reference import ReferenceTracer
+from projrender.trace import BACKENDS, EmbreeTracer, make_tracer
+
+GOLDEN = Path(__file__).parent / "golden" / "configs"
+#: Share of pixels whose coverage (hit or miss) may differ between the
+#: backends: float32 Embree and float64 reference disagree only on rays
+#: that graze a silhouette within float32's resolution.
+COVERAGE_AGREEMENT = 0.999
+#: Refined depth agrees to this (relative): both refine against the same plane.
+DEPTH_RTOL = 1e-6
+
+
+def sphere_mesh(segments=32):
+    mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=segments)
+    return np.asarray(mesh.vertices), np.asarray(mesh.faces)
+
+
+def test_the_reference_hits_points_inside_triangles_at_their_exact_distance():
+    v, f = sphere_mesh()
+    rng = np.random.default_rng(1)
+    k = rng.integers(0, len(f), 500)
+    w = rng.dirichlet([2, 2, 2], 500)  # well inside each triangle
+    targets = np.einsum("ij,ijk->ik", w, v[f[k]])
+    starts = targets * 4.0  # outside the sphere, looking at its front
+    tracer = ReferenceTracer([(v, f)], origin=np.zeros(3))
+    hits = tracer.cast(starts, targets - starts, 2.0)
+    assert hits.mask.all() and np.array_equal(hits.prim_id, k)
+    np.testing.assert_allclose(hits.t, 1.0, rtol=0, atol=1e-14)  # the target is at t = 1 exactly
+
+
+def test_rays_through_every_vertex_and_edge_of_a_closed_mesh_hit_it_in_the_reference():
+    v, f = sphere_mesh(24)
+    edges = np.unique(np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])
+    start = targets * 3.0 + np.random.default_rng(4).normal(0, 0.2, targets.shape)
+    hits = ReferenceTracer([(v, f)]).cast(start - scene_centre(v), (targets - start) * 2.0, 1.0)
+    assert hits.mask.all(), f"{(~hits.mask).sum()} rays leaked"
+
+
+def scene_centre(v):
+    return 0.5 * (v.min(0) + v.max(0))
+
+
+def test_both_backends_report_the_same_triangles_and_normals_on_random_rays():
+    v, f = sphere_mesh(48)
+    rng = np.random.default_rng(7)
+    o = rng.normal(0, 1, (4000, 3))
+    o = 3.0 * o / np.linalg.norm(o, axis=1, keepdims=True)
+    d = rng.normal(0, 0.6, (4000, 3)) - o  # roughly at the sphere, some missing it
+    embree = EmbreeTracer([(v, f)], threads=1)
+    reference = ReferenceTracer([(v, f)])
+    a = embree.cast((o - embree.origin).astype(np.float32), d.astype(np.float32), 1.0)
+    b = reference.cast(o - reference.origin, d, 1.0)
+    same = (a.geom_id == b.geom_id) & (a.prim_id == b.prim_id)
+    assert same.mean() > 0.999 and b.mask.sum() > 1000
+    both = a.mask & b.mask & same
+    np.testing.assert_allclose(a.normal[both], b.normal[both], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(a.t[both], b.t[both], rtol=1e-5)
+
+
+def test_the_factory_knows_every_backend_and_names_the_choices():
+    v, f = sphere_mesh(8)
+    for backend in BACKENDS:
+        tracer = make_tracer(backend, [(v, f)], threads=1)
+        assert not tracer.empty and tracer.threads == 1
+        tracer.close()
+    with pytest.raises(ValueError, match="embree, reference"):
+        make_tracer("optix", [(v, f)])
+
+
+@pytest.mark.parametrize("config", sorted(GOLDEN.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_golden_config_renders_alike_with_both_backends(tmp_path, config):
+    raw = read_yaml(config)
+    views = {}
+    for backend in BACKENDS:
+        data = yaml.safe_load(yaml.safe_dump(raw))
+        data.setdefault("trace", {})["backend"] = backend
+        data.setdefault("output", {})["aovs"] = ["depth"]
+        job = pipeline.job_from_dict(data, tmp_path / backend, base_dir=config.parent)
+        frame = pipeline.render_frame(job, 0)
+        views[backend] = frame.views
+    for name, a in views["embree"].items():
+        b = views["reference"][name]
+        agree = ((a.alpha > 0) == (b.alpha > 0)).mean()
+        assert agree >= COVERAGE_AGREEMENT, f"{config.stem}/{name}: coverage agrees on {agree:.4%} of pixels"
+        m = (a.depth > 0) & (b.depth > 0) & (a.alpha == 1) & (b.alpha == 1)
+        np.testing.assert_allclose(a.depth[m], b.depth[m], rtol=DEPTH_RTOL, err_msg=f"{config.stem}/{name}")
