@@ -9,13 +9,12 @@ from __future__ import annotations
 import json
 import logging
 import sys
-import time
 import warnings
 from pathlib import Path
 
 import click
 
-from . import __version__, batch, pipeline, projection
+from . import __version__, api, batch, pipeline, projection
 from . import compare as compare_mod
 from .config import ConfigError
 
@@ -52,47 +51,6 @@ def _load(config: Path, out: Path | None, threads: int | None = None) -> pipelin
         _fail(str(exc))
 
 
-class Progress:
-    """One progress bar for the whole sweep on a terminal (frames done, rate,
-    ETA); plain lines, at most every LOG_SECONDS, in a log; nothing if quiet."""
-
-    LOG_SECONDS = 10.0
-    WIDTH = 30
-
-    def __init__(self, label: str, quiet: bool = False, stream=None):
-        self.label, self.quiet = label, quiet
-        self.stream = stream or sys.stderr
-        self.tty = self.stream.isatty()
-        self.start = self.first = None
-        self.last_line = 0.0
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.quiet:
-            return
-        now = time.monotonic()
-        if self.start is None:
-            self.start, self.first = now, done  # frames already on disk do not count towards the rate
-        rate = (done - self.first) / (now - self.start) if now > self.start and done > self.first else 0.0
-        eta = (total - done) / rate if rate > 0 else None
-        text = f"{done}/{total} frames, {rate:.2f} frames/s, ETA {_clock(eta)}"
-        if self.tty:
-            filled = int(self.WIDTH * done / max(total, 1))
-            bar = "#" * filled + "." * (self.WIDTH - filled)
-            self.stream.write(f"\r{self.label} [{bar}] {text}" + ("\n" if done == total else ""))
-            self.stream.flush()
-        elif done == total or now - self.last_line >= self.LOG_SECONDS or done == self.first:
-            self.stream.write(f"{self.label}: {text}\n")
-            self.stream.flush()
-            self.last_line = now
-
-
-def _clock(seconds) -> str:
-    if seconds is None:
-        return "--:--"
-    m, s = divmod(int(round(seconds)), 60)
-    return f"{m // 60}:{m % 60:02d}:{s:02d}" if m >= 60 else f"{m}:{s:02d}"
-
-
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="projrender")
 def main():
@@ -126,9 +84,8 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
     to finish), 2 bad input, 130 interrupted."""
     _setup_logging(quiet)
     try:
-        job = _load(config, out, threads)
-        summary = _render(job, config, out, frames, shard, workers, threads, executor, scheduler, force,
-                          figure_only, wait, quiet)
+        result = api.render(config, out, frames, workers, quiet, shard=shard, threads=threads, executor=executor,
+                            scheduler=scheduler, force=force, wait=wait, figure_only=figure_only)
     except KeyboardInterrupt as exc:
         message = str(exc) if isinstance(exc, batch.Interrupted) else "interrupted; run again to finish"
         click.echo(("\n" if sys.stderr.isatty() else "") + message, err=True)
@@ -137,7 +94,11 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
         _fail(str(exc))
     except (batch.WorkerDied, pipeline.NonFiniteColour, OSError) as exc:
         _fail(str(exc), EXIT_FAILED)
-    if quiet or summary is None:
+    summary = result.summary
+    if quiet:
+        return
+    if summary is None:
+        click.echo(f"figure -> {result.figure}")
         return
     plural = "s" if summary.threads != 1 else ""
     click.echo(f"{summary.rendered} frames rendered, {summary.skipped} already done, in {summary.seconds:.1f} s "
@@ -148,25 +109,6 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
                    f"{a['bytes'] / 1e6:.1f} MB)")
     if summary.figure is not None:
         click.echo(f"figure: {summary.figure}")
-
-
-def _render(job, config, out, frames, shard, workers, threads, executor, scheduler, force, figure_only, wait,
-            quiet) -> batch.Summary | None:
-    label = "--out" if out is not None else ("output.dir" if job.config.output.dir else "output folder")
-    chosen = batch.parse_frames(frames, len(job.frames)) if frames else None
-    part = batch.parse_shard(shard) if shard else None
-    if figure_only:
-        if job.config.figure is None:
-            raise ConfigError(f"{config}: --figure: the config has no figure section")
-        batch.prepare_output(job.out_dir, label)
-        with batch.output_lock(job.out_dir, wait=wait):
-            path = batch.render_figure(job)
-        if not quiet:
-            click.echo(f"figure -> {path}")
-        return None
-    return batch.render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor,
-                              scheduler=scheduler, threads=threads, force=force, wait=wait, out_label=label,
-                              progress=Progress(f"rendering {job.config.name}", quiet))
 
 
 @main.command()

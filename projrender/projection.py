@@ -138,6 +138,14 @@ def blended(fr: Frustum, O: float, focus: float, near_scale: str = "focus") -> n
     P_p), P(1) = P_o(s fr) exactly, and w_c = (1 - O)(-z_e)/d + O > 0 beyond
     the near plane. With d = 1 and near_scale='none' this is the report's
     element-wise blend with its fourth row corrected to (0, 0, O - 1, O).
+
+    >>> fr = Frustum.from_fov(40.0, 1.5, near=0.5, far=30.0)
+    >>> bool(np.array_equal(blended(fr, 0.0, focus=4.0), perspective(fr) / 4.0))   # P(0) = P_p / d
+    True
+    >>> bool(np.array_equal(blended(fr, 1.0, 4.0, "none"), orthographic(fr)))      # P(1) = P_o
+    True
+    >>> blended(fr, 0.5, focus=1.0, near_scale="none")[3].tolist()                 # the erratum's row
+    [0.0, 0.0, -0.5, 0.5]
     """
     if not 0.0 <= O <= 1.0:
         raise ValueError(f"O must be in [0, 1], got {O}")
@@ -159,6 +167,13 @@ def center_of_projection(clip_from_x: np.ndarray) -> np.ndarray | None:
 
     Computed as the null vector of rows 0, 1 and 3 (signed 3x3 minors), so it
     holds for any frustum, shear or off-axis matrix.
+
+    >>> fr = Frustum(-0.2, 0.3, -0.15, 0.15, near=0.5, far=30.0)   # asymmetric
+    >>> cop = center_of_projection(blended(fr, 0.75, focus=4.0))
+    >>> [round(float(x), 12) for x in cop]                           # (0, 0, d O / (1 - O))
+    [0.0, 0.0, 12.0]
+    >>> center_of_projection(blended(fr, 1.0, focus=4.0)) is None    # at infinity: parallel rays
+    True
     """
     a = np.asarray(clip_from_x, dtype=np.float64)[[0, 1, 3]]
     null = np.array([(-1.0) ** k * np.linalg.det(np.delete(a, k, axis=1)) for k in range(4)])

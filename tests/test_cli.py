@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from projrender import cli, projection
+from projrender import api, cli, projection
 
 CAMERA = "cameras:\n  primary: {eye: [0, 0, 5], fov_y: 40, near: 0.5, far: 30}\n"
 SPHERE = "scene: {objects: [{shape: sphere, radius: 1}]}\n"
@@ -247,7 +247,7 @@ def test_progress_bar_on_a_terminal():
             return True
 
     out = Tty()
-    progress = cli.Progress("rendering t", stream=out)
+    progress = api.Progress("rendering t", stream=out)
     for done in range(0, 5):
         progress(done, 4)
     text = out.getvalue()

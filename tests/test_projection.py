@@ -201,3 +201,16 @@ def test_bad_frusta_are_rejected(bad):
 def test_O_outside_unit_interval_is_rejected():
     with pytest.raises(ValueError, match=r"O must be in \[0, 1\]"):
         blended(SYMMETRIC, 1.5, 1.0)
+
+
+def test_the_documented_examples_hold():
+    """projection.py's docstrings show P(0) = P_p / d, P(1) = P_o, the
+    erratum's row and the centre of projection: run them, so the numbers in
+    the documentation stay true (the same as ``pytest --doctest-modules``)."""
+    import doctest
+
+    from projrender import projection as module
+
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted >= 6 and result.failed == 0
+
