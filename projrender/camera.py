@@ -184,23 +184,30 @@ class Camera:
         y = np.asarray(y_n, dtype=dtype)[..., None]
         return c0 + x * ax0 + y * ay0, dc + x * dax + y * day
 
-    def pixel_rays(self, origin=None, offsets=None, rows: tuple[int, int] | None = None):
-        """float32 rays for every pixel of rows [r0, r1) (default: all), row-major
-        from the top-left.
+    def pixel_rays(self, origin=None, offsets=None, rows: tuple[int, int] | None = None, dtype=np.float32,
+                   index: np.ndarray | None = None):
+        """Rays for every pixel of rows [r0, r1) (default: all), row-major
+        from the top-left, or for the pixels ``index`` of those rows only.
 
         offsets : None for pixel centres, or (H, W, 2) float positions inside
-        each pixel in [0, 1) (stratified jitter). Returns (origins, directions),
-        each (n, 3) float32, rebased to ``origin``.
+        each pixel in [0, 1) (stratified jitter). index : (m,) int, flat
+        positions within the rows (row-major). Returns (origins, directions),
+        each (n, 3) of ``dtype`` (float32 for Embree, float64 to refine hits),
+        rebased to ``origin``; a pixel's ray is the same whichever of these
+        calls builds it.
         """
         r0, r1 = rows if rows is not None else (0, self.height)
-        if offsets is None:
+        if offsets is None and index is None:
             xs, ys = spaces.pixel_centres_ndc(self.width, self.height)
             x_n, y_n = xs[None, :], ys[r0:r1, None]
         else:
-            px = np.stack(np.meshgrid(np.arange(self.width), np.arange(r0, r1)), axis=-1) + offsets[r0:r1]
-            ndc = spaces.ndc_from_raster(px, self.width, self.height)
+            flat = np.arange((r1 - r0) * self.width) if index is None else np.asarray(index)
+            row, col = np.divmod(flat, self.width)
+            row = row + r0
+            inside = 0.5 if offsets is None else offsets[row, col]
+            ndc = spaces.ndc_from_raster(np.column_stack([col, row]) + inside, self.width, self.height)
             x_n, y_n = ndc[..., 0], ndc[..., 1]
-        o, d = self.rays_ndc(x_n, y_n, origin, dtype=np.float32)
+        o, d = self.rays_ndc(x_n, y_n, origin, dtype=dtype)
         return o.reshape(-1, 3), d.reshape(-1, 3)
 
     def pixel_ndc(self, pixels: np.ndarray) -> np.ndarray:

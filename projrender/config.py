@@ -550,12 +550,18 @@ class NdcPanelConfig(Strict):
     stage: Literal["clip", "ndc"] | None = None  # shorthand for divide 0 or 1
     divide: Unit = 1.0  # xyz_c / w_c^divide: 0 clip space, 1 ndc; sweep it to animate the divide
 
-    @model_validator(mode="after")
-    def _stage(self):
-        if self.stage is not None:
-            if "divide" in self.model_fields_set:
+    @model_validator(mode="before")
+    @classmethod
+    def _stage_is_a_divide(cls, data: Any) -> Any:
+        """``stage: clip`` is ``divide: 0`` and ``stage: ndc`` is ``divide: 1`` (the model stays frozen)."""
+        if isinstance(data, dict) and data.get("stage") in ("clip", "ndc"):
+            if "divide" in data:
                 raise ValueError("give stage or divide, not both")
-            object.__setattr__(self, "divide", 0.0 if self.stage == "clip" else 1.0)
+            data = {**data, "divide": 0.0 if data["stage"] == "clip" else 1.0}
+        return data
+
+    @model_validator(mode="after")
+    def _pose(self):
         try:
             spaces.look_at(self.eye, self.target, self.up)
         except ValueError as exc:

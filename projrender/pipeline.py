@@ -206,7 +206,7 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
             if nearest is not None and len(idx):
                 t = hits.t[idx].astype(np.float64)
                 if refine:
-                    o64, d64 = _rays64(camera, idx + first, offsets, tracer.origin)
+                    o64, d64 = camera.pixel_rays(tracer.origin, offsets, rows, np.float64, index=idx)
                     t = tracer.refine(o64, d64, hits, idx)
                 z = camera.depth_at(t)
                 closer = z < nearest[idx + first]
@@ -229,17 +229,6 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
         length = np.linalg.norm(normals, axis=1, keepdims=True)
         view.normal = np.where(length > 0, normals / np.where(length > 0, length, 1), 0).reshape(h, w, 3)
     return view
-
-
-def _rays64(camera: Camera, idx: np.ndarray, offsets, origin) -> tuple[np.ndarray, np.ndarray]:
-    """float64 rays (rebased) of the pixels ``idx`` (flat, row-major)."""
-    rows, cols = np.divmod(idx, camera.width)
-    if offsets is None:
-        px = np.column_stack([cols + 0.5, rows + 0.5])
-    else:
-        px = np.column_stack([cols, rows]) + offsets.reshape(-1, 2)[idx]
-    ndc = camera.pixel_ndc(px)
-    return camera.rays_ndc(ndc[:, 0], ndc[:, 1], origin)
 
 
 class _Clock:

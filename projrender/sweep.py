@@ -33,21 +33,19 @@ def frame_parameter(k: int, frames: int) -> float:
 
 
 def vary_value(spec, k: int, frames: int):
-    """The value of one ``vary`` entry at frame k (a float or a list of floats)."""
+    """The value of one ``vary`` entry at frame k (a float or a list of floats):
+    a list's k-th entry, or the range at u = k / (N - 1) (exactly ``to`` on the
+    last frame)."""
     if isinstance(spec, Range):
-        w = EASE_FUNCTIONS[spec.ease](frame_parameter(k, frames))
-        a, b = np.asarray(spec.from_, dtype=np.float64), np.asarray(spec.to, dtype=np.float64)
-        v = a + w * (b - a)
-        if k == frames - 1 and frames > 1:
-            v = b  # exactly 'to' on the last frame, not to + rounding
-        return v.tolist()
+        return value_at(spec, frame_parameter(k, frames), frames)
     v = spec[k]
     return list(v) if isinstance(v, (list, tuple)) else v
 
 
 def value_at(spec, u: float, frames: int):
     """The value of one ``vary`` entry at a continuous sweep parameter u in [0, 1]
-    (between frames: lists are interpolated linearly between neighbours)."""
+    (a range is exactly ``to`` at u = 1; between frames, lists are
+    interpolated linearly between neighbours)."""
     if isinstance(spec, Range):
         w = EASE_FUNCTIONS[spec.ease](u)
         a, b = np.asarray(spec.from_, dtype=np.float64), np.asarray(spec.to, dtype=np.float64)

@@ -8,7 +8,7 @@ import pytest
 
 from conftest import scene_dict
 from projrender import batch, io, pipeline, spaces
-from projrender.camera import Camera
+from projrender.camera import Camera, stratified_offsets
 from projrender.trace import EmbreeTracer
 
 #: reprojection of a hit to its pixel centre (issue 2)
@@ -48,7 +48,7 @@ def test_every_hit_reprojects_to_its_pixel_centre(backdrop, label, cam):
     err = np.abs(cam.project(x) - centres).max()
     assert err < REPROJECTION_TOLERANCE_PX, f"{label}: {err} px"
     # float64 rays with the refined t: exact to float64
-    o64, d64 = pipeline._rays64(cam, idx, None, tracer.origin)
+    o64, d64 = cam.pixel_rays(tracer.origin, dtype=np.float64, index=idx)
     t64 = tracer.refine(o64, d64, hits, idx)
     x64 = o64 + t64[:, None] * d64 + tracer.origin
     assert np.abs(cam.project(x64) - centres).max() < 1e-7
@@ -191,3 +191,17 @@ def test_sweep_writes_frames_aovs_and_manifest(make_job):
                                atol=1e-9)
     assert m["frames"][2]["cameras"]["primary"]["center_of_projection"] is None
     assert not list(summary.out_dir.rglob(f"*{io.TMP_MARKER}"))
+
+
+@pytest.mark.parametrize("jitter", [False, True])
+def test_a_pixels_ray_is_the_same_whichever_call_builds_it(jitter):
+    """The rays of a subset of pixels (what refinement rebuilds in float64)
+    equal those of the whole image, bit for bit, with or without jitter."""
+    cam = Camera.look_at([0.3, 0.5, 4], [0, 0, 0], width=40, height=30, fov_y=50, near=0.5, far=20, O=0.4)
+    offsets = stratified_offsets(1, 4, 3, 40, 30) if jitter else None
+    whole = cam.pixel_rays([1.0, 2.0, 3.0], offsets, dtype=np.float64)
+    rows = (10, 20)
+    index = np.array([0, 7, 39, 40, 123, 399])
+    part = cam.pixel_rays([1.0, 2.0, 3.0], offsets, rows, np.float64, index=index)
+    for a, b in zip(whole, part):
+        assert np.array_equal(a[rows[0] * 40 + index], b)
