@@ -28,6 +28,7 @@ from pydantic_core import PydanticCustomError
 
 from . import spaces
 from .camera import Camera
+from .shade import DEFAULT_AMBIENT
 from .trace import BACKENDS
 from .projection import DEPTH_FORMATS, NEAR_SCALE_MODES, OBLIQUE_PRESETS, Frustum, screen_frustum
 
@@ -219,7 +220,7 @@ SceneObject = Annotated[
 
 class SceneConfig(Strict):
     background: Color = (0.05, 0.05, 0.07)
-    ambient: Unit = 0.2
+    ambient: Unit = DEFAULT_AMBIENT
     objects: list[SceneObject] = []
 
 

@@ -25,7 +25,7 @@ from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
 from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate, with_source
 from .scene import SceneError, SceneGeometry, build_scene, float32_frame, mesh_file_problem
-from .shade import facing_normals, shade
+from .shade import DEFAULT_AMBIENT, facing_normals, shade
 from .trace import CHUNK_RAYS, Tracer, make_tracer
 
 log = logging.getLogger("projrender")
@@ -161,7 +161,7 @@ class View:
 
 
 def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples: int = 1,
-                seed: int = 0, ambient: float = 0.2, aovs=(), refine: bool = True,
+                seed: int = 0, ambient: float = DEFAULT_AMBIENT, aovs=(), refine: bool = True,
                 object_index: np.ndarray | None = None, timings: dict | None = None) -> View:
     """Trace and shade every pixel of ``camera``; ``samples`` stratified jittered
     samples per pixel are averaged in linear light. AOVs ('depth', 'normal',
