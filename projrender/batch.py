@@ -31,7 +31,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from . import __version__, compose, io, pipeline, sweep
+from . import __version__, compose, io, pipeline, raster, sweep, vector
 from .config import Config, ConfigError
 from .pipeline import DIGEST_KEY, RECORD_KEY, Job
 
@@ -111,11 +111,8 @@ def verify_frame(out_dir: Path, files: dict[str, str], digest: str) -> dict | No
             except (OSError, ValueError):
                 return None
             continue
-        if path.suffix == ".svg":
-            try:
-                if ElementTree.parse(path).getroot().get("data-projrender-digest") != digest:
-                    return None
-            except (OSError, ElementTree.ParseError):
+        if path.suffix in (".svg", ".pdf"):
+            if _vector_digest(path) != digest:
                 return None
             continue
         if key != "frame":
@@ -299,7 +296,21 @@ def _figure_digest(job: Job) -> str:
 
 def _figure_current(job: Job) -> bool:
     head = io.read_attributes(job.out_dir / FIGURE) if (job.out_dir / FIGURE).is_file() else None
-    return head is not None and head.get(FIGURE_KEY) == _figure_digest(job) and io.decodes(job.out_dir / FIGURE)
+    digest = _figure_digest(job)
+    if head is None or head.get(FIGURE_KEY) != digest or not io.decodes(job.out_dir / FIGURE):
+        return False
+    return all(_vector_digest(job.out_dir / FIGURE.replace(".png", f".{fmt}")) == digest
+               for fmt in job.config.figure.vector)
+
+
+def _vector_digest(path: Path) -> str | None:
+    """The digest an SVG or PDF written by ``vector`` carries, or None."""
+    if path.suffix == ".pdf":
+        return vector.pdf_digest(path)
+    try:
+        return ElementTree.parse(path).getroot().get("data-projrender-digest")
+    except (OSError, ElementTree.ParseError):
+        return None
 
 
 def _drop_if_stale(path: Path, digest: str) -> None:
@@ -521,17 +532,31 @@ def figure_configs(job: Job) -> list[tuple[Config, float, float]]:
 
 def render_figure(job: Job) -> Path:
     """Render just the figure's frames and lay them out with captions in one
-    image (``figure.png``, with the dpi in its header)."""
+    image (``figure.png``, with the dpi in its header), and as figure.svg /
+    figure.pdf when ``figure.vector`` asks."""
     fig = job.config.figure
-    cells, captions = [], []
+    cells, captions, recorded = [], [], []
     n = len(job.frames)
     for cfg, O, u in figure_configs(job):
-        frame = pipeline.render_config(job, cfg, index=-1)
+        frame = pipeline.render_config(job, cfg, index=-1, record=bool(fig.vector))
         cells.append(frame.image)
+        recorded.append(frame.vectors)
         captions.append(fig.caption.format(O=O, u=u, frame=int(round(u * (n - 1)))))
-    sheet = compose.figure_sheet(cells, captions, fig.columns or len(cells),
-                                 compose.text_size_px(job.config.image.height, job.config.overlay.labels.size))
+    size = compose.text_size_px(job.config.image.height, job.config.overlay.labels.size)
+    columns = min(fig.columns or len(cells), len(cells))
+    caption_marks = raster.Recorder()  # the captions, drawn over the cells
+    with raster.recording(caption_marks):
+        sheet = compose.figure_sheet(cells, captions, columns, size)
     path = job.out_dir / FIGURE
     io.write_png(path, io.encode_srgb8(sheet), {"XResolution": float(fig.dpi), "YResolution": float(fig.dpi),
                                                 "ResolutionUnit": "inch", FIGURE_KEY: _figure_digest(job)})
+    if fig.vector:
+        image = job.config.image
+        origins = [compose.figure_cell_origin(i, columns, cells[0].shape[:2], size) for i in range(len(cells))]
+        doc = vector.figure_document(recorded, origins, (image.height, image.width), job.config.layout,
+                                     caption_marks, sheet.shape[:2], _figure_digest(job))
+        if "svg" in fig.vector:
+            io.write_text(path.with_suffix(".svg"), vector.svg(doc))
+        if "pdf" in fig.vector:
+            io.write_bytes(path.with_suffix(".pdf"), vector.pdf(doc))
     return path

@@ -7,7 +7,6 @@ Masks are cached by (text, size, font): titles and matrix entries repeat.
 
 from __future__ import annotations
 
-import html
 import math
 from functools import lru_cache
 
@@ -83,11 +82,14 @@ def draw_text(image: np.ndarray, x: float, y: float, text: str, color=TEXT, size
         pad = max(2, size // 5)
         fill_rect(image, x0 - pad, y0 - pad, x0 + mask.shape[1] + pad, y0 + mask.shape[0] + pad, (0, 0, 0), backdrop)
     if shadow:
-        _blend(image, mask * 0.75, x0 + 1, y0 + 1, SHADOW)
-    _blend(image, mask, x0, y0, np.asarray(color, np.float32))
-    rec = raster.recorder()
-    if rec is not None:  # the baseline origin where the text really went
-        rec.texts.append((x0 - dx, y0 - dy, text, size, font, np.asarray(color, np.float64)[:3]))
+        with raster.drawing(image, translucent=True) as rec:
+            _blend(image, mask * 0.75, x0 + 1, y0 + 1, SHADOW)
+            if rec is not None:
+                rec.add(raster.Text(x0 - dx + 1, y0 - dy + 1, text, size, font, np.append(SHADOW, 0.75)))
+    with raster.drawing(image, translucent=False) as rec:
+        _blend(image, mask, x0, y0, np.asarray(color, np.float32))
+        if rec is not None:  # the baseline origin where the text really went
+            rec.add(raster.Text(x0 - dx, y0 - dy, text, size, font, np.append(np.asarray(color, np.float64)[:3], 1.0)))
     return (x0, y0, x0 + mask.shape[1], y0 + mask.shape[0])
 
 
@@ -105,11 +107,11 @@ def fill_rect(image, x0, y0, x1, y1, color, alpha: float) -> None:
     h, w = image.shape[:2]
     x0, x1, y0, y1 = max(0, int(x0)), min(w, int(x1)), max(0, int(y0)), min(h, int(y1))
     if x0 < x1 and y0 < y1:
-        image[y0:y1, x0:x1] = image[y0:y1, x0:x1] * (1 - alpha) + np.asarray(color, np.float32) * alpha
-        rec = raster.recorder()
-        if rec is not None:
-            rec.polygons.append((np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float),
-                                 np.append(np.asarray(color, np.float64)[:3], alpha)))
+        with raster.drawing(image, translucent=alpha < 1) as rec:
+            image[y0:y1, x0:x1] = image[y0:y1, x0:x1] * (1 - alpha) + np.asarray(color, np.float32) * alpha
+            if rec is not None:
+                rec.add(raster.Polygon(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float),
+                                       np.append(np.asarray(color, np.float64)[:3], alpha)))
 
 
 # ----------------------------------------------------------------- labels
@@ -179,7 +181,7 @@ def legend(image: np.ndarray, colors: np.ndarray, lo: float, hi: float, name: st
         image[y0 + i, x0:x1] = c
     rec = raster.recorder()
     if rec is not None:
-        rec.images.append((x0, y0, image[y0:y0 + bar_h, x0:x1].copy()))
+        rec.add(raster.Image(x0, y0, image[y0:y0 + bar_h, x0:x1].copy()))
     draw_text(image, x0 - 4, y0 + size // 2, f"{hi:.3g}", TEXT, size, FONT, align="right")
     draw_text(image, x0 - 4, y1, f"{lo:.3g}", TEXT, size, FONT, align="right")
     draw_text(image, x1, y1 + size + 2, name, TEXT, size, FONT, align="right")
@@ -291,62 +293,6 @@ def layout(panels: list[np.ndarray], mode: str = "row") -> np.ndarray:
         r, c = divmod(i, cols)
         out[r * h:(r + 1) * h, c * w:(c + 1) * w] = p
     return out
-
-
-# ------------------------------------------------------------------ vectors
-
-
-def _svg_colour(rgba) -> str:
-    r, g, b = (int(round(float(v) * 255)) for v in spaces.linear_to_srgb(np.asarray(rgba, np.float64)[:3]))
-    return f"#{r:02x}{g:02x}{b:02x}"
-
-
-def _png_data(linear: np.ndarray) -> str:
-    import base64
-
-    import imageio.v3 as iio
-
-    srgb = (spaces.linear_to_srgb(linear) * 255.0 + 0.5).astype(np.uint8)
-    return "data:image/png;base64," + base64.b64encode(iio.imwrite("<bytes>", srgb, extension=".png")).decode()
-
-
-def svg(recorders: list[raster.Recorder], size: tuple[int, int], mode: str, digest: str) -> str:
-    """An SVG document of the frame: each panel's raster layer (areas, the
-    traced scene) as an embedded PNG, and on top its lines, markers, label
-    backdrops and texts as vectors, in raster coordinates (pixel centres at
-    +0.5, y down). ``size``: a panel's (height, width)."""
-    h, w = size
-    rows, cols = layout_grid(len(recorders), mode)
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" '
-           f'width="{cols * w}" height="{rows * h}" viewBox="0 0 {cols * w} {rows * h}" '
-           f'data-projrender-digest="{digest}">']
-    for i, rec in enumerate(recorders):
-        r, c = divmod(i, cols)
-        out.append(f'<g class="panel" transform="translate({c * w} {r * h})">')
-        if rec.base is not None:
-            out.append(f'<image x="0" y="0" width="{w}" height="{h}" xlink:href="{_png_data(rec.base)}"/>')
-        for x, y, pixels in rec.images:
-            out.append(f'<image x="{x}" y="{y}" width="{pixels.shape[1]}" height="{pixels.shape[0]}" '
-                       f'xlink:href="{_png_data(pixels)}"/>')
-        for pts, rgba in rec.polygons:
-            p = " ".join(f"{x:.3f},{y:.3f}" for x, y in pts)
-            out.append(f'<polygon points="{p}" fill="{_svg_colour(rgba)}" fill-opacity="{float(rgba[3]):.3f}"/>')
-        for x0, y0, x1, y1, rgba, width, (on, off) in rec.lines:
-            dash = f' stroke-dasharray="{on:.3f} {off:.3f}"' if on > 0 and off > 0 else ""
-            out.append(f'<line x1="{x0:.3f}" y1="{y0:.3f}" x2="{x1:.3f}" y2="{y1:.3f}" stroke="{_svg_colour(rgba)}" '
-                       f'stroke-opacity="{float(rgba[3]):.3f}" stroke-width="{width:.3f}" stroke-linecap="butt"'
-                       f'{dash}/>')
-        for x, y, radius, rgba in rec.discs:
-            out.append(f'<circle cx="{x:.3f}" cy="{y:.3f}" r="{radius:.3f}" fill="{_svg_colour(rgba)}" '
-                       f'fill-opacity="{float(rgba[3]):.3f}"/>')
-        for x, y, text, size_px, font, rgb in rec.texts:
-            family = "Droid Sans Mono, monospace" if "Mono" in font else "Droid Sans, sans-serif"
-            weight = ' font-weight="bold"' if "Bold" in font else ""
-            out.append(f'<text x="{x:.1f}" y="{y:.1f}" font-family="{family}" font-size="{size_px}"{weight} '
-                       f'fill="{_svg_colour(rgb)}">{html.escape(text)}</text>')
-        out.append("</g>")
-    out.append("</svg>")
-    return "\n".join(out) + "\n"
 
 
 # ------------------------------------------------------------------ panels

@@ -21,7 +21,7 @@ from typing import Annotated, Any, Literal, Union
 
 import numpy as np
 import yaml
-from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag,
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag,
                       ValidationError, model_validator)
 from pydantic_core import PydanticCustomError
 
@@ -373,6 +373,21 @@ AOVS = ("depth", "normal", "object_id", "coverage")
 ANIMATIONS = ("mp4", "gif")
 
 
+VECTOR_FORMATS = ("svg", "pdf")
+
+
+def _one_or_list(v):
+    """``svg`` stands for [svg], null for none."""
+    return [] if v is None else [v] if isinstance(v, str) else v
+
+
+def _unique(v: list) -> list:
+    return list(dict.fromkeys(v))
+
+
+VectorFormats = Annotated[list[Literal[VECTOR_FORMATS]], BeforeValidator(_one_or_list), AfterValidator(_unique)]
+
+
 class OutputConfig(Strict):
     dir: str | None = None  # defaults to outputs/<name>
     aovs: list[Literal[AOVS]] = []  # any: one EXR per panel camera per frame (coverage is its A)
@@ -382,7 +397,7 @@ class OutputConfig(Strict):
     animation: list[Literal[ANIMATIONS]] = []
     fps: Positive = 24.0
     gif_width: PositiveInt | None = 960  # GIFs are scaled to this width (null: full size)
-    vector: Literal["svg"] | None = None  # also each frame's lines, markers and labels as SVG
+    vector: VectorFormats = []  # svg, pdf or both: each frame also as vector/frame_NNNN.svg / .pdf
 
 
 class FigureConfig(Strict):
@@ -392,6 +407,7 @@ class FigureConfig(Strict):
     columns: PositiveInt | None = None  # default: all in one row
     caption: str = "O = {O:.2f}"
     dpi: PositiveInt = 300
+    vector: VectorFormats = []  # svg, pdf or both: the sheet also as figure.svg / figure.pdf
 
     @model_validator(mode="after")
     def _caption_formats(self):

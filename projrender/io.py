@@ -210,6 +210,12 @@ def write_text(path: Path, text: str) -> None:
         tmp.write_text(text)
 
 
+def write_bytes(path: Path, data: bytes) -> None:
+    """Write a binary file (PDF, say), atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
 def read_attributes(path: Path) -> dict | None:
     """The header of an image without decoding its pixels: width, height,
     channels and every extra attribute; None if the file cannot be opened."""

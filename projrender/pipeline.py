@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, compose, io, ndc, overlay, raster, spaces, sweep
+from . import __version__, compose, io, ndc, overlay, raster, spaces, sweep, vector
 from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
 from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate, with_source
@@ -286,10 +286,11 @@ def render_frame(job: Job, k: int, timings: dict | None = None) -> Frame:
 
 
 def render_config(job: Job, cfg: Config, index: int, previous: Config | None = None,
-                  timings: dict | None = None) -> Frame:
+                  timings: dict | None = None, record: bool = False) -> Frame:
     """Render one frame's config with the job's scene. ``previous`` (the
     config of the frame before, if any) decides which matrix entries are
-    highlighted as changed."""
+    highlighted as changed. The panels' marks are recorded for vector output
+    when the config asks for it or ``record``."""
     geometry, tracer = job.scene()
     raster.use_threads(tracer.threads)  # every stage keeps to the job's thread budget
     io.use_threads(tracer.threads)
@@ -318,19 +319,19 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
         bounds = job.bounds
         far_depth = cfg.overlay.view_volume.far or compose.scene_far(primary, bounds)
         panels, vectors = {}, []
+        record = record or bool(cfg.output.vector)
         for name in cfg.panels:
             shown = matrix if matrix_in == name else None
-            rec = raster.Recorder() if cfg.output.vector else None
+            rec = raster.Recorder() if record else None
             with raster.recording(rec) if rec is not None else nullcontext():
                 img = _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, background, size,
                                   bounds, far_depth)
             if rec is not None:
-                if rec.base is None:
-                    rec.base = img.copy()  # a panel drawn as raster only (the depth chart)
+                rec.finish(img)
                 vectors.append(rec)
             panels[name] = img
         image = compose.layout([panels[p] for p in cfg.panels], cfg.layout)
-    return Frame(index, image, panels, views, cameras, samples, vectors if cfg.output.vector else None)
+    return Frame(index, image, panels, views, cameras, samples, vectors if record else None)
 
 
 def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, background, size, bounds, far_depth):
@@ -401,8 +402,8 @@ def frame_files(job: Job, k: int) -> dict[str, str]:
                 files[f"aov_{name}"] = f"aov/{name}_{k:0{d}d}.exr"
     if any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show:
         files["sidecar"] = f"rays/frame_{k:0{d}d}.json"
-    if cfg.output.vector == "svg":
-        files["vector"] = f"vector/frame_{k:0{d}d}.svg"
+    for fmt in cfg.output.vector:  # "vector" is the SVG (as before there was a PDF), "vector_pdf" the PDF
+        files["vector" if fmt == "svg" else f"vector_{fmt}"] = f"vector/frame_{k:0{d}d}.{fmt}"
     files["frame"] = f"frames/frame_{k:0{d}d}.png"
     return files
 
@@ -476,10 +477,13 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                                "hit, near: world; distance: |hit - eye|; depth: -z_eye",
                 "rays": frame.samples.records([o.name for o in geometry.objects]),
             })
-        if "vector" in files and frame.vectors is not None:
-            io.write_text(out / files["vector"], compose.svg(frame.vectors, (job.config.image.height,
-                                                                             job.config.image.width),
-                                                             job.config.layout, digest))
+        if frame.vectors is not None and ("vector" in files or "vector_pdf" in files):
+            doc = vector.frame_document(frame.vectors, (job.config.image.height, job.config.image.width),
+                                        job.config.layout, digest)
+            if "vector" in files:
+                io.write_text(out / files["vector"], vector.svg(doc))
+            if "vector_pdf" in files:
+                io.write_bytes(out / files["vector_pdf"], vector.pdf(doc))
         io.write_png(out / files["frame"], io.encode_srgb(frame.image, cfg.bit_depth),
                      {DIGEST_KEY: digest, RECORD_KEY: _dumps(record)})
     return record

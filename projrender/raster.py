@@ -74,17 +74,114 @@ def _serialised(fn):
 
 
 @dataclass
+class Line:
+    """A straight stroke in raster coordinates, butt ends; dash (on, off) px
+    with ``phase`` px of the pattern already used at (x0, y0)."""
+
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    rgba: np.ndarray  # (4,) linear
+    width: float
+    dash: tuple = (0.0, 0.0)
+    phase: float = 0.0
+
+
+@dataclass
+class Disc:
+    x: float
+    y: float
+    radius: float
+    rgba: np.ndarray  # (4,) linear
+
+
+@dataclass
+class Polygon:
+    points: np.ndarray  # (k, 2) raster
+    rgba: np.ndarray  # (4,) linear
+
+
+@dataclass
+class Image:
+    """Pixels written as they are (a colour bar): (h, w, 3) linear, top-left at (x, y)."""
+
+    x: int
+    y: int
+    pixels: np.ndarray
+
+
+@dataclass
+class Text:
+    """Text with its baseline starting at (x, y), ``size`` px em, one of the
+    bundled fonts (compose.FONT, FONT_BOLD, MONO)."""
+
+    x: float
+    y: float
+    text: str
+    size: int
+    font: str
+    rgba: np.ndarray  # (4,) linear
+
+
+@dataclass
+class Patch:
+    """What translucent marks did to the panel, composited in linear light by
+    the rasteriser: ``pixels`` (h, w, 3) linear with top-left at (x, y), and
+    ``mask`` (h, w) bool of the pixels they changed. Vector output draws it as
+    an image (opaque where ``mask``), in the place of ``marks``, the vector
+    form of the same marks (kept for comparison)."""
+
+    x: int
+    y: int
+    pixels: np.ndarray
+    mask: np.ndarray
+    marks: list
+
+
+@dataclass
 class Recorder:
-    """The screen-space primitives of one panel as they are drawn, for vector
-    output: the raster layer under them (``base``), lines (only their visible
-    runs), discs, polygons, small images and texts. Colours linear RGBA."""
+    """What one panel draws, for vector output: the raster layer (``base``,
+    everything drawn before the overlays: the traced scene, translucent faces,
+    the image plane) and then ``marks``, one list in drawing order (Line,
+    Disc, Polygon, Image, Text, Patch). Opaque marks are kept as vectors;
+    translucent ones (and depth-tested polygons) as Patches of the
+    rasteriser's own pixels, since a browser or PDF viewer would blend them
+    in sRGB, not in linear light."""
 
     base: np.ndarray | None = None
-    lines: list = field(default_factory=list)  # (x0, y0, x1, y1, rgba, width, (on, off))
-    discs: list = field(default_factory=list)  # (x, y, radius, rgba)
-    polygons: list = field(default_factory=list)  # ((k, 2) points, rgba)
-    images: list = field(default_factory=list)  # (x, y, (h, w, 3) linear pixels)
-    texts: list = field(default_factory=list)  # (x, y, text, size, font, rgb, align)
+    marks: list = field(default_factory=list)
+    _held: list = field(default_factory=list, repr=False)  # marks of the translucent block being drawn
+
+    def add(self, mark) -> None:
+        (self._held[-1] if self._held else self.marks).append(mark)
+
+    def set_base(self, image: np.ndarray) -> None:
+        """The raster layer is ``image`` as it is now; marks so far are in it."""
+        self.base = image.copy()
+        self.marks.clear()
+
+    def finish(self, image: np.ndarray) -> None:
+        """After the panel is drawn: a panel that never set its base (the
+        depth chart) is all raster, ``image``."""
+        if self.base is None:
+            self.set_base(image)
+
+    def _patch(self, image: np.ndarray, before: np.ndarray, held: list) -> None:
+        changed = (image != before).any(axis=-1)
+        if not changed.any():
+            return
+        ys, xs = np.nonzero(changed)
+        y0, y1, x0, x1 = int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
+        last = self.marks[-1] if self.marks else None
+        if isinstance(last, Patch):  # nothing opaque in between: one patch for both
+            ly1, lx1 = last.y + last.mask.shape[0], last.x + last.mask.shape[1]
+            y0, y1, x0, x1 = min(y0, last.y), max(y1, ly1), min(x0, last.x), max(x1, lx1)
+            mask = changed[y0:y1, x0:x1].copy()
+            mask[last.y - y0:ly1 - y0, last.x - x0:lx1 - x0] |= last.mask
+            self.marks[-1] = Patch(x0, y0, image[y0:y1, x0:x1].copy(), mask, last.marks + held)
+            return
+        self.marks.append(Patch(x0, y0, image[y0:y1, x0:x1].copy(), changed[y0:y1, x0:x1].copy(), held))
 
 
 _RECORDER: contextvars.ContextVar = contextvars.ContextVar("projrender_recorder", default=None)
@@ -104,11 +201,30 @@ def recorder() -> Recorder | None:
     return _RECORDER.get()
 
 
+@contextmanager
+def drawing(image: np.ndarray, translucent: bool):
+    """Wrap drawing into ``image`` (a panel, (H, W, 3) linear); yields the
+    recorder (or None) to ``add`` the block's marks to. When ``translucent``,
+    the block's marks are recorded as one Patch of the pixels it changed."""
+    rec = _RECORDER.get()
+    if rec is None or not translucent or rec._held:
+        yield rec
+        return
+    before = image.copy()
+    held: list = []
+    rec._held.append(held)
+    try:
+        yield rec
+    finally:
+        rec._held.pop()
+    rec._patch(image, before, held)
+
+
 def record_base(image: np.ndarray) -> None:
-    """The raster layer the recorded primitives go on top of: a copy of ``image`` now."""
+    """The raster layer the recorded marks go on top of: a copy of ``image`` now."""
     rec = _RECORDER.get()
     if rec is not None:
-        rec.base = image.copy()
+        rec.set_base(image)
 
 
 #: Visible runs of depth-tested lines are found by testing points this far
@@ -583,19 +699,19 @@ def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(
     keep, screen, inv_w, t = clip_segments(target, p0, p1)
     idx = np.flatnonzero(keep)
     eye_z = np.column_stack([target.eye_depth(p0[idx]), target.eye_depth(p1[idx])])
-    rec = _RECORDER.get()
-    if rec is not None:
-        for k, s0, s1 in _visible_runs(target, screen, inv_w, t, eye_z, depth_test):
-            a, b = screen[k, :2], screen[k, 2:]
-            mid = 0.5 * (s0 + s1)  # vector lines are one colour: the run's middle
-            u = mid * inv_w[k, 1] / ((1 - mid) * inv_w[k, 0] + mid * inv_w[k, 1])
-            tw = t[k, 0] + (t[k, 1] - t[k, 0]) * u
-            rgba = c0[idx[k]] + (c1[idx[k]] - c0[idx[k]]) * tw
-            rec.lines.append((*(a + s0 * (b - a)), *(a + s1 * (b - a)), rgba, float(width[idx[k]]),
-                              tuple(dash[idx[k]])))
-    _segments_kernel(target.image, target.visible_to, screen, inv_w, t, eye_z,
-                     c0[idx], c1[idx], np.ascontiguousarray(width[idx]), np.ascontiguousarray(dash[idx]),
-                     depth_test)
+    c0, c1 = c0[idx], c1[idx]
+    with drawing(target.image, bool((c0[:, 3] < 1).any() or (c1[:, 3] < 1).any())) as rec:
+        if rec is not None:
+            for k, s0, s1 in _visible_runs(target, screen, inv_w, t, eye_z, depth_test):
+                a, b = screen[k, :2], screen[k, 2:]
+                mid = 0.5 * (s0 + s1)  # vector lines are one colour: the run's middle
+                u = mid * inv_w[k, 1] / ((1 - mid) * inv_w[k, 0] + mid * inv_w[k, 1])
+                tw = t[k, 0] + (t[k, 1] - t[k, 0]) * u
+                rgba = c0[k] + (c1[k] - c0[k]) * tw
+                rec.add(Line(*(a + s0 * (b - a)), *(a + s1 * (b - a)), rgba, float(width[idx[k]]),
+                             tuple(float(v) for v in dash[idx[k]]), s0 * float(np.hypot(*(b - a)))))
+        _segments_kernel(target.image, target.visible_to, screen, inv_w, t, eye_z, c0, c1,
+                         np.ascontiguousarray(width[idx]), np.ascontiguousarray(dash[idx]), depth_test)
     return len(idx)
 
 
@@ -613,13 +729,13 @@ def draw_screen_segments(target: Target, a, b, color, width=2.0) -> None:
     m = len(a2)
     c = _rgba(color, n)[ok]
     widths = np.broadcast_to(np.asarray(width, np.float64), (n,))[ok]
-    rec = _RECORDER.get()
-    if rec is not None:
-        for k in range(m):
-            rec.lines.append((*a2[k], *b2[k], c[k], float(widths[k]), (0.0, 0.0)))
-    _segments_kernel(target.image, target.visible_to, np.column_stack([a2, b2]), np.ones((m, 2)),
-                     np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c,
-                     np.broadcast_to(np.asarray(width, np.float64), (n,))[ok].copy(), np.zeros((m, 2)), False)
+    with drawing(target.image, bool((c[:, 3] < 1).any())) as rec:
+        if rec is not None:
+            for k in range(m):
+                rec.add(Line(*a2[k], *b2[k], c[k], float(widths[k])))
+        _segments_kernel(target.image, target.visible_to, np.column_stack([a2, b2]), np.ones((m, 2)),
+                         np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c, widths.copy(), np.zeros((m, 2)),
+                         False)
 
 
 def project_points(target: Target, points):
@@ -642,12 +758,13 @@ def draw_discs(target: Target, points, color, radius=3.0, depth_test: bool = Tru
     n = len(ok)
     c = _rgba(color, n)
     r = np.broadcast_to(np.asarray(radius, np.float64), (n,))
-    rec = _RECORDER.get()
-    if rec is not None:
-        shown = ok & (target.centre_test(xy, z)[1] if depth_test else True)
-        rec.discs.extend((float(xy[k, 0]), float(xy[k, 1]), float(r[k]), c[k]) for k in np.flatnonzero(shown))
-    _discs_kernel(target.image, target.visible_to, xy[ok], z[ok], c[ok], np.ascontiguousarray(r[ok]),
-                  depth_test)
+    with drawing(target.image, bool((c[ok, 3] < 1).any())) as rec:
+        if rec is not None:
+            shown = ok & (target.centre_test(xy, z)[1] if depth_test else True)
+            for k in np.flatnonzero(shown):
+                rec.add(Disc(float(xy[k, 0]), float(xy[k, 1]), float(r[k]), c[k]))
+        _discs_kernel(target.image, target.visible_to, xy[ok], z[ok], c[ok], np.ascontiguousarray(r[ok]),
+                      depth_test)
     return ok
 
 
@@ -658,10 +775,11 @@ def draw_screen_discs(target: Target, xy, color, radius=3.0) -> None:
     n = len(xy)
     c = _rgba(color, n)
     r = np.broadcast_to(np.asarray(radius, np.float64), (n,)).copy()
-    rec = _RECORDER.get()
-    if rec is not None:
-        rec.discs.extend((float(x), float(y), float(rk), ck) for (x, y), rk, ck in zip(xy, r, c))
-    _discs_kernel(target.image, target.visible_to, xy, np.zeros(n), c, r, False)
+    with drawing(target.image, bool((c[:, 3] < 1).any())) as rec:
+        if rec is not None:
+            for (x, y), rk, ck in zip(xy, r, c):
+                rec.add(Disc(float(x), float(y), float(rk), ck))
+        _discs_kernel(target.image, target.visible_to, xy, np.zeros(n), c, r, False)
 
 
 @_serialised
@@ -685,23 +803,25 @@ def draw_polygon(target: Target, points, color, texture=None, uv=None, depth_tes
     else:
         extent = np.hypot(np.ptp(np.clip(xy[:, 0], 0, target.width)), np.ptp(np.clip(xy[:, 1], 0, target.height)))
         tex = prefilter(np.ascontiguousarray(texture, np.float32), extent)
-    _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]),
-                      np.ascontiguousarray(inv_w[fan]), np.ascontiguousarray(z_w[fan]), np.ascontiguousarray(uv_w),
-                      colour, tex, texture is not None, depth_test)
+    with drawing(target.image, True):  # textured or depth-tested: no vector form, a Patch
+        _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]),
+                          np.ascontiguousarray(inv_w[fan]), np.ascontiguousarray(z_w[fan]),
+                          np.ascontiguousarray(uv_w), colour, tex, texture is not None, depth_test)
 
 
 @_serialised
 def draw_screen_polygon(target: Target, xy, color) -> None:
     """A convex polygon given in raster coordinates (k, 2), flat colour, no depth test."""
     xy = np.asarray(xy, np.float64).reshape(-1, 2)
-    rec = _RECORDER.get()
-    if rec is not None:
-        rec.polygons.append((xy.copy(), _rgba(color, 1)[0]))
+    rgba = _rgba(color, 1)[0]
     fan = np.array([[0, i, i + 1] for i in range(1, len(xy) - 1)])
     n = len(fan)
-    _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]), np.ones((n, 3)),
-                      np.zeros((n, 3)), np.zeros((n, 3, 2)), np.repeat(_rgba(color, 1), n, axis=0),
-                      _NO_TEXTURE, False, False)
+    with drawing(target.image, bool(rgba[3] < 1)) as rec:
+        if rec is not None:
+            rec.add(Polygon(xy.copy(), rgba))
+        _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]), np.ones((n, 3)),
+                          np.zeros((n, 3)), np.zeros((n, 3, 2)), np.repeat(rgba[None], n, axis=0),
+                          _NO_TEXTURE, False, False)
 
 
 def prefilter(texture: np.ndarray, screen_extent: float) -> np.ndarray:

@@ -219,8 +219,8 @@ def test_panel_kind_names_are_reserved():
 
 
 def test_svg_parses_and_its_lines_end_where_the_raster_draws_them(make_job):
-    raw = scene_dict([{"shape": "sphere", "radius": 0.2, "center": [0, 0, -30], "color": [1, 1, 1]}],
-                     dict(PRIMARY, far=8), width=200, height=120, panels=["primary", "observer"],
+    raw = scene_dict([{"shape": "box", "size": [9, 6, 0.5], "center": [0, 0, -4], "color": [1, 1, 1]}],
+                     dict(PRIMARY, far=12), width=200, height=120, panels=["primary", "observer"],
                      output={"vector": "svg"})
     raw["cameras"]["observer"] = {"eye": [9, 5, 9], "target": [0, 0.5, 1], "fov_y": 50, "near": 0.3, "far": 60}
     raw["overlay"] = {"view_volume": {"faces": False}, "rays": {"grid": [4, 3], "misses": True}}
@@ -233,16 +233,26 @@ def test_svg_parses_and_its_lines_end_where_the_raster_draws_them(make_job):
     groups = root.findall("s:g", ns)
     assert len(groups) == 2 and groups[1].get("transform") == "translate(200 0)"
     lines = [[float(line.get(k)) for k in ("x1", "y1", "x2", "y2")] for line in groups[1].findall("s:line", ns)]
-    # the view volume's twelve edges, clipped as the raster clips them (nothing occludes them here)
+    # the rays (opaque: vectors; the translucent edges and misses are raster patches), clipped as the
+    # raster clips them; a ray the sphere hides in part is its visible runs, each on the clipped segment
     observer = frame.cameras["observer"]
     target = raster.Target.blank(np.zeros((120, 200, 3), np.float32), observer.clip_from_eye,
                                  observer.eye_from_world)
-    corners = overlay.view_volume(frame.cameras["primary"])
-    e = overlay.VOLUME_EDGES
-    keep, screen, _, _ = raster.clip_segments(target, corners[e[:, 0]], corners[e[:, 1]])
-    assert keep.sum() >= 8
-    for seg in screen:
-        assert min(np.abs(np.array(lines) - seg).max(axis=1)) < 1e-3, seg
+    m = frame.samples.mask
+    assert m.sum() >= 6
+    _, screen, _, _ = raster.clip_segments(target, frame.samples.hit[m], frame.samples.near[m])
+    assert len(lines) >= len(screen)
+
+    def on_segment(p, seg):
+        a, b = seg[:2], seg[2:]
+        t = np.clip(np.dot(p - a, b - a) / np.dot(b - a, b - a), 0, 1)
+        return np.hypot(*(a + t * (b - a) - p)) < 1e-3
+
+    for line in np.array(lines):
+        assert any(on_segment(line[:2], seg) and on_segment(line[2:], seg) for seg in screen), line
     assert groups[1].find("s:image", ns) is not None and len(groups[1].findall("s:text", ns)) >= 1
-    circles = groups[0].findall("s:circle", ns)  # the sampled pixels on the primary panel
-    assert len(circles) == 2 * int(frame.samples.mask.sum())  # a dark ring and the dot
+    # the sampled pixels on the primary panel: the opaque dots are circles, drawn after the image that holds
+    # their translucent dark rings (base, rings)
+    children = [c.tag.split("}")[1] for c in groups[0]]
+    assert children.count("circle") == int(frame.samples.mask.sum())
+    assert children[:2] == ["image", "image"] and children.index("circle") == 2
