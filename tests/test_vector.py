@@ -1,0 +1,326 @@
+"""Vector output (SVG, PDF) against the PNG: drawn by a real browser (Chromium)
+and by poppler, compared on decoded pixels; structure, fonts, text, resume."""
+
+import re
+import shutil
+import subprocess
+from xml.etree import ElementTree
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from conftest import scene_dict
+from projrender import batch, compose, config, pipeline, raster, spaces, vector
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+SVG_NS = {"s": "http://www.w3.org/2000/svg"}
+
+#: A pixel "differs" when a channel is off by more than this (of 255).
+DIFF_LEVEL = 24
+#: Outside text boxes only antialiased edges of vector lines and discs can
+#: differ (the rest is the raster's own pixels; the browser blends edge
+#: coverage in sRGB): measured on the grid 0.17 % of pixels past DIFF_LEVEL
+#: and a mean of 0.07 / 255 for Chromium, 0.12 % and 0.07 for poppler; with
+#: translucency blended in sRGB 6.4 % and 2.3, with the translucent layers
+#: under every vector (the old order) 0.74 % and 0.27.
+OUTSIDE_TEXT_SHARE = 0.003
+OUTSIDE_TEXT_MEAN = 0.15
+#: In text boxes the browser's glyph antialiasing (its own hinting, blended in
+#: sRGB) differs from FreeType's coverage blended in linear light: measured
+#: 16 % of pixels past DIFF_LEVEL and a mean of 11 / 255 (poppler 14 %, 11);
+#: sRGB-blended backdrops and shadows give 52 % and 24.
+TEXT_SHARE = 0.3
+TEXT_MEAN = 16.0
+#: Whole image, text included (the issue's measure): 2.4 % (Chromium) and
+#: 2.2 % (poppler) on the grid.
+WHOLE_SHARE = 0.03
+#: Text boxes grow by this (px) for the measure: antialiasing and the shadow.
+TEXT_PAD = 2
+#: poppler's Splash resamples (smooths) images drawn at less than 4x their
+#: size, so the PDF is rendered at 4x and box-filtered down in linear light
+#: (which is also the raster's area coverage for vector edges).
+PDF_SUPERSAMPLE = 4
+#: Chromium's headless window needs room beyond the page; the screenshot is cropped.
+WINDOW_SLACK_PX = 200
+
+
+def grid_config():
+    """Four panels at 240x135: the primary camera, two observers (one sees the
+    virtual eye, one the arrow towards it, drawn over rays), the ndc panel."""
+    objects = [{"shape": "sphere", "radius": 0.8, "center": [0, 0, 0], "color": [0.8, 0.3, 0.2]},
+               {"shape": "box", "size": [1.2, 1.2, 1.2], "center": [1.0, -0.2, -0.8], "color": [0.2, 0.6, 0.9]},
+               {"shape": "box", "size": [6, 0.2, 4], "center": [0, -1.2, -0.5], "color": [0.7, 0.7, 0.7]}]
+    raw = scene_dict(objects, {"eye": [0, 0.5, 4], "target": [0, 0, 0], "O": 0.3, "near": 1, "far": 8},
+                     width=240, height=135, panels=["primary", "side", "top", "ndc"], layout="grid",
+                     output={"vector": ["svg", "pdf"]},
+                     overlay={"rays": {"grid": [6, 4], "color_by": "distance", "labels": True, "misses": True}})
+    raw["scene"]["background"] = [0.05, 0.05, 0.06]
+    raw["cameras"]["side"] = {"eye": [6, 2.5, 3], "target": [0, 0, 1], "fov_y": 60}
+    raw["cameras"]["top"] = {"eye": [3.5, 3, -1.5], "target": [0, 0, -1], "fov_y": 40}
+    return raw
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory):
+    """The grid frame written (PNG, SVG, PDF): (job, frame, record, document)."""
+    job = pipeline.job_from_dict(grid_config(), tmp_path_factory.mktemp("grid") / "out")
+    frame = pipeline.render_frame(job, 0)
+    record = pipeline.write_frame(job, frame)
+    doc = vector.frame_document(frame.vectors, (135, 240), job.config.layout, job.digest)
+    return job, frame, record, doc
+
+
+def png_pixels(path) -> np.ndarray:
+    return iio.imread(path)[..., :3].astype(int)
+
+
+def chromium_pixels(svg_path, width: int, height: int, tmp) -> np.ndarray:
+    """The SVG as Chromium draws it at 100 % (device scale 1, sRGB), (height, width, 3)."""
+    page = tmp / f"{svg_path.stem}.html"
+    page.write_text('<!DOCTYPE html><html><head><style>html,body{margin:0;padding:0;overflow:hidden;'
+                    f'background:#fff}}</style></head><body><img src="{svg_path.as_uri()}" '
+                    'style="display:block"></body></html>')
+    shot = tmp / f"{svg_path.stem}.chromium.png"
+    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                    f"--user-data-dir={tmp / 'chromium-profile'}", "--hide-scrollbars",
+                    "--force-device-scale-factor=1", "--force-color-profile=srgb", f"--screenshot={shot}",
+                    f"--window-size={width},{height + WINDOW_SLACK_PX}", page.as_uri()],
+                   check=True, capture_output=True, timeout=120)
+    pixels = iio.imread(shot)[..., :3].astype(int)
+    assert pixels.shape[1] == width and pixels.shape[0] >= height
+    assert (pixels[height:] == 255).all()  # below the image only the page: no offset, no scrollbar
+    return pixels[:height]
+
+
+def poppler_pixels(pdf_path, width: int, height: int, tmp) -> np.ndarray:
+    """The PDF as poppler's pdftoppm draws it, at PDF_SUPERSAMPLE x and box-filtered
+    to the page's pixel size in linear light, (height, width, 3) 8-bit sRGB."""
+    out = tmp / f"{pdf_path.stem}.poppler"
+    subprocess.run(["pdftoppm", "-r", str(vector.PDF_DPI * PDF_SUPERSAMPLE), "-png", "-singlefile",
+                    str(pdf_path), str(out)], check=True, capture_output=True, timeout=120)
+    big = iio.imread(f"{out}.png")[..., :3] / 255.0
+    k = PDF_SUPERSAMPLE
+    assert big.shape[:2] == (height * k, width * k)
+    linear = spaces.srgb_to_linear(big).reshape(height, k, width, k, 3).mean(axis=(1, 3))
+    return np.round(spaces.linear_to_srgb(linear) * 255).astype(int)
+
+
+def text_boxes(svg_path) -> np.ndarray:
+    """(H, W) bool: the box of every <text> of the SVG (measured with the
+    font and size it names), grown by TEXT_PAD."""
+    root = ElementTree.parse(svg_path).getroot()
+    inside = np.zeros((int(root.get("height")), int(root.get("width"))), bool)
+    fonts = {family: font for font, family in vector.FAMILIES.items()}
+    for g in root.findall("s:g", SVG_NS):
+        ox, oy = (float(v) for v in re.fullmatch(r"translate\((\S+) (\S+)\)", g.get("transform")).groups())
+        for t in g.findall("s:text", SVG_NS):
+            x, y = ox + float(t.get("x")), oy + float(t.get("y"))
+            w, ascent, descent = compose.measure(t.text, int(t.get("font-size")), fonts[t.get("font-family")])
+            inside[max(0, int(y) - ascent - TEXT_PAD):int(y) + descent + TEXT_PAD + 1,
+                   max(0, int(x) - TEXT_PAD):int(x) + w + TEXT_PAD + 1] = True
+    return inside
+
+
+def agreement(drawn: np.ndarray, png: np.ndarray, text: np.ndarray) -> dict:
+    """Share of pixels past DIFF_LEVEL and mean error (/255), outside and inside text, and overall."""
+    err = np.abs(drawn - png)
+    worst = err.max(axis=-1)
+    return {"outside_share": float((worst[~text] > DIFF_LEVEL).mean()), "outside_mean": float(err[~text].mean()),
+            "text_share": float((worst[text] > DIFF_LEVEL).mean()), "text_mean": float(err[text].mean()),
+            "whole_share": float((worst > DIFF_LEVEL).mean())}
+
+
+def within(a: dict) -> bool:
+    return (a["outside_share"] <= OUTSIDE_TEXT_SHARE and a["outside_mean"] <= OUTSIDE_TEXT_MEAN
+            and a["text_share"] <= TEXT_SHARE and a["text_mean"] <= TEXT_MEAN and a["whole_share"] <= WHOLE_SHARE)
+
+
+# ------------------------------------------------------------------ against the PNG
+
+
+def test_svg_drawn_by_chromium_matches_the_png_and_srgb_blending_does_not(grid, tmp_path):
+    job, frame, record, doc = grid
+    png = png_pixels(job.out_dir / record["files"]["frame"])
+    h, w = png.shape[:2]
+    text = text_boxes(job.out_dir / record["files"]["vector"])
+    assert 0.05 < text.mean() < 0.3  # the measure sees the texts
+    ours = agreement(chromium_pixels(job.out_dir / record["files"]["vector"], w, h, tmp_path), png, text)
+    assert within(ours), ours
+    # controls: the same frame with translucency as SVG opacity (blended by the browser in sRGB), and with
+    # the translucent layers drawn first and the vectors over them (the order the SVG had before)
+    blended = tmp_path / "blended.svg"
+    blended.write_text(vector.svg(doc, translucency="vector"))
+    control = agreement(chromium_pixels(blended, w, h, tmp_path), png, text)
+    assert not within(control) and control["outside_share"] > 10 * OUTSIDE_TEXT_SHARE, control
+    reordered = vector.Document(doc.width, doc.height, [
+        vector.Placed(p.x, p.y, p.width, p.height, raster.Recorder(
+            p.rec.base, [m for m in p.rec.marks if isinstance(m, raster.Patch)]
+            + [m for m in p.rec.marks if not isinstance(m, raster.Patch)])) for p in doc.panels], doc.digest)
+    wrong_order = tmp_path / "order.svg"
+    wrong_order.write_text(vector.svg(reordered))
+    control = agreement(chromium_pixels(wrong_order, w, h, tmp_path), png, text)
+    assert not within(control), control
+
+
+def test_pdf_drawn_by_poppler_matches_the_png(grid, tmp_path):
+    job, frame, record, doc = grid
+    png = png_pixels(job.out_dir / record["files"]["frame"])
+    h, w = png.shape[:2]
+    ours = agreement(poppler_pixels(job.out_dir / record["files"]["vector_pdf"], w, h, tmp_path), png,
+                     text_boxes(job.out_dir / record["files"]["vector"]))
+    assert within(ours), ours
+
+
+def two_panels(clip: bool = True) -> tuple:
+    """Two black 40x30 panels side by side; the right one has a white line
+    running 2 px past its left edge (the rasteriser keeps that much), over
+    the left panel, which is drawn before it. Returns (document, SVG text)."""
+    recs = []
+    for i in range(2):
+        image = np.zeros((30, 40, 3), np.float32)
+        target = raster.Target.blank(image, np.eye(4), np.eye(4))
+        rec = raster.Recorder()
+        with raster.recording(rec):
+            raster.record_base(image)
+            if i == 1:
+                raster.draw_screen_segments(target, [[20.0, 15.0]], [[-20.0, 15.0]], (1, 1, 1, 1), width=3.0)
+        recs.append(rec)
+    doc = vector.frame_document(recs, (30, 40), "row", "d")
+    return doc, vector.svg(doc) if clip else re.sub(r' clip-path="[^"]*"', "", vector.svg(doc))
+
+
+def test_each_panel_is_clipped_in_the_browser_and_the_pdf(tmp_path):
+    doc, text = two_panels()
+    assert doc.panels[1].rec.marks[0].x1 == pytest.approx(-2.0)  # the mark itself does spill
+    svg, unclipped, pdf = tmp_path / "clip.svg", tmp_path / "noclip.svg", tmp_path / "clip.pdf"
+    svg.write_text(text)
+    unclipped.write_text(two_panels(clip=False)[1])
+    pdf.write_bytes(vector.pdf(doc))
+    for drawn in (chromium_pixels(svg, 80, 30, tmp_path), poppler_pixels(pdf, 80, 30, tmp_path)):
+        assert drawn[:, 41, :].max() == 255  # the line reaches the right panel's edge
+        assert drawn[:, :40, :].max() == 0  # and not a trace of it past it
+    assert chromium_pixels(unclipped, 80, 30, tmp_path)[:, 38:40, :].max() > 200  # the control spills
+
+
+# ------------------------------------------------------------------ recording
+
+
+def test_marks_are_recorded_in_one_list_in_drawing_order():
+    image = np.zeros((40, 60, 3), np.float32)
+    target = raster.Target.blank(image, np.eye(4), np.eye(4))
+    rec = raster.Recorder()
+    with raster.recording(rec):
+        raster.record_base(image)
+        raster.draw_screen_segments(target, [[5.0, 5.0]], [[50.0, 30.0]], (1, 0, 0, 1))
+        raster.draw_screen_polygon(target, [[10, 10], [20, 10], [15, 20]], (0, 1, 0, 1))  # over the line
+        raster.draw_screen_discs(target, [[30.0, 20.0]], (0, 0, 1, 1), 4.0)
+        compose.draw_text(image, 2, 30, "ab", size=11, shadow=False)
+    assert [type(m).__name__ for m in rec.marks] == ["Line", "Polygon", "Disc", "Text"]
+    root = ElementTree.fromstring(vector.svg(vector.frame_document([rec], (40, 60), "row", "d")))
+    drawn = [c.tag.split("}")[1] for c in root.find("s:g", SVG_NS)]
+    assert drawn == ["image", "line", "polygon", "circle", "text"]
+
+
+def test_translucent_marks_become_a_patch_of_the_rasterisers_linear_pixels():
+    image = np.full((40, 60, 3), 0.2, np.float32)
+    target = raster.Target.blank(image, np.eye(4), np.eye(4))
+    rec = raster.Recorder()
+    with raster.recording(rec):
+        raster.record_base(image)
+        raster.draw_screen_segments(target, [[0.0, 20.0]], [[60.0, 20.0]], (1, 1, 1, 1))
+        compose.fill_rect(image, 10, 10, 30, 30, (0, 0, 0), 0.55)  # a label backdrop over the line
+        compose.fill_rect(image, 25, 5, 50, 15, (1, 0, 0), 0.3)  # and one just after it: the same patch
+    line, patch = rec.marks
+    assert isinstance(line, raster.Line) and isinstance(patch, raster.Patch)
+    assert (patch.x, patch.y, patch.mask.shape) == (10, 5, (25, 40))
+    assert patch.mask[5:25, 0:20].all() and patch.mask[0:10, 15:40].all() and not patch.mask[0:5, 0:15].any()
+    np.testing.assert_array_equal(patch.pixels, image[5:30, 10:50])  # exactly what the PNG has there
+    assert [type(m).__name__ for m in patch.marks] == ["Polygon", "Polygon"]
+
+
+# ------------------------------------------------------------------ structure, fonts, text
+
+
+def test_svg_structure_text_and_embedded_fonts(grid):
+    job, frame, record, doc = grid
+    source = (job.out_dir / record["files"]["vector"]).read_text()
+    root = ElementTree.fromstring(source)
+    assert root.get("data-projrender-digest") == job.digest
+    assert (root.get("width"), root.get("height")) == ("480", "270")
+    clips = {c.get("id"): c.find("s:rect", SVG_NS) for c in root.iter("{http://www.w3.org/2000/svg}clipPath")}
+    groups = root.findall("s:g", SVG_NS)
+    assert len(groups) == 4
+    for g in groups:
+        rect = clips[re.fullmatch(r"url\(#(.+)\)", g.get("clip-path")).group(1)]
+        assert [rect.get(k) for k in ("x", "y", "width", "height")] == ["0", "0", "240", "135"]
+    texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
+    assert {"primary", "side", "top", "ndc", "P(O) = clip_from_eye", "virtual eye: 1.73 behind"} <= set(texts)
+    # fonts: the raster's own TTFs, as data, subset; nothing refers outside the file
+    faces = re.findall(r'@font-face\{font-family:"([^"]+)";src:url\(data:font/ttf;base64,([^)]+)\)', source)
+    assert {f for f, _ in faces} == {"projrender-DroidSans", "projrender-DroidSans-Bold", "projrender-DroidSansMono"}
+    import base64
+    for family, data in faces:
+        font = {v: k for k, v in vector.FAMILIES.items()}[family]
+        assert len(base64.b64decode(data)) < vector.font_file(font).stat().st_size / 2
+    assert re.findall(r'(?:href|url\()\s*"?([a-z]+):', source) and \
+        set(re.findall(r'(?:href="|url\()([a-z]+):', source)) == {"data"}
+    assert "http" not in source.replace('xmlns="http://www.w3.org/2000/svg"', "")
+
+
+def test_pdf_fonts_are_embedded_and_its_text_is_extractable(grid):
+    job, frame, record, doc = grid
+    path = job.out_dir / record["files"]["vector_pdf"]
+    fonts = subprocess.run(["pdffonts", str(path)], check=True, capture_output=True, text=True).stdout
+    rows = fonts.splitlines()[2:]
+    assert len(rows) == 3 and all("DroidSans" in r for r in rows)
+    assert all(re.search(r"\byes\s+yes\s+(yes|no)\s+\d+\s+\d+\s*$", r) for r in rows), fonts  # emb, sub
+    text = subprocess.run(["pdftotext", str(path), "-"], check=True, capture_output=True, text=True).stdout
+    for words in ("primary", "P(O) = clip_from_eye", "virtual eye: 1.73 behind", "distance", "0.6816"):
+        assert words in text, words
+    assert vector.pdf_digest(path) == job.digest
+
+
+# ------------------------------------------------------------------ config, resume, figure
+
+
+def test_output_vector_takes_one_format_a_list_or_null():
+    assert config.validate(scene_dict(output={"vector": "svg"})).output.vector == ["svg"]
+    assert config.validate(scene_dict(output={"vector": ["pdf", "svg", "pdf"]})).output.vector == ["pdf", "svg"]
+    assert config.validate(scene_dict(output={"vector": None})).output.vector == []
+    with pytest.raises(config.ConfigError, match=r"output\.vector"):
+        config.validate(scene_dict(output={"vector": "eps"}))
+
+
+def test_resume_checks_the_pdf(make_job):
+    job = make_job(output={"vector": "pdf"})
+    record = pipeline.write_frame(job, pipeline.render_frame(job, 0))
+    files = pipeline.frame_files(job, 0)
+    assert files["vector_pdf"] == "vector/frame_0000.pdf" and "vector" not in files
+    assert batch.verify_frame(job.out_dir, files, job.digest) == record
+    pdf = job.out_dir / files["vector_pdf"]
+    whole = pdf.read_bytes()
+    pdf.write_bytes(whole[: len(whole) // 2])  # cut short
+    assert batch.verify_frame(job.out_dir, files, job.digest) is None
+    pdf.write_bytes(whole.replace(job.digest.encode(), b"0" * len(job.digest)))  # another config's
+    assert batch.verify_frame(job.out_dir, files, job.digest) is None
+
+
+def test_figure_sheet_as_svg_and_pdf_matches_its_png(make_job, tmp_path):
+    raw = scene_dict(width=120, height=68, figure={"O": [0.0, 1.0], "vector": ["svg", "pdf"]})
+    job = make_job(raw=raw)
+    png_path = batch.render_figure(job)
+    png = png_pixels(png_path)
+    h, w = png.shape[:2]
+    svg_path, pdf_path = png_path.with_suffix(".svg"), png_path.with_suffix(".pdf")
+    digest = batch.io.read_attributes(png_path)[batch.FIGURE_KEY]
+    assert ElementTree.parse(svg_path).getroot().get("data-projrender-digest") == digest
+    assert vector.pdf_digest(pdf_path) == digest
+    texts = [t.text for t in ElementTree.parse(svg_path).getroot().iter("{http://www.w3.org/2000/svg}text")]
+    assert "O = 0.00" in texts and "O = 1.00" in texts  # the captions, as text
+    text = text_boxes(svg_path)
+    for drawn in (chromium_pixels(svg_path, w, h, tmp_path), poppler_pixels(pdf_path, w, h, tmp_path)):
+        a = agreement(drawn, png, text)
+        assert a["outside_share"] <= OUTSIDE_TEXT_SHARE and a["outside_mean"] <= OUTSIDE_TEXT_MEAN, a
+        assert a["text_share"] <= TEXT_SHARE and a["text_mean"] <= TEXT_MEAN, a
