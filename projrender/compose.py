@@ -82,7 +82,8 @@ def draw_text(image: np.ndarray, x: float, y: float, text: str, color=TEXT, size
         pad = max(2, size // 5)
         fill_rect(image, x0 - pad, y0 - pad, x0 + mask.shape[1] + pad, y0 + mask.shape[0] + pad, (0, 0, 0), backdrop)
     if shadow:
-        with raster.drawing(image, translucent=True) as rec:
+        region = (x0 + 1, y0 + 1, x0 + 1 + mask.shape[1], y0 + 1 + mask.shape[0])
+        with raster.drawing(image, translucent=True, region=region) as rec:
             _blend(image, mask * 0.75, x0 + 1, y0 + 1, SHADOW)
             if rec is not None:
                 rec.add(raster.Text(x0 - dx + 1, y0 - dy + 1, text, size, font, np.append(SHADOW, 0.75)))
@@ -107,7 +108,7 @@ def fill_rect(image, x0, y0, x1, y1, color, alpha: float) -> None:
     h, w = image.shape[:2]
     x0, x1, y0, y1 = max(0, int(x0)), min(w, int(x1)), max(0, int(y0)), min(h, int(y1))
     if x0 < x1 and y0 < y1:
-        with raster.drawing(image, translucent=alpha < 1) as rec:
+        with raster.drawing(image, translucent=alpha < 1, region=(x0, y0, x1, y1)) as rec:
             image[y0:y1, x0:x1] = image[y0:y1, x0:x1] * (1 - alpha) + np.asarray(color, np.float32) * alpha
             if rec is not None:
                 rec.add(raster.Polygon(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float),

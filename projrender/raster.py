@@ -167,21 +167,26 @@ class Recorder:
         if self.base is None:
             self.set_base(image)
 
-    def _patch(self, image: np.ndarray, before: np.ndarray, held: list) -> None:
-        changed = (image != before).any(axis=-1)
+    def _patch(self, image: np.ndarray, before: np.ndarray, held: list, ox: int = 0, oy: int = 0) -> None:
+        """Record ``held`` as a Patch of what changed from ``before``, the
+        pixels of ``image`` at (ox, oy) and on before the marks were drawn."""
+        changed = (image[oy:oy + before.shape[0], ox:ox + before.shape[1]] != before).any(axis=-1)
         if not changed.any():
             return
         ys, xs = np.nonzero(changed)
         y0, y1, x0, x1 = int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
+        changed = changed[y0:y1, x0:x1]
+        y0, y1, x0, x1 = y0 + oy, y1 + oy, x0 + ox, x1 + ox  # panel coordinates
         last = self.marks[-1] if self.marks else None
         if isinstance(last, Patch):  # nothing opaque in between: one patch for both
             ly1, lx1 = last.y + last.mask.shape[0], last.x + last.mask.shape[1]
-            y0, y1, x0, x1 = min(y0, last.y), max(y1, ly1), min(x0, last.x), max(x1, lx1)
-            mask = changed[y0:y1, x0:x1].copy()
-            mask[last.y - y0:ly1 - y0, last.x - x0:lx1 - x0] |= last.mask
-            self.marks[-1] = Patch(x0, y0, image[y0:y1, x0:x1].copy(), mask, last.marks + held)
+            uy0, uy1, ux0, ux1 = min(y0, last.y), max(y1, ly1), min(x0, last.x), max(x1, lx1)
+            mask = np.zeros((uy1 - uy0, ux1 - ux0), bool)
+            mask[y0 - uy0:y1 - uy0, x0 - ux0:x1 - ux0] = changed
+            mask[last.y - uy0:ly1 - uy0, last.x - ux0:lx1 - ux0] |= last.mask
+            self.marks[-1] = Patch(ux0, uy0, image[uy0:uy1, ux0:ux1].copy(), mask, last.marks + held)
             return
-        self.marks.append(Patch(x0, y0, image[y0:y1, x0:x1].copy(), changed[y0:y1, x0:x1].copy(), held))
+        self.marks.append(Patch(x0, y0, image[y0:y1, x0:x1].copy(), changed.copy(), held))
 
 
 _RECORDER: contextvars.ContextVar = contextvars.ContextVar("projrender_recorder", default=None)
@@ -202,22 +207,27 @@ def recorder() -> Recorder | None:
 
 
 @contextmanager
-def drawing(image: np.ndarray, translucent: bool):
+def drawing(image: np.ndarray, translucent: bool, region: tuple | None = None):
     """Wrap drawing into ``image`` (a panel, (H, W, 3) linear); yields the
     recorder (or None) to ``add`` the block's marks to. When ``translucent``,
-    the block's marks are recorded as one Patch of the pixels it changed."""
+    the block's marks are recorded as one Patch of the pixels it changed,
+    looked for in ``region`` (x0, y0, x1, y1) if given, else everywhere."""
     rec = _RECORDER.get()
     if rec is None or not translucent or rec._held:
         yield rec
         return
-    before = image.copy()
+    h, w = image.shape[:2]
+    x0, y0, x1, y1 = (0, 0, w, h) if region is None else region
+    x0, y0, x1, y1 = max(0, int(x0)), max(0, int(y0)), min(w, int(x1)), min(h, int(y1))
+    before = image[y0:y1, x0:x1].copy()
     held: list = []
     rec._held.append(held)
     try:
         yield rec
     finally:
         rec._held.pop()
-    rec._patch(image, before, held)
+    if x0 < x1 and y0 < y1:
+        rec._patch(image, before, held, x0, y0)
 
 
 def record_base(image: np.ndarray) -> None:

@@ -324,3 +324,15 @@ def test_figure_sheet_as_svg_and_pdf_matches_its_png(make_job, tmp_path):
         a = agreement(drawn, png, text)
         assert a["outside_share"] <= OUTSIDE_TEXT_SHARE and a["outside_mean"] <= OUTSIDE_TEXT_MEAN, a
         assert a["text_share"] <= TEXT_SHARE and a["text_mean"] <= TEXT_MEAN, a
+
+
+def test_a_missing_or_stale_figure_pdf_is_made_again(make_job):
+    job = make_job(raw=scene_dict(width=48, height=32, figure={"O": [0.0, 1.0], "vector": "pdf"}))
+    batch.render_sweep(job)
+    pdf = job.out_dir / "figure.pdf"
+    made = pdf.stat().st_mtime_ns
+    batch.render_sweep(job)  # current: left alone
+    assert pdf.stat().st_mtime_ns == made
+    pdf.write_bytes(pdf.read_bytes()[:-20])  # cut short
+    batch.render_sweep(job)
+    assert vector.pdf_digest(pdf) == batch.io.read_attributes(job.out_dir / "figure.png")[batch.FIGURE_KEY]
