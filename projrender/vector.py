@@ -70,8 +70,6 @@ def frame_document(recorders: list[raster.Recorder], size: tuple[int, int], mode
     is a panel's (height, width)."""
     h, w = size
     rows, cols = compose.layout_grid(len(recorders), mode)
-    if len(recorders) == 1:
-        rows = cols = 1
     panels = [Placed((i % cols) * w, (i // cols) * h, w, h, rec) for i, rec in enumerate(recorders)]
     return Document(cols * w, rows * h, panels, digest)
 
@@ -161,22 +159,17 @@ def font_subset(font: str, chars: str) -> bytes:
 
 
 def _texts(doc: Document, translucency: str = "raster") -> dict[str, str]:
-    """Font -> the characters the document sets in it."""
+    """Font -> the characters the document sets in it (the Text marks drawn
+    as vectors: those in a Patch are in its image unless ``translucency``
+    is "vector")."""
     used: dict[str, set] = {}
     for p in doc.panels:
-        for m in _layers_marks(p.rec, translucency):
-            if isinstance(m, raster.Text):
-                used.setdefault(m.font, set()).update(m.text)
+        for mark in p.rec.marks:
+            inner = mark.marks if isinstance(mark, raster.Patch) and translucency == "vector" else [mark]
+            for m in inner:
+                if isinstance(m, raster.Text):
+                    used.setdefault(m.font, set()).update(m.text)
     return {font: "".join(sorted(chars)) for font, chars in used.items()}
-
-
-def _layers_marks(rec: raster.Recorder, translucency: str):
-    for mark in rec.marks:
-        if isinstance(mark, raster.Patch):
-            if translucency == "vector":
-                yield from mark.marks
-        else:
-            yield mark
 
 
 # ------------------------------------------------------------------ SVG
