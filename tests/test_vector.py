@@ -20,16 +20,16 @@ SVG_NS = {"s": "http://www.w3.org/2000/svg"}
 DIFF_LEVEL = 24
 #: Outside text boxes only antialiased edges of vector lines and discs can
 #: differ (the rest is the raster's own pixels; the browser blends edge
-#: coverage in sRGB): measured on the grid 0.17 % of pixels past DIFF_LEVEL
-#: and a mean of 0.07 / 255 for Chromium, 0.12 % and 0.07 for poppler; with
+#: coverage in sRGB): measured on the grid 0.16 % of pixels past DIFF_LEVEL
+#: and a mean of 0.07 / 255 for Chromium, 0.12 % and 0.08 for poppler; with
 #: translucency blended in sRGB 6.4 % and 2.3, with the translucent layers
-#: under every vector (the old order) 0.74 % and 0.27.
+#: under every vector (the old order) 0.75 % and 0.27.
 OUTSIDE_TEXT_SHARE = 0.003
 OUTSIDE_TEXT_MEAN = 0.15
 #: In text boxes the browser's glyph antialiasing (its own hinting, blended in
 #: sRGB) differs from FreeType's coverage blended in linear light: measured
-#: 16 % of pixels past DIFF_LEVEL and a mean of 11 / 255 (poppler 14 %, 11);
-#: sRGB-blended backdrops and shadows give 52 % and 24.
+#: 16 % of pixels past DIFF_LEVEL and a mean of 12 / 255 (poppler 15 %, 12);
+#: sRGB-blended backdrops and shadows give 54 % and 24.
 TEXT_SHARE = 0.3
 TEXT_MEAN = 16.0
 #: Whole image, text included (the issue's measure): 2.4 % (Chromium) and
