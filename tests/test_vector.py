@@ -123,6 +123,17 @@ def text_boxes(svg_path) -> np.ndarray:
     return inside
 
 
+def matrix_backdrop(doc: vector.Document) -> np.ndarray:
+    """(H, W) bool: the largest translucent fill of the document (the matrix label's backdrop)."""
+    fills = [(p, m) for p in doc.panels for mark in p.rec.marks if isinstance(mark, raster.Patch)
+             for m in mark.marks if isinstance(m, raster.Polygon)]
+    p, m = max(fills, key=lambda f: np.prod(np.ptp(f[1].points, axis=0)))
+    (x0, y0), (x1, y1) = m.points.min(0).astype(int), m.points.max(0).astype(int)
+    inside = np.zeros((doc.height, doc.width), bool)
+    inside[p.y + y0:p.y + y1, p.x + x0:p.x + x1] = True
+    return inside
+
+
 def agreement(drawn: np.ndarray, png: np.ndarray, text: np.ndarray) -> dict:
     """Share of pixels past DIFF_LEVEL and mean error (/255), outside and inside text, and overall."""
     err = np.abs(drawn - png)
@@ -146,14 +157,20 @@ def test_svg_drawn_by_chromium_matches_the_png_and_srgb_blending_does_not(grid, 
     h, w = png.shape[:2]
     text = text_boxes(job.out_dir / record["files"]["vector"])
     assert 0.05 < text.mean() < 0.3  # the measure sees the texts
-    ours = agreement(chromium_pixels(job.out_dir / record["files"]["vector"], w, h, tmp_path), png, text)
+    drawn = chromium_pixels(job.out_dir / record["files"]["vector"], w, h, tmp_path)
+    ours = agreement(drawn, png, text)
     assert within(ours), ours
+    # the matrix backdrop (the issue: 42 in the browser where the PNG has 62), between its texts
+    backdrop = matrix_backdrop(doc) & ~text
+    assert backdrop.sum() > 200 and np.abs(drawn - png)[backdrop].max() <= 1
     # controls: the same frame with translucency as SVG opacity (blended by the browser in sRGB), and with
     # the translucent layers drawn first and the vectors over them (the order the SVG had before)
     blended = tmp_path / "blended.svg"
     blended.write_text(vector.svg(doc, translucency="vector"))
-    control = agreement(chromium_pixels(blended, w, h, tmp_path), png, text)
+    control_pixels = chromium_pixels(blended, w, h, tmp_path)
+    control = agreement(control_pixels, png, text)
     assert not within(control) and control["outside_share"] > 10 * OUTSIDE_TEXT_SHARE, control
+    assert np.median(np.abs(control_pixels - png)[backdrop]) > 10
     reordered = vector.Document(doc.width, doc.height, [
         vector.Placed(p.x, p.y, p.width, p.height, raster.Recorder(
             p.rec.base, [m for m in p.rec.marks if isinstance(m, raster.Patch)]
