@@ -192,7 +192,8 @@ def _svg_mark(m) -> str:
         return (f'<line x1="{_f(m.x0)}" y1="{_f(m.y0)}" x2="{_f(m.x1)}" y2="{_f(m.y1)}" stroke="{_hex(m.rgba)}"'
                 f'{_opacity("stroke", m.rgba)} stroke-width="{_f(m.width)}"{dash}/>')
     if isinstance(m, raster.Disc):
-        return f'<circle cx="{_f(m.x)}" cy="{_f(m.y)}" r="{_f(m.radius)}" fill="{_hex(m.rgba)}"{_opacity("fill", m.rgba)}/>'
+        return (f'<circle cx="{_f(m.x)}" cy="{_f(m.y)}" r="{_f(m.radius)}" fill="{_hex(m.rgba)}"'
+                f'{_opacity("fill", m.rgba)}/>')
     if isinstance(m, raster.Polygon):
         pts = " ".join(f"{_f(x)},{_f(y)}" for x, y in m.points)
         return f'<polygon points="{pts}" fill="{_hex(m.rgba)}"{_opacity("fill", m.rgba)}/>'
