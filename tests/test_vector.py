@@ -82,7 +82,8 @@ def chromium_pixels(svg_path, width: int, height: int, tmp) -> np.ndarray:
                     f'background:#fff}}</style></head><body><img src="{svg_path.as_uri()}" '
                     'style="display:block"></body></html>')
     shot = tmp / f"{svg_path.stem}.chromium.png"
-    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                    "--disable-quic", "--no-first-run",
                     "--disable-background-networking", "--disable-component-update", "--disable-sync",
                     f"--user-data-dir={tmp / 'chromium-profile'}", "--hide-scrollbars",
                     "--force-device-scale-factor=1", "--force-color-profile=srgb", f"--screenshot={shot}",
