@@ -297,6 +297,12 @@ def sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
+def write_bytes(path: Path, data: bytes) -> None:
+    """Write a binary file (PDF, say), atomically; a failure raises WriteError."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
 def read_attributes(path: Path) -> dict | None:
     """The header of an image without decoding its pixels: width, height,
     channels and every extra attribute; None if the file cannot be opened."""
