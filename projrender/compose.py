@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import html
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 import OpenImageIO as oiio
 
+from . import labels as lay
 from . import ndc, overlay, projection, raster, spaces
 from .camera import Camera
 
@@ -27,13 +29,10 @@ MIN_TEXT_PX = 11
 #: more than this (relative to the largest entry): rounding noise is not news.
 MATRIX_CHANGE_TOLERANCE = 1e-9
 
-TEXT = np.array([0.92, 0.92, 0.92])  # linear
-SCREEN_COLOR = (0.9, 0.9, 0.95, 1.0)
+TEXT = np.array([0.92, 0.92, 0.92])  # linear; the figure sheet's captions (themes colour the panels)
 #: In the ndc panel the near face shows the primary image over the warped
 #: scene it is made of: half transparent, so both are seen.
 NDC_IMAGE_PLANE_OPACITY = 0.5
-DIM = np.array([0.45, 0.45, 0.45])
-HIGHLIGHT = np.array([1.0, 0.55, 0.05])
 SHADOW = np.array([0.0, 0.0, 0.0])
 
 
@@ -115,14 +114,62 @@ def fill_rect(image, x0, y0, x1, y1, color, alpha: float) -> None:
 # ----------------------------------------------------------------- labels
 
 
-def title(image: np.ndarray, text: str, subtitle: str | None = None, size: int = 14) -> tuple[int, int, int, int]:
-    """Panel title (and a line under it) at the top-left. Returns its box."""
-    pad = max(4, size // 2)
-    box = draw_text(image, pad, pad + size, text, TEXT, size, FONT_BOLD)
-    if subtitle:
-        b2 = draw_text(image, pad, pad + 2.3 * size, subtitle, TEXT, size, FONT)
-        box = (box[0], box[1], max(box[2], b2[2]), b2[3])
-    return box
+@dataclass(frozen=True)
+class Colours:
+    """A theme's colours, linear RGB (3,), and its backdrop opacities."""
+
+    text: np.ndarray
+    dim: np.ndarray
+    highlight: np.ndarray
+    backdrop: np.ndarray
+    backdrop_opacity: float
+    matrix_opacity: float
+    screen: np.ndarray
+    figure_background: np.ndarray
+
+
+def theme_colours(theme=None) -> Colours:
+    """The Colours of a ``ThemeConfig`` (None: the dark theme's)."""
+    from .config import ThemeConfig
+
+    t = theme if theme is not None else ThemeConfig()
+    lin = {k: _linear(getattr(t, k)) for k in ("text", "dim", "highlight", "backdrop", "screen",
+                                               "figure_background")}
+    return Colours(backdrop_opacity=t.backdrop_opacity, matrix_opacity=t.matrix_opacity, **lin)
+
+
+def text_extent(text: str, size: int, font: str = FONT) -> tuple[int, int, int, int]:
+    """The box (x0, y0, x1, y1) the glyphs of ``text`` cover, relative to its
+    origin (left end of the baseline)."""
+    mask, dx, dy = text_mask(text, size, font)
+    return dx, dy, dx + mask.shape[1], dy + mask.shape[0]
+
+
+def _pad(size: int) -> int:
+    return max(2, size // 5)
+
+
+def _block(kind: str, name: str, lines: list[tuple], pad: int, floor: float, gap: float = 1.3) -> lay.Label:
+    """A label of stacked lines (text, size, font, colour) on one backdrop."""
+    texts, baseline, ext = [], 0, []
+    for k, (text, size, font, colour) in enumerate(lines):
+        if k:
+            baseline += int(round(gap * size))
+        e = text_extent(text, size, font)
+        ext.append((e[0], baseline + e[1], e[2], baseline + e[3]))
+        texts.append(lay.Text(0, baseline, text, size, font, np.asarray(colour, np.float64), 0, font == FONT_BOLD))
+    return _framed(kind, name, texts, ext, pad, pad, floor)
+
+
+def _framed(kind, name, texts, ext, pad_x, pad_y, floor) -> lay.Label:
+    """Shift texts (origins in a local frame, glyph boxes ``ext``) into a
+    box padded by (pad_x, pad_y), with one backdrop over all of it."""
+    x0, y0 = int(min(e[0] for e in ext)), int(min(e[1] for e in ext))
+    w = int(max(e[2] for e in ext)) - x0 + 2 * pad_x
+    h = int(max(e[3] for e in ext)) - y0 + 2 * pad_y
+    for t in texts:
+        t.x, t.y = t.x + pad_x - x0, t.y + pad_y - y0
+    return lay.Label(kind, name, w, h, texts, [(0, 0, w, h)], [], floor=floor)
 
 
 def format_entry(x: float) -> str:
@@ -132,98 +179,158 @@ def format_entry(x: float) -> str:
     return f"{x:.4g}" if 1e-3 <= abs(x) < 1e4 else f"{x:.2e}"
 
 
-def matrix_label(image: np.ndarray, m: np.ndarray, previous: np.ndarray | None, x: float, y_bottom: float,
-                 size: int = 13, heading: str = "P(O) = clip_from_eye") -> tuple[int, int, int, int]:
-    """The 4x4 matrix as a table, bottom-left at (x, y_bottom); entries that
-    changed since ``previous`` in the highlight colour. Returns its box."""
+def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: Colours | None = None,
+               heading: str = "P(O) = clip_from_eye") -> lay.Label:
+    """The 4x4 matrix as a table under its heading; entries that changed
+    since ``previous`` in the highlight colour. A Label to place."""
+    colours = colours or theme_colours()
     cells = [[format_entry(v) for v in row] for row in m]
     col_w = [max(measure(cells[r][c], size, MONO)[0] for r in range(4)) for c in range(4)]
-    gap = size
     line = int(round(size * 1.35))
-    top = y_bottom - 5 * line
     scale = max(1.0, float(np.abs(m).max()))
     changed = (np.zeros((4, 4), bool) if previous is None
                else np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * scale)
-    width = sum(col_w) + 3 * gap
-    fill_rect(image, x - 6, top - 4, x + width + 6, y_bottom + line * 0.4, (0, 0, 0), 0.55)
-    draw_text(image, x, top + size, heading, DIM * 1.6, size, FONT)
+    texts = [lay.Text(0, size, heading, size, FONT, colours.dim)]
+    right = np.cumsum(col_w) + size * np.arange(4)
     for r in range(4):
-        cx = x
         for c in range(4):
-            colour = HIGHLIGHT if changed[r, c] else TEXT
-            draw_text(image, cx + col_w[c], top + (r + 1) * line + size, cells[r][c], colour, size, MONO,
-                      align="right", shadow=False)
-            cx += col_w[c] + gap
-    return (int(x - 6), int(top - 4), int(x + width + 6), int(y_bottom + line * 0.4))
+            text = cells[r][c]
+            texts.append(lay.Text(int(right[c] - measure(text, size, MONO)[0]), (r + 1) * line + size, text, size,
+                                  MONO, colours.highlight if changed[r, c] else colours.text))
+    ext = [tuple(np.add(text_extent(t.text, t.size, t.font), (t.x, t.y, t.x, t.y))) for t in texts]
+    ext.append((0, 0, int(right[-1]), 5 * line))  # the table's cell grid, whatever the digits
+    return _framed("matrix", "P(O) matrix", texts, ext, 6, 4, colours.matrix_opacity)
 
 
 #: A colour bar shorter than this (pixels) says nothing: the legend is left out.
 MIN_LEGEND_BAR_PX = 8
+#: The legend's most ticks, and the unit each ``color_by`` is in.
+LEGEND_MAX_TICKS = 5
+LEGEND_UNITS = {"distance": "distance (scene units)", "depth": "depth -z_e (scene units)",
+                "ndc-depth": "z_n (no unit)"}
 
 
-def legend(image: np.ndarray, colors: np.ndarray, lo: float, hi: float, name: str, size: int = 12) -> tuple | None:
-    """A vertical colour bar (colors (k, 4) linear, bottom = lo) at the right
-    edge; its box, or None when the panel is too small to hold it."""
-    h, w = image.shape[:2]
+def legend_box(target: raster.Target, colors: np.ndarray, lo: float, hi: float, name: str, size: int,
+               colours: Colours) -> lay.Label | None:
+    """A vertical colour bar (colors (k, 4) linear, bottom = lo) with ticks
+    at round values and the unit under it; None when the panel is too small."""
+    h = target.height
+    pad = _pad(size)
+    digit = text_extent("0", size)
+    text_h = digit[3] - digit[1]
     bar_w = max(8, size * 2 // 3)
-    x1 = w - max(8, size)
-    x0 = x1 - bar_w
-    y1 = h - max(8, size) - size
-    bar_h = min(max(40, h // 4), y1 - size)  # room above for the upper value
-    if bar_h < MIN_LEGEND_BAR_PX or x0 < 0:
+    tick = max(3, size // 3)
+    caption = LEGEND_UNITS.get(name, name)
+    cap = text_extent(caption, size)
+    bar_top = text_h // 2 + 2 * pad
+    bar_h = min(max(40, h // 3), h - 2 * bar_top - (cap[3] - cap[1]) - 6 * pad)
+    if bar_h < MIN_LEGEND_BAR_PX:
         return None
-    y0 = y1 - bar_h
+    room = 1 + (bar_h - 1) // (text_h + 2 * pad + 1)  # ticks whose labels do not touch
+    ticks = lay.nice_ticks(lo, hi, min(LEGEND_MAX_TICKS, room))
+    if len(ticks) > room:
+        ticks = [lo, hi] if room >= 2 else [hi]
+    fmt = lay.tick_format(ticks)
+    values = [fmt.format(v) for v in ticks]
+    label_w = max(measure(v, size)[0] for v in values)
+    width = max(label_w + 3 * pad + tick + bar_w + 1, cap[2] - cap[0] + 2 * pad)
+    bar_x0 = width - pad - bar_w
+    right = bar_x0 - tick - 1 - pad
+    ys = [bar_top + (hi - v) / (hi - lo) * (bar_h - 1) for v in ticks]
+    texts, backdrops = [], []
+    for v, y in zip(values, ys):
+        base = int(round(y + text_h / 2))
+        x = right - measure(v, size)[0]
+        e = text_extent(v, size)
+        backdrops.append((x + e[0] - pad, base + e[1] - pad, x + e[2] + pad, base + e[3] + pad))
+        texts.append(lay.Text(x, base, v, size, FONT, colours.text, len(backdrops) - 1))
+    base = bar_top + bar_h + 2 * pad - cap[1]
+    x = width - pad - measure(caption, size)[0]
+    backdrops.append((x + cap[0] - pad, base + cap[1] - pad, x + cap[2] + pad, base + cap[3] + pad))
+    texts.append(lay.Text(x, base, caption, size, FONT, colours.text, len(backdrops) - 1))
+    height = base + cap[3] + pad
     k = len(colors)
-    for i in range(bar_h):
-        c = colors[min(k - 1, int((bar_h - 1 - i) / max(bar_h - 1, 1) * (k - 1) + 0.5)), :3]
-        image[y0 + i, x0:x1] = c
-    rec = raster.recorder()
-    if rec is not None:
-        rec.images.append((x0, y0, image[y0:y0 + bar_h, x0:x1].copy()))
-    draw_text(image, x0 - 4, y0 + size // 2, f"{hi:.3g}", TEXT, size, FONT, align="right")
-    draw_text(image, x0 - 4, y1, f"{lo:.3g}", TEXT, size, FONT, align="right")
-    draw_text(image, x1, y1 + size + 2, name, TEXT, size, FONT, align="right")
-    return (x0 - 6 * size, y0 - size, w, y1 + size + 4)
+
+    def marks(box):
+        x0, y0 = box[0] + bar_x0, box[1] + bar_top
+        rows = np.arange(bar_h)
+        idx = np.minimum(k - 1, ((bar_h - 1 - rows) / max(bar_h - 1, 1) * (k - 1) + 0.5).astype(int))
+        target.image[y0:y0 + bar_h, x0:x0 + bar_w] = colors[idx, None, :3]
+        rec = raster.recorder()
+        if rec is not None:
+            rec.images.append((x0, y0, target.image[y0:y0 + bar_h, x0:x0 + bar_w].copy()))
+        a = np.array([[x0 - tick, box[1] + y + 0.5] for y in ys])
+        raster.draw_screen_segments(target, a, a + [tick, 0], np.append(colours.text, 1.0), width=1.0)
+
+    label = lay.Label("legend", caption, width, height, texts, backdrops, [], floor=colours.backdrop_opacity,
+                      marks=marks)
+    return label
 
 
-def place_labels(image: np.ndarray, anchors: np.ndarray, texts: list[str], size: int,
-                 reserved: list[tuple] = (), color=TEXT) -> list[tuple | None]:
-    """Per-ray labels that do not overlap each other or the ``reserved`` boxes.
+def draw_labels(target: raster.Target, layout: lay.PanelLayout, colours: Colours) -> None:
+    """Draw what the solver placed: leader lines and marks first, then each
+    backdrop at the opacity its texts need against the pixels under it, then
+    the texts. Fills ``layout.records``."""
+    image = target.image
+    for p in layout.placed:
+        if p.leader is not None:
+            raster.draw_screen_segments(target, np.array(p.leader[0])[None], np.array(p.leader[1])[None],
+                                        np.append(p.label.texts[0].color, 0.9), width=1.0)
+        if p.label.marks is not None:
+            p.label.marks(p.box)
+    for p in layout.placed:
+        ox, oy = p.box[0], p.box[1]
+        record = {"kind": p.label.kind, "text": p.label.text, "box": list(p.box), "leader": p.leader is not None,
+                  "texts": []}
+        for g, (bx0, by0, bx1, by1) in enumerate(p.label.backdrops):
+            box = (ox + bx0, oy + by0, ox + bx1, oy + by1)
+            group = [t for t in p.label.texts if t.backdrop == g]
+            colour, alpha = _backdrop(image, box, group, colours, p.label.floor)
+            if alpha > 0:
+                fill_rect(image, *box, colour, alpha)
+            for t in group:
+                draw_text(image, ox + t.x, oy + t.y, t.text, t.color, t.size, t.font, shadow=False)
+                record["texts"].append({"text": t.text, "origin": [ox + t.x, oy + t.y], "size": t.size,
+                                        "font": t.font, "bold": t.bold, "color": [float(c) for c in t.color],
+                                        "backdrop": list(box), "opacity": alpha})
+        layout.records.append(record)
 
-    anchors : (n, 2) raster positions (NaN = no label). Each label tries four
-    places around its anchor (above right, below right, above left, below
-    left) and takes the first that fits inside the panel without touching a
-    label already placed; otherwise it is left out. Greedy, in the given
-    order, so deterministic. Returns each label's box, or None where left out.
-    """
+
+def _backdrop(image: np.ndarray, box, texts: list[lay.Text], colours: Colours,
+              floor: float) -> tuple[np.ndarray, float]:
+    """Colour and opacity (at least ``floor``) of the backdrop under
+    ``texts``: the theme's backdrop (or, when a text cannot reach its ratio
+    on it, black or white), just opaque enough that every text has its WCAG
+    ratio against every pixel under ``box``. Texts no backdrop can carry
+    (a mid-grey) take the theme's text colour, then black (in place)."""
     h, w = image.shape[:2]
-    placed = list(reserved)
-    drawn = []
-    pad = 2
-    for (ax, ay), text in zip(np.asarray(anchors, np.float64), texts):
-        if not (np.isfinite(ax) and np.isfinite(ay)):
-            drawn.append(None)
-            continue
-        tw, asc, desc = measure(text, size, FONT)
-        found = None
-        for ox, oy in ((5, -5), (5, 5 + asc), (-5 - tw, -5), (-5 - tw, 5 + asc)):
-            bx, by = ax + ox, ay + oy  # baseline origin
-            box = (bx - pad, by - asc - pad, bx + tw + pad, by + desc + pad)
-            if box[0] < 0 or box[1] < 0 or box[2] > w or box[3] > h:
-                continue
-            if any(_overlaps(box, b) for b in placed):
-                continue
-            fill_rect(image, *box, (0, 0, 0), 0.45)
-            draw_text(image, bx, by, text, color, size, FONT, shadow=False)
-            placed.append(box)
-            found = box
-            break
-        drawn.append(found)
-    return drawn
+    x0, y0, x1, y1 = max(0, box[0]), max(0, box[1]), min(w, box[2]), min(h, box[3])
+    under = lay.luminance(image[y0:y1, x0:x1].reshape(-1, 3))
+    for fallback in (None, colours.text, np.zeros(3)):
+        if fallback is not None:
+            for t in texts:
+                t.color = np.asarray(fallback, np.float64)
+        for colour in (colours.backdrop, np.zeros(3), np.ones(3)):
+            y = float(lay.luminance(colour))
+            need = max((lay.backdrop_opacity(under, _stroke_luminance(t, y, under), y,
+                                             lay.required_contrast(t.size, t.bold) * lay.CONTRAST_MARGIN)
+                        for t in texts), default=0.0)
+            if need <= 1.0:
+                return colour, max(floor, need)
+    raise AssertionError("black text on an opaque white backdrop always reads")
 
 
-def _overlaps(a, b) -> bool:
-    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+def _stroke_luminance(t: lay.Text, backdrop_y: float, under: np.ndarray) -> float:
+    """The luminance a text's strokes can be counted on to have: small sizes
+    never cover a pixel fully, so the strokes' best pixels are part text
+    (their peak coverage m), part what is behind, taken at its worst: the
+    darker of backdrop and pixels for light text, the lighter for dark."""
+    mask = text_mask(t.text, t.size, t.font)[0]
+    m = float(mask.max()) if mask.size else 1.0
+    y = float(lay.luminance(t.color))
+    if y > backdrop_y:
+        return m * y + (1 - m) * min(backdrop_y, float(under.min()) if under.size else backdrop_y)
+    return m * y + (1 - m) * max(backdrop_y, float(under.max()) if under.size else backdrop_y)
 
 
 # ------------------------------------------------------------------ arrows
@@ -243,22 +350,21 @@ def arrow_tip(toward, width: int, height: int, margin: float) -> tuple[np.ndarra
     return centre + min(sx, sy) * d, d
 
 
-def edge_arrow(target: raster.Target, toward: np.ndarray, color, label: str, size: int) -> tuple:
+def edge_arrow(target: raster.Target, toward: np.ndarray, color, size: int) -> lay.Box:
     """An arrow at the panel's edge pointing at the off-panel raster position
-    ``toward``, with a label. Returns the label box."""
+    ``toward``. Returns the box it covers (no label may go there)."""
     tip, d = arrow_tip(toward, target.width, target.height, 2.5 * size)
     length = 2.2 * size
     tail = tip - length * d
     normal = np.array([-d[1], d[0]])
-    head = [tip, tip - 0.45 * length * d + 0.3 * length * normal, tip - 0.45 * length * d - 0.3 * length * normal]
-    raster.draw_screen_segments(target, tail[None], (tip - 0.3 * length * d)[None], color, width=max(2.0, size / 6))
-    raster.draw_screen_polygon(target, np.array(head), color)
-    w, h = target.width, target.height
-    tw = measure(label, size, FONT)[0]
-    lx = min(max(tail[0] - tw / 2, 4), w - tw - 4)
-    ly = tail[1] + (-0.8 * size if d[1] > 0 else 1.6 * size)
-    ly = min(max(ly, size + 2), h - 4)
-    return draw_text(target.image, lx, ly, label, np.asarray(color)[:3], size, FONT, backdrop=0.5, inside=True)
+    head = np.array([tip, tip - 0.45 * length * d + 0.3 * length * normal,
+                     tip - 0.45 * length * d - 0.3 * length * normal])
+    width = max(2.0, size / 6)
+    raster.draw_screen_segments(target, tail[None], (tip - 0.3 * length * d)[None], color, width=width)
+    raster.draw_screen_polygon(target, head, color)
+    pts = np.vstack([head, tail[None]])
+    lo, hi = np.floor(pts.min(0) - width), np.ceil(pts.max(0) + width)
+    return (int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1]))
 
 
 def virtual_eye_direction(clip_from_world: np.ndarray, cop, back: np.ndarray) -> np.ndarray:
@@ -366,9 +472,11 @@ def ray_colors(samples: overlay.RaySamples, rays, primary: Camera, bounds) -> tu
 
 
 def primary_panel(image: np.ndarray, primary: Camera, samples: overlay.RaySamples | None, opts, bounds,
-                  size: int, matrix: tuple | None = None) -> None:
-    """Decorate the primary panel in place: sampled pixels, title, O, matrix."""
+                  size: int, matrix: tuple | None = None, theme=None) -> lay.PanelLayout:
+    """Decorate the primary panel in place: sampled pixels, title, O, matrix.
+    Returns where its text went."""
     raster.record_base(image)
+    clean = image.copy()
     target = raster.Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
     if samples is not None and opts.rays.show and opts.rays.pixels:
         colors, _ = ray_colors(samples, opts.rays, primary, bounds)
@@ -377,57 +485,86 @@ def primary_panel(image: np.ndarray, primary: Camera, samples: overlay.RaySample
         raster.draw_screen_discs(target, samples.pixel[m], np.column_stack([np.zeros((m.sum(), 3)), np.full(m.sum(), 0.8)]),
                                  ring + 1.0)
         raster.draw_screen_discs(target, samples.pixel[m], colors[m], ring)
-    _labels(image, "primary", primary, opts.labels, size, matrix)
+    colours = theme_colours(theme)
+    texts = _headline(target, "primary", primary, opts.labels, size, matrix, colours)
+    return _place_and_draw(target, clean, texts, [], colours)
 
 
-def _labels(image, name: str, cam: Camera, labels, size: int, matrix) -> list[tuple]:
-    """Title, O and (optionally) the live matrix; returns the boxes they cover."""
-    boxes = []
+def _headline(target, name: str, cam: Camera, labels, size: int, matrix, colours: Colours) -> list[lay.Label]:
+    """The title block (name, O) and the live matrix, as Labels to place."""
+    out = []
     if not labels.show:
-        return boxes
+        return out
+    w, h = target.width, target.height
     if labels.titles:
-        sub = f"O = {cam.O:.3f}" if labels.O and name == "primary" else None
-        boxes.append(title(image, name, sub, size))
+        lines = [(name, size, FONT_BOLD, colours.text)]
+        if labels.O and name == "primary":
+            lines.append((f"O = {cam.O:.3f}", size, FONT, colours.text))
+        block = _block("title", " / ".join(line[0] for line in lines), lines, _pad(size), 0.0)
+        block.candidates = lay.corners(w, h, block.width, block.height, max(2, size // 4))
+        out.append(block)
     if matrix is not None and labels.matrix:
         m, previous = matrix
-        boxes.append(matrix_label(image, m, previous, max(6, size // 2), image.shape[0] - size, size))
-    return boxes
+        box = matrix_box(m, previous, size, colours)
+        box.candidates = lay.corners(w, h, box.width, box.height, max(2, size // 4), "lb rb rt lt")
+        box.by_cost = True
+        out.append(box)
+    return out
+
+
+#: A pixel belongs to the overlay (for where the matrix hides the least)
+#: when the overlays changed it by more than this (linear).
+OVERLAY_PIXEL_DELTA = 1e-3
+
+
+def _place_and_draw(target, clean, texts: list[lay.Label], obstacles, colours: Colours) -> lay.PanelLayout:
+    """Solve the panel's layout (cost: the overlay pixels, what differs from
+    ``clean``) and draw it."""
+    cost = (np.abs(target.image - clean).max(-1) > OVERLAY_PIXEL_DELTA).astype(np.float64)
+    layout = lay.solve(texts, target.width, target.height, obstacles, cost)
+    draw_labels(target, layout, colours)
+    return layout
 
 
 def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name: str, primary: Camera,
                    primary_image: np.ndarray, samples: overlay.RaySamples | None, opts, bounds, size: int,
-                   matrix: tuple | None = None) -> None:
+                   matrix: tuple | None = None, theme=None) -> lay.PanelLayout:
     """Draw the primary camera at work, seen from ``observer``, into ``image``
-    (in place). depth : (H, W) the observer's traced eye depth (0 = nothing)."""
+    (in place). depth : (H, W) the observer's traced eye depth (0 = nothing).
+    Returns where its text went."""
+    clean = image.copy()
+    colours = theme_colours(theme)
     target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
                            observer.clip_from_eye, observer.eye_from_world)
-    scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size)
+    scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours)
     cop, _ = overlay.virtual_eye(primary)
-    if opts.virtual_eye.show:
-        _virtual_eye(target, primary, cop, opts.virtual_eye, size)
-    _panel_text(target, name, observer, samples, opts, size, matrix, scale, lambda p: p)
+    eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours) if opts.virtual_eye.show else None
+    return _panel_text(target, clean, name, observer, primary, samples, opts, size, matrix, scale, lambda p: p,
+                       colours, eye)
 
 
 def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Camera, primary_image: np.ndarray,
               samples: overlay.RaySamples | None, opts, bounds, size: int, divide: float,
-              matrix: tuple | None = None) -> None:
+              matrix: tuple | None = None, theme=None) -> lay.PanelLayout:
     """The same overlays in display space (x_n, y_n, -z_n) / w^divide: the view
     volume is the cube at divide 1, every projection ray is parallel to z,
-    and the centre of projection has gone to infinity."""
+    and the centre of projection has gone to infinity. Returns where its text went."""
+    clean = image.copy()
+    colours = theme_colours(theme)
     target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
                            viewer.clip_from_eye, viewer.eye_from_world)
 
     def space(p):
         return ndc.display_from_world(p, primary.clip_from_world, divide)
 
-    scale = _primary_at_work(target, space, primary, primary_image, samples, opts, bounds, size, extend=False,
-                             image_opacity=NDC_IMAGE_PLANE_OPACITY)
+    scale = _primary_at_work(target, space, primary, primary_image, samples, opts, bounds, size, colours,
+                             extend=False, image_opacity=NDC_IMAGE_PLANE_OPACITY)
     name = "ndc" if divide == 1.0 else ("clip space" if divide == 0.0 else f"divide^{divide:.2f}")
-    _panel_text(target, name, viewer, samples, opts, size, matrix, scale, space)
+    return _panel_text(target, clean, name, viewer, primary, samples, opts, size, matrix, scale, space, colours)
 
 
 def _primary_at_work(target: raster.Target, space, primary: Camera, primary_image, samples, opts, bounds,
-                     size: int, extend: bool = True, image_opacity: float = 1.0):
+                     size: int, colours: Colours, extend: bool = True, image_opacity: float = 1.0):
     """Volume faces, image plane, volume edges, an off-axis screen, probes,
     rays and their continuations to the centre of projection, markers; world
     points go through ``space`` into the target's 3-D space first. Returns the
@@ -449,7 +586,8 @@ def _primary_at_work(target: raster.Target, space, primary: Camera, primary_imag
         raster.draw_segments(target, corners[e[:, 0]], corners[e[:, 1]], np.append(vv_color, 0.9), width=vv.width)
     if primary.screen is not None:  # an off-axis camera's physical screen
         s = space(primary.screen)
-        raster.draw_segments(target, s, np.roll(s, -1, axis=0), SCREEN_COLOR, width=max(2.0, vv.width * 1.5))
+        raster.draw_segments(target, s, np.roll(s, -1, axis=0), np.append(colours.screen, 1.0),
+                              width=max(2.0, vv.width * 1.5))
     cop, _ = overlay.virtual_eye(primary)
     rays = opts.rays
     if samples is None or not rays.show:
@@ -474,24 +612,58 @@ def _primary_at_work(target: raster.Target, space, primary: Camera, primary_imag
     return scale
 
 
-def _panel_text(target: raster.Target, name: str, cam: Camera, samples, opts, size: int, matrix, scale,
-                space) -> None:
-    """Titles, matrix, legend and the per-ray labels, on top of the geometry."""
-    image = target.image
+def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: Camera, samples, opts, size: int,
+                matrix, scale, space, colours: Colours, eye=None) -> lay.PanelLayout:
+    """Titles, matrix, legend, the virtual-eye, screen and per-ray labels,
+    placed together on top of the geometry. ``eye``: the virtual eye's
+    (Label, the marker's or arrow's box), drawn already."""
     rays = opts.rays
-    reserved = _labels(image, name, cam, opts.labels, size, matrix)
+    texts = _headline(target, name, cam, opts.labels, size, matrix, colours)
+    w, h = target.width, target.height
     if scale is not None and rays.legend:
         ramp = overlay.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
-        box = legend(image, ramp, scale[0], scale[1], rays.color_by, size)
+        box = legend_box(target, ramp, scale[0], scale[1], rays.color_by, size, colours)
         if box is not None:
-            reserved.append(box)
+            box.candidates = lay.corners(w, h, box.width, box.height, max(2, size // 4), "rb rt lb lt")
+            texts.append(box)
+    obstacles = []
+    if eye is not None:
+        texts.append(eye[0])
+        obstacles.append(eye[1])
+    small = max(MIN_TEXT_PX, int(size * 0.8))
+    if primary.screen is not None and opts.labels.show:
+        _, xy, _ = raster.project_points(target, space(primary.screen[:1]))
+        if np.isfinite(xy).all() and 0 <= xy[0, 0] < w and 0 <= xy[0, 1] < h:
+            texts.append(_anchored("screen", "screen", xy[0], 3.0, small, colours.screen, colours))
+    ray_labels, dropped = [], []
     if samples is not None and rays.show and rays.labels:
         m = samples.mask
         hit = space(np.where(m[:, None], samples.hit, np.nan))
         _, xy, _ = raster.project_points(target, hit)
-        xy[~_visible(target, hit, m & np.isfinite(hit).all(1))] = np.nan
-        place_labels(image, xy, [f"{d:.2f}" for d in samples.distance], max(MIN_TEXT_PX, int(size * 0.8)),
-                     reserved)
+        hidden = m & ~_visible(target, hit, m & np.isfinite(hit).all(1))
+        xy[~m | hidden] = np.nan
+        dropped = [{"text": f"{samples.distance[i]:.2f}", "kind": "ray", "reason": "its hit is hidden in this view"}
+                   for i in np.flatnonzero(hidden)]
+        for i in lay.spread_order(xy):
+            ray_labels.append(_anchored("ray", f"{samples.distance[i]:.2f}", xy[i], rays.marker_radius + 1, small,
+                                        colours.text, colours))
+    layout = _place_and_draw(target, clean, texts + ray_labels, obstacles, colours)
+    layout.dropped.extend(dropped)
+    return layout
+
+
+def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colours: Colours) -> lay.Label:
+    """A one-line label naming the marker at raster ``xy`` (of ``radius``):
+    beside it first, then farther out with a leader line."""
+    label = _block(kind, text, [(text, size, FONT, colour)], _pad(size), colours.backdrop_opacity)
+    r = radius
+    keep = (int(np.floor(xy[0] - r)), int(np.floor(xy[1] - r)), int(np.ceil(xy[0] + r)), int(np.ceil(xy[1] + r)))
+    label.keep_out = [keep]
+    label.anchor = (float(xy[0]), float(xy[1]))
+    label.candidates = lay.around(keep, label.width, label.height, (1, 1.5 * size, 3 * size))
+    label.leader_from = 8
+    label.avoid_markers = True
+    return label
 
 
 def _visible(target: raster.Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -510,25 +682,41 @@ def scene_far(primary: Camera, bounds) -> float:
     return max(2.0 * primary.frustum.near, depth + radius)
 
 
-def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int) -> None:
-    """A marker on the centre of projection, or an arrow at the edge towards it."""
+def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int,
+                 colours: Colours) -> tuple[lay.Label, lay.Box]:
+    """A marker on the centre of projection, or an arrow at the edge towards
+    it (drawn now); returns its label to place and the box it covers."""
     color = np.append(_linear(opts.color), 1.0)
     clip = virtual_eye_direction(target.clip_from_world, cop, primary.world_from_eye[:3, 2])
-    behind_text = (f"virtual eye: {np.linalg.norm(cop - primary.eye):.3g} behind" if cop is not None
-                   else "virtual eye: at infinity")
+    w, h = target.width, target.height
     if cop is not None and clip[3] > 0 and np.all(np.abs(clip[:3]) <= clip[3]):
         xy = target.to_raster(clip[None])[0]
-        if 0 <= xy[0] < target.width and 0 <= xy[1] < target.height:
+        if 0 <= xy[0] < w and 0 <= xy[1] < h:
             raster.draw_discs(target, cop[None], color, opts.radius, depth_test=False)
-            draw_text(target.image, xy[0] - opts.radius - 4, xy[1] + opts.radius + size, "virtual eye",
-                      color[:3], size, FONT, align="right", backdrop=0.5, inside=True)
-            return
+            label = _anchored("virtual_eye", "virtual eye", xy, opts.radius + 1, size, color[:3], colours)
+            label.avoid_markers = False
+            return label, label.keep_out[0]
     # off the panel: point from the centre towards it. (x_c, y_c) before the
     # divide keep their sign for points behind the observer too (w_c < 0),
     # so they say which way to turn.
+    text = (f"virtual eye: {np.linalg.norm(cop - primary.eye):.3g} behind" if cop is not None
+            else "virtual eye: at infinity")
     direction = np.array([clip[0], -clip[1]])
-    centre = np.array([target.width / 2.0, target.height / 2.0])
-    edge_arrow(target, centre + direction * 1e6 / max(np.hypot(*direction), 1e-300), color, behind_text, size)
+    centre = np.array([w / 2.0, h / 2.0])
+    toward = centre + direction * 1e6 / max(np.hypot(*direction), 1e-300)
+    arrow = edge_arrow(target, toward, color, size)
+    label = _block("virtual_eye", text, [(text, size, FONT, color[:3])], _pad(size), colours.backdrop_opacity)
+    _, d = arrow_tip(toward, w, h, 2.5 * size)
+    mid = np.array([(arrow[0] + arrow[2]) / 2, (arrow[1] + arrow[3]) / 2])
+    rings = []
+    for gap in ((2,), (size,), (3 * size,)):  # inwards first, within each ring
+        ring = lay.around(arrow, label.width, label.height, gap)
+        inward = [-float(np.dot(np.array([x + label.width / 2, y + label.height / 2]) - mid, d)) for x, y in ring]
+        rings += [ring[i] for i in sorted(range(len(ring)), key=lambda i: (-inward[i], i))]
+    label.candidates = rings + [(x, y) for x, y in lay.corners(w, h, label.width, label.height, 2)]
+    label.anchor = (float(mid[0]), float(mid[1]))
+    label.leader_from = 16
+    return label, arrow
 
 
 #: Figure sheets: gap between cells and caption strip height, in text sizes.

@@ -265,6 +265,12 @@ class Frame:
     cameras: dict[str, Camera]  # every camera of the frame
     samples: RaySamples | None = None  # the primary camera's sampled rays, if any panel shows them
     vectors: list | None = None  # per panel, what was drawn (raster.Recorder), for output.vector
+    layout: dict = field(default_factory=dict)  # panel name -> labels.PanelLayout: where its text went
+
+    @property
+    def dropped_labels(self) -> dict[str, list[dict]]:
+        """Per panel, the labels that found no place: {text, kind, reason}."""
+        return {name: list(layout.dropped) for name, layout in self.layout.items() if layout.dropped}
 
 
 def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
@@ -317,38 +323,40 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
         matrix_in = (observers + [k for k in kinds if k == "ndc"] + ["primary"])[0]  # the live P(O), shown once
         bounds = job.bounds
         far_depth = cfg.overlay.view_volume.far or compose.scene_far(primary, bounds)
-        panels, vectors = {}, []
+        panels, vectors, layouts = {}, [], {}
         for name in cfg.panels:
             shown = matrix if matrix_in == name else None
             rec = raster.Recorder() if cfg.output.vector else None
             with raster.recording(rec) if rec is not None else nullcontext():
-                img = _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, background, size,
-                                  bounds, far_depth)
+                img, layouts[name] = _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image,
+                                                 background, size, bounds, far_depth)
             if rec is not None:
                 if rec.base is None:
                     rec.base = img.copy()  # a panel drawn as raster only (the depth chart)
                 vectors.append(rec)
             panels[name] = img
         image = compose.layout([panels[p] for p in cfg.panels], cfg.layout)
-    return Frame(index, image, panels, views, cameras, samples, vectors if cfg.output.vector else None)
+    return Frame(index, image, panels, views, cameras, samples, vectors if cfg.output.vector else None, layouts)
 
 
 def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, background, size, bounds, far_depth):
-    """One panel's image: the primary camera's, an observer's, ndc or depth."""
+    """One panel's image: the primary camera's, an observer's, ndc or depth,
+    and where its text went (labels.PanelLayout)."""
     primary = cameras["primary"]
+    layout = compose.lay.PanelLayout()
     if name == "primary":
         img = primary_image.copy() if len(cfg.panels) > 1 else primary_image  # the texture stays clean
-        compose.primary_panel(img, primary, samples, cfg.overlay, bounds, size, shown)
+        layout = compose.primary_panel(img, primary, samples, cfg.overlay, bounds, size, shown, cfg.theme)
     elif name == "ndc":
-        img = render_ndc_panel(job, cfg, primary, samples, primary_image, background, size, shown)
+        img, layout = render_ndc_panel(job, cfg, primary, samples, primary_image, background, size, shown)
     elif name == "depth":
         img = compose.depth_panel(cfg.image.width, cfg.image.height, primary, samples, cfg.depth_panel.format,
                                   far_depth, size, background)
     else:
         img = views[name].over(background)
-        compose.observer_panel(img, views[name].depth, cameras[name], name, primary, primary_image, samples,
-                               cfg.overlay, bounds, size, shown)
-    return img
+        layout = compose.observer_panel(img, views[name].depth, cameras[name], name, primary, primary_image,
+                                        samples, cfg.overlay, bounds, size, shown, cfg.theme)
+    return img, layout
 
 
 def ndc_viewer(cfg: Config) -> Camera:
@@ -363,7 +371,7 @@ NDC_VIEWER_NEAR, NDC_VIEWER_FAR = 0.01, 1000.0
 
 
 def render_ndc_panel(job: Job, cfg: Config, primary: Camera, samples, primary_image, background, size: int,
-                     matrix) -> np.ndarray:
+                     matrix) -> tuple[np.ndarray, "compose.lay.PanelLayout"]:
     """The scene warped by P(O) (``ndc.warp_meshes``) into display space,
     traced by the ndc viewer (a fresh Embree scene per frame: P(O) changes),
     with the primary camera's overlays mapped the same way."""
@@ -377,9 +385,9 @@ def render_ndc_panel(job: Job, cfg: Config, primary: Camera, samples, primary_im
                        ambient=cfg.scene.ambient, aovs={"depth"}, refine=False)
     tracer.close()
     img = view.over(background)
-    compose.ndc_panel(img, view.depth, viewer, primary, primary_image, samples, cfg.overlay, job.bounds, size,
-                      divide, matrix)
-    return img
+    layout = compose.ndc_panel(img, view.depth, viewer, primary, primary_image, samples, cfg.overlay, job.bounds,
+                               size, divide, matrix, cfg.theme)
+    return img, layout
 
 
 def frame_digits(frames: int) -> int:
@@ -435,7 +443,8 @@ CAMERA_KEY = "projrender:camera"
 def frame_record(job: Job, frame: Frame) -> dict:
     """The frame's manifest entry: index, O, files, every camera."""
     return {"index": frame.index, "O": frame.cameras["primary"].O, "files": frame_files(job, frame.index),
-            "cameras": {name: camera_record(cam) for name, cam in frame.cameras.items()}}
+            "cameras": {name: camera_record(cam) for name, cam in frame.cameras.items()},
+            "dropped_labels": frame.dropped_labels}
 
 
 def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
@@ -475,6 +484,7 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                 "conventions": "pixel: raster (column, row), row 0 at the top, pixel centres at +0.5; "
                                "hit, near: world; distance: |hit - eye|; depth: -z_eye",
                 "rays": frame.samples.records([o.name for o in geometry.objects]),
+                "dropped_labels": frame.dropped_labels,
             })
         if "vector" in files and frame.vectors is not None:
             io.write_text(out / files["vector"], compose.svg(frame.vectors, (job.config.image.height,

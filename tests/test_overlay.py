@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import batch, compose, overlay, pipeline, projection, spaces
+from projrender import batch, compose, labels, overlay, pipeline, projection, spaces
 from projrender.camera import Camera
 
 OBJECTS = [
@@ -171,28 +171,21 @@ def test_near_plane_shows_the_primary_image(make_job):
     assert np.mean(np.abs(seen - expected)) < 0.05
 
 
-def test_labels_do_not_overlap():
-    img = np.zeros((120, 200, 3), np.float32)
-    anchors = np.array([[100, 60]] * 6 + [[10, 10], [np.nan, 5]], float)
-    boxes = compose.place_labels(img, anchors, [f"{i}.25" for i in range(8)], 12)
-    placed = [b for b in boxes if b is not None]
-    assert 2 <= len(placed) <= 5 and boxes[-1] is None
-    for i, a in enumerate(placed):
-        assert 0 <= a[0] and a[2] <= 200 and 0 <= a[1] and a[3] <= 120
-        for b in placed[i + 1:]:
-            assert not compose._overlaps(a, b)
-
-
 def test_matrix_label_highlights_what_changed():
-    img = np.zeros((200, 400, 3), np.float32)
     fr = projection.Frustum.from_fov(40, 2, 0.5, 20)
     a, b = projection.blended(fr, 0.3, 5.0), projection.blended(fr, 0.4, 5.0)
-    compose.matrix_label(img, b, a, 10, 190, 13)
-    orange = (img[..., 0] > 0.8) & (img[..., 2] < 0.2)
-    assert orange.sum() > 30
-    img2 = np.zeros_like(img)
-    compose.matrix_label(img2, b, b, 10, 190, 13)
-    assert not ((img2[..., 0] > 0.8) & (img2[..., 2] < 0.2)).any()
+
+    def drawn(previous):
+        img = np.zeros((200, 400, 3), np.float32)
+        box = compose.matrix_box(b, previous, 13)
+        box.candidates = [(10, 10)]
+        layout = labels.solve([box], 400, 200)
+        compose.draw_labels(compose.raster.Target.blank(img, np.eye(4), np.eye(4)), layout, compose.theme_colours())
+        return img
+
+    orange = lambda img: (img[..., 0] > 0.8) & (img[..., 2] < 0.2)  # noqa: E731
+    assert orange(drawn(a)).sum() > 30
+    assert not orange(drawn(b)).any()
 
 
 def test_edge_arrow_points_where_the_virtual_eye_went():
