@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import html
 import math
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -112,225 +111,6 @@ def fill_rect(image, x0, y0, x1, y1, color, alpha: float) -> None:
 
 
 # ----------------------------------------------------------------- labels
-
-
-@dataclass(frozen=True)
-class Colours:
-    """A theme's colours, linear RGB (3,), and its backdrop opacities."""
-
-    text: np.ndarray
-    dim: np.ndarray
-    highlight: np.ndarray
-    backdrop: np.ndarray
-    backdrop_opacity: float
-    matrix_opacity: float
-    screen: np.ndarray
-    figure_background: np.ndarray
-
-
-def theme_colours(theme=None) -> Colours:
-    """The Colours of a ``ThemeConfig`` (None: the dark theme's)."""
-    from .config import ThemeConfig
-
-    t = theme if theme is not None else ThemeConfig()
-    lin = {k: _linear(getattr(t, k)) for k in ("text", "dim", "highlight", "backdrop", "screen",
-                                               "figure_background")}
-    return Colours(backdrop_opacity=t.backdrop_opacity, matrix_opacity=t.matrix_opacity, **lin)
-
-
-def text_extent(text: str, size: int, font: str = FONT) -> tuple[int, int, int, int]:
-    """The box (x0, y0, x1, y1) the glyphs of ``text`` cover, relative to its
-    origin (left end of the baseline)."""
-    mask, dx, dy = text_mask(text, size, font)
-    return dx, dy, dx + mask.shape[1], dy + mask.shape[0]
-
-
-def _pad(size: int) -> int:
-    return max(2, size // 5)
-
-
-def _block(kind: str, name: str, lines: list[tuple], pad: int, floor: float, gap: float = 1.3) -> lay.Label:
-    """A label of stacked lines (text, size, font, colour) on one backdrop."""
-    texts, baseline, ext = [], 0, []
-    for k, (text, size, font, colour) in enumerate(lines):
-        if k:
-            baseline += int(round(gap * size))
-        e = text_extent(text, size, font)
-        ext.append((e[0], baseline + e[1], e[2], baseline + e[3]))
-        texts.append(lay.Text(0, baseline, text, size, font, np.asarray(colour, np.float64), 0, font == FONT_BOLD))
-    return _framed(kind, name, texts, ext, pad, pad, floor)
-
-
-def _framed(kind, name, texts, ext, pad_x, pad_y, floor) -> lay.Label:
-    """Shift texts (origins in a local frame, glyph boxes ``ext``) into a
-    box padded by (pad_x, pad_y), with one backdrop over all of it."""
-    x0, y0 = int(min(e[0] for e in ext)), int(min(e[1] for e in ext))
-    w = int(max(e[2] for e in ext)) - x0 + 2 * pad_x
-    h = int(max(e[3] for e in ext)) - y0 + 2 * pad_y
-    for t in texts:
-        t.x, t.y = t.x + pad_x - x0, t.y + pad_y - y0
-    return lay.Label(kind, name, w, h, texts, [(0, 0, w, h)], [], floor=floor)
-
-
-def format_entry(x: float) -> str:
-    """A matrix entry in a fixed width: 0 shows as 0, others with 4 significant digits."""
-    if x == 0:
-        return "0"
-    return f"{x:.4g}" if 1e-3 <= abs(x) < 1e4 else f"{x:.2e}"
-
-
-def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: Colours | None = None,
-               heading: str = "P(O) = clip_from_eye") -> lay.Label:
-    """The 4x4 matrix as a table under its heading; entries that changed
-    since ``previous`` in the highlight colour. A Label to place."""
-    colours = colours or theme_colours()
-    cells = [[format_entry(v) for v in row] for row in m]
-    col_w = [max(measure(cells[r][c], size, MONO)[0] for r in range(4)) for c in range(4)]
-    line = int(round(size * 1.35))
-    scale = max(1.0, float(np.abs(m).max()))
-    changed = (np.zeros((4, 4), bool) if previous is None
-               else np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * scale)
-    texts = [lay.Text(0, size, heading, size, FONT, colours.dim)]
-    right = np.cumsum(col_w) + size * np.arange(4)
-    for r in range(4):
-        for c in range(4):
-            text = cells[r][c]
-            texts.append(lay.Text(int(right[c] - measure(text, size, MONO)[0]), (r + 1) * line + size, text, size,
-                                  MONO, colours.highlight if changed[r, c] else colours.text))
-    ext = [tuple(np.add(text_extent(t.text, t.size, t.font), (t.x, t.y, t.x, t.y))) for t in texts]
-    ext.append((0, 0, int(right[-1]), 5 * line))  # the table's cell grid, whatever the digits
-    return _framed("matrix", "P(O) matrix", texts, ext, 6, 4, colours.matrix_opacity)
-
-
-#: A colour bar shorter than this (pixels) says nothing: the legend is left out.
-MIN_LEGEND_BAR_PX = 8
-#: The legend's most ticks, and the unit each ``color_by`` is in.
-LEGEND_MAX_TICKS = 5
-LEGEND_UNITS = {"distance": "distance (scene units)", "depth": "depth -z_e (scene units)",
-                "ndc-depth": "z_n (no unit)"}
-
-
-def legend_box(target: raster.Target, colors: np.ndarray, lo: float, hi: float, name: str, size: int,
-               colours: Colours) -> lay.Label | None:
-    """A vertical colour bar (colors (k, 4) linear, bottom = lo) with ticks
-    at round values and the unit under it; None when the panel is too small."""
-    h = target.height
-    pad = _pad(size)
-    digit = text_extent("0", size)
-    text_h = digit[3] - digit[1]
-    bar_w = max(8, size * 2 // 3)
-    tick = max(3, size // 3)
-    caption = LEGEND_UNITS.get(name, name)
-    cap = text_extent(caption, size)
-    bar_top = text_h // 2 + 2 * pad
-    bar_h = min(max(40, h // 3), h - 2 * bar_top - (cap[3] - cap[1]) - 6 * pad)
-    if bar_h < MIN_LEGEND_BAR_PX:
-        return None
-    room = 1 + (bar_h - 1) // (text_h + 2 * pad + 1)  # ticks whose labels do not touch
-    ticks = lay.nice_ticks(lo, hi, min(LEGEND_MAX_TICKS, room))
-    if len(ticks) > room:
-        ticks = [lo, hi] if room >= 2 else [hi]
-    fmt = lay.tick_format(ticks)
-    values = [fmt.format(v) for v in ticks]
-    label_w = max(measure(v, size)[0] for v in values)
-    width = max(label_w + 3 * pad + tick + bar_w + 1, cap[2] - cap[0] + 2 * pad)
-    bar_x0 = width - pad - bar_w
-    right = bar_x0 - tick - 1 - pad
-    ys = [bar_top + (hi - v) / (hi - lo) * (bar_h - 1) for v in ticks]
-    texts, backdrops = [], []
-    for v, y in zip(values, ys):
-        base = int(round(y + text_h / 2))
-        x = right - measure(v, size)[0]
-        e = text_extent(v, size)
-        backdrops.append((x + e[0] - pad, base + e[1] - pad, x + e[2] + pad, base + e[3] + pad))
-        texts.append(lay.Text(x, base, v, size, FONT, colours.text, len(backdrops) - 1))
-    base = bar_top + bar_h + 2 * pad - cap[1]
-    x = width - pad - measure(caption, size)[0]
-    backdrops.append((x + cap[0] - pad, base + cap[1] - pad, x + cap[2] + pad, base + cap[3] + pad))
-    texts.append(lay.Text(x, base, caption, size, FONT, colours.text, len(backdrops) - 1))
-    height = base + cap[3] + pad
-    k = len(colors)
-
-    def marks(box):
-        x0, y0 = box[0] + bar_x0, box[1] + bar_top
-        rows = np.arange(bar_h)
-        idx = np.minimum(k - 1, ((bar_h - 1 - rows) / max(bar_h - 1, 1) * (k - 1) + 0.5).astype(int))
-        target.image[y0:y0 + bar_h, x0:x0 + bar_w] = colors[idx, None, :3]
-        rec = raster.recorder()
-        if rec is not None:
-            rec.images.append((x0, y0, target.image[y0:y0 + bar_h, x0:x0 + bar_w].copy()))
-        a = np.array([[x0 - tick, box[1] + y + 0.5] for y in ys])
-        raster.draw_screen_segments(target, a, a + [tick, 0], np.append(colours.text, 1.0), width=1.0)
-
-    label = lay.Label("legend", caption, width, height, texts, backdrops, [], floor=colours.backdrop_opacity,
-                      marks=marks)
-    return label
-
-
-def draw_labels(target: raster.Target, layout: lay.PanelLayout, colours: Colours) -> None:
-    """Draw what the solver placed: leader lines and marks first, then each
-    backdrop at the opacity its texts need against the pixels under it, then
-    the texts. Fills ``layout.records``."""
-    image = target.image
-    for p in layout.placed:
-        if p.leader is not None:
-            raster.draw_screen_segments(target, np.array(p.leader[0])[None], np.array(p.leader[1])[None],
-                                        np.append(p.label.texts[0].color, 0.9), width=1.0)
-        if p.label.marks is not None:
-            p.label.marks(p.box)
-    for p in layout.placed:
-        ox, oy = p.box[0], p.box[1]
-        record = {"kind": p.label.kind, "text": p.label.text, "box": list(p.box), "leader": p.leader is not None,
-                  "texts": []}
-        for g, (bx0, by0, bx1, by1) in enumerate(p.label.backdrops):
-            box = (ox + bx0, oy + by0, ox + bx1, oy + by1)
-            group = [t for t in p.label.texts if t.backdrop == g]
-            colour, alpha = _backdrop(image, box, group, colours, p.label.floor)
-            if alpha > 0:
-                fill_rect(image, *box, colour, alpha)
-            for t in group:
-                draw_text(image, ox + t.x, oy + t.y, t.text, t.color, t.size, t.font, shadow=False)
-                record["texts"].append({"text": t.text, "origin": [ox + t.x, oy + t.y], "size": t.size,
-                                        "font": t.font, "bold": t.bold, "color": [float(c) for c in t.color],
-                                        "backdrop": list(box), "opacity": alpha})
-        layout.records.append(record)
-
-
-def _backdrop(image: np.ndarray, box, texts: list[lay.Text], colours: Colours,
-              floor: float) -> tuple[np.ndarray, float]:
-    """Colour and opacity (at least ``floor``) of the backdrop under
-    ``texts``: the theme's backdrop (or, when a text cannot reach its ratio
-    on it, black or white), just opaque enough that every text has its WCAG
-    ratio against every pixel under ``box``. Texts no backdrop can carry
-    (a mid-grey) take the theme's text colour, then black (in place)."""
-    h, w = image.shape[:2]
-    x0, y0, x1, y1 = max(0, box[0]), max(0, box[1]), min(w, box[2]), min(h, box[3])
-    under = lay.luminance(image[y0:y1, x0:x1].reshape(-1, 3))
-    for fallback in (None, colours.text, np.zeros(3)):
-        if fallback is not None:
-            for t in texts:
-                t.color = np.asarray(fallback, np.float64)
-        for colour in (colours.backdrop, np.zeros(3), np.ones(3)):
-            y = float(lay.luminance(colour))
-            need = max((lay.backdrop_opacity(under, _stroke_luminance(t, y, under), y,
-                                             lay.required_contrast(t.size, t.bold) * lay.CONTRAST_MARGIN)
-                        for t in texts), default=0.0)
-            if need <= 1.0:
-                return colour, max(floor, need)
-    raise AssertionError("black text on an opaque white backdrop always reads")
-
-
-def _stroke_luminance(t: lay.Text, backdrop_y: float, under: np.ndarray) -> float:
-    """The luminance a text's strokes can be counted on to have: small sizes
-    never cover a pixel fully, so the strokes' best pixels are part text
-    (their peak coverage m), part what is behind, taken at its worst: the
-    darker of backdrop and pixels for light text, the lighter for dark."""
-    mask = text_mask(t.text, t.size, t.font)[0]
-    m = float(mask.max()) if mask.size else 1.0
-    y = float(lay.luminance(t.color))
-    if y > backdrop_y:
-        return m * y + (1 - m) * min(backdrop_y, float(under.min()) if under.size else backdrop_y)
-    return m * y + (1 - m) * max(backdrop_y, float(under.max()) if under.size else backdrop_y)
 
 
 # ------------------------------------------------------------------ arrows
@@ -485,12 +265,12 @@ def primary_panel(image: np.ndarray, primary: Camera, samples: overlay.RaySample
         raster.draw_screen_discs(target, samples.pixel[m], np.column_stack([np.zeros((m.sum(), 3)), np.full(m.sum(), 0.8)]),
                                  ring + 1.0)
         raster.draw_screen_discs(target, samples.pixel[m], colors[m], ring)
-    colours = theme_colours(theme)
+    colours = lay.theme_colours(theme)
     texts = _headline(target, "primary", primary, opts.labels, size, matrix, colours)
     return _place_and_draw(target, clean, texts, [], colours)
 
 
-def _headline(target, name: str, cam: Camera, labels, size: int, matrix, colours: Colours) -> list[lay.Label]:
+def _headline(target, name: str, cam: Camera, labels, size: int, matrix, colours: lay.Colours) -> list[lay.Label]:
     """The title block (name, O) and the live matrix, as Labels to place."""
     out = []
     if not labels.show:
@@ -500,12 +280,12 @@ def _headline(target, name: str, cam: Camera, labels, size: int, matrix, colours
         lines = [(name, size, FONT_BOLD, colours.text)]
         if labels.O and name == "primary":
             lines.append((f"O = {cam.O:.3f}", size, FONT, colours.text))
-        block = _block("title", " / ".join(line[0] for line in lines), lines, _pad(size), 0.0)
+        block = lay.block("title", " / ".join(line[0] for line in lines), lines, lay.pad_for(size), 0.0)
         block.candidates = lay.corners(w, h, block.width, block.height, max(2, size // 4))
         out.append(block)
     if matrix is not None and labels.matrix:
         m, previous = matrix
-        box = matrix_box(m, previous, size, colours)
+        box = lay.matrix_box(m, previous, size, colours)
         box.candidates = lay.corners(w, h, box.width, box.height, max(2, size // 4), "lb rb rt lt")
         box.by_cost = True
         out.append(box)
@@ -517,12 +297,12 @@ def _headline(target, name: str, cam: Camera, labels, size: int, matrix, colours
 OVERLAY_PIXEL_DELTA = 1e-3
 
 
-def _place_and_draw(target, clean, texts: list[lay.Label], obstacles, colours: Colours) -> lay.PanelLayout:
+def _place_and_draw(target, clean, texts: list[lay.Label], obstacles, colours: lay.Colours) -> lay.PanelLayout:
     """Solve the panel's layout (cost: the overlay pixels, what differs from
     ``clean``) and draw it."""
     cost = (np.abs(target.image - clean).max(-1) > OVERLAY_PIXEL_DELTA).astype(np.float64)
     layout = lay.solve(texts, target.width, target.height, obstacles, cost)
-    draw_labels(target, layout, colours)
+    lay.draw_labels(target, layout, colours)
     return layout
 
 
@@ -533,7 +313,7 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
     (in place). depth : (H, W) the observer's traced eye depth (0 = nothing).
     Returns where its text went."""
     clean = image.copy()
-    colours = theme_colours(theme)
+    colours = lay.theme_colours(theme)
     target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
                            observer.clip_from_eye, observer.eye_from_world)
     scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours)
@@ -550,7 +330,7 @@ def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Cam
     volume is the cube at divide 1, every projection ray is parallel to z,
     and the centre of projection has gone to infinity. Returns where its text went."""
     clean = image.copy()
-    colours = theme_colours(theme)
+    colours = lay.theme_colours(theme)
     target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
                            viewer.clip_from_eye, viewer.eye_from_world)
 
@@ -564,7 +344,7 @@ def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Cam
 
 
 def _primary_at_work(target: raster.Target, space, primary: Camera, primary_image, samples, opts, bounds,
-                     size: int, colours: Colours, extend: bool = True, image_opacity: float = 1.0):
+                     size: int, colours: lay.Colours, extend: bool = True, image_opacity: float = 1.0):
     """Volume faces, image plane, volume edges, an off-axis screen, probes,
     rays and their continuations to the centre of projection, markers; world
     points go through ``space`` into the target's 3-D space first. Returns the
@@ -613,7 +393,7 @@ def _primary_at_work(target: raster.Target, space, primary: Camera, primary_imag
 
 
 def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: Camera, samples, opts, size: int,
-                matrix, scale, space, colours: Colours, eye=None) -> lay.PanelLayout:
+                matrix, scale, space, colours: lay.Colours, eye=None) -> lay.PanelLayout:
     """Titles, matrix, legend, the virtual-eye, screen and per-ray labels,
     placed together on top of the geometry. ``eye``: the virtual eye's
     (Label, the marker's or arrow's box), drawn already."""
@@ -622,7 +402,7 @@ def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: C
     w, h = target.width, target.height
     if scale is not None and rays.legend:
         ramp = overlay.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
-        box = legend_box(target, ramp, scale[0], scale[1], rays.color_by, size, colours)
+        box = lay.legend_box(target, ramp, scale[0], scale[1], rays.color_by, size, colours)
         if box is not None:
             box.candidates = lay.corners(w, h, box.width, box.height, max(2, size // 4), "rb rt lb lt")
             texts.append(box)
@@ -652,10 +432,10 @@ def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: C
     return layout
 
 
-def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colours: Colours) -> lay.Label:
+def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colours: lay.Colours) -> lay.Label:
     """A one-line label naming the marker at raster ``xy`` (of ``radius``):
     beside it first, then farther out with a leader line."""
-    label = _block(kind, text, [(text, size, FONT, colour)], _pad(size), colours.backdrop_opacity)
+    label = lay.block(kind, text, [(text, size, FONT, colour)], lay.pad_for(size), colours.backdrop_opacity)
     r = radius
     keep = (int(np.floor(xy[0] - r)), int(np.floor(xy[1] - r)), int(np.ceil(xy[0] + r)), int(np.ceil(xy[1] + r)))
     label.keep_out = [keep]
@@ -683,7 +463,7 @@ def scene_far(primary: Camera, bounds) -> float:
 
 
 def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int,
-                 colours: Colours) -> tuple[lay.Label, lay.Box]:
+                 colours: lay.Colours) -> tuple[lay.Label, lay.Box]:
     """A marker on the centre of projection, or an arrow at the edge towards
     it (drawn now); returns its label to place and the box it covers."""
     color = np.append(_linear(opts.color), 1.0)
@@ -705,7 +485,7 @@ def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int,
     centre = np.array([w / 2.0, h / 2.0])
     toward = centre + direction * 1e6 / max(np.hypot(*direction), 1e-300)
     arrow = edge_arrow(target, toward, color, size)
-    label = _block("virtual_eye", text, [(text, size, FONT, color[:3])], _pad(size), colours.backdrop_opacity)
+    label = lay.block("virtual_eye", text, [(text, size, FONT, color[:3])], lay.pad_for(size), colours.backdrop_opacity)
     _, d = arrow_tip(toward, w, h, 2.5 * size)
     mid = np.array([(arrow[0] + arrow[2]) / 2, (arrow[1] + arrow[3]) / 2])
     rings = []

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, compose, io, ndc, overlay, raster, spaces, sweep
+from . import __version__, compose, io, labels, ndc, overlay, raster, spaces, sweep
 from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
 from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate, with_source
@@ -343,7 +343,7 @@ def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, b
     """One panel's image: the primary camera's, an observer's, ndc or depth,
     and where its text went (labels.PanelLayout)."""
     primary = cameras["primary"]
-    layout = compose.lay.PanelLayout()
+    layout = labels.PanelLayout()
     if name == "primary":
         img = primary_image.copy() if len(cfg.panels) > 1 else primary_image  # the texture stays clean
         layout = compose.primary_panel(img, primary, samples, cfg.overlay, bounds, size, shown, cfg.theme)
@@ -371,7 +371,7 @@ NDC_VIEWER_NEAR, NDC_VIEWER_FAR = 0.01, 1000.0
 
 
 def render_ndc_panel(job: Job, cfg: Config, primary: Camera, samples, primary_image, background, size: int,
-                     matrix) -> tuple[np.ndarray, "compose.lay.PanelLayout"]:
+                     matrix) -> tuple[np.ndarray, "labels.PanelLayout"]:
     """The scene warped by P(O) (``ndc.warp_meshes``) into display space,
     traced by the ndc viewer (a fresh Embree scene per frame: P(O) changes),
     with the primary camera's overlays mapped the same way."""

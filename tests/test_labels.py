@@ -43,7 +43,7 @@ def check_layout(frame: pipeline.Frame, width: int, height: int) -> int:
                     assert not labels.overlaps(a, keep), (name, "covers a marker", a, keep)
         for r in layout.records:
             for t in r["texts"]:
-                x0, y0, x1, y1 = compose.text_extent(t["text"], t["size"], t["font"])
+                x0, y0, x1, y1 = labels.text_extent(t["text"], t["size"], t["font"])
                 ox, oy = t["origin"]
                 box = r["box"]
                 assert box[0] <= ox + x0 and ox + x1 <= box[2] and box[1] <= oy + y0 and oy + y1 <= box[3]

@@ -177,10 +177,10 @@ def test_matrix_label_highlights_what_changed():
 
     def drawn(previous):
         img = np.zeros((200, 400, 3), np.float32)
-        box = compose.matrix_box(b, previous, 13)
+        box = labels.matrix_box(b, previous, 13)
         box.candidates = [(10, 10)]
         layout = labels.solve([box], 400, 200)
-        compose.draw_labels(compose.raster.Target.blank(img, np.eye(4), np.eye(4)), layout, compose.theme_colours())
+        labels.draw_labels(compose.raster.Target.blank(img, np.eye(4), np.eye(4)), layout, labels.theme_colours())
         return img
 
     orange = lambda img: (img[..., 0] > 0.8) & (img[..., 2] < 0.2)  # noqa: E731
