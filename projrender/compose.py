@@ -399,6 +399,10 @@ def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: C
     (Label, the marker's or arrow's box), drawn already."""
     rays = opts.rays
     texts = _headline(target, name, cam, opts.labels, size, matrix, colours)
+    obstacles = []
+    if eye is not None:  # tied to its marker or arrow, so placed before the matrix, which has four corners
+        texts.insert(1 if texts and texts[0].kind == "title" else 0, eye[0])
+        obstacles.append(eye[1])
     w, h = target.width, target.height
     if scale is not None and rays.legend:
         ramp = overlay.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
@@ -406,10 +410,6 @@ def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: C
         if box is not None:
             box.candidates = lay.corners(w, h, box.width, box.height, max(2, size // 4), "rb rt lb lt")
             texts.append(box)
-    obstacles = []
-    if eye is not None:
-        texts.append(eye[0])
-        obstacles.append(eye[1])
     small = max(MIN_TEXT_PX, int(size * 0.8))
     if primary.screen is not None and opts.labels.show:
         _, xy, _ = raster.project_points(target, space(primary.screen[:1]))

@@ -8,7 +8,7 @@ label builders at the end (title blocks, the matrix, the legend) and
 One solver places every text box of a panel (titles, the matrix, the legend,
 the virtual-eye label, screen and ray labels): labels are taken in priority
 order; each tries its candidate positions (top-left corners, in preference
-order) and takes the first that is free, or, for labels that cover a lot
+order, moved inside the panel where they stick out) and takes the first that is free, or, for labels that cover a lot
 (``by_cost``), the free one that hides the least of the overlay. A position
 is free when the box lies inside the panel, overlaps no placed box, no
 obstacle (the virtual-eye marker or arrow) and no other label's marker, and
@@ -215,52 +215,103 @@ def _box_cost(sums: np.ndarray, box: Box) -> float:
     return float(sums[y1, x1] - sums[y0, x1] - sums[y1, x0] + sums[y0, x0])
 
 
+#: Most partial layouts the search over the panel's main labels (those that
+#: do not avoid markers: titles, matrix, legend, virtual eye) looks at before
+#: it keeps the best found; enough for every example at every size, and a
+#: bound on the time a crowded panel can take.
+SEARCH_BUDGET = 20000
+
+
 def solve(labels: list[Label], width: int, height: int, obstacles: list[Box] = (),
           cost: np.ndarray | None = None) -> PanelLayout:
     """Place ``labels`` (in priority order) in a (width, height) panel.
+
+    The main labels (not ``avoid_markers``) are placed together: a
+    depth-first search over their free positions (each label's in
+    preference order, or by cost for ``by_cost``) takes the first layout
+    that places them all, else the one that places the most important
+    ones (lexicographically in priority order). The rest (ray and screen
+    labels) follow greedily, each in its first free position.
 
     cost : (H, W) how much each pixel matters (e.g. 1 where the overlay is
     drawn), for ``by_cost`` labels. Returns the PanelLayout."""
     layout = PanelLayout(obstacles=[tuple(int(v) for v in b) for b in obstacles])
     sums = box_sums(cost) if cost is not None else None
     markers = [(lab, tuple(int(v) for v in b)) for lab in labels for b in lab.keep_out]
+    main = [lab for lab in labels if not lab.avoid_markers]
+    best = {"score": None, "placed": []}
+    budget = [SEARCH_BUDGET]
+
+    def search(k: int, placed: list[Placed], score: tuple) -> bool:
+        budget[0] -= 1
+        if k == len(main):
+            if best["score"] is None or score > best["score"]:
+                best["score"], best["placed"] = score, list(placed)
+            return all(score)
+        for option in _free(main[k], placed, layout.obstacles, markers, width, height, sums):
+            if search(k + 1, placed + [option], score + (1,)) or budget[0] <= 0:
+                return True
+        return search(k + 1, placed, score + (0,)) if budget[0] > 0 or best["score"] is None else True
+
+    search(0, [], ())
+    layout.placed = list(best["placed"])
     for label in labels:
-        blocked = list(layout.obstacles)
-        if label.avoid_markers:
-            blocked += [b for lab, b in markers if lab is not label]
-        covered = [b for lab, b in markers if lab is label and any(overlaps(b, p.box) for p in layout.placed)]
-        if covered:
-            owner = next(p.label.kind for p in layout.placed if overlaps(covered[0], p.box))
-            layout.dropped.append({"text": label.text, "kind": label.kind,
-                                   "reason": f"what it names is under the {owner}"})
+        if any(p.label is label for p in layout.placed):
             continue
-        best, best_cost = None, math.inf
-        for i, (x, y) in enumerate(label.candidates):
-            box = (int(x), int(y), int(x) + label.width, int(y) + label.height)
-            if box[0] < 0 or box[1] < 0 or box[2] > width or box[3] > height:
+        if label.avoid_markers:
+            option = next(iter(_free(label, layout.placed, layout.obstacles, markers, width, height, sums)), None)
+            if option is not None:
+                layout.placed.append(option)
                 continue
-            if any(overlaps(box, p.box) for p in layout.placed) or any(overlaps(box, b) for b in blocked):
-                continue
-            leader = None
-            if label.anchor is not None and label.leader_from is not None and i >= label.leader_from:
-                end = nearest_on_box(label.anchor, box)
-                leader = (tuple(label.anchor), end)
-                others = [b for b in [p.box for p in layout.placed] + blocked  # not what it starts in
-                          if not (b[0] <= label.anchor[0] <= b[2] and b[1] <= label.anchor[1] <= b[3])]
-                if any(segment_crosses(label.anchor, end, b) for b in others):
-                    continue
-            c = _box_cost(sums, box) if (label.by_cost and sums is not None) else 0.0
-            if c < best_cost:
-                best, best_cost = Placed(label, box, leader), c
-            if not label.by_cost or c == 0.0:
-                break
-        if best is None:
-            reason = ("larger than the panel" if label.width > width or label.height > height
-                      else "no free position")
-            layout.dropped.append({"text": label.text, "kind": label.kind, "reason": reason})
-        else:
-            layout.placed.append(best)
+        layout.dropped.append({"text": label.text, "kind": label.kind,
+                               "reason": _why_not(label, layout.placed, markers, width, height)})
+    order = {id(lab): i for i, lab in enumerate(labels)}
+    layout.placed.sort(key=lambda p: order[id(p.label)])
     return layout
+
+
+def _why_not(label: Label, placed: list[Placed], markers, width: int, height: int) -> str:
+    for lab, b in markers:
+        if lab is label:
+            owner = next((p.label.kind for p in placed if overlaps(b, p.box)), None)
+            if owner is not None:
+                return f"what it names is under the {owner}"
+    if label.width > width or label.height > height:
+        return "larger than the panel"
+    return "no free position"
+
+
+def _free(label: Label, placed: list[Placed], obstacles, markers, width: int, height: int, sums):
+    """The label's free positions given what is placed: Placed, in
+    preference order (``by_cost``: least cost first, then order)."""
+    if any(lab is label and any(overlaps(b, p.box) for p in placed) for lab, b in markers):
+        return []  # what it names is covered already
+    blocked = list(obstacles)
+    if label.avoid_markers:
+        blocked += [b for lab, b in markers if lab is not label]
+    out, seen = [], set()
+    for i, (x, y) in enumerate(label.candidates):
+        x = min(max(int(x), 0), width - label.width)  # a place past the edge slides in
+        y = min(max(int(y), 0), height - label.height)
+        box = (x, y, x + label.width, y + label.height)
+        if box in seen or box[0] < 0 or box[1] < 0:
+            continue
+        seen.add(box)
+        if any(overlaps(box, p.box) for p in placed) or any(overlaps(box, b) for b in blocked):
+            continue
+        leader = None
+        if label.anchor is not None and label.leader_from is not None and i >= label.leader_from:
+            end = nearest_on_box(label.anchor, box)
+            leader = (tuple(label.anchor), end)
+            others = [b for b in [p.box for p in placed] + blocked  # not what it starts in
+                      if not (b[0] <= label.anchor[0] <= b[2] and b[1] <= label.anchor[1] <= b[3])]
+            if any(segment_crosses(label.anchor, end, b) for b in others):
+                continue
+        c = _box_cost(sums, box) if (label.by_cost and sums is not None) else 0.0
+        out.append((c, len(out), Placed(label, box, leader)))
+        if not label.by_cost and label.avoid_markers:
+            break  # greedy labels need only the first
+    return [p for _, _, p in sorted(out, key=lambda t: t[:2])]
 
 
 def spread_order(points: np.ndarray) -> list[int]:

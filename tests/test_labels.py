@@ -170,6 +170,20 @@ def test_the_matrix_takes_the_corner_that_hides_the_least():
     assert labels.solve([label], 200, 100, cost=cost).placed[0].box == (2, 2, 42, 32)
 
 
+def test_the_main_labels_are_placed_together_not_first_come_first_served():
+    """The small label's first place is the only place of the big one that
+    follows it: taking it first-fit would drop the big one; the search moves
+    the small one to its second place and places both."""
+    small = labels.Label("virtual_eye", "v", 20, 10, [], [(0, 0, 20, 10)], [(0, 0), (0, 80)])
+    big = labels.Label("matrix", "m", 100, 50, [], [(0, 0, 100, 50)], [(0, 0)])
+    layout = labels.solve([small, big], 200, 100)
+    assert not layout.dropped
+    assert [p.box for p in layout.placed] == [(0, 80, 20, 90), (0, 0, 100, 50)]
+    crowded = labels.solve([small, big, labels.Label("legend", "l", 30, 30, [], [(0, 0, 30, 30)], [(0, 0)])],
+                           200, 100)
+    assert crowded.dropped == [{"text": "l", "kind": "legend", "reason": "no free position"}]
+
+
 def test_a_displaced_label_gets_a_leader_line_that_crosses_nothing():
     """Walls above, below and right of the marker take every near place; far
     out, the right-hand place is refused (its leader would cross the right
