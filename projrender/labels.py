@@ -299,6 +299,8 @@ def _free(label: Label, placed: list[Placed], obstacles, markers, width: int, he
         seen.add(box)
         if any(overlaps(box, p.box) for p in placed) or any(overlaps(box, b) for b in blocked):
             continue
+        if any(overlaps(box, b) for b in label.keep_out):  # slid onto what it names
+            continue
         leader = None
         if label.anchor is not None and label.leader_from is not None and i >= label.leader_from:
             end = nearest_on_box(label.anchor, box)
