@@ -512,7 +512,8 @@ def legend_box(target: raster.Target, colors: np.ndarray, lo: float, hi: float, 
         e = text_extent(v, size)
         backdrops.append((x + e[0] - pad, base + e[1] - pad, x + e[2] + pad, base + e[3] + pad))
         texts.append(Text(x, base, v, size, compose.FONT, colours.text, len(backdrops) - 1))
-    base = bar_top + bar_h + 2 * pad - cap[1]
+    top = max(bar_top + bar_h, max(b[3] for b in backdrops)) + 1  # under the bar and the lowest tick's box
+    base = top + pad - cap[1]
     x = width - pad - compose.measure(caption, size)[0]
     backdrops.append((x + cap[0] - pad, base + cap[1] - pad, x + cap[2] + pad, base + cap[3] + pad))
     texts.append(Text(x, base, caption, size, compose.FONT, colours.text, len(backdrops) - 1))

@@ -27,7 +27,8 @@ def check_layout(frame: pipeline.Frame, width: int, height: int) -> int:
     """Assert the layout records of every panel of ``frame``: boxes inside the
     panel, no two overlapping, none on an obstacle (the virtual-eye marker or
     arrow) or on the marker a placed label names, every glyph inside its
-    box. Returns the number of boxes checked."""
+    box, no two backdrops of one label overlapping. Returns the number of
+    boxes checked."""
     count = 0
     for name, layout in frame.layout.items():
         boxes = [tuple(r["box"]) for r in layout.records]
@@ -42,6 +43,9 @@ def check_layout(frame: pipeline.Frame, width: int, height: int) -> int:
                 for keep in p.label.keep_out:
                     assert not labels.overlaps(a, keep), (name, "covers a marker", a, keep)
         for r in layout.records:
+            backdrops = sorted({tuple(t["backdrop"]) for t in r["texts"]})
+            for i, a in enumerate(backdrops):  # texts on their own backdrops (legend ticks) keep apart too
+                assert all(not labels.overlaps(a, b) for b in backdrops[i + 1:]), (name, r["kind"], backdrops)
             for t in r["texts"]:
                 x0, y0, x1, y1 = labels.text_extent(t["text"], t["size"], t["font"])
                 ox, oy = t["origin"]
@@ -87,17 +91,17 @@ def labelled_raw(background=None, theme=None, width=320, height=180, frames=1, *
     return raw
 
 
-def final_linear(frame: pipeline.Frame) -> np.ndarray:
-    """The frame as written (8-bit sRGB), decoded back to linear light."""
-    return spaces.srgb_to_linear(io.encode_srgb(frame.image, 8) / 255.0)
+def final_linear(panel: np.ndarray) -> np.ndarray:
+    """A panel as written (8-bit sRGB, per pixel as in the frame), decoded back to linear light."""
+    return spaces.srgb_to_linear(io.encode_srgb(panel, 8) / 255.0)
 
 
 #: Glyph pixels within this coverage of the peak count as the text's own colour.
 CORE_COVERAGE = 0.02
 
 
-def measured_contrasts(frame: pipeline.Frame, width: int):
-    """(text, ratio, required) for every text of every panel (laid out in a row).
+def measured_contrasts(frame: pipeline.Frame):
+    """(text, ratio, required) for every text of every panel.
 
     Measured on the final 8-bit pixels: the text's luminance is the median
     relative luminance (WCAG 2, linear sRGB) of the pixels its glyphs cover
@@ -108,10 +112,9 @@ def measured_contrasts(frame: pipeline.Frame, width: int):
     composites under the text, clipped to the panel) that no glyph of that
     box touches, grown by one pixel; the ratio is the smallest WCAG ratio of
     the text against any of those pixels."""
-    pixels = final_linear(frame)
     out = []
-    for i, name in enumerate(frame.panels):
-        panel = pixels[:, i * width:(i + 1) * width]
+    for name, pixels in frame.panels.items():
+        panel = final_linear(pixels)
         h, w = panel.shape[:2]
         for record in frame.layout[name].records:
             for bx in {tuple(t["backdrop"]) for t in record["texts"]}:
@@ -140,9 +143,25 @@ def measured_contrasts(frame: pipeline.Frame, width: int):
                          ids=["white", "grey", "black", "theme"])
 def test_every_text_meets_the_wcag_ratio_on_the_final_pixels(make_job, background, theme):
     frame = pipeline.render_frame(make_job(raw=labelled_raw(background, theme, width=480, height=270)), 0)
-    found = measured_contrasts(frame, 480)
+    found = measured_contrasts(frame)
     kinds = {r["kind"] for layout in frame.layout.values() for r in layout.records}
     assert {"title", "matrix", "legend", "virtual_eye", "ray"} <= kinds
+    bad = [(text, round(ratio, 2), need) for text, ratio, need in found if ratio < need]
+    assert not bad, bad
+
+
+@pytest.mark.parametrize("theme", ["dark", "light"])
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_every_text_meets_the_wcag_ratio_in_the_examples(path, theme, tmp_path):
+    """Each example config's last frame at 320x180, its background the theme's."""
+    raw = yaml.safe_load(path.read_text())
+    raw["image"] = {"width": 320, "height": 180, "samples": 1}
+    raw.setdefault("sweep", {})["frames"] = 2
+    raw["scene"].pop("background", None)
+    raw["theme"] = theme
+    frame = pipeline.render_frame(pipeline.job_from_dict(raw, tmp_path / "out", base_dir=ROOT), 1)
+    found = measured_contrasts(frame)
+    assert found
     bad = [(text, round(ratio, 2), need) for text, ratio, need in found if ratio < need]
     assert not bad, bad
 
