@@ -6,15 +6,16 @@ label builders at the end (title blocks, the matrix, the legend) and
 ``fill_rect``) and raster's, which record for vector output.
 
 One solver places every text box of a panel (titles, the matrix, the legend,
-the virtual-eye label, screen and ray labels): labels are taken in priority
-order; each tries its candidate positions (top-left corners, in preference
-order, moved inside the panel where they stick out) and takes the first that is free, or, for labels that cover a lot
-(``by_cost``), the free one that hides the least of the overlay. A position
-is free when the box lies inside the panel, overlaps no placed box, no
-obstacle (the virtual-eye marker or arrow) and no other label's marker, and
-its leader line (if any) crosses none of them. What finds no place is
-returned with the reason. Every choice is a pure function of the inputs,
-ties broken by candidate order.
+the virtual-eye label, screen and ray labels). Each label has candidate
+positions (top-left corners, in preference order, moved inside the panel
+where they stick out); ``by_cost`` labels rank theirs by how much of the
+overlay they would hide. A position is free when the box overlaps no placed
+box, no obstacle (the virtual-eye marker or arrow), not what the label
+names, and (for ray and screen labels) no other label's marker, and its
+leader line (if any) crosses none of them. The main labels are placed
+together by a bounded depth-first search; ray and screen labels then
+greedily. What finds no place is returned with the reason. Every choice is
+a pure function of the inputs, ties broken by candidate order.
 
 Contrast follows WCAG 2: relative luminance Y = 0.2126 R + 0.7152 G + 0.0722 B
 of linear (decoded sRGB) channels, ratio (Y1 + 0.05) / (Y2 + 0.05). A
@@ -33,6 +34,7 @@ import numpy as np
 
 from . import compose  # its text and fill primitives, used at call time only (compose imports this module)
 from . import raster, spaces
+from .config import ThemeConfig
 
 Box = tuple[int, int, int, int]  # (x0, y0, x1, y1), raster pixels, x1 and y1 exclusive
 
@@ -397,8 +399,6 @@ class Colours:
 
 def theme_colours(theme=None) -> Colours:
     """The Colours of a ``ThemeConfig`` (None: the dark theme's)."""
-    from .config import ThemeConfig
-
     t = theme if theme is not None else ThemeConfig()
     lin = {k: spaces.srgb_to_linear(np.asarray(getattr(t, k), np.float64))
            for k in ("text", "dim", "highlight", "backdrop", "screen", "figure_background")}
