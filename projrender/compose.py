@@ -110,9 +110,6 @@ def fill_rect(image, x0, y0, x1, y1, color, alpha: float) -> None:
                                  np.append(np.asarray(color, np.float64)[:3], alpha)))
 
 
-# ----------------------------------------------------------------- labels
-
-
 # ------------------------------------------------------------------ arrows
 
 
