@@ -224,6 +224,12 @@ def _box_cost(sums: np.ndarray, box: Box) -> float:
 SEARCH_BUDGET = 20000
 
 
+#: ``by_cost`` positions hiding at most this share of their box more than the
+#: best one count as ties, taken in preference order: a ray or two more under
+#: the matrix is no reason for it to jump corners between frames.
+COST_TIE_SHARE = 0.02
+
+
 def solve(labels: list[Label], width: int, height: int, obstacles: list[Box] = (),
           cost: np.ndarray | None = None) -> PanelLayout:
     """Place ``labels`` (in priority order) in a (width, height) panel.
@@ -285,7 +291,8 @@ def _why_not(label: Label, placed: list[Placed], markers, width: int, height: in
 
 def _free(label: Label, placed: list[Placed], obstacles, markers, width: int, height: int, sums):
     """The label's free positions given what is placed: Placed, in
-    preference order (``by_cost``: least cost first, then order)."""
+    preference order (``by_cost``: those within the tie of the least cost
+    in preference order, then the rest by cost)."""
     if any(lab is label and any(overlaps(b, p.box) for p in placed) for lab, b in markers):
         return []  # what it names is covered already
     blocked = list(obstacles)
@@ -315,7 +322,10 @@ def _free(label: Label, placed: list[Placed], obstacles, markers, width: int, he
         out.append((c, len(out), Placed(label, box, leader)))
         if not label.by_cost and label.avoid_markers:
             break  # greedy labels need only the first
-    return [p for _, _, p in sorted(out, key=lambda t: t[:2])]
+    if not label.by_cost or not out:
+        return [p for _, _, p in out]
+    tie = min(c for c, _, _ in out) + COST_TIE_SHARE * label.width * label.height
+    return [p for _, _, p in sorted(out, key=lambda t: (t[0] > tie, t[0] if t[0] > tie else 0.0, t[1]))]
 
 
 def spread_order(points: np.ndarray) -> list[int]:

@@ -187,6 +187,10 @@ def test_the_matrix_takes_the_corner_that_hides_the_least():
     assert placed[0].box == (158, 68, 198, 98)
     cost[:] = 0.0  # a tie: the first corner in the given order
     assert labels.solve([label], 200, 100, cost=cost).placed[0].box == (2, 2, 42, 32)
+    cost[3:5, 3:5] = 1.0  # 4 of its 1200 pixels: within COST_TIE_SHARE, still a tie
+    assert labels.solve([label], 200, 100, cost=cost).placed[0].box == (2, 2, 42, 32)
+    cost[3:13, 3:13] = 1.0  # 100 pixels: it moves
+    assert labels.solve([label], 200, 100, cost=cost).placed[0].box == (158, 2, 198, 32)
 
 
 def test_the_main_labels_are_placed_together_not_first_come_first_served():
@@ -314,3 +318,19 @@ def test_the_light_theme_draws_dark_text(make_job):
     assert labels.luminance(title["texts"][0]["color"]) < 0.05
     assert np.allclose(frame.panels["primary"][0, 0], spaces.srgb_to_linear(config.THEMES["light"]["background"]),
                        atol=1e-6)
+
+
+@pytest.mark.parametrize("size", [(320, 180), (480, 270)], ids=["320x180", "480x270"])
+@pytest.mark.parametrize("name", ["oblique", "views", "transition"])
+def test_the_virtual_eye_label_and_the_matrix_both_find_a_place(name, size, tmp_path):
+    """What lecturers saw: "virtual eye: at infinity" and its arrow over the
+    P(O) matrix in the observer panels at 320x180 and 480x270 (and the
+    oblique lesson at O = 1, its last frame). Both are placed, apart, and
+    neither on the arrow."""
+    job = example_job(ROOT / "configs" / f"{name}.yaml", *size, tmp_path)
+    frame = pipeline.render_frame(job, 1)
+    layout = frame.layout["observer"]
+    kinds = [r["kind"] for r in layout.records]
+    assert "virtual_eye" in kinds and "matrix" in kinds, layout.dropped
+    assert not [d for d in layout.dropped if d["kind"] != "ray"]
+    check_layout(frame, *size)
