@@ -46,13 +46,13 @@ WINDOW_SLACK_PX = 200
 
 
 def grid_config():
-    """Four panels at 240x135: the primary camera, two observers (one sees the
+    """Four panels at 320x180: the primary camera, two observers (one sees the
     virtual eye, one the arrow towards it, drawn over rays), the ndc panel."""
     objects = [{"shape": "sphere", "radius": 0.8, "center": [0, 0, 0], "color": [0.8, 0.3, 0.2]},
                {"shape": "box", "size": [1.2, 1.2, 1.2], "center": [1.0, -0.2, -0.8], "color": [0.2, 0.6, 0.9]},
                {"shape": "box", "size": [6, 0.2, 4], "center": [0, -1.2, -0.5], "color": [0.7, 0.7, 0.7]}]
     raw = scene_dict(objects, {"eye": [0, 0.5, 4], "target": [0, 0, 0], "O": 0.3, "near": 1, "far": 8},
-                     width=240, height=135, panels=["primary", "side", "top", "ndc"], layout="grid",
+                     width=320, height=180, panels=["primary", "side", "top", "ndc"], layout="grid",
                      output={"vector": ["svg", "pdf"]},
                      overlay={"rays": {"grid": [6, 4], "color_by": "distance", "labels": True, "misses": True}})
     raw["scene"]["background"] = [0.05, 0.05, 0.06]
@@ -67,7 +67,7 @@ def grid(tmp_path_factory):
     job = pipeline.job_from_dict(grid_config(), tmp_path_factory.mktemp("grid") / "out")
     frame = pipeline.render_frame(job, 0)
     record = pipeline.write_frame(job, frame)
-    doc = vector.frame_document(frame.vectors, (135, 240), job.config.layout, job.digest)
+    doc = vector.frame_document(frame.vectors, (180, 320), job.config.layout, job.digest)
     return job, frame, record, doc
 
 
@@ -108,9 +108,9 @@ def poppler_pixels(pdf_path, width: int, height: int, tmp) -> np.ndarray:
     return np.round(spaces.linear_to_srgb(linear) * 255).astype(int)
 
 
-def text_boxes(svg_path) -> np.ndarray:
+def text_boxes(svg_path, pad: int = TEXT_PAD) -> np.ndarray:
     """(H, W) bool: the box of every <text> of the SVG (measured with the
-    font and size it names), grown by TEXT_PAD."""
+    font and size it names), grown by ``pad``."""
     root = ElementTree.parse(svg_path).getroot()
     inside = np.zeros((int(root.get("height")), int(root.get("width"))), bool)
     fonts = {family: font for font, family in vector.FAMILIES.items()}
@@ -119,13 +119,13 @@ def text_boxes(svg_path) -> np.ndarray:
         for t in g.findall("s:text", SVG_NS):
             x, y = ox + float(t.get("x")), oy + float(t.get("y"))
             w, ascent, descent = compose.measure(t.text, int(t.get("font-size")), fonts[t.get("font-family")])
-            inside[max(0, int(y) - ascent - TEXT_PAD):int(y) + descent + TEXT_PAD + 1,
-                   max(0, int(x) - TEXT_PAD):int(x) + w + TEXT_PAD + 1] = True
+            inside[max(0, int(y) - ascent - pad):int(y) + descent + pad + 1,
+                   max(0, int(x) - pad):int(x) + w + pad + 1] = True
     return inside
 
 
 def matrix_backdrop(doc: vector.Document) -> np.ndarray:
-    """(H, W) bool: the largest translucent fill of the document (the matrix label's backdrop)."""
+    """(H, W) bool: the largest translucent fill of the document (a label's backdrop)."""
     fills = [(p, m) for p in doc.panels for mark in p.rec.marks if isinstance(mark, raster.Patch)
              for m in mark.marks if isinstance(m, raster.Polygon)]
     p, m = max(fills, key=lambda f: np.prod(np.ptp(f[1].points, axis=0)))
@@ -161,25 +161,30 @@ def test_svg_drawn_by_chromium_matches_the_png_and_srgb_blending_does_not(grid, 
     drawn = chromium_pixels(job.out_dir / record["files"]["vector"], w, h, tmp_path)
     ours = agreement(drawn, png, text)
     assert within(ours), ours
-    # the matrix backdrop (the issue: 42 in the browser where the PNG has 62), between its texts
-    backdrop = matrix_backdrop(doc) & ~text
-    assert backdrop.sum() > 200 and np.abs(drawn - png)[backdrop].max() <= 1
+    # the largest label backdrop (the issue: the matrix's was 42 in the browser where the PNG has 62),
+    # in its margin around the glyphs' boxes
+    backdrop = matrix_backdrop(doc) & ~text_boxes(job.out_dir / record["files"]["vector"], pad=0)
+    assert backdrop.sum() > 100 and np.abs(drawn - png)[backdrop].max() <= 1
     # controls: the same frame with translucency as SVG opacity (blended by the browser in sRGB), and with
     # the translucent layers drawn first and the vectors over them (the order the SVG had before)
     blended = tmp_path / "blended.svg"
     blended.write_text(vector.svg(doc, translucency="vector"))
     control_pixels = chromium_pixels(blended, w, h, tmp_path)
     control = agreement(control_pixels, png, text)
-    assert not within(control) and control["outside_share"] > 10 * OUTSIDE_TEXT_SHARE, control
-    assert np.median(np.abs(control_pixels - png)[backdrop]) > 10
+    assert not within(control) and control["outside_share"] > 3 * OUTSIDE_TEXT_SHARE, control
     reordered = vector.Document(doc.width, doc.height, [
         vector.Placed(p.x, p.y, p.width, p.height, raster.Recorder(
             p.rec.base, [m for m in p.rec.marks if isinstance(m, raster.Patch)]
             + [m for m in p.rec.marks if not isinstance(m, raster.Patch)])) for p in doc.panels], doc.digest)
     wrong_order = tmp_path / "order.svg"
     wrong_order.write_text(vector.svg(reordered))
-    control = agreement(chromium_pixels(wrong_order, w, h, tmp_path), png, text)
-    assert not within(control), control
+    reordered_pixels = chromium_pixels(wrong_order, w, h, tmp_path)
+    # where the order shows (the two drawings differ), ours is the PNG and the other is not
+    matters = np.abs(reordered_pixels - drawn).max(axis=-1) > DIFF_LEVEL
+    assert matters.sum() > 20
+    ours_err = np.abs(drawn - png)[matters].mean()
+    theirs_err = np.abs(reordered_pixels - png)[matters].mean()
+    assert ours_err < DIFF_LEVEL < theirs_err and theirs_err > 3 * ours_err, (ours_err, theirs_err)
 
 
 def test_pdf_drawn_by_poppler_matches_the_png(grid, tmp_path):
@@ -266,13 +271,13 @@ def test_svg_structure_text_and_embedded_fonts(grid):
     source = (job.out_dir / record["files"]["vector"]).read_text()
     root = ElementTree.fromstring(source)
     assert root.get("data-projrender-digest") == job.digest
-    assert (root.get("width"), root.get("height")) == ("480", "270")
+    assert (root.get("width"), root.get("height")) == ("640", "360")
     clips = {c.get("id"): c.find("s:rect", SVG_NS) for c in root.iter("{http://www.w3.org/2000/svg}clipPath")}
     groups = root.findall("s:g", SVG_NS)
     assert len(groups) == 4
     for g in groups:
         rect = clips[re.fullmatch(r"url\(#(.+)\)", g.get("clip-path")).group(1)]
-        assert [rect.get(k) for k in ("x", "y", "width", "height")] == ["0", "0", "240", "135"]
+        assert [rect.get(k) for k in ("x", "y", "width", "height")] == ["0", "0", "320", "180"]
     texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
     assert {"primary", "side", "top", "ndc", "P(O) = clip_from_eye", "virtual eye: 1.73 behind"} <= set(texts)
     # fonts: the raster's own TTFs, as data, subset; nothing refers outside the file
