@@ -566,22 +566,62 @@ def figure_sheet(cells: list[np.ndarray], captions: list[str], columns: int, siz
 # ------------------------------------------------------------------ depth panel
 
 
+#: Points along [n, f] where the depth panel evaluates its curves.
+DEPTH_CHART_POINTS = 400
+
+
 def depth_chart(camera: Camera, fmt: str, far_depth: float, samples: overlay.RaySamples | None = None,
-                points: int = 400) -> dict:
-    """What the depth panel plots: eye depths from near to ``far_depth``, z_n
-    under the camera's P(O) (and, for reference, under P(0) and P(1) of the
-    same frustum), the smallest distinguishable depth step of a ``fmt``
-    buffer at each depth, and the sampled hits (depth, z_n)."""
+                points: int = DEPTH_CHART_POINTS) -> dict:
+    """What the depth panel plots: eye depths from near to ``far_depth``
+    (points,), z_n under the camera's P(O) (and, for reference, under P(0)
+    and P(1) of the same frustum), the stored value and the smallest
+    distinguishable depth step of a ``fmt`` buffer at each depth, the sampled
+    hits (k, 2) as (depth, z_n), and the log axis range of the steps.
+
+    ``shown`` (points,) bool: the steps drawn; a float format's stored 0 (the
+    far end reversed, the near end otherwise) is bounded by FLT_MIN alone and
+    left out, so the axis does not stretch over 30 decades for one sample.
+    ``resolution_axis``: (lo, hi) whole decades around the shown steps."""
     n = camera.frustum.near
     depth = np.linspace(n, far_depth, points)
-    out = {"depth": depth, "z_n": projection.ndc_depth(camera.clip_from_eye, depth),
-           "resolution": projection.depth_resolution(camera.clip_from_eye, depth, fmt)}
+    z_n = projection.ndc_depth(camera.clip_from_eye, depth)
+    stored = projection.stored_depth(z_n, fmt)
+    resolution = projection.depth_resolution(camera.clip_from_eye, depth, fmt)
+    shown = np.isfinite(resolution) & (resolution > 0)
+    if fmt.startswith("float32"):
+        shown &= stored > 0.0
+    out = {"format": fmt, "convention": projection.DEPTH_CONVENTIONS[fmt], "depth": depth, "z_n": z_n,
+           "stored": stored, "resolution": resolution, "shown": shown,
+           "resolution_axis": _decades(resolution[shown])}
     for label, O in (("z_n_perspective", 0.0), ("z_n_orthographic", 1.0)):
         out[label] = projection.ndc_depth(camera.with_(O=O).clip_from_eye, depth)
     if samples is not None:
         m = samples.mask
         out["hits"] = np.column_stack([samples.depth[m], projection.ndc_depth(camera.clip_from_eye, samples.depth[m])])
     return out
+
+
+def _decades(values: np.ndarray) -> tuple[float, float]:
+    """(10^floor(log10 min), 10^ceil(log10 max)) of positive values, at least one decade apart."""
+    if len(values) == 0:
+        return 1e-9, 1.0
+    lo = math.floor(math.log10(float(values.min())))
+    hi = max(math.ceil(math.log10(float(values.max()))), lo + 1)
+    return 10.0 ** lo, 10.0 ** hi
+
+
+def depth_chart_record(data: dict) -> dict:
+    """The numbers behind the depth chart, JSON-ready (for the frame's sidecar)."""
+    out = {}
+    for key, value in data.items():
+        out[key] = value.tolist() if isinstance(value, np.ndarray) else value
+    out["resolution_axis"] = list(data["resolution_axis"])
+    return out
+
+
+#: How the depth panel names a format on its axis (the convention, briefly).
+DEPTH_FORMAT_LABELS = {"float32-reversed": "float32 reversed [0, 1] (clip control)",
+                       "float32-reversed-gl": "float32 reversed, GL [-1, 1]"}
 
 
 def depth_panel(width: int, height: int, camera: Camera, samples, fmt: str, far_depth: float, size: int,
@@ -615,9 +655,11 @@ def depth_panel(width: int, height: int, camera: Camera, samples, fmt: str, far_
     ax.set_xlabel("eye depth  -z_e", color=fg, fontsize=fs)
     ax.set_ylabel("z_n", color=accent, fontsize=fs)
     ax2 = ax.twinx()
-    ax2.semilogy(data["depth"], data["resolution"], color=res_colour, lw=1.2)
+    shown = data["shown"]
+    ax2.semilogy(data["depth"][shown], data["resolution"][shown], color=res_colour, lw=1.2)
+    ax2.set_ylim(*data["resolution_axis"])
     ax2.yaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels would run off the panel
-    ax2.set_ylabel(f"smallest Δz, {fmt}", color=res_colour, fontsize=fs)
+    ax2.set_ylabel(f"smallest Δz, {DEPTH_FORMAT_LABELS.get(fmt, fmt)}", color=res_colour, fontsize=fs)
     for a in (ax, ax2):
         a.tick_params(colors=fg, labelsize=fs * 0.9)
         for spine in a.spines.values():

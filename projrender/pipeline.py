@@ -351,6 +351,12 @@ def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, b
     return img
 
 
+def depth_chart_data(job: Job, cfg: Config, primary: Camera, samples: RaySamples | None) -> dict:
+    """What the depth panel of a frame with config ``cfg`` plots (``compose.depth_chart``)."""
+    far_depth = cfg.overlay.view_volume.far or compose.scene_far(primary, job.bounds)
+    return compose.depth_chart(primary, cfg.depth_panel.format, far_depth, samples)
+
+
 def ndc_viewer(cfg: Config) -> Camera:
     """The camera that looks at the ndc panel's display space."""
     o = cfg.ndc_panel
@@ -399,7 +405,7 @@ def frame_files(job: Job, k: int) -> dict[str, str]:
         for name in cfg.panels:
             if name in cfg.cameras:
                 files[f"aov_{name}"] = f"aov/{name}_{k:0{d}d}.exr"
-    if any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show:
+    if (any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show) or "depth" in cfg.panels:
         files["sidecar"] = f"rays/frame_{k:0{d}d}.json"
     if cfg.output.vector == "svg":
         files["vector"] = f"vector/frame_{k:0{d}d}.svg"
@@ -462,8 +468,13 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                              {DIGEST_KEY: digest, CAMERA_KEY: _dumps(record["cameras"][name]),
                               "projrender:O": float(frame.cameras[name].O), "projrender:frame": frame.index},
                              half=half)
-        if "sidecar" in files and frame.samples is not None:
+        if "sidecar" in files:
             geometry, _ = job.scene()
+            frame_cfg = job.frames[frame.index]
+            chart = {}
+            if "depth" in frame_cfg.panels:  # the numbers the depth panel plots
+                chart["depth_chart"] = compose.depth_chart_record(
+                    depth_chart_data(job, frame_cfg, frame.cameras["primary"], frame.samples))
             io.write_json(out / files["sidecar"], {
                 "digest": digest,
                 "frame": frame.index,
@@ -474,7 +485,8 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                 "height": frame.cameras["primary"].height,
                 "conventions": "pixel: raster (column, row), row 0 at the top, pixel centres at +0.5; "
                                "hit, near: world; distance: |hit - eye|; depth: -z_eye",
-                "rays": frame.samples.records([o.name for o in geometry.objects]),
+                "rays": [] if frame.samples is None else frame.samples.records([o.name for o in geometry.objects]),
+                **chart,
             })
         if "vector" in files and frame.vectors is not None:
             io.write_text(out / files["vector"], compose.svg(frame.vectors, (job.config.image.height,

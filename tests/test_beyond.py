@@ -1,5 +1,6 @@
 """Beyond the report: ndc panel, depth precision, oblique and off-axis projections, SVG overlays."""
 
+import json
 import math
 import re
 from xml.etree import ElementTree
@@ -104,7 +105,13 @@ def test_depth_chart_curve_is_the_analytic_zn(O):
     assert img.shape == (180, 320, 3) and np.ptp(img) > 0.3
 
 
-def quantised(stored, fmt):
+def quantised(cam, depth, fmt):
+    """The value a buffer of ``fmt`` really holds for eye depth ``depth``,
+    computed the way the hardware does (float32 arithmetic for float formats)."""
+    z_n = projection.ndc_depth(cam.clip_from_eye, depth)
+    if fmt == "float32-reversed-gl":  # the reversed z_n rounded to float32, then mapped in float32
+        return (np.float32(-z_n) + np.float32(1.0)) / np.float32(2.0)
+    stored = projection.stored_depth(z_n, fmt)
     if fmt == "unorm16":
         return np.round(stored * 65535.0)
     if fmt == "unorm24":
@@ -114,15 +121,13 @@ def quantised(stored, fmt):
 
 def cell_width(cam, depth, fmt):
     """Width (eye depth) of the quantisation cell around ``depth``, by bisection."""
-    q0 = quantised(projection.stored_depth(projection.ndc_depth(cam.clip_from_eye, depth), fmt), fmt)
+    q0 = quantised(cam, depth, fmt)
     ends = []
     for sign in (-1.0, 1.0):
         lo, hi = 0.0, depth * 0.5
         for _ in range(200):
             mid = 0.5 * (lo + hi)
-            q = quantised(projection.stored_depth(projection.ndc_depth(cam.clip_from_eye, depth + sign * mid), fmt),
-                          fmt)
-            lo, hi = (mid, hi) if q == q0 else (lo, mid)
+            lo, hi = (mid, hi) if quantised(cam, depth + sign * mid, fmt) == q0 else (lo, mid)
         ends.append(hi)
     return ends[0] + ends[1]
 
@@ -138,6 +143,79 @@ def test_depth_resolution_of_each_format_matches_the_quantisation(fmt):
     far = 80.0
     assert projection.depth_resolution(cam.clip_from_eye, far, "float32-reversed") < \
         1e-2 * projection.depth_resolution(cam.clip_from_eye, far, "unorm24")
+
+
+#: The issue's case: n = 0.1, f = 1000, at z = 500.
+NEAR, FAR = 0.1, 1000.0
+
+
+def issue_camera(O=0.0):
+    return Camera.look_at([0, 0, 5], [0, 0, 0], width=160, height=90, near=NEAR, far=FAR, O=O)
+
+
+@pytest.mark.parametrize("bits", [16, 24])
+def test_unorm_step_is_the_closed_form(bits):
+    cam = issue_camera()
+    depth = np.geomspace(NEAR, FAR, 50)
+    closed = depth ** 2 * (FAR - NEAR) / (FAR * NEAR * 2 ** bits)
+    np.testing.assert_allclose(projection.depth_resolution(cam.clip_from_eye, depth, f"unorm{bits}"), closed,
+                               rtol=2.0 ** -bits * 1.01)
+
+
+def test_reversed_float32_with_and_without_clip_control():
+    cam = issue_camera()
+    clip_control = float(projection.depth_resolution(cam.clip_from_eye, 500.0, "float32-reversed"))
+    gl = float(projection.depth_resolution(cam.clip_from_eye, 500.0, "float32-reversed-gl"))
+    # GL's [-1, 1]: z_n near -1 keeps float32's spacing of 1 (2^-24) whatever the mapping does after
+    slope = 2 * FAR * NEAR / ((FAR - NEAR) * 500.0 ** 2)
+    assert gl == pytest.approx(2.0 ** -24 / slope, rel=1e-9) and gl == pytest.approx(7.45e-2, rel=1e-3)
+    assert clip_control == pytest.approx(1.82e-5, rel=1e-2)
+    assert gl == pytest.approx(cell_width(cam, 500.0, "float32-reversed-gl"), rel=0.02)
+    assert clip_control == pytest.approx(cell_width(cam, 500.0, "float32-reversed"), rel=0.02)
+    assert "glClipControl" in projection.DEPTH_CONVENTIONS["float32-reversed"]
+
+
+def test_depth_steps_at_the_ends_of_the_range():
+    cam = issue_camera()
+    inside = FAR * (1 - 1e-6)
+    # standard float32 at z = f stores 1.0: the spacing below it, as just inside (no 2x jump)
+    at_far, before = projection.depth_resolution(cam.clip_from_eye, np.array([FAR, inside]), "float32")
+    assert at_far == pytest.approx(before, rel=1e-4)
+    # reversed at z = f stores 0: no subnormal spacing
+    assert projection.depth_step(0.0, "float32-reversed") >= np.finfo(np.float32).tiny
+    # float64's rounding of z_n at the near plane (about 1e-16) does not change the step there
+    ends = [projection.depth_step(projection.stored_depth(z, "float32"), "float32")
+            for z in (-1.0, np.nextafter(-1.0, 0.0), np.nextafter(-1.0, -2.0))]
+    assert ends[0] == ends[1] == ends[2]
+
+
+@pytest.mark.parametrize("fmt", projection.DEPTH_FORMATS)
+def test_depth_chart_axis_is_stable_and_short(fmt):
+    axes = set()
+    for near in (0.1, 0.1 * (1 + 2e-16), 0.1 * (1 - 2e-16)):
+        cam = Camera.look_at([0, 0, 5], [0, 0, 0], width=160, height=90, near=near, far=FAR, O=0.0)
+        data = compose.depth_chart(cam, fmt, FAR)
+        axes.add(tuple(data["resolution_axis"]))
+        lo, hi = data["resolution_axis"]
+        shown = data["resolution"][data["shown"]]
+        assert lo <= shown.min() and shown.max() <= hi and data["shown"].sum() >= len(data["depth"]) - 1
+        assert math.log10(hi / lo) <= 12  # not 30 decades for one end sample
+    assert len(axes) == 1
+
+
+def test_depth_chart_numbers_are_in_the_sidecar(make_job):
+    job = job_with(make_job, O=0.0, panels=("primary", "depth"))
+    pipeline.write_frame(job, pipeline.render_frame(job, 0))
+    sidecar = json.loads((job.out_dir / pipeline.frame_files(job, 0)["sidecar"]).read_text())
+    chart = sidecar["depth_chart"]
+    assert chart["format"] == "unorm24" and "[0, 1]" in chart["convention"]
+    depth = np.array(chart["depth"])
+    n, f = PRIMARY["near"], PRIMARY["far"]
+    assert depth[0] == n and depth[-1] == pytest.approx(f)
+    clip_from_eye = np.array(job.frames[0].cameras["primary"].camera(160, 90).clip_from_eye)
+    np.testing.assert_allclose(chart["z_n"], projection.ndc_depth(clip_from_eye, depth), atol=1e-15)
+    np.testing.assert_allclose(chart["resolution"], depth ** 2 * (f - n) / (f * n * 2 ** 24), rtol=1e-6)
+    assert len(chart["hits"]) > 0 and len(chart["hits"][0]) == 2
 
 
 # ------------------------------------------------------------------ oblique
