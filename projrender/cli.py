@@ -14,8 +14,9 @@ import warnings
 from pathlib import Path
 
 import click
+import numpy as np
 
-from . import __version__, batch, pipeline, projection
+from . import __version__, batch, io, matrixtext, pipeline, projection
 from . import compare as compare_mod
 from .config import ConfigError
 
@@ -254,23 +255,47 @@ def _frustum_option(ctx, param, value):
     return parts
 
 
+#: What ``matrix`` says of the focus when no config gives it.
+FOCUS_NOTE_DEFAULT = ("focus d = 1, the report's blend (no --config, no --focus); render uses each camera's "
+                      "focus, eye to target by default: give --focus D, or --config FILE --frame K")
+
+
 @main.command()
-@click.option("--O", "O", type=float, default=0.0, show_default=True, help="Orthography O in [0, 1].")
+@click.option("--config", "config", type=click.Path(path_type=Path),
+              help="Print a frame's clip_from_eye as the manifest lists it (focus, near-scale, oblique, screen).")
+@click.option("--frame", "frame", type=int, default=0, show_default=True, help="With --config: the frame.")
+@click.option("--camera", "camera", default="primary", show_default=True, help="With --config: the camera.")
+@click.option("--O", "O", type=float, help="Orthography O in [0, 1].  [default: 0]")
 @click.option("--fov-y", type=float, help="Vertical field of view, degrees (symmetric frustum).")
 @click.option("--aspect", type=float, help="Width / height, with --fov-y.")
 @click.option("--frustum", callback=_frustum_option, help="l,r,b,t at the near plane (asymmetric allowed).")
-@click.option("--near", type=float, required=True)
-@click.option("--far", type=float, required=True, help="May be inf.")
-@click.option("--focus", type=float, default=1.0, show_default=True,
-              help="Focus distance d (1 gives the report's blend).")
+@click.option("--near", type=float)
+@click.option("--far", type=float, help="May be inf.")
+@click.option("--focus", type=float, help="Focus distance d.  [default: 1, the report's blend]")
 @click.option("--near-scale", type=click.Choice(projection.NEAR_SCALE_MODES), default="focus", show_default=True)
 @click.option("--format", "fmt", type=click.Choice(["text", "json", "latex"]), default="text", show_default=True)
-def matrix(O, fov_y, aspect, frustum, near, far, focus, near_scale, fmt):
-    """Print P(O) = (1 - O) P_p / d + O P_o (clip_from_eye)."""
+@click.option("--digits", type=click.IntRange(0, 17),
+              help="Decimals of each entry (latex, default 4) or significant digits (text, default 6).")
+@click.option("--latex-env", type=click.Choice(matrixtext.LATEX_ENVS), default="display", show_default=True,
+              help="display \\[ \\], inline $ $, equation or align.")
+def matrix(config, frame, camera, O, fov_y, aspect, frustum, near, far, focus, near_scale, fmt, digits, latex_env):
+    """Print P(O) = (1 - O) P_p / d + O P_o (clip_from_eye): a config's frame, or from the options."""
+    if config is not None:
+        given = [name for name, v in (("--O", O), ("--fov-y", fov_y), ("--aspect", aspect), ("--frustum", frustum),
+                                      ("--near", near), ("--far", far), ("--focus", focus)) if v is not None]
+        if given:
+            _fail(f"--config gives the camera; do not give {', '.join(given)}")
+        _matrix_of_config(config, frame, camera, fmt, digits, latex_env)
+        return
+    if near is None or far is None:
+        _fail("give --near and --far (or --config FILE --frame K)")
     if (fov_y is None) == (frustum is None):
-        raise click.UsageError("give either --fov-y (with --aspect) or --frustum l,r,b,t")
+        _fail("give either --fov-y (with --aspect) or --frustum l,r,b,t (or --config FILE)")
     if fov_y is not None and aspect is None:
-        raise click.UsageError("--fov-y needs --aspect (width / height)")
+        _fail("--fov-y needs --aspect (width / height)")
+    O = 0.0 if O is None else O
+    note = FOCUS_NOTE_DEFAULT if focus is None else f"focus d = {focus:g} (--focus)"
+    focus = 1.0 if focus is None else focus
     try:
         if frustum is not None:
             fr = projection.Frustum(*frustum, near, far)
@@ -280,29 +305,62 @@ def matrix(O, fov_y, aspect, frustum, near, far, focus, near_scale, fmt):
             fr = projection.Frustum.from_fov(fov_y, aspect, near, far)
         m = projection.blended(fr, O, focus, near_scale)
     except ValueError as exc:
-        raise click.UsageError(str(exc)) from None
+        _fail(str(exc))
     cop = projection.center_of_projection(m)
     if fmt == "json":
         click.echo(json.dumps({
-            "O": O, "focus": focus, "near_scale": near_scale,
+            "O": O, "focus": focus, "focus_note": note, "near_scale": near_scale,
             "frustum": {"left": fr.left, "right": fr.right, "bottom": fr.bottom, "top": fr.top,
                         "near": fr.near, "far": None if fr.infinite else fr.far},
             "clip_from_eye": m.tolist(),
             "center_of_projection": None if cop is None else cop.tolist(),
         }, indent=2))
     elif fmt == "latex":
-        rows = [" & ".join(_num(x) for x in row) for row in m]
-        click.echo("P(O) = \\begin{bmatrix}\n" + " \\\\\n".join(rows) + "\n\\end{bmatrix}")
+        click.echo(matrixtext.latex(m, O, focus, digits=_digits(digits, matrixtext.DEFAULT_DIGITS), env=latex_env,
+                                    comments=[note]))
     else:
-        click.echo(f"P(O = {O:g}), d = {focus:g}, near_scale = {near_scale}")
-        for row in m:
-            click.echo("  [" + "  ".join(f"{x:>12.6g}" for x in row) + " ]")
+        click.echo(f"{matrixtext.matrix_name(O)}, d = {focus:g}, near_scale = {near_scale}")
+        click.echo(note)
+        for line in matrixtext.text(m, _digits(digits, 6)):
+            click.echo(line)
         click.echo("centre of projection (eye): " + ("at infinity" if cop is None
                                                     else "(" + ", ".join(f"{x:.6g}" for x in cop) + ")"))
 
 
-def _num(x: float) -> str:
-    return "0" if x == 0 else f"{x:.6g}"
+def _digits(digits: int | None, default: int) -> int:
+    return default if digits is None else digits
+
+
+def _matrix_of_config(config: Path, frame: int, camera: str, fmt: str, digits: int | None, env: str) -> None:
+    """``matrix --config``: the manifest's record of one camera in one frame."""
+    try:
+        frames = pipeline.load_frames(config)
+    except ConfigError as exc:
+        _fail(str(exc))
+    if not 0 <= frame < len(frames):
+        _fail(f"--frame: frame {frame} is not in the sweep of {config} (0 to {len(frames) - 1})")
+    cfg = frames[frame]
+    if camera not in cfg.cameras:
+        _fail(f"--camera: {config} has no camera {camera!r} (cameras: {', '.join(cfg.cameras)})")
+    rec = pipeline.frame_matrices(cfg)[camera]
+    oblique, how = matrixtext.camera_extras(cfg.cameras[camera])
+    note = f"frame {frame} of {config}, camera {camera}: focus d = {rec['focus']:g} ({how})"
+    m = np.array(rec["clip_from_eye"])
+    if fmt == "json":
+        click.echo(io.dumps(dict(rec, config=str(config), frame=frame, camera=camera, focus_note=note), indent=2))
+    elif fmt == "latex":
+        click.echo(matrixtext.latex(m, rec["O"], rec["focus"], digits=_digits(digits, matrixtext.DEFAULT_DIGITS),
+                                    env=env, oblique=oblique, comments=[note]))
+    else:
+        click.echo(f"clip_from_eye = {matrixtext.matrix_name(rec['O'], oblique)}, d = {rec['focus']:g}, "
+                   f"near_scale = {rec['near_scale']}" + (f", oblique shear {oblique[0]:g} deg x {oblique[1]:g}"
+                                                          if oblique else ""))
+        click.echo(note)
+        for line in matrixtext.text(m, _digits(digits, 6)):
+            click.echo(line)
+        cop = rec["center_of_projection"]
+        click.echo("centre of projection (world): " + ("at infinity" if cop is None
+                                                      else "(" + ", ".join(f"{x:.6g}" for x in cop) + ")"))
 
 
 @main.command()

@@ -438,10 +438,31 @@ RECORD_KEY = "projrender:record"
 CAMERA_KEY = "projrender:camera"
 
 
+def camera_records(cameras: dict[str, Camera]) -> dict[str, dict]:
+    """camera_record of each camera of a frame: what the manifest lists."""
+    return {name: camera_record(cam) for name, cam in cameras.items()}
+
+
+def frame_matrices(cfg: Config) -> dict[str, dict]:
+    """Every camera's record (matrices included) of the frame whose config is
+    ``cfg``, without rendering: the same numbers the manifest lists for it."""
+    return camera_records(frame_cameras(cfg))
+
+
+def load_frames(path: Path) -> list[Config]:
+    """The validated config of every frame of the sweep in ``path``, without
+    building the scene (for the numbers alone). Raises ConfigError."""
+    path = Path(path)
+    raw = dict(read_yaml(path))
+    raw.setdefault("name", "projrender")
+    base = validate(raw, source=str(path))
+    return sweep.frame_configs(raw, base, source=str(path))
+
+
 def frame_record(job: Job, frame: Frame) -> dict:
     """The frame's manifest entry: index, O, files, every camera."""
     return {"index": frame.index, "O": frame.cameras["primary"].O, "files": frame_files(job, frame.index),
-            "cameras": {name: camera_record(cam) for name, cam in frame.cameras.items()}}
+            "cameras": camera_records(frame.cameras)}
 
 
 def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:

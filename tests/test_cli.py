@@ -1,6 +1,7 @@
 """The CLI as a user meets it: bad input exits 2 with one clear message, no traceback, nothing written."""
 
 import json
+import re
 import subprocess
 import textwrap
 
@@ -188,7 +189,7 @@ def test_matrix_asymmetric_orthographic_and_latex(cli_env):
     np.testing.assert_allclose(out["clip_from_eye"][3], [0, 0, 0, 1])
     r = run_matrix(cli_env, "--O", "0.5", "--fov-y", "40", "--aspect", "1", "--near", "1", "--far", "10",
                    "--format", "latex")
-    assert r.returncode == 0 and r.stdout.startswith("P(O) = \\begin{bmatrix}") and r.stdout.count("\\\\") == 3
+    assert r.returncode == 0 and "P(O = 0.50) = \\begin{bmatrix}" in r.stdout and r.stdout.count("\\\\") == 3
     r = run_matrix(cli_env, "--O", "0", "--fov-y", "40", "--aspect", "1", "--near", "1", "--far", "10")
     assert "centre of projection (eye): (0, 0, 0)" in r.stdout
 
@@ -204,6 +205,133 @@ def test_matrix_asymmetric_orthographic_and_latex(cli_env):
 def test_matrix_bad_options_exit_2(cli_env, args, expected):
     r = run_matrix(cli_env, *args)
     assert r.returncode == 2 and expected in r.stderr and "Traceback" not in r.stderr
+
+
+#: A sweep with every kind of camera the matrix depends on: O swept on an
+#: oblique primary, a screen (off-axis) camera and a plain observer with a focus.
+MATRIX_CONFIG = {
+    "name": "matrices",
+    "image": {"width": 24, "height": 16},
+    "scene": {"objects": [{"shape": "sphere", "radius": 1}]},
+    "cameras": {
+        "primary": {"eye": [0, 1, 6], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 30,
+                    "near_scale": "ease5", "projection": {"oblique": {"angle": 30, "factor": 0.5}}},
+        "screen": {"eye": [0.3, 0.2, 3], "near": 0.2, "far": 20,
+                   "screen": {"lower_left": [-1, -0.6, 0], "lower_right": [1, -0.6, 0], "upper_left": [-1, 0.6, 0]}},
+        "observer": {"eye": [6, 3, 6], "fov_y": 50, "focus": 2.5},
+    },
+    "sweep": {"frames": 3, "vary": {"cameras.primary.O": {"from": 0.1, "to": 0.9},
+                                    "cameras.screen.O": {"from": 0.0, "to": 0.5}}},
+    "panels": ["primary", "observer"],
+    "overlay": {"rays": {"show": False}},
+}
+
+
+@pytest.fixture(scope="module")
+def matrix_render(tmp_path_factory):
+    """The config on disk and the manifest of its render."""
+    import yaml
+
+    from projrender import batch, pipeline
+
+    tmp = tmp_path_factory.mktemp("matrix")
+    path = tmp / "matrices.yaml"
+    path.write_text(yaml.safe_dump(MATRIX_CONFIG))
+    job = pipeline.load_job(path, tmp / "out")
+    summary = batch.render_sweep(job)
+    return path, json.loads(summary.manifest.read_text())
+
+
+def test_matrix_of_a_config_frame_is_the_manifests(matrix_render):
+    path, manifest = matrix_render
+    for entry in manifest["frames"]:
+        for name, expected in entry["cameras"].items():
+            r = CliRunner().invoke(cli.main, ["matrix", "--config", str(path), "--frame", str(entry["index"]),
+                                              "--camera", name, "--format", "json"])
+            assert r.exit_code == 0, r.output
+            out = json.loads(r.stdout)
+            np.testing.assert_allclose(out["clip_from_eye"], expected["clip_from_eye"], rtol=0, atol=1e-12)
+            assert out["O"] == expected["O"] and out["focus"] == expected["focus"]
+            assert name != "observer" or out["focus"] == 2.5
+    # the swept O really changes the matrix between frames (the test can tell frames apart)
+    first, last = (np.array(manifest["frames"][k]["cameras"]["primary"]["clip_from_eye"]) for k in (0, 2))
+    assert np.abs(first - last).max() > 0.1
+
+
+def _balanced(tex: str) -> bool:
+    depth = 0
+    for ch in tex.replace("\\{", "").replace("\\}", ""):
+        depth += {"{": 1, "}": -1}.get(ch, 0)
+        if depth < 0:
+            return False
+    return depth == 0
+
+
+@pytest.mark.parametrize("env,opening,closing", [("display", "\\[", "\\]"), ("inline", "$", "$"),
+                                                 ("equation", "\\begin{equation}", "\\end{equation}"),
+                                                 ("align", "\\begin{align}", "\\end{align}")])
+def test_matrix_latex_is_complete_math(matrix_render, env, opening, closing):
+    path, manifest = matrix_render
+    r = CliRunner().invoke(cli.main, ["matrix", "--config", str(path), "--frame", "1", "--format", "latex",
+                                      "--latex-env", env, "--digits", "3"])
+    assert r.exit_code == 0, r.output
+    lines = [ln for ln in r.stdout.splitlines() if not ln.startswith("%")]
+    math = "\n".join(lines)
+    assert math.startswith(opening) and math.rstrip().endswith(closing) and _balanced(math)
+    assert math.count("\\begin{") == math.count("\\end{")
+    O = manifest["frames"][1]["cameras"]["primary"]["O"]
+    assert f"P(O = {O:.2f})" in math and "d = " in math.replace("&", "")
+    body = math[math.index("matrix}") + len("matrix}"):math.index("\\end{")]
+    rows = [row for row in body.split("\\\\")]
+    assert len(rows) == 4 and all(row.count("&") == 3 for row in rows)
+    m = np.array(manifest["frames"][1]["cameras"]["primary"]["clip_from_eye"])
+    for row, values in zip(rows, m):
+        for cell, x in zip(row.split("&"), values):
+            shown = cell.replace("\\phantom{-}", "").replace(" ", "")
+            shown = shown.split("\\phantom")[0] if "\\phantom{." in shown else shown
+            shown = shown.replace("\\phantom{0}", "").replace("\\phantom{00}", "").strip()
+            if x == 0:
+                assert shown == "0"
+            else:
+                assert re.fullmatch(r"-?\d+\.\d{3}", shown) and float(shown) == pytest.approx(x, abs=5e-4)
+
+
+def test_matrix_latex_columns_align(cli_env):
+    """Every entry of a column has the same width once phantoms count: its
+    sign, integer digits and decimals take the same room."""
+    r = run_matrix(cli_env, "--O", "0.25", "--frustum", "-0.2,0.4,-0.1,0.3", "--near", "0.5", "--far", "80",
+                   "--focus", "3", "--format", "latex", "--digits", "2")
+    body = r.stdout[r.stdout.index("{bmatrix}") + 9:r.stdout.index("\\end{bmatrix}")]
+    rows = [[c.strip() for c in row.split("&")] for row in body.split("\\\\")]
+
+    def width(cell):  # characters as typeset, phantoms included
+        return len(re.sub(r"\\phantom\{([^}]*)\}", r"\1", cell))
+
+    for c in range(4):
+        assert len({width(row[c]) for row in rows}) == 1, [row[c] for row in rows]
+
+
+def test_matrix_without_config_says_which_focus(cli_env):
+    r = run_matrix(cli_env, "--O", "0.5", "--fov-y", "40", "--aspect", "1", "--near", "1", "--far", "10")
+    assert "focus d = 1" in r.stdout and "eye to target" in r.stdout and "--config" in r.stdout
+    r = run_matrix(cli_env, "--O", "0.5", "--fov-y", "40", "--aspect", "1", "--near", "1", "--far", "10",
+                   "--format", "json")
+    assert "report's blend" in json.loads(r.stdout)["focus_note"]
+    r = run_matrix(cli_env, "--O", "0.5", "--fov-y", "40", "--aspect", "1", "--near", "1", "--far", "10",
+                   "--focus", "4")
+    assert "focus d = 4 (--focus)" in r.stdout
+
+
+@pytest.mark.parametrize("args,expected", [
+    (["--frame", "3"], "--frame: frame 3 is not in the sweep"),
+    (["--camera", "nobody"], "no camera 'nobody'"),
+    (["--O", "0.5"], "--config gives the camera; do not give --O"),
+])
+def test_matrix_config_bad_options_exit_2(matrix_render, args, expected):
+    path, _ = matrix_render
+    r = CliRunner().invoke(cli.main, ["matrix", "--config", str(path), *args])
+    assert r.exit_code == 2 and r.stderr.startswith("error: ") and expected in r.stderr
+    assert r.stderr.count("\n") == 1
 
 
 def test_warnings_go_to_stderr_and_do_not_fail(tmp_path, cli_env):
