@@ -519,19 +519,76 @@ def figure_configs(job: Job) -> list[tuple[Config, float, float]]:
     return out
 
 
+@dataclass(frozen=True)
+class FigurePlan:
+    """How a figure sheet is made: its layout, the panel size (w, h) each
+    frame is rendered at, and the panel text size (px) in the frames."""
+
+    layout: compose.SheetLayout
+    panel: tuple[int, int]
+    text_px: int
+    readable_px: int  # the smallest text that reads on this sheet (compose.readable_text_px)
+
+
+def figure_plan(cfg: Config) -> FigurePlan:
+    """Fit the figure's frames to ``figure.aspect`` (and ``figure.width`` at
+    ``figure.dpi``): the columns that fill the sheet best, frames rendered at
+    the size they take on it, captions and panel text in px from points
+    (points x dpi / 72), by default the readable minimum of the sheet."""
+    fig = cfg.figure
+    n = len(fig.O)
+    rows, cols = compose.layout_grid(len(cfg.panels), cfg.layout)
+    pw, ph = cfg.image.width, cfg.image.height
+    frame = (rows * ph, cols * pw)
+    aspect, width = fig.aspect_ratio, fig.width_px
+    asked_caption, asked_text = fig.size_px("caption_size"), fig.size_px("text_size")
+    caption = asked_caption or compose.MIN_TEXT_PX
+    for _ in range(compose.MIN_TEXT_ROUNDS):
+        columns, scale = compose.fit_cells(n, frame, aspect, caption, width, fig.columns)
+        panel = (pw, ph)
+        if width is not None:  # render each frame at the size it has on the sheet
+            w = max(1, int(pw * scale))
+            panel = (w, max(1, min(int(round(ph * w / pw)), int(ph * scale))))
+        layout = compose.sheet_layout(n, (rows * panel[1], cols * panel[0]), columns, caption, aspect, width)
+        readable = compose.readable_text_px(layout.height)
+        settled = asked_caption or readable
+        if settled == caption:
+            break
+        caption = settled
+    text = asked_text or min(max(readable, compose.text_size_px(panel[1], cfg.overlay.labels.size)),
+                             max(compose.MIN_TEXT_PX, min(panel[1] // compose.FIGURE_TEXT_LINES,
+                                                          panel[0] // compose.FIGURE_TEXT_COLUMNS)))
+    return FigurePlan(layout, panel, text, readable)
+
+
 def render_figure(job: Job) -> Path:
-    """Render just the figure's frames and lay them out with captions in one
-    image (``figure.png``, with the dpi in its header)."""
+    """Render just the figure's frames, at the size the sheet gives them, and
+    lay them out with captions in one image (``figure.png``, with the dpi in
+    its header)."""
     fig = job.config.figure
+    plan = figure_plan(job.config)
+    for key, px in (("caption_size", plan.layout.caption_px), ("text_size", plan.text_px)):
+        if px < plan.readable_px:
+            given = f"{getattr(fig, key)} is " if getattr(fig, key) is not None else "the frames' panels give "
+            log.warning(f"figure.{key}: {given}{px} px, below the {plan.readable_px} px that read from the back "
+                        f"of a lecture hall (1/{round(1 / compose.MIN_TEXT_SHARE)} of the sheet's "
+                        f"{plan.layout.height} px height); use fewer frames or a larger size")
     cells, captions = [], []
     n = len(job.frames)
     for cfg, O, u in figure_configs(job):
+        cfg = figure_cell_config(cfg, plan)
         frame = pipeline.render_config(job, cfg, index=-1)
         cells.append(frame.image)
         captions.append(fig.caption.format(O=O, u=u, frame=int(round(u * (n - 1)))))
-    sheet = compose.figure_sheet(cells, captions, fig.columns or len(cells),
-                                 compose.text_size_px(job.config.image.height, job.config.overlay.labels.size))
+    sheet = compose.figure_sheet(cells, captions, plan.layout)
     path = job.out_dir / FIGURE
     io.write_png(path, io.encode_srgb8(sheet), {"XResolution": float(fig.dpi), "YResolution": float(fig.dpi),
                                                 "ResolutionUnit": "inch", FIGURE_KEY: _figure_digest(job)})
     return path
+
+
+def figure_cell_config(cfg: Config, plan: FigurePlan) -> Config:
+    """A figure frame's config at the plan's panel size and text size."""
+    image = cfg.image.model_copy(update={"width": plan.panel[0], "height": plan.panel[1]})
+    labels = cfg.overlay.labels.model_copy(update={"size": float(plan.text_px)})
+    return cfg.model_copy(update={"image": image, "overlay": cfg.overlay.model_copy(update={"labels": labels})})

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import html
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -531,35 +532,135 @@ def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int) -
     edge_arrow(target, centre + direction * 1e6 / max(np.hypot(*direction), 1e-300), color, behind_text, size)
 
 
-#: Figure sheets: gap between cells and caption strip height, in text sizes.
+#: Figure sheets: gap between cells, margin around them and caption strip
+#: height, in caption text sizes.
 FIGURE_GAP = 0.75
+FIGURE_MARGIN = 0.75
 CAPTION_HEIGHT = 2.2
 FIGURE_BACKGROUND = np.array([0.01, 0.01, 0.012], np.float32)
+#: The smallest text on a figure sheet, as a share of the sheet's height. A
+#: sheet fills the screen, and the back row of a lecture hall sits about six
+#: screen heights away: 1/40 of the height is then 14 arcminutes, about three
+#: times the detail 20/20 vision resolves (5 arcminutes a letter).
+MIN_TEXT_SHARE = 1 / 40
+#: Panel text in a figure's frames is at most 1/FIGURE_TEXT_LINES of the
+#: panel height and 1/FIGURE_TEXT_COLUMNS of its width, so that the matrix
+#: box (7.4 text sizes high with its heading, 19.6 wide for 4-decimal entries)
+#: and a title still fit in a panel.
+FIGURE_TEXT_LINES = 11
+FIGURE_TEXT_COLUMNS = 21
+#: Fixed-point rounds of the readable minimum: the caption's size changes the
+#: sheet's height, which changes the minimum (a contraction: it settles in 2-3).
+MIN_TEXT_ROUNDS = 8
 
 
-def figure_cell_origin(i: int, columns: int, cell: tuple[int, int], size: int) -> tuple[int, int]:
-    """Top-left (x, y) of cell i of a figure sheet whose cells are (h, w)."""
+def readable_text_px(sheet_height: int) -> int:
+    """The smallest text size (px) that reads on a sheet ``sheet_height`` px
+    high, seen from the back of a lecture hall (MIN_TEXT_SHARE)."""
+    return max(MIN_TEXT_PX, math.ceil(sheet_height * MIN_TEXT_SHARE))
+
+
+@dataclass(frozen=True)
+class SheetLayout:
+    """Where everything of a figure sheet goes (pixels): the sheet's size,
+    the grid (rows, columns) of cells of (h, w), each cell's top-left, the
+    caption text size and the caption strip's height under each cell."""
+
+    width: int
+    height: int
+    rows: int
+    columns: int
+    cell: tuple[int, int]
+    origins: tuple[tuple[int, int], ...]
+    caption_px: int
+    strip: int
+
+    @property
+    def aspect(self) -> float:
+        return self.width / self.height
+
+
+def _grid_extent(n: int, columns: int, cell: tuple[float, float], caption_px: int) -> tuple[float, float]:
+    """(width, height) of n cells in ``columns`` with gaps, strips and margins."""
     h, w = cell
-    gap = int(round(FIGURE_GAP * size))
-    r, c = divmod(i, columns)
-    return c * (w + gap), r * (h + int(round(CAPTION_HEIGHT * size)) + gap)
+    rows = math.ceil(n / columns)
+    gap, margin, strip = FIGURE_GAP * caption_px, FIGURE_MARGIN * caption_px, CAPTION_HEIGHT * caption_px
+    return columns * w + (columns - 1) * gap + 2 * margin, rows * (h + strip) + (rows - 1) * gap + 2 * margin
 
 
-def figure_sheet(cells: list[np.ndarray], captions: list[str], columns: int, size: int) -> np.ndarray:
-    """Equally sized frames (H, W, 3) in a grid of ``columns``, row-major, each
-    with its caption centred in a strip below it. Returns the sheet, linear."""
-    h, w = cells[0].shape[:2]
-    columns = min(columns, len(cells))
-    rows = math.ceil(len(cells) / columns)
-    gap = int(round(FIGURE_GAP * size))
-    strip = int(round(CAPTION_HEIGHT * size))
-    sheet = np.empty((rows * (h + strip) + (rows - 1) * gap, columns * w + (columns - 1) * gap, 3), np.float32)
+def fit_cells(n: int, frame: tuple[int, int], aspect: float, caption_px: int, width: int | None = None,
+              columns: int | None = None) -> tuple[int, float]:
+    """(columns, scale) of n frames of (h, w) on a sheet of ``aspect``.
+
+    Without ``width`` the frames keep their size (scale 1) and the columns
+    that leave the least empty sheet win; with a ``width`` (px) the sheet is
+    width x width / aspect and the columns that give the largest frames win
+    (scale: frame size on the sheet over the frame's own). ``columns`` fixes
+    the count. Ties go to fewer columns."""
+    choices = [min(columns, n)] if columns else range(1, n + 1)
+    best = None
+    for c in choices:
+        gw, gh = _grid_extent(n, c, (0.0, 0.0), caption_px)  # everything but the frames
+        rows = math.ceil(n / c)
+        if width is None:
+            fw, fh = _grid_extent(n, c, frame, caption_px)
+            area = max(fw, fh * aspect) * max(fh, fw / aspect)
+            key, scale = -area, 1.0
+        else:
+            height = width / aspect
+            scale = max(1e-9, min((width - gw) / (c * frame[1]), (height - gh) / (rows * frame[0])))
+            key = scale
+        if best is None or key > best[0] + 1e-12:
+            best = (key, c, scale)
+    return best[1], best[2]
+
+
+def sheet_layout(n: int, cell: tuple[int, int], columns: int, caption_px: int, aspect: float,
+                 width: int | None = None) -> SheetLayout:
+    """The sheet of n cells of (h, w) in ``columns``: at least as large as the
+    grid, padded to exactly ``aspect`` (to the pixel), the grid centred;
+    ``width`` fixes the sheet's width (px)."""
+    columns = max(1, min(columns, n))
+    rows = math.ceil(n / columns)
+    gw, gh = _grid_extent(n, columns, cell, caption_px)
+    if width is None:
+        width = math.ceil(max(gw, gh * aspect))
+    height = max(1, int(round(width / aspect)))
+    if height < gh - 0.5:  # rounding made it a pixel short: widen
+        height = math.ceil(gh)
+        width = int(round(height * aspect))
+    h, w = cell
+    gap, strip = int(round(FIGURE_GAP * caption_px)), int(round(CAPTION_HEIGHT * caption_px))
+    used_w = columns * w + (columns - 1) * gap
+    used_h = rows * (h + strip) + (rows - 1) * gap
+    x0, y0 = max(0, (width - used_w) // 2), max(0, (height - used_h) // 2)
+    origins = []
+    for i in range(n):
+        r, c = divmod(i, columns)
+        left = n - r * columns if r == rows - 1 else columns  # a short last row is centred too
+        shift = (columns - left) * (w + gap) // 2 if left < columns else 0
+        origins.append((x0 + shift + c * (w + gap), y0 + r * (h + strip + gap)))
+    return SheetLayout(width, height, rows, columns, cell, tuple(origins), caption_px, strip)
+
+
+def figure_cell_origin(i: int, layout: SheetLayout) -> tuple[int, int]:
+    """Top-left (x, y) of cell i of a figure sheet."""
+    return layout.origins[i]
+
+
+def figure_sheet(cells: list[np.ndarray], captions: list[str], layout: SheetLayout) -> np.ndarray:
+    """Equally sized frames (H, W, 3) placed by ``layout``, each with its
+    caption centred in a strip below it. Returns the sheet, linear,
+    (layout.height, layout.width, 3)."""
+    h, w = layout.cell
+    sheet = np.empty((layout.height, layout.width, 3), np.float32)
     sheet[:] = FIGURE_BACKGROUND
+    size = layout.caption_px
     for i, (cell, caption) in enumerate(zip(cells, captions)):
-        x, y = figure_cell_origin(i, columns, (h, w), size)
-        sheet[y:y + h, x:x + w] = cell
-        draw_text(sheet, x + w / 2, y + h + 0.5 * strip + 0.4 * size, caption, TEXT, size, FONT, align="centre",
-                  shadow=False)
+        x, y = figure_cell_origin(i, layout)
+        sheet[y:y + h, x:x + w] = cell[:h, :w]
+        draw_text(sheet, x + w / 2, y + h + 0.5 * layout.strip + 0.35 * size, caption, TEXT, size, FONT,
+                  align="centre", shadow=False)
     return sheet
 
 

@@ -218,20 +218,24 @@ def test_figure_sheet_has_the_right_grid(tmp_path):
     job = pipeline.job_from_dict(raw, tmp_path)
     path = batch.render_figure(job)
     sheet, spec = io.read_image(path)
-    size = compose.text_size_px(54)
-    gap, strip = round(compose.FIGURE_GAP * size), round(compose.CAPTION_HEIGHT * size)
-    assert sheet.shape == (2 * (54 + strip) + gap, 3 * 192 + 2 * gap, 3)
+    plan = batch.figure_plan(job.config)
+    layout = plan.layout
+    assert (layout.rows, layout.columns, layout.cell) == (2, 3, (54, 192))
+    assert sheet.shape == (layout.height, layout.width, 3)
     assert spec.getattribute("XResolution") == 300
     cells = batch.figure_configs(job)
     assert [c.cameras["primary"].O for c, _, _ in cells] == [0.0, 0.25, 0.5, 1.0]
     for i, (cfg, O, u) in enumerate(cells):
-        x, y = compose.figure_cell_origin(i, 3, (54, 192), size)
-        expected = io.encode_srgb8(pipeline.render_config(job, cfg, -1).image)
+        x, y = compose.figure_cell_origin(i, layout)
+        expected = io.encode_srgb8(pipeline.render_config(job, batch.figure_cell_config(cfg, plan), -1).image)
         np.testing.assert_array_equal(sheet[y:y + 54, x:x + 192], expected)
-        caption = sheet[y + 54:y + 54 + strip, x:x + 192]
+        caption = sheet[y + 54:y + 54 + layout.strip, x:x + 192]
         assert caption.max() > 150  # the caption's text
-    empty = sheet[54 + strip + gap:, 2 * (192 + gap):]  # the sixth cell of a 3-column grid is empty
-    assert np.all(empty == io.encode_srgb8(compose.FIGURE_BACKGROUND))
+    # the last row's one cell is centred; the rest of the sheet is background
+    assert compose.figure_cell_origin(3, layout)[0] == compose.figure_cell_origin(1, layout)[0]
+    background = io.encode_srgb8(compose.FIGURE_BACKGROUND)
+    for corner in (sheet[0, 0], sheet[-1, -1], sheet[-1, 0], sheet[0, -1]):
+        np.testing.assert_array_equal(corner, background)
 
 
 def test_figure_only_run_needs_no_animation(tmp_path, cli_env):

@@ -1,0 +1,127 @@
+"""Slides and print: figure sheets at a target aspect, physical sizes, readable text."""
+
+import logging
+import math
+
+import numpy as np
+import pytest
+
+from conftest import scene_dict
+from projrender import batch, compose, config, io, pipeline, spaces
+
+OBJECTS = [{"shape": "sphere", "radius": 1.0, "center": [0, 0.3, 0], "color": [0.9, 0.5, 0.3]},
+           {"shape": "plane", "size": [12, 12], "center": [0, -0.7, -1], "color": [0.5, 0.5, 0.5]}]
+PRIMARY = {"eye": [0, 0.5, 4], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 30}
+OBSERVER = {"eye": [7, 4, 7], "target": [0, 0, 1], "fov_y": 40}
+
+
+def figure_raw(figure, width=96, height=54, panels=("primary", "observer"), layout="row"):
+    raw = scene_dict(OBJECTS, PRIMARY, width=width, height=height, frames=3,
+                     vary={"cameras.primary.O": {"from": 0.0, "to": 1.0}}, panels=list(panels), layout=layout,
+                     figure=figure)
+    raw["cameras"]["observer"] = OBSERVER
+    raw["overlay"] = {"rays": {"grid": [3, 2]}}
+    return raw
+
+
+def plan_of(figure, **kw):
+    return batch.figure_plan(config.validate(figure_raw(figure, **kw)))
+
+
+#: Frames of every shape the examples have: a 2-panel row (32:9), one 16:9
+#: panel, a 2x2 grid, and the main job's 1920x540 row.
+FRAMES = [dict(width=96, height=54), dict(width=160, height=90, panels=("primary",)),
+          dict(width=64, height=36, panels=("primary", "observer", "ndc", "depth"), layout="grid"),
+          dict(width=960, height=540)]
+
+
+@pytest.mark.parametrize("frame", range(len(FRAMES)))
+@pytest.mark.parametrize("width", [None, "13.33in"])
+def test_sheet_fits_16_9_for_2_to_12_cells(frame, width):
+    for n in range(2, 13):
+        fig = {"O": [i / (n - 1) for i in range(n)], "width": width, "dpi": 150}
+        layout = plan_of(fig, **FRAMES[frame]).layout
+        # exactly 16:9 up to the rounding of one pixel
+        assert abs(layout.width / layout.height - 16 / 9) <= 16 / 9 / layout.height, (n, layout)
+        if width is not None:
+            assert (layout.width, layout.height) == (2000, 1125)
+        h, w = layout.cell
+        boxes = [(x, y, x + w, y + h + layout.strip) for x, y in layout.origins]
+        for i, (x0, y0, x1, y1) in enumerate(boxes):
+            assert 0 <= x0 and 0 <= y0 and x1 <= layout.width and y1 <= layout.height, (n, i, layout)
+            for b in boxes[:i]:
+                assert not (x0 < b[2] and b[0] < x1 and y0 < b[3] and b[1] < y1), (n, i)
+        # the frames fill the sheet: no 3858x386 strip padded with black
+        filled = n * w * (h + layout.strip) / (layout.width * layout.height)
+        assert filled > 0.3, (n, layout)
+
+
+def test_a_row_of_wide_frames_is_not_a_thin_strip():
+    """The issue's case: three 1920x540 frames came out 3858x386."""
+    layout = plan_of({"O": [0, 0.5, 1]}, width=960, height=540).layout
+    assert layout.columns == 1 and layout.rows == 3
+    assert layout.width / layout.height == pytest.approx(16 / 9, rel=1e-3)
+
+
+@pytest.mark.parametrize("length,px", [("13.33in", 2000), ("33.87cm", 2000), ("338.7mm", 2000),
+                                       ("960pt", 2000), ("2000px", 2000), (2000, 2000), ("6.5in", 975)])
+def test_physical_width_is_inches_times_dpi(length, px):
+    assert config.FigureConfig(O=[0], width=length, dpi=150).width_px == px
+
+
+@pytest.mark.parametrize("bad", ["13 furlongs", "-3in", "in", True, "0px", "20px"])
+def test_bad_widths_are_config_errors(bad):
+    with pytest.raises(config.ConfigError) as err:
+        config.validate(figure_raw({"O": [0], "width": bad}))
+    assert "figure" in str(err.value) and "width" in str(err.value)
+
+
+def test_rendered_sheet_has_the_width_and_dpi(tmp_path):
+    job = pipeline.job_from_dict(figure_raw({"O": [0, 1], "width": "4in", "dpi": 64, "caption_size": "9pt"}),
+                                 tmp_path)
+    sheet, spec = io.read_image(batch.render_figure(job))
+    assert sheet.shape[1] == 4 * 64 and sheet.shape[0] == 144
+    assert spec.getattribute("XResolution") == 64 and spec.getattribute("ResolutionUnit") == "inch"
+
+
+def ink_rows(coverage: np.ndarray) -> int:
+    rows = np.flatnonzero(coverage.max(axis=1) > 0.5)
+    return int(rows[-1] - rows[0] + 1) if len(rows) else 0
+
+
+def test_caption_text_height_is_points_times_dpi_over_72(tmp_path):
+    figure = {"O": [0, 1], "width": "8in", "dpi": 96, "caption_size": "30pt", "caption": "O = {O:.2f}"}
+    job = pipeline.job_from_dict(figure_raw(figure), tmp_path)
+    plan = batch.figure_plan(job.config)
+    assert plan.layout.caption_px == 30 * 96 / 72 == 40
+    sheet, _ = io.read_image(batch.render_figure(job))
+    x, y = compose.figure_cell_origin(0, plan.layout)
+    h, w = plan.layout.cell
+    strip = spaces.srgb_to_linear(sheet[y + h:y + h + plan.layout.strip, x:x + w, 1] / 255.0)
+    bg, text = float(compose.FIGURE_BACKGROUND[1]), float(compose.TEXT[1])
+    coverage = (strip - bg) / (text - bg)  # the caption is TEXT over the background in linear light
+    measured = ink_rows(coverage)
+    mask, _, _ = compose.text_mask("O = 0.00", 40)
+    assert abs(measured - ink_rows(mask)) <= 1
+    assert abs(measured - ink_rows(compose.text_mask("O = 0.00", 30)[0])) > 3  # points were converted
+    assert 0.6 * 40 <= measured <= 0.85 * 40  # the cap height of a 40 px font
+
+
+def test_text_defaults_to_the_readable_minimum():
+    for n in (2, 5, 12):
+        plan = plan_of({"O": [i / (n - 1) for i in range(n)], "width": "13.33in", "dpi": 150})
+        readable = math.ceil(plan.layout.height * compose.MIN_TEXT_SHARE)
+        assert plan.readable_px == readable == 29
+        assert plan.layout.caption_px == readable
+    plan = plan_of({"O": [0, 1], "width": "13.33in", "dpi": 150, "text_size": "20pt"})
+    assert plan.text_px == round(20 * 150 / 72)
+
+
+def test_text_below_the_readable_minimum_is_a_warning(tmp_path, caplog):
+    job = pipeline.job_from_dict(figure_raw({"O": [0, 1], "width": "4in", "dpi": 72, "caption_size": "2pt"}),
+                                 tmp_path)
+    with caplog.at_level(logging.WARNING, logger="projrender"):
+        logging.getLogger("projrender").propagate = True
+        batch.render_figure(job)
+    assert any("figure.caption_size: 2pt is" in r.getMessage() and "lecture hall" in r.getMessage()
+               for r in caplog.records)
