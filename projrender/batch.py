@@ -503,6 +503,15 @@ def animate(out_dir: Path, entries: list[dict], formats, fps: float, gif_width: 
     return out
 
 
+def gif_text_px(cfg: Config, gif_width: int) -> float:
+    """The panel text's size (px) in a GIF ``gif_width`` wide: the frames'
+    text size scaled with the frame. A GIF is a preview: its text is not
+    rendered again at its size."""
+    _, cols = compose.layout_grid(len(cfg.panels), cfg.layout)
+    frame_width = cols * cfg.image.width
+    return compose.text_size_px(cfg.image.height, cfg.overlay.labels.size) * min(1.0, gif_width / frame_width)
+
+
 # ------------------------------------------------------------------ figures
 
 

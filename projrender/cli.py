@@ -147,8 +147,12 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
     click.echo(f"{summary.rendered} frames rendered, {summary.skipped} already done, in {summary.seconds:.1f} s "
                f"-> {summary.out_dir} (manifest: {summary.manifest})")
     for fmt, a in summary.animations.items():
+        preview = ""
+        if fmt == "gif":
+            preview = (f"; a preview: text {batch.gif_text_px(job.config, a['width']):.0f} px high, "
+                       f"use the MP4 or the frames for slides")
         click.echo(f"{fmt}: {summary.out_dir / a['file']} ({a['width']}x{a['height']}, {a['frames']} frames, "
-                   f"{a['bytes'] / 1e6:.1f} MB)")
+                   f"{a['bytes'] / 1e6:.1f} MB{preview})")
     if summary.figure is not None:
         click.echo(f"figure: {summary.figure}")
 

@@ -219,9 +219,9 @@ def ray_values(samples: RaySamples, color_by: str, camera: Camera) -> np.ndarray
 
 
 def value_range(camera: Camera, centre: np.ndarray, radius: float, color_by: str) -> tuple[float, float]:
-    """A colour scale that does not jump from frame to frame: the distance (or
-    depth) range of the scene's bounding sphere from this camera; [-1, 1] for
-    ndc depth."""
+    """The distance (or depth) range of the scene's bounding sphere from this
+    camera; [-1, 1] for ndc depth. The fallback of ``sampled_range`` when no
+    ray hits anything."""
     if color_by == "ndc-depth":
         return -1.0, 1.0
     if color_by == "distance":
@@ -230,6 +230,30 @@ def value_range(camera: Camera, centre: np.ndarray, radius: float, color_by: str
         d = float(-spaces.transform_points(camera.eye_from_world, centre[None])[0, 2])
     lo = max(camera.frustum.near, d - radius)
     return lo, max(d + radius, lo * (1 + 1e-6) + 1e-9)
+
+
+#: Percentiles of the sampled values that span a colour scale by default:
+#: the scale follows what the rays show, and a few outlying hits (a far
+#: floor, a grazing ray) do not squeeze everything else into one colour.
+RANGE_PERCENTILES = (2.0, 98.0)
+#: A scale of one value is widened by this share of it (or by the absolute
+#: floor), so that lo < hi.
+RANGE_MIN_SPREAD = 1e-6
+RANGE_MIN_SPREAD_ABS = 1e-9
+
+
+def sampled_range(values: np.ndarray, fallback: tuple[float, float]) -> tuple[float, float]:
+    """(lo, hi) of a colour scale: the RANGE_PERCENTILES of the finite
+    ``values`` (any shape), or ``fallback`` when there are none."""
+    v = np.asarray(values, np.float64).ravel()
+    v = v[np.isfinite(v)]
+    if len(v) == 0:
+        return float(fallback[0]), float(fallback[1])
+    lo, hi = (float(x) for x in np.percentile(v, RANGE_PERCENTILES))
+    if not hi > lo:
+        spread = max(abs(lo) * RANGE_MIN_SPREAD, RANGE_MIN_SPREAD_ABS)
+        lo, hi = lo - spread, hi + spread
+    return lo, hi
 
 
 def colormap_rgba(name: str, values: np.ndarray, lo: float, hi: float) -> np.ndarray:

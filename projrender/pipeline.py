@@ -42,6 +42,9 @@ def frame_cameras(cfg: Config) -> dict[str, Camera]:
 
 # ------------------------------------------------------------------------ job
 
+#: Frames sampled (evenly spread) for the sweep's default ray colour scale.
+RANGE_FRAMES = 64
+
 
 @dataclass
 class Job:
@@ -90,6 +93,26 @@ class Job:
         v = np.concatenate([o.vertices for o in geometry.objects])
         lo, hi = v.min(0), v.max(0)
         return (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
+
+    @cached_property
+    def ray_range(self) -> tuple[float, float] | None:
+        """The default colour scale of the rays (``overlay.rays.range`` unset,
+        ``color_by`` set): the robust percentiles (``overlay.sampled_range``)
+        of the sampled values over the whole sweep, so the scale does not
+        flicker from frame to frame; up to RANGE_FRAMES frames, evenly spread,
+        are sampled. None when the rays are not coloured by a value."""
+        rays = self.config.overlay.rays
+        if rays.color_by == "none" or rays.range is not None or not rays.show:
+            return None
+        picks = np.unique(np.round(np.linspace(0, len(self.frames) - 1, min(RANGE_FRAMES, len(self.frames)))))
+        values = []
+        for k in picks.astype(int):
+            cfg = self.frames[k]
+            primary = frame_cameras(cfg)["primary"]
+            samples = sample_rays(self, cfg, primary)
+            values.append(overlay.ray_values(samples, rays.color_by, primary)[samples.mask])
+        first = frame_cameras(self.frames[0])["primary"]
+        return overlay.sampled_range(np.concatenate(values), overlay.value_range(first, *self.bounds, rays.color_by))
 
     def palette(self) -> np.ndarray:
         """Linear RGB per geometry id, (k, 3) float32."""
@@ -291,6 +314,9 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     config of the frame before, if any) decides which matrix entries are
     highlighted as changed."""
     geometry, tracer = job.scene()
+    if job.ray_range is not None and cfg.overlay.rays.range is None:  # the sweep's colour scale
+        rays = cfg.overlay.rays.model_copy(update={"range": job.ray_range})
+        cfg = cfg.model_copy(update={"overlay": cfg.overlay.model_copy(update={"rays": rays})})
     raster.use_threads(tracer.threads)  # every stage keeps to the job's thread budget
     io.use_threads(tracer.threads)
     palette = job.palette()
@@ -506,6 +532,7 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                 "height": frame.cameras["primary"].height,
                 "conventions": "pixel: raster (column, row), row 0 at the top, pixel centres at +0.5; "
                                "hit, near: world; distance: |hit - eye|; depth: -z_eye",
+                "color": _color_record(job, frame_cfg),
                 "rays": [] if frame.samples is None else frame.samples.records([o.name for o in geometry.objects]),
                 **chart,
             })
@@ -516,6 +543,19 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
         io.write_png(out / files["frame"], io.encode_srgb(frame.image, cfg.bit_depth),
                      {DIGEST_KEY: digest, RECORD_KEY: _dumps(record)})
     return record
+
+
+def _color_record(job: Job, cfg: Config) -> dict:
+    """What the rays' colours mean: the value, the colormap and the scale."""
+    rays = cfg.overlay.rays
+    if rays.color_by == "none":
+        return {"by": "none"}
+    scale = rays.range if rays.range is not None else job.ray_range
+    rule = ("overlay.rays.range" if rays.range is not None else
+            f"percentiles {overlay.RANGE_PERCENTILES[0]:g} and {overlay.RANGE_PERCENTILES[1]:g} of the sampled "
+            f"values over the sweep")
+    return {"by": rays.color_by, "colormap": rays.colormap, "range": [float(scale[0]), float(scale[1])],
+            "range_from": rule}
 
 
 def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[str, ...]]:

@@ -1,5 +1,6 @@
 """Slides and print: figure sheets at a target aspect, physical sizes, readable text."""
 
+import json
 import logging
 import math
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import batch, compose, config, io, pipeline, spaces
+from projrender import batch, compose, config, io, overlay, pipeline, spaces
 
 OBJECTS = [{"shape": "sphere", "radius": 1.0, "center": [0, 0.3, 0], "color": [0.9, 0.5, 0.3]},
            {"shape": "plane", "size": [12, 12], "center": [0, -0.7, -1], "color": [0.5, 0.5, 0.5]}]
@@ -125,3 +126,55 @@ def test_text_below_the_readable_minimum_is_a_warning(tmp_path, caplog):
         batch.render_figure(job)
     assert any("figure.caption_size: 2pt is" in r.getMessage() and "lecture hall" in r.getMessage()
                for r in caplog.records)
+
+
+# ------------------------------------------------------------------ colour range
+
+
+def coloured_job(tmp_path, frames=4, **rays):
+    raw = scene_dict(OBJECTS, PRIMARY, width=96, height=54, frames=frames,
+                     vary={"cameras.primary.O": {"from": 0.0, "to": 1.0}}, panels=["primary", "observer"])
+    raw["cameras"]["observer"] = OBSERVER
+    raw["overlay"] = {"rays": dict({"grid": [6, 4], "color_by": "distance", "colormap": "viridis",
+                                    "marker_radius": 3}, **rays)}
+    return pipeline.job_from_dict(raw, tmp_path)
+
+
+def test_ray_colour_range_is_the_sweeps_robust_percentiles(tmp_path):
+    job = coloured_job(tmp_path)
+    batch.render_sweep(job)
+    sidecars = [json.loads((tmp_path / pipeline.frame_files(job, k)["sidecar"]).read_text()) for k in range(4)]
+    pooled = [r["distance"] for s in sidecars for r in s["rays"] if r["distance"] is not None]
+    expected = np.percentile(pooled, overlay.RANGE_PERCENTILES)
+    for s in sidecars:  # one scale for the whole sweep: no flicker
+        assert s["color"]["by"] == "distance"
+        np.testing.assert_allclose(s["color"]["range"], expected, rtol=1e-12)
+    # narrower than the scene's bounds seen from the camera (what it was)
+    cam = pipeline.frame_cameras(job.frames[0])["primary"]
+    bounds_lo, bounds_hi = overlay.value_range(cam, *job.bounds, "distance")
+    assert expected[1] - expected[0] < 0.8 * (bounds_hi - bounds_lo)
+    # the pixels use it: a sampled pixel on the primary panel shows the colormap at its ray's value
+    frame, _ = io.read_image(tmp_path / pipeline.frame_files(job, 2)["frame"])
+    for r in sidecars[2]["rays"]:
+        if r["distance"] is None:
+            continue
+        want = overlay.colormap_rgba("viridis", np.array([r["distance"]]), *expected)[0, :3]
+        col, row = (int(v) for v in r["pixel"])
+        got = spaces.srgb_to_linear(frame[row, col, :3] / 255.0)
+        np.testing.assert_allclose(got, want, atol=0.02)
+
+
+def test_a_given_range_is_kept(tmp_path):
+    job = coloured_job(tmp_path, frames=2, range=[1.0, 9.0])
+    pipeline.write_frame(job, pipeline.render_frame(job, 1))
+    sidecar = json.loads((tmp_path / pipeline.frame_files(job, 1)["sidecar"]).read_text())
+    assert sidecar["color"]["range"] == [1.0, 9.0] and sidecar["color"]["range_from"] == "overlay.rays.range"
+
+
+def test_sampled_range_edge_cases():
+    assert overlay.sampled_range(np.array([np.nan, np.inf]), (1.0, 2.0)) == (1.0, 2.0)
+    lo, hi = overlay.sampled_range(np.full(5, 3.0), (1.0, 2.0))
+    assert lo < 3.0 < hi and hi - lo < 1e-4
+    values = np.concatenate([np.linspace(2.5, 5.3, 98), [1.0, 7.7]])  # two outliers do not set the scale
+    lo, hi = overlay.sampled_range(values, (0.0, 1.0))
+    assert 2.5 <= lo < 2.6 and 5.2 < hi <= 5.3
