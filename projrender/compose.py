@@ -427,6 +427,15 @@ def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Cam
     _panel_text(target, name, viewer, samples, opts, size, matrix, scale, space)
 
 
+#: Dashed extensions to the centre of projection: opacity at the near plane
+#: and at the centre (they fade out where they converge), width relative to
+#: the rays' (with a floor in px: thinner lines alias into dots).
+EXTENSION_ALPHA = 0.6
+EXTENSION_END_ALPHA = 0.12
+EXTENSION_WIDTH = 0.5
+EXTENSION_MIN_WIDTH = 0.75
+
+
 def _primary_at_work(target: raster.Target, space, primary: Camera, primary_image, samples, opts, bounds,
                      size: int, extend: bool = True, image_opacity: float = 1.0):
     """Volume faces, image plane, volume edges, an off-axis screen, probes,
@@ -467,9 +476,15 @@ def _primary_at_work(target: raster.Target, space, primary: Camera, primary_imag
         raster.draw_segments(target, near[~m], space(samples.far)[~m], (0.5, 0.5, 0.5, 0.35), width=1.0, dash=dash)
     raster.draw_segments(target, hit[m], near[m], colors[m], width=rays.width)
     if extend and rays.extend and cop is not None:
-        tail = np.column_stack([colors[m, :3], np.full(m.sum(), 0.55)])
-        raster.draw_segments(target, near[m], np.broadcast_to(space(cop[None])[0], (m.sum(), 3)), tail,
-                             width=max(1.0, rays.width * 0.7), dash=dash)
+        # many converging dashed lines merge into one striped band near the centre
+        # of projection: a lattice of them, thin, fading out as they converge, each
+        # dashed from the centre out, so lines that coincide on screen (a side view)
+        # have their dashes in the same places
+        e = m & overlay.extension_rays(rays.grid, len(samples))
+        at_near = np.column_stack([colors[e, :3], np.full(e.sum(), EXTENSION_ALPHA)])
+        at_centre = np.column_stack([colors[e, :3], np.full(e.sum(), EXTENSION_END_ALPHA)])
+        raster.draw_segments(target, np.broadcast_to(space(cop[None])[0], (e.sum(), 3)), near[e], at_centre, at_near,
+                             width=max(EXTENSION_MIN_WIDTH, rays.width * EXTENSION_WIDTH), dash=dash)
     if rays.markers:
         raster.draw_discs(target, hit[m], colors[m], rays.marker_radius)
     return scale

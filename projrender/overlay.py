@@ -168,6 +168,25 @@ def trace_far_plane(tracer: Tracer, camera: Camera, grid: tuple[int, int], far_d
     return samples
 
 
+#: The dashed extensions to the centre of projection are drawn for at most
+#: this lattice of the sampled grid (columns, rows), ends included: enough
+#: to show the rays converge, few enough to tell them apart.
+EXTENSION_LATTICE = (5, 3)
+
+
+def extension_rays(grid: tuple[int, int], n: int) -> np.ndarray:
+    """Which of the n sampled rays (an nx x ny grid, row-major) get a dashed
+    extension: an evenly spread lattice of at most EXTENSION_LATTICE,
+    corners included. (n,) bool."""
+    nx, ny = grid
+    pick = np.zeros((ny, nx), bool)
+    cols = np.unique(np.round(np.linspace(0, nx - 1, min(nx, EXTENSION_LATTICE[0])))).astype(int)
+    rows = np.unique(np.round(np.linspace(0, ny - 1, min(ny, EXTENSION_LATTICE[1])))).astype(int)
+    pick[np.ix_(rows, cols)] = True
+    out = pick.ravel()
+    return out if len(out) == n else np.ones(n, bool)
+
+
 # ------------------------------------------------------------- view volume
 
 

@@ -178,3 +178,45 @@ def test_sampled_range_edge_cases():
     values = np.concatenate([np.linspace(2.5, 5.3, 98), [1.0, 7.7]])  # two outliers do not set the scale
     lo, hi = overlay.sampled_range(values, (0.0, 1.0))
     assert 2.5 <= lo < 2.6 and 5.2 < hi <= 5.3
+
+
+# ------------------------------------------------------------------ dashed extensions
+
+SIDE_OBJECTS = [{"shape": "plane", "size": [30, 60], "center": [0, 0, -10], "color": [0.42, 0.44, 0.46]},
+                {"shape": "sphere", "radius": 0.8, "center": [0, 0.8, 0], "color": [0.9, 0.5, 0.3]},
+                {"shape": "box", "size": 0.9, "center": [1.0, 0.45, -4], "color": [0.35, 0.75, 0.4]}]
+
+
+def side_view(make_job, extend: bool):
+    """The main job's camera at O = 0.35 with dense rays, seen from the side."""
+    raw = scene_dict(SIDE_OBJECTS, {"eye": [0, 2.2, 7], "target": [0, 0.8, 0], "fov_y": 40, "near": 1.5,
+                                    "far": 40, "O": 0.35}, width=480, height=270, panels=["observer"])
+    raw["cameras"]["observer"] = {"eye": [18, 3, 6], "target": [0, 1.5, 6], "fov_y": 50, "near": 0.5, "far": 200}
+    raw["overlay"] = {"rays": {"grid": [11, 6], "extend": extend}, "labels": False, "virtual_eye": False}
+    return pipeline.render_frame(make_job(raw=raw), 0)
+
+
+def test_dashed_extensions_stay_apart_where_they_converge(make_job):
+    with_, without = side_view(make_job, True), side_view(make_job, False)
+    ink = np.abs(with_.panels["observer"] - without.panels["observer"]).max(axis=-1)  # what the extensions add
+    observer, primary = with_.cameras["observer"], with_.cameras["primary"]
+    near_centre = overlay.near_plane_quad(primary)[0].mean(axis=0)
+    cop, near = observer.project(np.array([primary.center_of_projection(), near_centre]))
+    length = np.hypot(*(near - cop))
+    rows, cols = np.mgrid[:ink.shape[0], :ink.shape[1]] + 0.5
+
+    def around(point, share):
+        return ink[np.hypot(cols - point[0], rows - point[1]) < share * length]
+
+    # near the centre of projection: a few faint lines, not a solid band (it was 0.07, with 11% of it saturated)
+    assert around(cop, 0.2).mean() < 0.03 and (around(cop, 0.2) > 0.3).mean() < 0.03
+    # but they are there, between the near plane and the centre
+    assert around(cop + 0.75 * (near - cop), 0.15).max() > 0.3
+
+
+@pytest.mark.parametrize("grid,count", [((11, 6), 15), ((16, 9), 15), ((3, 2), 6), ((1, 1), 1), ((40, 1), 5)])
+def test_extension_lattice(grid, count):
+    nx, ny = grid
+    pick = overlay.extension_rays(grid, nx * ny).reshape(ny, nx)
+    assert pick.sum() == count
+    assert pick[0, 0] and pick[0, -1] and pick[-1, 0] and pick[-1, -1]  # the corners frame the cone
