@@ -8,7 +8,9 @@
 # log axis on the right); a near plane 10x closer makes it 10x worse (sweep
 # cameras.primary.near to see it). At O = 1 z_n is linear in depth and the
 # step is the same everywhere. Change depth_panel.format to float32-reversed
-# to see why reversed-Z float buffers fix perspective depth.
+# to see why reversed-Z float buffers fix perspective depth ([0, 1] depth with
+# clip control), and to float32-reversed-gl to see that in OpenGL's [-1, 1]
+# convention without clip control they do not (z_n is rounded first).
 name: depth-precision
 image: {width: 640, height: 360}
 scene:

@@ -7,7 +7,7 @@
 # to the size of the near ones.
 name: transition
 output: {aovs: [depth], animation: [mp4, gif], fps: 24}   # -> outputs/transition
-figure: {O: [0, 0.25, 0.5, 0.75, 1], columns: 1, caption: "O = {O:.2f}", dpi: 300}
+figure: {O: [0, 0.25, 0.5, 0.75, 1], caption: "O = {O:.2f}", width: 13.33in, dpi: 150}   # a 2000x1125 slide
 workers: 2                       # two processes: about 30% faster than two threads here
 image: {width: 960, height: 540, samples: 1}
 scene:
