@@ -220,3 +220,24 @@ def test_extension_lattice(grid, count):
     pick = overlay.extension_rays(grid, nx * ny).reshape(ny, nx)
     assert pick.sum() == count
     assert pick[0, 0] and pick[0, -1] and pick[-1, 0] and pick[-1, -1]  # the corners frame the cone
+
+
+# ------------------------------------------------------------------ GIF
+
+
+def test_the_summary_says_the_gif_is_a_preview_and_its_text_size(tmp_path, cli_env):
+    import subprocess
+
+    import yaml
+
+    raw = figure_raw({"O": [0]})
+    raw.pop("figure")
+    raw["sweep"]["frames"] = 2
+    raw["output"] = {"animation": ["gif"], "gif_width": 64}
+    path = tmp_path / "gif.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    r = subprocess.run([*cli_env, "render", str(path), "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    gif_line = next(line for line in r.stdout.splitlines() if line.startswith("gif:"))
+    text_px = compose.text_size_px(54) * 64 / (2 * 96)  # the frames' text, scaled with them
+    assert "(64x" in gif_line and f"a preview: text {text_px:.0f} px high" in gif_line
