@@ -570,6 +570,14 @@ def figure_plan(cfg: Config) -> FigurePlan:
     return FigurePlan(layout, panel, text, readable)
 
 
+def figure_description(cfg: Config) -> str:
+    """The figure sheet's size in pixels and at its dpi, for the summary."""
+    plan = figure_plan(cfg)
+    layout, dpi = plan.layout, cfg.figure.dpi
+    return (f"{layout.width}x{layout.height} px = {layout.width / dpi:.2f}x{layout.height / dpi:.2f} in at {dpi} dpi, "
+            f"{layout.columns} columns, captions {layout.caption_px} px, panel text {plan.text_px} px")
+
+
 def render_figure(job: Job) -> Path:
     """Render just the figure's frames, at the size the sheet gives them, and
     lay them out with captions in one image (``figure.png``, with the dpi in

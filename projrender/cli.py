@@ -132,7 +132,7 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
             job.out_dir.mkdir(parents=True, exist_ok=True)
             path = batch.render_figure(job)
             if not quiet:
-                click.echo(f"figure -> {path}")
+                click.echo(f"figure -> {path} ({batch.figure_description(job.config)})")
             return
         summary = batch.render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor,
                                      scheduler=scheduler, threads=threads, force=force,
@@ -154,7 +154,7 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
         click.echo(f"{fmt}: {summary.out_dir / a['file']} ({a['width']}x{a['height']}, {a['frames']} frames, "
                    f"{a['bytes'] / 1e6:.1f} MB{preview})")
     if summary.figure is not None:
-        click.echo(f"figure: {summary.figure}")
+        click.echo(f"figure: {summary.figure} ({batch.figure_description(job.config)})")
 
 
 @main.command()

@@ -467,8 +467,10 @@ class FigureConfig(Strict):
         except Exception as exc:  # str.format can raise almost anything (AttributeError for {O.x})
             raise ValueError(f"caption: cannot format {self.caption!r} ({exc}); use {{O}}, {{u}} or {{frame}}") from None
         if self.width is not None and self.width_px < MIN_FIGURE_WIDTH_PX:
-            raise ValueError(f"width: {self.width} is {self.width_px} px at {self.dpi} dpi; "
-                             f"give at least {MIN_FIGURE_WIDTH_PX} px (or a higher dpi)")
+            raise PydanticCustomError("subkey", "width: {width} is {px} px at {dpi} dpi; give at least {least} px "
+                                                "(or a higher dpi)",
+                                      {"width": self.width, "px": self.width_px, "dpi": self.dpi,
+                                       "least": MIN_FIGURE_WIDTH_PX})
         return self
 
     @property
@@ -733,7 +735,7 @@ OUTPUT_NOT_IN_DIGEST = ("dir", "animation", "fps", "gif_width")
 #: union members pydantic names in error locations; they are not YAML keys
 _UNION_TAGS = {"number", "list", "range", "shear", "preset"}
 #: rules whose message starts with the sub-key it is about ('vary.x: ...')
-_SUBKEY_RULES = ("vary_length", "panel")
+_SUBKEY_RULES = ("vary_length", "panel", "subkey")
 
 
 def format_loc(loc) -> str:

@@ -74,7 +74,7 @@ def test_physical_width_is_inches_times_dpi(length, px):
 def test_bad_widths_are_config_errors(bad):
     with pytest.raises(config.ConfigError) as err:
         config.validate(figure_raw({"O": [0], "width": bad}))
-    assert "figure" in str(err.value) and "width" in str(err.value)
+    assert "figure.width: " in str(err.value)
 
 
 def test_rendered_sheet_has_the_width_and_dpi(tmp_path):
