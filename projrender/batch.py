@@ -574,8 +574,10 @@ def figure_description(cfg: Config) -> str:
     """The figure sheet's size in pixels and at its dpi, for the summary."""
     plan = figure_plan(cfg)
     layout, dpi = plan.layout, cfg.figure.dpi
+    small = (f" (the panels hold no more; {plan.readable_px} px read from the back of a hall: fewer frames, "
+             f"or figure.text_size)" if plan.text_px < plan.readable_px and cfg.figure.text_size is None else "")
     return (f"{layout.width}x{layout.height} px = {layout.width / dpi:.2f}x{layout.height / dpi:.2f} in at {dpi} dpi, "
-            f"{layout.columns} columns, captions {layout.caption_px} px, panel text {plan.text_px} px")
+            f"{layout.columns} columns, captions {layout.caption_px} px, panel text {plan.text_px} px{small}")
 
 
 def render_figure(job: Job) -> Path:
@@ -585,11 +587,10 @@ def render_figure(job: Job) -> Path:
     fig = job.config.figure
     plan = figure_plan(job.config)
     for key, px in (("caption_size", plan.layout.caption_px), ("text_size", plan.text_px)):
-        if px < plan.readable_px:
-            given = f"{getattr(fig, key)} is " if getattr(fig, key) is not None else "the frames' panels give "
-            log.warning(f"figure.{key}: {given}{px} px, below the {plan.readable_px} px that read from the back "
-                        f"of a lecture hall (1/{round(1 / compose.MIN_TEXT_SHARE)} of the sheet's "
-                        f"{plan.layout.height} px height); use fewer frames or a larger size")
+        if getattr(fig, key) is not None and px < plan.readable_px:  # the default's limits are in the summary
+            log.warning(f"figure.{key}: {getattr(fig, key)} is {px} px, below the {plan.readable_px} px that read "
+                        f"from the back of a lecture hall (1/{round(1 / compose.MIN_TEXT_SHARE)} of the sheet's "
+                        f"{plan.layout.height} px height); use a larger size")
     cells, captions = [], []
     n = len(job.frames)
     for cfg, O, u in figure_configs(job):
