@@ -703,9 +703,8 @@ def depth_chart(camera: Camera, fmt: str, far_depth: float, samples: overlay.Ray
     z_n = projection.ndc_depth(camera.clip_from_eye, depth)
     stored = projection.stored_depth(z_n, fmt)
     resolution = projection.depth_resolution(camera.clip_from_eye, depth, fmt)
-    shown = np.isfinite(resolution) & (resolution > 0)
-    if fmt.startswith("float32"):
-        shown &= stored > 0.0
+    # a step of FLT_MIN alone (a float format's stored 0) is not a precision to chart
+    shown = np.isfinite(resolution) & (projection.depth_step(stored, fmt) > projection.FLOAT32_SMALLEST_STORED)
     out = {"format": fmt, "convention": projection.DEPTH_CONVENTIONS[fmt], "depth": depth, "z_n": z_n,
            "stored": stored, "resolution": resolution, "shown": shown,
            "resolution_axis": _decades(resolution[shown])}
