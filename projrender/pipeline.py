@@ -551,6 +551,8 @@ def _color_record(job: Job, cfg: Config) -> dict:
     if rays.color_by == "none":
         return {"by": "none"}
     scale = rays.range if rays.range is not None else job.ray_range
+    if scale is None:  # the rays are not drawn
+        return {"by": rays.color_by, "colormap": rays.colormap, "range": None, "range_from": "rays not shown"}
     rule = ("overlay.rays.range" if rays.range is not None else
             f"percentiles {overlay.RANGE_PERCENTILES[0]:g} and {overlay.RANGE_PERCENTILES[1]:g} of the sampled "
             f"values over the sweep")

@@ -203,6 +203,16 @@ def test_depth_chart_axis_is_stable_and_short(fmt):
     assert len(axes) == 1
 
 
+def test_a_depth_panel_without_rays_still_has_its_numbers(make_job):
+    job = job_with(make_job, O=0.5, panels=("primary", "depth"))
+    raw = dict(job.raw, overlay={"rays": {"show": False, "color_by": "depth"}})
+    job = make_job(raw=raw)
+    pipeline.write_frame(job, pipeline.render_frame(job, 0))
+    sidecar = json.loads((job.out_dir / pipeline.frame_files(job, 0)["sidecar"]).read_text())
+    assert sidecar["rays"] == [] and sidecar["color"]["range"] is None
+    assert len(sidecar["depth_chart"]["depth"]) == compose.DEPTH_CHART_POINTS and "hits" not in sidecar["depth_chart"]
+
+
 def test_depth_chart_numbers_are_in_the_sidecar(make_job):
     job = job_with(make_job, O=0.0, panels=("primary", "depth"))
     pipeline.write_frame(job, pipeline.render_frame(job, 0))
