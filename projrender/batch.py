@@ -528,54 +528,15 @@ def figure_configs(job: Job) -> list[tuple[Config, float, float]]:
     return out
 
 
-@dataclass(frozen=True)
-class FigurePlan:
-    """How a figure sheet is made: its layout, the panel size (w, h) each
-    frame is rendered at, and the panel text size (px) in the frames."""
-
-    layout: compose.SheetLayout
-    panel: tuple[int, int]
-    text_px: int
-    readable_px: int  # the smallest text that reads on this sheet (compose.readable_text_px)
-
-
-def figure_plan(cfg: Config) -> FigurePlan:
-    """Fit the figure's frames to ``figure.aspect`` (and ``figure.width`` at
-    ``figure.dpi``): the columns that fill the sheet best, frames rendered at
-    the size they take on it, captions and panel text in px from points
-    (points x dpi / 72), by default the readable minimum of the sheet."""
-    fig = cfg.figure
-    n = len(fig.O)
-    rows, cols = compose.layout_grid(len(cfg.panels), cfg.layout)
-    pw, ph = cfg.image.width, cfg.image.height
-    frame = (rows * ph, cols * pw)
-    aspect, width = fig.aspect_ratio, fig.width_px
-    asked_caption, asked_text = fig.size_px("caption_size"), fig.size_px("text_size")
-    caption = asked_caption or compose.MIN_TEXT_PX
-    for _ in range(compose.MIN_TEXT_ROUNDS):
-        columns, scale = compose.fit_cells(n, frame, aspect, caption, width, fig.columns)
-        panel = (pw, ph)
-        if width is not None:  # render each frame at the size it has on the sheet
-            w = max(1, int(pw * scale))
-            panel = (w, max(1, min(int(round(ph * w / pw)), int(ph * scale))))
-        layout = compose.sheet_layout(n, (rows * panel[1], cols * panel[0]), columns, caption, aspect, width)
-        readable = compose.readable_text_px(layout.height)
-        settled = asked_caption or readable
-        if settled == caption:
-            break
-        caption = settled
-    text = asked_text or min(max(readable, compose.text_size_px(panel[1], cfg.overlay.labels.size)),
-                             max(compose.MIN_TEXT_PX, min(panel[1] // compose.FIGURE_TEXT_LINES,
-                                                          panel[0] // compose.FIGURE_TEXT_COLUMNS)))
-    return FigurePlan(layout, panel, text, readable)
-
-
 def figure_description(cfg: Config) -> str:
     """The figure sheet's size in pixels and at its dpi, for the summary."""
-    plan = figure_plan(cfg)
+    plan = compose.figure_plan(cfg)
     layout, dpi = plan.layout, cfg.figure.dpi
     small = (f" (the panels hold no more; {plan.readable_px} px read from the back of a hall: fewer frames, "
              f"or figure.text_size)" if plan.text_px < plan.readable_px and cfg.figure.text_size is None else "")
+    if not plan.reachable:
+        small += (f"; captions {layout.caption_px} px, below the readable {plan.readable_px} px: the strips "
+                  f"outgrow the sheet (more columns, or another figure.aspect)")
     return (f"{layout.width}x{layout.height} px = {layout.width / dpi:.2f}x{layout.height / dpi:.2f} in at {dpi} dpi, "
             f"{layout.columns} columns, captions {layout.caption_px} px, panel text {plan.text_px} px{small}")
 
@@ -585,7 +546,7 @@ def render_figure(job: Job) -> Path:
     lay them out with captions in one image (``figure.png``, with the dpi in
     its header)."""
     fig = job.config.figure
-    plan = figure_plan(job.config)
+    plan = compose.figure_plan(job.config)
     for key, px in (("caption_size", plan.layout.caption_px), ("text_size", plan.text_px)):
         if getattr(fig, key) is not None and px < plan.readable_px:  # the default's limits are in the summary
             log.warning(f"figure.{key}: {getattr(fig, key)} is {px} px, below the {plan.readable_px} px that read "
@@ -605,7 +566,7 @@ def render_figure(job: Job) -> Path:
     return path
 
 
-def figure_cell_config(cfg: Config, plan: FigurePlan) -> Config:
+def figure_cell_config(cfg: Config, plan: compose.FigurePlan) -> Config:
     """A figure frame's config at the plan's panel size and text size."""
     image = cfg.image.model_copy(update={"width": plan.panel[0], "height": plan.panel[1]})
     labels = cfg.overlay.labels.model_copy(update={"size": float(plan.text_px)})

@@ -564,8 +564,8 @@ MIN_TEXT_SHARE = 1 / 40
 #: and a title still fit in a panel.
 FIGURE_TEXT_LINES = 11
 FIGURE_TEXT_COLUMNS = 21
-#: Fixed-point rounds of the readable minimum: the caption's size changes the
-#: sheet's height, which changes the minimum (a contraction: it settles in 2-3).
+#: Rounds of settling the caption size: it changes the columns chosen and,
+#: by whole pixels of gaps and strips, the sheet's height (2-3 suffice).
 MIN_TEXT_ROUNDS = 8
 
 
@@ -677,6 +677,93 @@ def figure_sheet(cells: list[np.ndarray], captions: list[str], layout: SheetLayo
         draw_text(sheet, x + w / 2, y + h + 0.5 * layout.strip + 0.35 * size, caption, TEXT, size, FONT,
                   align="centre", shadow=False)
     return sheet
+
+
+#: Panels of a figure's frames smaller than this (px) show nothing.
+MIN_FIGURE_PANEL_PX = 16
+
+
+class FigureTooSmall(ValueError):
+    """figure.width leaves no room for the frames (a config error)."""
+
+
+@dataclass(frozen=True)
+class FigurePlan:
+    """How a figure sheet is made: its layout, the panel size (w, h) each
+    frame is rendered at, and the panel text size (px) in the frames."""
+
+    layout: SheetLayout
+    panel: tuple[int, int]
+    text_px: int
+    readable_px: int  # the smallest text that reads on this sheet (readable_text_px)
+    #: False when no caption size is the readable minimum of the sheet it makes
+    #: (gaps, strips and margins alone outgrow 1/MIN_TEXT_SHARE captions)
+    reachable: bool = True
+
+
+def _readable_caption(n: int, frame: tuple[int, int], aspect: float, columns: int | None) -> tuple[int, int, bool]:
+    """(caption size px, columns, whether it is the minimum) for frames at their own size, the caption
+    the readable minimum of the sheet it makes: for c columns the sheet's
+    height is max(a_h + b_h x, a_w + b_w x) in the caption size x (frames,
+    plus gaps, strips and margins in caption sizes; by rows, and by columns
+    through the aspect), so x = MIN_TEXT_SHARE x height has a closed form.
+    When the strips alone outgrow 1/MIN_TEXT_SHARE captions (14 rows or more
+    in a column) there is none: the sheet at the smallest captions decides.
+    Of all column counts (or the one given), the smallest sheet wins."""
+    k = MIN_TEXT_SHARE
+    best = None
+    for c in ([min(columns, n)] if columns else range(1, n + 1)):
+        rows = math.ceil(n / c)
+        b_h = rows * CAPTION_HEIGHT + (rows - 1) * FIGURE_GAP + 2 * FIGURE_MARGIN
+        b_w = ((c - 1) * FIGURE_GAP + 2 * FIGURE_MARGIN) / aspect
+        a_h, a_w = rows * frame[0], c * frame[1] / aspect
+        reachable = max(b_h, b_w) * k < 1.0
+        if not reachable:
+            caption = readable_text_px(math.ceil(max(a_h + b_h * MIN_TEXT_PX, a_w + b_w * MIN_TEXT_PX)))
+        else:
+            caption = max(MIN_TEXT_PX, math.ceil(max(a_h * k / (1 - b_h * k), a_w * k / (1 - b_w * k))))
+        height = max(a_h + b_h * caption, a_w + b_w * caption)
+        if best is None or (reachable, -height) > (best[3], -best[0] + 1e-9):
+            best = (height, caption, c, reachable)
+    return best[1], best[2], best[3]
+
+
+def figure_plan(cfg) -> FigurePlan:
+    """Fit the figure's frames to ``figure.aspect`` (and ``figure.width`` at
+    ``figure.dpi``): the columns that fill the sheet best, frames rendered at
+    the size they take on it, captions and panel text in px from points
+    (points x dpi / 72), by default the readable minimum of the sheet."""
+    fig = cfg.figure
+    n = len(fig.O)
+    rows, cols = layout_grid(len(cfg.panels), cfg.layout)
+    pw, ph = cfg.image.width, cfg.image.height
+    frame = (rows * ph, cols * pw)
+    aspect, width = fig.aspect_ratio, fig.width_px
+    asked_caption, asked_text = fig.size_px("caption_size"), fig.size_px("text_size")
+    chosen, reachable = fig.columns, True
+    if asked_caption:
+        caption = asked_caption
+    elif width is not None:
+        caption = readable_text_px(max(1, int(round(width / aspect))))
+    else:
+        caption, chosen, reachable = _readable_caption(n, frame, aspect, fig.columns)
+    for _ in range(MIN_TEXT_ROUNDS):
+        columns, scale = fit_cells(n, frame, aspect, caption, width, chosen if width is None else fig.columns)
+        panel = (pw, ph)
+        if width is not None:  # render each frame at the size it has on the sheet
+            w = max(1, int(pw * scale))
+            panel = (w, max(1, min(int(round(ph * w / pw)), int(ph * scale))))
+        layout = sheet_layout(n, (rows * panel[1], cols * panel[0]), columns, caption, aspect, width)
+        readable = readable_text_px(layout.height)
+        if asked_caption or readable <= caption or not reachable:
+            break
+        caption = readable  # gaps and strips are whole pixels: settle the last one
+    fits = max(MIN_TEXT_PX, min(panel[1] // FIGURE_TEXT_LINES, panel[0] // FIGURE_TEXT_COLUMNS))
+    text = asked_text or min(max(readable, text_size_px(panel[1], cfg.overlay.labels.size)), fits)
+    if width is not None and min(panel[1], panel[0]) < MIN_FIGURE_PANEL_PX:
+        raise FigureTooSmall(f"figure.width: {fig.width} ({width} px) leaves {panel[0]}x{panel[1]} px panels for "
+                             f"{n} frames; give a larger width or dpi, a smaller caption_size, or fewer O values")
+    return FigurePlan(layout, panel, text, readable, reachable)
 
 
 # ------------------------------------------------------------------ depth panel

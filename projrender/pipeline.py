@@ -135,6 +135,11 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
     raw.setdefault("name", "projrender")
     base = validate(raw, source=source)
     frames = sweep.frame_configs(raw, base, source=source)
+    if base.figure is not None:
+        try:
+            compose.figure_plan(base)  # the sheet has room for its frames
+        except compose.FigureTooSmall as exc:
+            raise ConfigError(with_source(source, str(exc))) from None
     base_dir = Path(base_dir)
     for i, obj in enumerate(base.scene.objects):
         mesh = getattr(obj, "mesh", None)

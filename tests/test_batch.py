@@ -218,7 +218,7 @@ def test_figure_sheet_has_the_right_grid(tmp_path):
     job = pipeline.job_from_dict(raw, tmp_path)
     path = batch.render_figure(job)
     sheet, spec = io.read_image(path)
-    plan = batch.figure_plan(job.config)
+    plan = compose.figure_plan(job.config)
     layout = plan.layout
     assert (layout.rows, layout.columns, layout.cell) == (2, 3, (54, 192))
     assert sheet.shape == (layout.height, layout.width, 3)

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import scene_dict
 from projrender import batch, compose, config, io, overlay, pipeline, spaces
@@ -26,7 +28,7 @@ def figure_raw(figure, width=96, height=54, panels=("primary", "observer"), layo
 
 
 def plan_of(figure, **kw):
-    return batch.figure_plan(config.validate(figure_raw(figure, **kw)))
+    return compose.figure_plan(config.validate(figure_raw(figure, **kw)))
 
 
 #: Frames of every shape the examples have: a 2-panel row (32:9), one 16:9
@@ -57,6 +59,39 @@ def test_sheet_fits_16_9_for_2_to_12_cells(frame, width):
         assert filled > 0.3, (n, layout)
 
 
+def assert_sound(layout, aspect):
+    """The sheet has the aspect to a pixel, and its cells (with their caption
+    strips) lie inside it without overlapping."""
+    assert abs(layout.width / layout.height - aspect) <= aspect / layout.height + 1 / layout.height
+    h, w = layout.cell
+    boxes = [(x, y, x + w, y + h + layout.strip) for x, y in layout.origins]
+    for i, (x0, y0, x1, y1) in enumerate(boxes):
+        assert 0 <= x0 and 0 <= y0 and x1 <= layout.width and y1 <= layout.height, (i, layout)
+        for b in boxes[:i]:
+            assert not (x0 < b[2] and b[0] < x1 and y0 < b[3] and b[1] < y1), i
+
+
+@settings(max_examples=150)
+@given(n=st.integers(1, 16), width=st.integers(16, 400), height=st.integers(16, 300), panels=st.integers(1, 4),
+       layout=st.sampled_from(["row", "column", "grid"]), aspect=st.sampled_from(["16:9", "4:3", "1:1", "3:4", 2.39]),
+       sheet=st.one_of(st.none(), st.integers(100, 3000)), columns=st.one_of(st.none(), st.integers(1, 6)))
+def test_any_sheet_is_sound(n, width, height, panels, layout, aspect, sheet, columns):
+    raw = figure_raw({"O": [i / max(n - 1, 1) for i in range(n)], "width": sheet, "aspect": aspect,
+                      "columns": columns}, width=width, height=height,
+                     panels=("primary", "observer", "ndc", "depth")[:panels], layout=layout)
+    cfg = config.validate(raw)
+    try:
+        plan = compose.figure_plan(cfg)
+    except compose.FigureTooSmall:
+        assert sheet is not None
+        return
+    assert_sound(plan.layout, cfg.figure.aspect_ratio)
+    # unreachable (e.g. 14 rows in a column): the strips alone outgrow 40 captions
+    assert plan.layout.caption_px >= plan.readable_px or not plan.reachable
+    assert plan.reachable or sheet is None and (plan.layout.rows >= 14 or plan.layout.columns >= 4)
+    assert plan.text_px >= compose.MIN_TEXT_PX
+
+
 def test_a_row_of_wide_frames_is_not_a_thin_strip():
     """The issue's case: three 1920x540 frames came out 3858x386."""
     layout = plan_of({"O": [0, 0.5, 1]}, width=960, height=540).layout
@@ -77,6 +112,13 @@ def test_bad_widths_are_config_errors(bad):
     assert "figure.width: " in str(err.value)
 
 
+@pytest.mark.parametrize("figure", [{"O": [i / 39 for i in range(40)], "width": "100px"},
+                                    {"O": [0, 1], "width": "2in", "dpi": 72, "caption_size": "60pt"}])
+def test_a_sheet_without_room_for_its_frames_is_a_config_error(figure, tmp_path):
+    with pytest.raises(config.ConfigError, match=r"figure\.width: .* px panels for \d+ frames; give a larger width"):
+        pipeline.job_from_dict(figure_raw(figure), tmp_path)
+
+
 def test_rendered_sheet_has_the_width_and_dpi(tmp_path):
     job = pipeline.job_from_dict(figure_raw({"O": [0, 1], "width": "4in", "dpi": 64, "caption_size": "9pt"}),
                                  tmp_path)
@@ -93,7 +135,7 @@ def ink_rows(coverage: np.ndarray) -> int:
 def test_caption_text_height_is_points_times_dpi_over_72(tmp_path):
     figure = {"O": [0, 1], "width": "8in", "dpi": 96, "caption_size": "30pt", "caption": "O = {O:.2f}"}
     job = pipeline.job_from_dict(figure_raw(figure), tmp_path)
-    plan = batch.figure_plan(job.config)
+    plan = compose.figure_plan(job.config)
     assert plan.layout.caption_px == 30 * 96 / 72 == 40
     sheet, _ = io.read_image(batch.render_figure(job))
     x, y = compose.figure_cell_origin(0, plan.layout)
