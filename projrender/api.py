@@ -27,7 +27,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from . import batch, io, pipeline
-from .config import ConfigError
+from .config import Config, ConfigError
 
 #: Largest animation embedded in a notebook as a data URL (bigger ones are
 #: linked by path: a notebook should not carry tens of megabytes).
@@ -105,6 +105,7 @@ class Rendered:
     out_dir: Path
     manifest: dict
     frames: list[Path]
+    config: Config | None = None  # the validated config
     summary: batch.Summary | None = None
     figure: Path | None = None
     animations: dict = field(default_factory=dict)
@@ -147,13 +148,13 @@ def render(config: str | Path | Mapping, out: str | Path | None = None, frames=N
         batch.prepare_output(job.out_dir, label)
         with batch.output_lock(job.out_dir, wait=wait):
             path = batch.render_figure(job)
-        return Rendered(job.out_dir, {}, [], None, path)
+        return Rendered(job.out_dir, {}, [], job.config, None, path)
     summary = batch.render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor,
                                  scheduler=scheduler, threads=threads, force=force, wait=wait, out_label=label,
                                  progress=progress or Progress(f"rendering {job.config.name}", quiet))
     manifest = json.loads(summary.manifest.read_text()) if summary.manifest is not None else {}
     paths = [job.out_dir / e["files"]["frame"] for e in manifest.get("frames", [])]
-    return Rendered(job.out_dir, manifest, paths, summary, summary.figure, summary.animations)
+    return Rendered(job.out_dir, manifest, paths, job.config, summary, summary.figure, summary.animations)
 
 
 class FrameImage(np.ndarray):

@@ -35,6 +35,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
+from xml.etree import ElementTree
 
 import numpy as np
 
@@ -925,6 +926,15 @@ def animate(out_dir: Path, entries: list[dict], formats, fps: float, gif_width: 
     return out
 
 
+def gif_text_px(cfg: Config, gif_width: int) -> float:
+    """The panel text's size (px) in a GIF ``gif_width`` wide: the frames'
+    text size scaled with the frame. A GIF is a preview: its text is not
+    rendered again at its size."""
+    _, cols = compose.layout_grid(len(cfg.panels), cfg.layout)
+    frame_width = cols * cfg.image.width
+    return compose.text_size_px(cfg.image.height, cfg.overlay.labels.size) * min(1.0, gif_width / frame_width)
+
+
 # ------------------------------------------------------------------ figures
 
 
@@ -941,33 +951,57 @@ def figure_configs(job: Job) -> list[tuple[Config, float, float]]:
     return out
 
 
+def figure_description(cfg: Config) -> str:
+    """The figure sheet's size in pixels and at its dpi, for the summary."""
+    plan = compose.figure_plan(cfg)
+    layout, dpi = plan.layout, cfg.figure.dpi
+    small = (f" (the panels hold no more; {plan.readable_px} px read from the back of a hall: fewer frames, "
+             f"or figure.text_size)" if plan.text_px < plan.readable_px and cfg.figure.text_size is None else "")
+    if not plan.reachable:
+        small += (f"; captions {layout.caption_px} px, below the readable {plan.readable_px} px: the strips "
+                  f"outgrow the sheet (more columns, or another figure.aspect)")
+    return (f"{layout.width}x{layout.height} px = {layout.width / dpi:.2f}x{layout.height / dpi:.2f} in at {dpi} dpi, "
+            f"{layout.columns} columns, captions {layout.caption_px} px, panel text {plan.text_px} px{small}")
+
+
 def render_figure(job: Job) -> Path:
-    """Render just the figure's frames and lay them out with captions in one
-    image (``figure.png``, with the dpi in its header), and as figure.svg /
-    figure.pdf when ``figure.vector`` asks."""
+    """Render just the figure's frames, at the size the sheet gives them, and
+    lay them out with captions in one image (``figure.png``, with the dpi in
+    its header), and as figure.svg / figure.pdf when ``figure.vector`` asks."""
     fig = job.config.figure
+    plan = compose.figure_plan(job.config)
+    for key, px in (("caption_size", plan.layout.caption_px), ("text_size", plan.text_px)):
+        if getattr(fig, key) is not None and px < plan.readable_px:  # the default's limits are in the summary
+            log.warning(f"figure.{key}: {getattr(fig, key)} is {px} px, below the {plan.readable_px} px that read "
+                        f"from the back of a lecture hall (1/{round(1 / compose.MIN_TEXT_SHARE)} of the sheet's "
+                        f"{plan.layout.height} px height); use a larger size")
     cells, captions, recorded = [], [], []
     n = len(job.frames)
     for cfg, O, u in figure_configs(job):
+        cfg = figure_cell_config(cfg, plan)
         frame = pipeline.render_config(job, cfg, index=-1, record=bool(fig.vector))
         cells.append(frame.image)
         recorded.append(frame.vectors)
         captions.append(fig.caption.format(O=O, u=u, frame=int(round(u * (n - 1)))))
-    size = compose.text_size_px(job.config.image.height, job.config.overlay.labels.size)
-    columns = min(fig.columns or len(cells), len(cells))
     caption_marks = raster.Recorder()  # the captions, drawn over the cells
     with raster.recording(caption_marks):
-        sheet = compose.figure_sheet(cells, captions, columns, size)
+        sheet = compose.figure_sheet(cells, captions, plan.layout)
     path = job.out_dir / FIGURE
     io.write_png(path, io.encode_srgb8(sheet), {"XResolution": float(fig.dpi), "YResolution": float(fig.dpi),
                                                 "ResolutionUnit": "inch", FIGURE_KEY: _figure_digest(job)})
     if fig.vector:
-        image = job.config.image
-        origins = [compose.figure_cell_origin(i, columns, cells[0].shape[:2], size) for i in range(len(cells))]
-        doc = vector.figure_document(recorded, origins, (image.height, image.width), job.config.layout,
+        origins = [compose.figure_cell_origin(i, plan.layout) for i in range(len(cells))]
+        doc = vector.figure_document(recorded, origins, (plan.panel[1], plan.panel[0]), job.config.layout,
                                      caption_marks, sheet.shape[:2], _figure_digest(job))
         if "svg" in fig.vector:
             io.write_text(path.with_suffix(".svg"), vector.svg(doc))
         if "pdf" in fig.vector:
             io.write_bytes(path.with_suffix(".pdf"), vector.pdf(doc))
     return path
+
+
+def figure_cell_config(cfg: Config, plan: compose.FigurePlan) -> Config:
+    """A figure frame's config at the plan's panel size and text size."""
+    image = cfg.image.model_copy(update={"width": plan.panel[0], "height": plan.panel[1]})
+    labels = cfg.overlay.labels.model_copy(update={"size": float(plan.text_px)})
+    return cfg.model_copy(update={"image": image, "overlay": cfg.overlay.model_copy(update={"labels": labels})})

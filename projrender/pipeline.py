@@ -9,7 +9,6 @@ but the Embree scene. Sweeps (resuming, shards, workers) are in ``batch``.
 from __future__ import annotations
 
 import hashlib
-import json
 import logging
 import threading
 import time
@@ -41,6 +40,9 @@ def frame_cameras(cfg: Config) -> dict[str, Camera]:
 
 
 # ------------------------------------------------------------------------ job
+
+#: Frames sampled (evenly spread) for the sweep's default ray colour scale.
+RANGE_FRAMES = 64
 
 
 @dataclass
@@ -97,6 +99,26 @@ class Job:
         lo, hi = v.min(0), v.max(0)
         return (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
 
+    @cached_property
+    def ray_range(self) -> tuple[float, float] | None:
+        """The default colour scale of the rays (``overlay.rays.range`` unset,
+        ``color_by`` set): the robust percentiles (``overlay.sampled_range``)
+        of the sampled values over the whole sweep, so the scale does not
+        flicker from frame to frame; up to RANGE_FRAMES frames, evenly spread,
+        are sampled. None when the rays are not coloured by a value."""
+        rays = self.config.overlay.rays
+        if rays.color_by == "none" or rays.range is not None or not rays.show:
+            return None
+        picks = np.unique(np.round(np.linspace(0, len(self.frames) - 1, min(RANGE_FRAMES, len(self.frames)))))
+        values = []
+        for k in picks.astype(int):
+            cfg = self.frames[k]
+            primary = frame_cameras(cfg)["primary"]
+            samples = sample_rays(self, cfg, primary)
+            values.append(overlay.ray_values(samples, rays.color_by, primary)[samples.mask])
+        first = frame_cameras(self.frames[0])["primary"]
+        return overlay.sampled_range(np.concatenate(values), overlay.value_range(first, *self.bounds, rays.color_by))
+
     def palette(self) -> np.ndarray:
         """Linear RGB per geometry id, (k, 3) float32."""
         geometry, _ = self.scene()
@@ -119,6 +141,11 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
     raw.setdefault("name", "projrender")
     base = validate(raw, source=source)
     frames = sweep.frame_configs(raw, base, source=source)
+    if base.figure is not None:
+        try:
+            compose.figure_plan(base)  # the sheet has room for its frames
+        except compose.FigureTooSmall as exc:
+            raise ConfigError(with_source(source, str(exc))) from None
     base_dir = Path(base_dir)
     for i, obj in enumerate(base.scene.objects):
         mesh = getattr(obj, "mesh", None)
@@ -294,6 +321,9 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     highlighted as changed. The panels' marks are recorded for vector output
     when the config asks for it or ``record``."""
     geometry, tracer = job.scene()
+    if job.ray_range is not None and cfg.overlay.rays.range is None:  # the sweep's colour scale
+        rays = cfg.overlay.rays.model_copy(update={"range": job.ray_range})
+        cfg = cfg.model_copy(update={"overlay": cfg.overlay.model_copy(update={"rays": rays})})
     raster.use_threads(tracer.threads)  # every stage keeps to the job's thread budget
     io.use_threads(tracer.threads)
     palette = job.palette()
@@ -356,6 +386,12 @@ def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, b
     return img, layout
 
 
+def depth_chart_data(job: Job, cfg: Config, primary: Camera, samples: RaySamples | None) -> dict:
+    """What the depth panel of a frame with config ``cfg`` plots (``compose.depth_chart``)."""
+    far_depth = cfg.overlay.view_volume.far or compose.scene_far(primary, job.bounds)
+    return compose.depth_chart(primary, cfg.depth_panel.format, far_depth, samples)
+
+
 def ndc_viewer(cfg: Config) -> Camera:
     """The camera that looks at the ndc panel's display space."""
     o = cfg.ndc_panel
@@ -404,7 +440,7 @@ def frame_files(job: Job, k: int) -> dict[str, str]:
         for name in cfg.panels:
             if name in cfg.cameras:
                 files[f"aov_{name}"] = f"aov/{name}_{k:0{d}d}.exr"
-    if any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show:
+    if (any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show) or "depth" in cfg.panels:
         files["sidecar"] = f"rays/frame_{k:0{d}d}.json"
     for fmt in cfg.output.vector:  # "vector" is the SVG (as before there was a PDF), "vector_pdf" the PDF
         files["vector" if fmt == "svg" else f"vector_{fmt}"] = f"vector/frame_{k:0{d}d}.{fmt}"
@@ -437,11 +473,32 @@ RECORD_KEY = "projrender:record"
 CAMERA_KEY = "projrender:camera"
 
 
+def camera_records(cameras: dict[str, Camera]) -> dict[str, dict]:
+    """camera_record of each camera of a frame: what the manifest lists."""
+    return {name: camera_record(cam) for name, cam in cameras.items()}
+
+
+def frame_matrices(cfg: Config) -> dict[str, dict]:
+    """Every camera's record (matrices included) of the frame whose config is
+    ``cfg``, without rendering: the same numbers the manifest lists for it."""
+    return camera_records(frame_cameras(cfg))
+
+
+def load_frames(path: Path) -> list[Config]:
+    """The validated config of every frame of the sweep in ``path``, without
+    building the scene (for the numbers alone). Raises ConfigError."""
+    path = Path(path)
+    raw = dict(read_yaml(path))
+    raw.setdefault("name", "projrender")
+    base = validate(raw, source=str(path))
+    return sweep.frame_configs(raw, base, source=str(path))
+
+
 def frame_record(job: Job, frame: Frame) -> dict:
     """The frame's manifest entry: index, O, files, every camera (the files'
     sha256 are added by write_frame)."""
     return {"index": frame.index, "O": frame.cameras["primary"].O, "files": frame_files(job, frame.index),
-            "cameras": {name: camera_record(cam) for name, cam in frame.cameras.items()},
+            "cameras": camera_records(frame.cameras),
             "dropped_labels": frame.dropped_labels}
 
 
@@ -469,8 +526,13 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                              {DIGEST_KEY: digest, CAMERA_KEY: _dumps(record["cameras"][name]),
                               "projrender:O": float(frame.cameras[name].O), "projrender:frame": frame.index},
                              half=half)
-        if "sidecar" in files and frame.samples is not None:
+        if "sidecar" in files:
             geometry, _ = job.scene()
+            frame_cfg = job.frames[frame.index]
+            chart = {}
+            if "depth" in frame_cfg.panels:  # the numbers the depth panel plots
+                chart["depth_chart"] = compose.depth_chart_record(
+                    depth_chart_data(job, frame_cfg, frame.cameras["primary"], frame.samples))
             io.write_json(out / files["sidecar"], {
                 "digest": digest,
                 "frame": frame.index,
@@ -481,8 +543,10 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                 "height": frame.cameras["primary"].height,
                 "conventions": "pixel: raster (column, row), row 0 at the top, pixel centres at +0.5; "
                                "hit, near: world; distance: |hit - eye|; depth: -z_eye",
-                "rays": frame.samples.records([o.name for o in geometry.objects]),
+                "color": _color_record(job, frame_cfg),
+                "rays": [] if frame.samples is None else frame.samples.records([o.name for o in geometry.objects]),
                 "dropped_labels": frame.dropped_labels,
+                **chart,
             })
         if frame.vectors is not None and ("vector" in files or "vector_pdf" in files):
             doc = vector.frame_document(frame.vectors, (job.config.image.height, job.config.image.width),
@@ -496,6 +560,21 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
         io.write_png(out / files["frame"], io.encode_srgb(frame.image, cfg.bit_depth),
                      {DIGEST_KEY: digest, RECORD_KEY: _dumps(record)})
     return record
+
+
+def _color_record(job: Job, cfg: Config) -> dict:
+    """What the rays' colours mean: the value, the colormap and the scale."""
+    rays = cfg.overlay.rays
+    if rays.color_by == "none":
+        return {"by": "none"}
+    scale = rays.range if rays.range is not None else job.ray_range
+    if scale is None:  # the rays are not drawn
+        return {"by": rays.color_by, "colormap": rays.colormap, "range": None, "range_from": "rays not shown"}
+    rule = ("overlay.rays.range" if rays.range is not None else
+            f"percentiles {overlay.RANGE_PERCENTILES[0]:g} and {overlay.RANGE_PERCENTILES[1]:g} of the sampled "
+            f"values over the sweep")
+    return {"by": rays.color_by, "colormap": rays.colormap, "range": [float(scale[0]), float(scale[1])],
+            "range_from": rule}
 
 
 def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[str, ...]]:
