@@ -46,8 +46,10 @@ CONTRAST_LARGE = 3.0
 LARGE_TEXT_PX = 24.0
 LARGE_BOLD_TEXT_PX = 14 * 96 / 72
 #: Backdrops aim this much above the required ratio: 8-bit sRGB rounding of
-#: the final image moves a dark luminance by up to ~2%.
-CONTRAST_MARGIN = 1.08
+#: the final image moves a dark luminance by up to ~2%, and a text whose
+#: strokes differ in width (the thin stem of "1" beside a "5") has a median
+#: stroke a few percent lighter than its peak (measured: 4.48 : 1 with 1.08).
+CONTRAST_MARGIN = 1.15
 #: Luminance weights of linear R, G, B (WCAG 2, from ITU-R BT.709).
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
