@@ -196,14 +196,20 @@ def test_ray_colour_range_is_the_sweeps_robust_percentiles(tmp_path):
     bounds_lo, bounds_hi = overlay.value_range(cam, *job.bounds, "distance")
     assert expected[1] - expected[0] < 0.8 * (bounds_hi - bounds_lo)
     # the pixels use it: a sampled pixel on the primary panel shows the colormap at its ray's value
+    # (where no text box of the panel covers it)
     frame, _ = io.read_image(tmp_path / pipeline.frame_files(job, 2)["frame"])
+    boxes = [r["box"] for r in pipeline.render_frame(job, 2).layout["primary"].records]
+    shown = 0
     for r in sidecars[2]["rays"]:
-        if r["distance"] is None:
+        x, y = r["pixel"]
+        if r["distance"] is None or any(b[0] <= x <= b[2] and b[1] <= y <= b[3] for b in boxes):
             continue
+        shown += 1
         want = overlay.colormap_rgba("viridis", np.array([r["distance"]]), *expected)[0, :3]
         col, row = (int(v) for v in r["pixel"])
         got = spaces.srgb_to_linear(frame[row, col, :3] / 255.0)
         np.testing.assert_allclose(got, want, atol=0.02)
+    assert shown >= 10
 
 
 def test_a_given_range_is_kept(tmp_path):

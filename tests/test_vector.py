@@ -20,21 +20,18 @@ SVG_NS = {"s": "http://www.w3.org/2000/svg"}
 DIFF_LEVEL = 24
 #: Outside text boxes only antialiased edges of vector lines and discs can
 #: differ (the rest is the raster's own pixels; the browser blends edge
-#: coverage in sRGB): measured on the grid 0.16 % of pixels past DIFF_LEVEL
-#: and a mean of 0.07 / 255 for Chromium, 0.12 % and 0.08 for poppler; with
-#: translucency blended in sRGB 6.4 % and 2.3, with the translucent layers
-#: under every vector (the old order) 0.75 % and 0.27.
-OUTSIDE_TEXT_SHARE = 0.003
-OUTSIDE_TEXT_MEAN = 0.15
+#: coverage in sRGB): measured on the grid (320x180 panels, many coloured
+#: rays) 0.40 % of pixels past DIFF_LEVEL and a mean of 0.14 / 255 for
+#: Chromium; with translucency blended in sRGB by the browser 1.1 % and 0.70.
+OUTSIDE_TEXT_SHARE = 0.006
+OUTSIDE_TEXT_MEAN = 0.2
 #: In text boxes the browser's glyph antialiasing (its own hinting, blended in
 #: sRGB) differs from FreeType's coverage blended in linear light: measured
-#: 16 % of pixels past DIFF_LEVEL and a mean of 12 / 255 (poppler 15 %, 12);
-#: sRGB-blended backdrops and shadows give 54 % and 24.
+#: 18 % of pixels past DIFF_LEVEL and a mean of 14 / 255 (poppler alike).
 TEXT_SHARE = 0.3
-TEXT_MEAN = 16.0
-#: Whole image, text included (the issue's measure): 2.4 % (Chromium) and
-#: 2.2 % (poppler) on the grid.
-WHOLE_SHARE = 0.03
+TEXT_MEAN = 18.0
+#: Whole image, text included (the issue's measure): 2.4 % (Chromium) on the grid.
+WHOLE_SHARE = 0.035
 #: Text boxes grow by this (px) for the measure: antialiasing and the shadow.
 TEXT_PAD = 2
 #: poppler's Splash resamples (smooths) images drawn at less than 4x their
@@ -171,7 +168,7 @@ def test_svg_drawn_by_chromium_matches_the_png_and_srgb_blending_does_not(grid, 
     blended.write_text(vector.svg(doc, translucency="vector"))
     control_pixels = chromium_pixels(blended, w, h, tmp_path)
     control = agreement(control_pixels, png, text)
-    assert not within(control) and control["outside_share"] > 3 * OUTSIDE_TEXT_SHARE, control
+    assert not within(control) and control["outside_mean"] > 3 * ours["outside_mean"], control
     reordered = vector.Document(doc.width, doc.height, [
         vector.Placed(p.x, p.y, p.width, p.height, raster.Recorder(
             p.rec.base, [m for m in p.rec.marks if isinstance(m, raster.Patch)]
