@@ -1,4 +1,4 @@
-"""A camera: pose + frustum + P(O) + resolution, and its rays (DESIGN section 3).
+"""A camera: pose + frustum + P(O) + resolution, and its rays (docs/design.md, "Rays by unprojection").
 
 Rays come from one rule for every O and every frustum: unprojection. The ray
 through ndc (x_n, y_n) starts at p_near = world_from_clip (x_n, y_n, -1, 1)

@@ -1,4 +1,4 @@
-"""Image and manifest writers; every file is written atomically (DESIGN section 5).
+"""Image and manifest writers; every file is written atomically (docs/design.md, "Frames, files and determinism").
 
 A file is written under a temporary name in its final folder, fsync'ed, then
 renamed over the final name (``os.replace`` is atomic on POSIX), and the

@@ -1,4 +1,4 @@
-"""What an observer sees of the primary camera, in world space (DESIGN section 4).
+"""What an observer sees of the primary camera, in world space (docs/design.md).
 
 Everything comes from the primary camera's matrices, so it holds for every O,
 every frustum and (later) every shear:

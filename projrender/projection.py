@@ -1,4 +1,4 @@
-"""The projection family P(O): perspective, orthographic and their blend (DESIGN section 2).
+"""The projection family P(O): perspective, orthographic and their blend (docs/design.md, "The projection family").
 
 All matrices are clip_from_eye, 4x4 float64, OpenGL conventions (eye looks
 down -z; ndc z = -1 on the near plane, +1 on the far plane).

@@ -1,4 +1,4 @@
-"""Software rasterisation of overlays: segments, discs, polygons, one textured quad (DESIGN section 4).
+"""Software rasterisation of overlays: segments, discs, polygons, one textured quad (docs/design.md).
 
 raster takes matrices and arrays only. A ``Target`` is a panel's linear-light
 image (drawn into in place) with the depth buffer its camera traced and that

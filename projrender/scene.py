@@ -354,7 +354,7 @@ def load_mesh_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def clean_triangles(vertices: np.ndarray, faces: np.ndarray, label: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Drop what cannot be rendered, and say how much (DESIGN section 6).
+    """Drop what cannot be rendered, and say how much (docs/design.md, "Where methods fail").
 
     vertices : (v, 3) float64; faces : (f, 3) int. Drops faces with indices
     out of range, faces touching non-finite vertices and zero-area faces;

@@ -1,4 +1,4 @@
-"""Coordinate and colour conventions, stated once (DESIGN section 1).
+"""Coordinate and colour conventions, stated once (docs/design.md, "Spaces").
 
 =======  ==================================================================
 space    meaning

@@ -1,4 +1,4 @@
-"""The projection family against its definitions (report eqs. 1-5, DESIGN section 2)."""
+"""The projection family against its definitions (report eqs. 1-5, docs/design.md, "The projection family")."""
 
 import math
 

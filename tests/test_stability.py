@@ -1,4 +1,4 @@
-"""The stability suite: where numerical methods fail (DESIGN section 6, issue 6).
+"""The stability suite: where numerical methods fail (docs/design.md, "Where methods fail").
 
 Each case has a number. Where a case can fail silently, a control shows the
 failure the fix prevents (so the test can fail).
