@@ -201,7 +201,7 @@ def primary_panel(image: np.ndarray, primary: Camera, samples: overlay.RaySample
     """Decorate the primary panel in place: sampled pixels, title, O, matrix.
     Returns where its text went."""
     raster.record_base(image)
-    clean = image.copy()
+    clean = image.copy() if matrix is not None else None  # the matrix's corner is chosen by what it hides
     target = raster.Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
     if samples is not None and opts.rays.show and opts.rays.pixels:
         colors, _ = ray_colors(samples, opts.rays, primary, bounds)
@@ -240,13 +240,25 @@ def _headline(target, name: str, cam: Camera, labels, size: int, matrix, colours
 #: A pixel belongs to the overlay (for where the matrix hides the least)
 #: when the overlays changed it by more than this (linear).
 OVERLAY_PIXEL_DELTA = 1e-3
+#: The matrix's corner is ranked on every second pixel in each direction:
+#: the ranking of a few large boxes does not need every pixel (4x cheaper at 1080p).
+COST_STRIDE = 2
 
 
 def _place_and_draw(target, clean, texts: list[lay.Label], obstacles, colours: lay.Colours) -> lay.PanelLayout:
     """Solve the panel's layout (cost: the overlay pixels, what differs from
     ``clean``) and draw it."""
-    cost = (np.abs(target.image - clean).max(-1) > OVERLAY_PIXEL_DELTA).astype(np.float64)
-    layout = lay.solve(texts, target.width, target.height, obstacles, cost)
+    def cost(box) -> int:  # overlay pixels under a candidate box (a few corners), on every COST_STRIDE-th pixel
+        h, w = clean.shape[:2]
+        x0, y0, x1, y1 = max(0, int(box[0])), max(0, int(box[1])), min(w, int(box[2])), min(h, int(box[3]))
+        if x0 >= x1 or y0 >= y1:
+            return 0
+        rows, cols = slice(y0, y1, COST_STRIDE), slice(x0, x1, COST_STRIDE)
+        drawn = np.abs(target.image[rows, cols] - clean[rows, cols]).max(-1) > OVERLAY_PIXEL_DELTA
+        return int(drawn.sum()) * COST_STRIDE * COST_STRIDE
+
+    layout = lay.solve(texts, target.width, target.height, obstacles,
+                       cost if clean is not None and any(t.by_cost for t in texts) else None)
     lay.draw_labels(target, layout, colours)
     return layout
 

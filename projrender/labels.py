@@ -211,7 +211,17 @@ def box_sums(cost: np.ndarray) -> np.ndarray:
     return s
 
 
-def _box_cost(sums: np.ndarray, box: Box) -> float:
+def _coster(cost):
+    """What ``solve`` asks a box's cost of: a summed-area table of a cost
+    map (ndarray), the given callable (box -> float), or None."""
+    if cost is None or callable(cost):
+        return cost
+    return box_sums(cost)
+
+
+def _box_cost(sums, box: Box) -> float:
+    if callable(sums):
+        return float(sums(box))
     h, w = sums.shape[0] - 1, sums.shape[1] - 1
     x0, y0, x1, y1 = max(0, box[0]), max(0, box[1]), min(w, box[2]), min(h, box[3])
     if x0 >= x1 or y0 >= y1:
@@ -244,9 +254,10 @@ def solve(labels: list[Label], width: int, height: int, obstacles: list[Box] = (
     labels) follow greedily, each in its first free position.
 
     cost : (H, W) how much each pixel matters (e.g. 1 where the overlay is
-    drawn), for ``by_cost`` labels. Returns the PanelLayout."""
+    drawn), or a callable giving a box's (x0, y0, x1, y1) total, for
+    ``by_cost`` labels. Returns the PanelLayout."""
     layout = PanelLayout(obstacles=[tuple(int(v) for v in b) for b in obstacles])
-    sums = box_sums(cost) if cost is not None else None
+    sums = _coster(cost)
     markers = [(lab, tuple(int(v) for v in b)) for lab in labels for b in lab.keep_out]
     main = [lab for lab in labels if not lab.avoid_markers]
     best = {"score": None, "placed": []}
