@@ -39,7 +39,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from . import __version__, compose, io, pipeline, raster, sweep, vector
+from . import __version__, compose, io, labels, pipeline, raster, sweep, vector
 from .config import Config, ConfigError
 from .pipeline import DIGEST_KEY, RECORD_KEY, Job
 
@@ -985,14 +985,15 @@ def render_figure(job: Job) -> Path:
         captions.append(fig.caption.format(O=O, u=u, frame=int(round(u * (n - 1)))))
     caption_marks = raster.Recorder()  # the captions, drawn over the cells
     with raster.recording(caption_marks):
-        sheet = compose.figure_sheet(cells, captions, plan.layout)
+        colours = labels.theme_colours(job.config.theme)
+        sheet = compose.figure_sheet(cells, captions, plan.layout, colours)
     path = job.out_dir / FIGURE
     io.write_png(path, io.encode_srgb8(sheet), {"XResolution": float(fig.dpi), "YResolution": float(fig.dpi),
                                                 "ResolutionUnit": "inch", FIGURE_KEY: _figure_digest(job)})
     if fig.vector:
         origins = [compose.figure_cell_origin(i, plan.layout) for i in range(len(cells))]
         doc = vector.figure_document(recorded, origins, (plan.panel[1], plan.panel[0]), job.config.layout,
-                                     caption_marks, sheet.shape[:2], _figure_digest(job))
+                                     caption_marks, sheet.shape[:2], _figure_digest(job), colours.figure_background)
         if "svg" in fig.vector:
             io.write_text(path.with_suffix(".svg"), vector.svg(doc))
         if "pdf" in fig.vector:

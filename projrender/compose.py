@@ -476,7 +476,7 @@ def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int,
 FIGURE_GAP = 0.75
 FIGURE_MARGIN = 0.75
 CAPTION_HEIGHT = 2.2
-FIGURE_BACKGROUND = np.array([0.01, 0.01, 0.012], np.float32)
+FIGURE_BACKGROUND = lay.theme_colours().figure_background.astype(np.float32)  # the dark theme's (linear)
 #: The smallest text on a figure sheet, as a share of the sheet's height. A
 #: sheet fills the screen, and the back row of a lecture hall sits about six
 #: screen heights away: 1/40 of the height is then 14 arcminutes, about three
@@ -587,18 +587,21 @@ def figure_cell_origin(i: int, layout: SheetLayout) -> tuple[int, int]:
     return layout.origins[i]
 
 
-def figure_sheet(cells: list[np.ndarray], captions: list[str], layout: SheetLayout) -> np.ndarray:
+def figure_sheet(cells: list[np.ndarray], captions: list[str], layout: SheetLayout,
+                 colours: "lay.Colours | None" = None) -> np.ndarray:
     """Equally sized frames (H, W, 3) placed by ``layout``, each with its
-    caption centred in a strip below it. Returns the sheet, linear,
-    (layout.height, layout.width, 3)."""
+    caption centred in a strip below it, on the theme's figure background
+    in its text colour (``colours``, default the dark theme's). Returns the
+    sheet, linear, (layout.height, layout.width, 3)."""
+    colours = colours or lay.theme_colours()
     h, w = layout.cell
     sheet = np.empty((layout.height, layout.width, 3), np.float32)
-    sheet[:] = FIGURE_BACKGROUND
+    sheet[:] = colours.figure_background
     size = layout.caption_px
     for i, (cell, caption) in enumerate(zip(cells, captions)):
         x, y = figure_cell_origin(i, layout)
         sheet[y:y + h, x:x + w] = cell[:h, :w]
-        draw_text(sheet, x + w / 2, y + h + 0.5 * layout.strip + 0.35 * size, caption, TEXT, size, FONT,
+        draw_text(sheet, x + w / 2, y + h + 0.5 * layout.strip + 0.35 * size, caption, colours.text, size, FONT,
                   align="centre", shadow=False)
     return sheet
 
@@ -750,6 +753,15 @@ DEPTH_FORMAT_LABELS = {"float32-reversed": "float32 reversed [0, 1] (clip contro
                        "float32-reversed-gl": "float32 reversed, GL [-1, 1]"}
 
 
+#: The depth chart's text, axes, current curve and resolution curve (sRGB),
+#: on dark and on light backgrounds (a background of relative luminance
+#: above CHART_LIGHT_BACKGROUND is light): each reads at WCAG 4.5 : 1 or more
+#: on black, respectively white.
+CHART_INK_ON_DARK = ("#e8e8e8", "#8a8a8a", "#ffb347", "#7fb3ff")
+CHART_INK_ON_LIGHT = ("#1a1a1a", "#5a5a5a", "#a34500", "#1f56b0")
+CHART_LIGHT_BACKGROUND = 0.18
+
+
 def depth_panel(width: int, height: int, camera: Camera, samples, fmt: str, far_depth: float, size: int,
                 background) -> np.ndarray:
     """The depth panel, drawn with matplotlib: z_n against eye depth for the
@@ -764,7 +776,8 @@ def depth_panel(width: int, height: int, camera: Camera, samples, fmt: str, far_
 
     data = depth_chart(camera, fmt, far_depth, samples)
     bg = tuple(spaces.linear_to_srgb(np.asarray(background, np.float64)))
-    fg, dim, accent, res_colour = "#e8e8e8", "#8a8a8a", "#ffb347", "#7fb3ff"
+    light = float(lay.luminance(np.asarray(background, np.float64)[None])[0]) > CHART_LIGHT_BACKGROUND
+    fg, dim, accent, res_colour = CHART_INK_ON_LIGHT if light else CHART_INK_ON_DARK
     dpi = 100.0
     fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi, facecolor=bg)
     FigureCanvasAgg(fig)

@@ -344,3 +344,17 @@ def test_svg_parses_and_its_lines_end_where_the_raster_draws_them(make_job):
     children = [c.tag.split("}")[1] for c in groups[0]]
     assert children.count("circle") == int(frame.samples.mask.sum())
     assert children[:2] == ["image", "image"] and children.index("circle") == 2
+
+
+@pytest.mark.parametrize("background", [(1.0, 1.0, 1.0), (0.92, 0.92, 0.9), (0.0, 0.0, 0.0), (0.003, 0.003, 0.005)])
+def test_the_depth_chart_has_ink_that_reads_on_its_background(background):
+    """Dark ink on light backgrounds (the light theme), light ink on dark ones:
+    the chart's text (its darkest, or lightest, pixels) reaches WCAG 4.5 : 1."""
+    from projrender import labels
+
+    cam = Camera.look_at([0, 0, 5], [0, 0, 0], width=320, height=180, fov_y=40, near=0.5, far=40, O=0.3)
+    img = compose.depth_panel(320, 180, cam, None, "unorm24", 40.0, 12, background)
+    lum = labels.luminance(img.reshape(-1, 3))
+    bg = float(labels.luminance(np.asarray(background, np.float64)[None])[0])
+    ink = lum.min() if bg > compose.CHART_LIGHT_BACKGROUND else lum.max()
+    assert float(labels.contrast(np.array([ink]), bg).min()) >= 4.5

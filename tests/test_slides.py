@@ -289,3 +289,16 @@ def test_the_summary_says_the_gif_is_a_preview_and_its_text_size(tmp_path, cli_e
     gif_line = next(line for line in r.stdout.splitlines() if line.startswith("gif:"))
     text_px = compose.text_size_px(54) * 64 / (2 * 96)  # the frames' text, scaled with them
     assert "(64x" in gif_line and f"a preview: text {text_px:.0f} px high" in gif_line
+
+
+def test_a_light_theme_sheet_is_white_with_dark_captions(tmp_path):
+    raw = figure_raw({"O": [0, 1], "width": "6in", "dpi": 96, "caption": "O = {O:.2f}"})
+    raw["theme"] = "light"
+    job = pipeline.job_from_dict(raw, tmp_path)
+    sheet, _ = io.read_image(batch.render_figure(job))
+    plan = compose.figure_plan(job.config)
+    x, y = compose.figure_cell_origin(0, plan.layout)
+    h, w = plan.layout.cell
+    assert (sheet[0, 0, :3] >= 250).all()  # the light theme's figure background
+    strip = sheet[y + h:y + h + plan.layout.strip, x:x + w, :3]
+    assert strip.min() < 60 and np.median(strip) >= 250  # dark caption ink on white
