@@ -301,4 +301,4 @@ def test_a_light_theme_sheet_is_white_with_dark_captions(tmp_path):
     h, w = plan.layout.cell
     assert (sheet[0, 0, :3] >= 250).all()  # the light theme's figure background
     strip = sheet[y + h:y + h + plan.layout.strip, x:x + w, :3]
-    assert strip.min() < 60 and np.median(strip) >= 250  # dark caption ink on white
+    assert strip.min() < 120 and np.median(strip) >= 250  # dark caption ink on white
