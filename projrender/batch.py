@@ -40,6 +40,7 @@ from xml.etree import ElementTree
 import numpy as np
 
 from . import __version__, compose, io, pipeline, raster, sweep, vector
+from . import layout as panel_layout
 from .config import Config, ConfigError
 from .pipeline import DIGEST_KEY, RECORD_KEY, Job
 
@@ -930,7 +931,7 @@ def gif_text_px(cfg: Config, gif_width: int) -> float:
     """The panel text's size (px) in a GIF ``gif_width`` wide: the frames'
     text size scaled with the frame. A GIF is a preview: its text is not
     rendered again at its size."""
-    _, cols = compose.layout_grid(len(cfg.panels), cfg.layout)
+    _, cols = panel_layout.layout_grid(len(cfg.panels), cfg.layout)
     frame_width = cols * cfg.image.width
     return compose.text_size_px(cfg.image.height, cfg.overlay.labels.size) * min(1.0, gif_width / frame_width)
 
@@ -953,7 +954,7 @@ def figure_configs(job: Job) -> list[tuple[Config, float, float]]:
 
 def figure_description(cfg: Config) -> str:
     """The figure sheet's size in pixels and at its dpi, for the summary."""
-    plan = compose.figure_plan(cfg)
+    plan = panel_layout.figure_plan(cfg)
     layout, dpi = plan.layout, cfg.figure.dpi
     small = (f" (the panels hold no more; {plan.readable_px} px read from the back of a hall: fewer frames, "
              f"or figure.text_size)" if plan.text_px < plan.readable_px and cfg.figure.text_size is None else "")
@@ -969,11 +970,11 @@ def render_figure(job: Job) -> Path:
     lay them out with captions in one image (``figure.png``, with the dpi in
     its header), and as figure.svg / figure.pdf when ``figure.vector`` asks."""
     fig = job.config.figure
-    plan = compose.figure_plan(job.config)
+    plan = panel_layout.figure_plan(job.config)
     for key, px in (("caption_size", plan.layout.caption_px), ("text_size", plan.text_px)):
         if getattr(fig, key) is not None and px < plan.readable_px:  # the default's limits are in the summary
             log.warning(f"figure.{key}: {getattr(fig, key)} is {px} px, below the {plan.readable_px} px that read "
-                        f"from the back of a lecture hall (1/{round(1 / compose.MIN_TEXT_SHARE)} of the sheet's "
+                        f"from the back of a lecture hall (1/{round(1 / panel_layout.MIN_TEXT_SHARE)} of the sheet's "
                         f"{plan.layout.height} px height); use a larger size")
     cells, captions, recorded = [], [], []
     n = len(job.frames)
@@ -985,12 +986,12 @@ def render_figure(job: Job) -> Path:
         captions.append(fig.caption.format(O=O, u=u, frame=int(round(u * (n - 1)))))
     caption_marks = raster.Recorder()  # the captions, drawn over the cells
     with raster.recording(caption_marks):
-        sheet = compose.figure_sheet(cells, captions, plan.layout)
+        sheet = panel_layout.figure_sheet(cells, captions, plan.layout)
     path = job.out_dir / FIGURE
     io.write_png(path, io.encode_srgb8(sheet), {"XResolution": float(fig.dpi), "YResolution": float(fig.dpi),
                                                 "ResolutionUnit": "inch", FIGURE_KEY: _figure_digest(job)})
     if fig.vector:
-        origins = [compose.figure_cell_origin(i, plan.layout) for i in range(len(cells))]
+        origins = [panel_layout.figure_cell_origin(i, plan.layout) for i in range(len(cells))]
         doc = vector.figure_document(recorded, origins, (plan.panel[1], plan.panel[0]), job.config.layout,
                                      caption_marks, sheet.shape[:2], _figure_digest(job))
         if "svg" in fig.vector:
@@ -1000,7 +1001,7 @@ def render_figure(job: Job) -> Path:
     return path
 
 
-def figure_cell_config(cfg: Config, plan: compose.FigurePlan) -> Config:
+def figure_cell_config(cfg: Config, plan: panel_layout.FigurePlan) -> Config:
     """A figure frame's config at the plan's panel size and text size."""
     image = cfg.image.model_copy(update={"width": plan.panel[0], "height": plan.panel[1]})
     labels = cfg.overlay.labels.model_copy(update={"size": float(plan.text_px)})

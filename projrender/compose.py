@@ -1,4 +1,5 @@
-"""Panels, labels and layout.
+"""Panel drawing: the primary camera's overlays drawn into a panel (its own,
+an observer's, the ndc panel's), with the text primitives the labels use.
 
 Text is rendered with OpenImageIO's bundled fonts (``ImageBufAlgo.render_text``)
 into a coverage mask, then composited in linear light like every overlay.
@@ -8,14 +9,13 @@ Masks are cached by (text, size, font): titles and matrix entries repeat.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 import OpenImageIO as oiio
 
 from . import labels as lay
-from . import ndc, overlay, projection, raster, spaces
+from . import ndc, overlay, raster, spaces
 from .camera import Camera
 
 FONT = "DroidSans"
@@ -148,38 +148,6 @@ def edge_arrow(target: raster.Target, toward: np.ndarray, color, size: int) -> l
     return (int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1]))
 
 
-def virtual_eye_direction(clip_from_world: np.ndarray, cop, back: np.ndarray) -> np.ndarray:
-    """Clip coordinates of the centre of projection (or, at O = 1, of the point
-    at infinity along the camera's back axis) seen by an observer. (4,)"""
-    h = np.append(cop, 1.0) if cop is not None else np.append(back, 0.0)
-    return clip_from_world @ h
-
-
-# ------------------------------------------------------------------ layout
-
-
-def layout_grid(n: int, mode: str = "row") -> tuple[int, int]:
-    """(rows, columns) of ``n`` panels laid out as a row, a column or a grid
-    (ceil(sqrt(n)) columns)."""
-    cols = n if mode == "row" else 1 if mode == "column" else math.ceil(math.sqrt(n))
-    return math.ceil(n / cols), cols
-
-
-def layout(panels: list[np.ndarray], mode: str = "row") -> np.ndarray:
-    """Place equally sized panels (H, W, 3) by ``layout_grid``, row-major,
-    empty cells black."""
-    n = len(panels)
-    if n == 1:
-        return panels[0]
-    h, w = panels[0].shape[:2]
-    rows, cols = layout_grid(n, mode)
-    out = np.zeros((rows * h, cols * w, 3), np.float32)
-    for i, p in enumerate(panels):
-        r, c = divmod(i, cols)
-        out[r * h:(r + 1) * h, c * w:(c + 1) * w] = p
-    return out
-
-
 # ------------------------------------------------------------------ panels
 
 
@@ -303,7 +271,7 @@ def _primary_at_work(target: raster.Target, space, primary: Camera, primary_imag
     rays and their continuations to the centre of projection, markers; world
     points go through ``space`` into the target's 3-D space first. Returns the
     colour scale of the rays (or None)."""
-    far_depth = opts.view_volume.far or scene_far(primary, bounds)
+    far_depth = overlay.far_depth(primary, opts.view_volume.far, bounds)
     vv = opts.view_volume
     corners = space(overlay.view_volume(primary, far_depth))
     vv_color = _linear(vv.color)
@@ -413,21 +381,12 @@ def _visible(target: raster.Target, points: np.ndarray, mask: np.ndarray) -> np.
     return ok & mask & inside & visible
 
 
-def scene_far(primary: Camera, bounds) -> float:
-    """Eye depth where an infinite view volume is cut for drawing: just past the scene."""
-    if not primary.frustum.infinite:
-        return primary.frustum.far
-    centre, radius = bounds
-    depth = -spaces.transform_points(primary.eye_from_world, centre[None])[0, 2]
-    return max(2.0 * primary.frustum.near, depth + radius)
-
-
 def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int,
                  colours: lay.Colours) -> tuple[lay.Label, lay.Box]:
     """A marker on the centre of projection, or an arrow at the edge towards
     it (drawn now); returns its label to place and the box it covers."""
     color = np.append(_linear(opts.color), 1.0)
-    clip = virtual_eye_direction(target.clip_from_world, cop, primary.world_from_eye[:3, 2])
+    clip = overlay.virtual_eye_direction(target.clip_from_world, cop, primary.world_from_eye[:3, 2])
     w, h = target.width, target.height
     if cop is not None and clip[3] > 0 and np.all(np.abs(clip[:3]) <= clip[3]):
         xy = target.to_raster(clip[None])[0]
@@ -457,329 +416,3 @@ def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int,
     label.anchor = (float(mid[0]), float(mid[1]))
     label.leader_from = 16
     return label, arrow
-
-
-#: Figure sheets: gap between cells, margin around them and caption strip
-#: height, in caption text sizes.
-FIGURE_GAP = 0.75
-FIGURE_MARGIN = 0.75
-CAPTION_HEIGHT = 2.2
-FIGURE_BACKGROUND = np.array([0.01, 0.01, 0.012], np.float32)
-#: The smallest text on a figure sheet, as a share of the sheet's height. A
-#: sheet fills the screen, and the back row of a lecture hall sits about six
-#: screen heights away: 1/40 of the height is then 14 arcminutes, about three
-#: times the detail 20/20 vision resolves (5 arcminutes a letter).
-MIN_TEXT_SHARE = 1 / 40
-#: Panel text in a figure's frames is at most 1/FIGURE_TEXT_LINES of the
-#: panel height and 1/FIGURE_TEXT_COLUMNS of its width, so that the matrix
-#: box (7.4 text sizes high with its heading, 19.6 wide for 4-decimal entries)
-#: and a title still fit in a panel.
-FIGURE_TEXT_LINES = 11
-FIGURE_TEXT_COLUMNS = 21
-#: Rounds of settling the caption size: it changes the columns chosen and,
-#: by whole pixels of gaps and strips, the sheet's height (2-3 suffice).
-MIN_TEXT_ROUNDS = 8
-
-
-def readable_text_px(sheet_height: int) -> int:
-    """The smallest text size (px) that reads on a sheet ``sheet_height`` px
-    high, seen from the back of a lecture hall (MIN_TEXT_SHARE)."""
-    return max(MIN_TEXT_PX, math.ceil(sheet_height * MIN_TEXT_SHARE))
-
-
-@dataclass(frozen=True)
-class SheetLayout:
-    """Where everything of a figure sheet goes (pixels): the sheet's size,
-    the grid (rows, columns) of cells of (h, w), each cell's top-left, the
-    caption text size and the caption strip's height under each cell."""
-
-    width: int
-    height: int
-    rows: int
-    columns: int
-    cell: tuple[int, int]
-    origins: tuple[tuple[int, int], ...]
-    caption_px: int
-    strip: int
-
-    @property
-    def aspect(self) -> float:
-        return self.width / self.height
-
-
-def _grid_extent(n: int, columns: int, cell: tuple[float, float], caption_px: int) -> tuple[float, float]:
-    """(width, height) of n cells in ``columns`` with gaps, strips and margins."""
-    h, w = cell
-    rows = math.ceil(n / columns)
-    gap, margin, strip = FIGURE_GAP * caption_px, FIGURE_MARGIN * caption_px, CAPTION_HEIGHT * caption_px
-    return columns * w + (columns - 1) * gap + 2 * margin, rows * (h + strip) + (rows - 1) * gap + 2 * margin
-
-
-def fit_cells(n: int, frame: tuple[int, int], aspect: float, caption_px: int, width: int | None = None,
-              columns: int | None = None) -> tuple[int, float]:
-    """(columns, scale) of n frames of (h, w) on a sheet of ``aspect``.
-
-    Without ``width`` the frames keep their size (scale 1) and the columns
-    that leave the least empty sheet win; with a ``width`` (px) the sheet is
-    width x width / aspect and the columns that give the largest frames win
-    (scale: frame size on the sheet over the frame's own). ``columns`` fixes
-    the count. Ties go to fewer columns."""
-    choices = [min(columns, n)] if columns else range(1, n + 1)
-    best = None
-    for c in choices:
-        gw, gh = _grid_extent(n, c, (0.0, 0.0), caption_px)  # everything but the frames
-        rows = math.ceil(n / c)
-        if width is None:
-            fw, fh = _grid_extent(n, c, frame, caption_px)
-            area = max(fw, fh * aspect) * max(fh, fw / aspect)
-            key, scale = -area, 1.0
-        else:
-            height = width / aspect
-            scale = max(1e-9, min((width - gw) / (c * frame[1]), (height - gh) / (rows * frame[0])))
-            key = scale
-        if best is None or key > best[0] + 1e-12:
-            best = (key, c, scale)
-    return best[1], best[2]
-
-
-def sheet_layout(n: int, cell: tuple[int, int], columns: int, caption_px: int, aspect: float,
-                 width: int | None = None) -> SheetLayout:
-    """The sheet of n cells of (h, w) in ``columns``: at least as large as the
-    grid, padded to exactly ``aspect`` (to the pixel), the grid centred;
-    ``width`` fixes the sheet's width (px)."""
-    columns = max(1, min(columns, n))
-    rows = math.ceil(n / columns)
-    gw, gh = _grid_extent(n, columns, cell, caption_px)
-    if width is None:
-        width = math.ceil(max(gw, gh * aspect))
-    height = max(1, int(round(width / aspect)))
-    if height < gh - 0.5:  # rounding made it a pixel short: widen
-        height = math.ceil(gh)
-        width = int(round(height * aspect))
-    h, w = cell
-    gap, strip = int(round(FIGURE_GAP * caption_px)), int(round(CAPTION_HEIGHT * caption_px))
-    used_w = columns * w + (columns - 1) * gap
-    used_h = rows * (h + strip) + (rows - 1) * gap
-    x0, y0 = max(0, (width - used_w) // 2), max(0, (height - used_h) // 2)
-    origins = []
-    for i in range(n):
-        r, c = divmod(i, columns)
-        left = n - r * columns if r == rows - 1 else columns  # a short last row is centred too
-        shift = (columns - left) * (w + gap) // 2 if left < columns else 0
-        origins.append((x0 + shift + c * (w + gap), y0 + r * (h + strip + gap)))
-    return SheetLayout(width, height, rows, columns, cell, tuple(origins), caption_px, strip)
-
-
-def figure_cell_origin(i: int, layout: SheetLayout) -> tuple[int, int]:
-    """Top-left (x, y) of cell i of a figure sheet."""
-    return layout.origins[i]
-
-
-def figure_sheet(cells: list[np.ndarray], captions: list[str], layout: SheetLayout) -> np.ndarray:
-    """Equally sized frames (H, W, 3) placed by ``layout``, each with its
-    caption centred in a strip below it. Returns the sheet, linear,
-    (layout.height, layout.width, 3)."""
-    h, w = layout.cell
-    sheet = np.empty((layout.height, layout.width, 3), np.float32)
-    sheet[:] = FIGURE_BACKGROUND
-    size = layout.caption_px
-    for i, (cell, caption) in enumerate(zip(cells, captions)):
-        x, y = figure_cell_origin(i, layout)
-        sheet[y:y + h, x:x + w] = cell[:h, :w]
-        draw_text(sheet, x + w / 2, y + h + 0.5 * layout.strip + 0.35 * size, caption, TEXT, size, FONT,
-                  align="centre", shadow=False)
-    return sheet
-
-
-#: Panels of a figure's frames smaller than this (px) show nothing.
-MIN_FIGURE_PANEL_PX = 16
-
-
-class FigureTooSmall(ValueError):
-    """figure.width leaves no room for the frames (a config error)."""
-
-
-@dataclass(frozen=True)
-class FigurePlan:
-    """How a figure sheet is made: its layout, the panel size (w, h) each
-    frame is rendered at, and the panel text size (px) in the frames."""
-
-    layout: SheetLayout
-    panel: tuple[int, int]
-    text_px: int
-    readable_px: int  # the smallest text that reads on this sheet (readable_text_px)
-    #: False when no caption size is the readable minimum of the sheet it makes
-    #: (gaps, strips and margins alone outgrow 1/MIN_TEXT_SHARE captions)
-    reachable: bool = True
-
-
-def _readable_caption(n: int, frame: tuple[int, int], aspect: float, columns: int | None) -> tuple[int, int, bool]:
-    """(caption size px, columns, whether it is the minimum) for frames at their own size, the caption
-    the readable minimum of the sheet it makes: for c columns the sheet's
-    height is max(a_h + b_h x, a_w + b_w x) in the caption size x (frames,
-    plus gaps, strips and margins in caption sizes; by rows, and by columns
-    through the aspect), so x = MIN_TEXT_SHARE x height has a closed form.
-    When the strips alone outgrow 1/MIN_TEXT_SHARE captions (14 rows or more
-    in a column) there is none: the sheet at the smallest captions decides.
-    Of all column counts (or the one given), the smallest sheet wins."""
-    k = MIN_TEXT_SHARE
-    best = None
-    for c in ([min(columns, n)] if columns else range(1, n + 1)):
-        rows = math.ceil(n / c)
-        b_h = rows * CAPTION_HEIGHT + (rows - 1) * FIGURE_GAP + 2 * FIGURE_MARGIN
-        b_w = ((c - 1) * FIGURE_GAP + 2 * FIGURE_MARGIN) / aspect
-        a_h, a_w = rows * frame[0], c * frame[1] / aspect
-        reachable = max(b_h, b_w) * k < 1.0
-        if not reachable:
-            caption = readable_text_px(math.ceil(max(a_h + b_h * MIN_TEXT_PX, a_w + b_w * MIN_TEXT_PX)))
-        else:
-            caption = max(MIN_TEXT_PX, math.ceil(max(a_h * k / (1 - b_h * k), a_w * k / (1 - b_w * k))))
-        height = max(a_h + b_h * caption, a_w + b_w * caption)
-        if best is None or (reachable, -height) > (best[3], -best[0] + 1e-9):
-            best = (height, caption, c, reachable)
-    return best[1], best[2], best[3]
-
-
-def figure_plan(cfg) -> FigurePlan:
-    """Fit the figure's frames to ``figure.aspect`` (and ``figure.width`` at
-    ``figure.dpi``): the columns that fill the sheet best, frames rendered at
-    the size they take on it, captions and panel text in px from points
-    (points x dpi / 72), by default the readable minimum of the sheet."""
-    fig = cfg.figure
-    n = len(fig.O)
-    rows, cols = layout_grid(len(cfg.panels), cfg.layout)
-    pw, ph = cfg.image.width, cfg.image.height
-    frame = (rows * ph, cols * pw)
-    aspect, width = fig.aspect_ratio, fig.width_px
-    asked_caption, asked_text = fig.size_px("caption_size"), fig.size_px("text_size")
-    chosen, reachable = fig.columns, True
-    if asked_caption:
-        caption = asked_caption
-    elif width is not None:
-        caption = readable_text_px(max(1, int(round(width / aspect))))
-    else:
-        caption, chosen, reachable = _readable_caption(n, frame, aspect, fig.columns)
-    for _ in range(MIN_TEXT_ROUNDS):
-        columns, scale = fit_cells(n, frame, aspect, caption, width, chosen if width is None else fig.columns)
-        panel = (pw, ph)
-        if width is not None:  # render each frame at the size it has on the sheet
-            w = max(1, int(pw * scale))
-            panel = (w, max(1, min(int(round(ph * w / pw)), int(ph * scale))))
-        layout = sheet_layout(n, (rows * panel[1], cols * panel[0]), columns, caption, aspect, width)
-        readable = readable_text_px(layout.height)
-        if asked_caption or readable <= caption or not reachable:
-            break
-        caption = readable  # gaps and strips are whole pixels: settle the last one
-    fits = max(MIN_TEXT_PX, min(panel[1] // FIGURE_TEXT_LINES, panel[0] // FIGURE_TEXT_COLUMNS))
-    text = asked_text or min(max(readable, text_size_px(panel[1], cfg.overlay.labels.size)), fits)
-    if width is not None and min(panel[1], panel[0]) < MIN_FIGURE_PANEL_PX:
-        raise FigureTooSmall(f"figure.width: {fig.width} ({width} px) leaves {panel[0]}x{panel[1]} px panels for "
-                             f"{n} frames; give a larger width or dpi, a smaller caption_size, or fewer O values")
-    return FigurePlan(layout, panel, text, readable, reachable)
-
-
-# ------------------------------------------------------------------ depth panel
-
-
-#: Points along [n, f] where the depth panel evaluates its curves.
-DEPTH_CHART_POINTS = 400
-
-
-def depth_chart(camera: Camera, fmt: str, far_depth: float, samples: overlay.RaySamples | None = None,
-                points: int = DEPTH_CHART_POINTS) -> dict:
-    """What the depth panel plots: eye depths from near to ``far_depth``
-    (points,), z_n under the camera's P(O) (and, for reference, under P(0)
-    and P(1) of the same frustum), the stored value and the smallest
-    distinguishable depth step of a ``fmt`` buffer at each depth, the sampled
-    hits (k, 2) as (depth, z_n), and the log axis range of the steps.
-
-    ``shown`` (points,) bool: the steps drawn; a float format's stored 0 (the
-    far end reversed, the near end otherwise) is bounded by FLT_MIN alone and
-    left out, so the axis does not stretch over 30 decades for one sample.
-    ``resolution_axis``: (lo, hi) whole decades around the shown steps."""
-    n = camera.frustum.near
-    depth = np.linspace(n, far_depth, points)
-    z_n = projection.ndc_depth(camera.clip_from_eye, depth)
-    stored = projection.stored_depth(z_n, fmt)
-    resolution = projection.depth_resolution(camera.clip_from_eye, depth, fmt)
-    # a step of FLT_MIN alone (a float format's stored 0) is not a precision to chart
-    shown = np.isfinite(resolution) & (projection.depth_step(stored, fmt) > projection.FLOAT32_SMALLEST_STORED)
-    out = {"format": fmt, "convention": projection.DEPTH_CONVENTIONS[fmt], "depth": depth, "z_n": z_n,
-           "stored": stored, "resolution": resolution, "shown": shown,
-           "resolution_axis": _decades(resolution[shown])}
-    for label, O in (("z_n_perspective", 0.0), ("z_n_orthographic", 1.0)):
-        out[label] = projection.ndc_depth(camera.with_(O=O).clip_from_eye, depth)
-    if samples is not None:
-        m = samples.mask
-        out["hits"] = np.column_stack([samples.depth[m], projection.ndc_depth(camera.clip_from_eye, samples.depth[m])])
-    return out
-
-
-def _decades(values: np.ndarray) -> tuple[float, float]:
-    """(10^floor(log10 min), 10^ceil(log10 max)) of positive values, at least one decade apart."""
-    if len(values) == 0:
-        return 1e-9, 1.0
-    lo = math.floor(math.log10(float(values.min())))
-    hi = max(math.ceil(math.log10(float(values.max()))), lo + 1)
-    return 10.0 ** lo, 10.0 ** hi
-
-
-def depth_chart_record(data: dict) -> dict:
-    """The numbers behind the depth chart, JSON-ready (for the frame's sidecar)."""
-    out = {}
-    for key, value in data.items():
-        out[key] = value.tolist() if isinstance(value, np.ndarray) else value
-    out["resolution_axis"] = list(data["resolution_axis"])
-    return out
-
-
-#: How the depth panel names a format on its axis (the convention, briefly).
-DEPTH_FORMAT_LABELS = {"float32-reversed": "float32 reversed [0, 1] (clip control)",
-                       "float32-reversed-gl": "float32 reversed, GL [-1, 1]"}
-
-
-def depth_panel(width: int, height: int, camera: Camera, samples, fmt: str, far_depth: float, size: int,
-                background) -> np.ndarray:
-    """The depth panel, drawn with matplotlib: z_n against eye depth for the
-    current O (P(0) and P(1) dashed), the sampled hits, and on a log axis the
-    depth resolution of a ``fmt`` buffer. Returns (H, W, 3) float32 linear."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.ticker import NullFormatter
-
-    data = depth_chart(camera, fmt, far_depth, samples)
-    bg = tuple(spaces.linear_to_srgb(np.asarray(background, np.float64)))
-    fg, dim, accent, res_colour = "#e8e8e8", "#8a8a8a", "#ffb347", "#7fb3ff"
-    dpi = 100.0
-    fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi, facecolor=bg)
-    FigureCanvasAgg(fig)
-    fs = max(6.0, size * 0.75 * 72 / dpi)
-    ax = fig.add_axes((0.11, 0.16, 0.72, 0.68), facecolor=bg)
-    ax.plot(data["depth"], data["z_n_perspective"], "--", color=dim, lw=0.9, label="O = 0")
-    ax.plot(data["depth"], data["z_n_orthographic"], ":", color=dim, lw=0.9, label="O = 1")
-    ax.plot(data["depth"], data["z_n"], color=accent, lw=1.8, label=f"O = {camera.O:.2f}")
-    if "hits" in data and len(data["hits"]):
-        ax.plot(data["hits"][:, 0], data["hits"][:, 1], "o", ms=max(2.0, size / 5), color=accent,
-                markeredgecolor="black", markeredgewidth=0.5, label="sampled hits")
-    ax.set_xlim(data["depth"][0], data["depth"][-1])
-    ax.set_ylim(-1.05, 1.05)
-    ax.set_xlabel("eye depth  -z_e", color=fg, fontsize=fs)
-    ax.set_ylabel("z_n", color=accent, fontsize=fs)
-    ax2 = ax.twinx()
-    shown = data["shown"]
-    ax2.semilogy(data["depth"][shown], data["resolution"][shown], color=res_colour, lw=1.2)
-    ax2.set_ylim(*data["resolution_axis"])
-    ax2.yaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels would run off the panel
-    ax2.set_ylabel(f"smallest Δz, {DEPTH_FORMAT_LABELS.get(fmt, fmt)}", color=res_colour, fontsize=fs)
-    for a in (ax, ax2):
-        a.tick_params(colors=fg, labelsize=fs * 0.9)
-        for spine in a.spines.values():
-            spine.set_color(dim)
-    ax.legend(loc="lower right", fontsize=fs * 0.85, facecolor=bg, edgecolor=dim, labelcolor=fg)
-    ax.set_title(f"depth: z_n against eye depth, O = {camera.O:.3f}", color=fg, fontsize=fs * 1.1)
-    fig.canvas.draw()
-    rgba = np.asarray(fig.canvas.buffer_rgba())[:height, :width, :3]
-    return spaces.srgb_to_linear(rgba / 255.0).astype(np.float32)

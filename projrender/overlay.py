@@ -224,6 +224,28 @@ def virtual_eye(camera: Camera) -> tuple[np.ndarray | None, np.ndarray]:
     return camera.center_of_projection(), camera.world_from_eye[:3, 2].copy()
 
 
+def scene_far(primary: Camera, bounds) -> float:
+    """Eye depth where an infinite view volume is cut for drawing: just past the scene."""
+    if not primary.frustum.infinite:
+        return primary.frustum.far
+    centre, radius = bounds
+    depth = -spaces.transform_points(primary.eye_from_world, centre[None])[0, 2]
+    return max(2.0 * primary.frustum.near, depth + radius)
+
+
+def far_depth(camera: Camera, view_volume_far: float | None, bounds) -> float:
+    """Eye depth of the far face the overlays draw: ``overlay.view_volume.far``
+    when set, else ``scene_far`` (the frustum's far, or just past the scene)."""
+    return view_volume_far or scene_far(camera, bounds)
+
+
+def virtual_eye_direction(clip_from_world: np.ndarray, cop, back: np.ndarray) -> np.ndarray:
+    """Clip coordinates of the centre of projection (or, at O = 1, of the point
+    at infinity along the camera's back axis) seen by an observer. (4,)"""
+    h = np.append(cop, 1.0) if cop is not None else np.append(back, 0.0)
+    return clip_from_world @ h
+
+
 # ------------------------------------------------------------------ colours
 
 

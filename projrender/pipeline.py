@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, compose, io, labels, ndc, overlay, raster, spaces, sweep, vector
+from . import __version__, charts, compose, io, labels, ndc, overlay, raster, spaces, sweep, vector
+from . import layout as panel_layout
 from .camera import Camera, stratified_offsets
 from .overlay import RaySamples
 from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate, with_source
@@ -143,8 +144,8 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
     frames = sweep.frame_configs(raw, base, source=source)
     if base.figure is not None:
         try:
-            compose.figure_plan(base)  # the sheet has room for its frames
-        except compose.FigureTooSmall as exc:
+            panel_layout.figure_plan(base)  # the sheet has room for its frames
+        except panel_layout.FigureTooSmall as exc:
             raise ConfigError(with_source(source, str(exc))) from None
     base_dir = Path(base_dir)
     for i, obj in enumerate(base.scene.objects):
@@ -303,7 +304,7 @@ def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
     if rays.sampling == "image":
         return overlay.trace_pixels(tracer, primary, overlay.grid_pixels(primary.width, primary.height, rays.grid))
     far = primary.frustum.far if not primary.frustum.infinite else \
-        (cfg.overlay.view_volume.far or compose.scene_far(primary, job.bounds))
+        overlay.far_depth(primary, cfg.overlay.view_volume.far, job.bounds)
     return overlay.trace_far_plane(tracer, primary, rays.grid, far)
 
 
@@ -349,7 +350,7 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
         matrix = (primary.clip_from_eye, before)
         matrix_in = (observers + [k for k in kinds if k == "ndc"] + ["primary"])[0]  # the live P(O), shown once
         bounds = job.bounds
-        far_depth = cfg.overlay.view_volume.far or compose.scene_far(primary, bounds)
+        far_depth = overlay.far_depth(primary, cfg.overlay.view_volume.far, bounds)
         panels, vectors, layouts = {}, [], {}
         record = record or bool(cfg.output.vector)
         for name in cfg.panels:
@@ -362,7 +363,7 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
                 rec.finish(img)
                 vectors.append(rec)
             panels[name] = img
-        image = compose.layout([panels[p] for p in cfg.panels], cfg.layout)
+        image = panel_layout.layout([panels[p] for p in cfg.panels], cfg.layout)
     return Frame(index, image, panels, views, cameras, samples, vectors if record else None, layouts)
 
 
@@ -377,7 +378,7 @@ def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, b
     elif name == "ndc":
         img, layout = render_ndc_panel(job, cfg, primary, samples, primary_image, background, size, shown)
     elif name == "depth":
-        img = compose.depth_panel(cfg.image.width, cfg.image.height, primary, samples, cfg.depth_panel.format,
+        img = charts.depth_panel(cfg.image.width, cfg.image.height, primary, samples, cfg.depth_panel.format,
                                   far_depth, size, background)
     else:
         img = views[name].over(background)
@@ -387,9 +388,9 @@ def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, b
 
 
 def depth_chart_data(job: Job, cfg: Config, primary: Camera, samples: RaySamples | None) -> dict:
-    """What the depth panel of a frame with config ``cfg`` plots (``compose.depth_chart``)."""
-    far_depth = cfg.overlay.view_volume.far or compose.scene_far(primary, job.bounds)
-    return compose.depth_chart(primary, cfg.depth_panel.format, far_depth, samples)
+    """What the depth panel of a frame with config ``cfg`` plots (``charts.depth_chart``)."""
+    far_depth = overlay.far_depth(primary, cfg.overlay.view_volume.far, job.bounds)
+    return charts.depth_chart(primary, cfg.depth_panel.format, far_depth, samples)
 
 
 def ndc_viewer(cfg: Config) -> Camera:
@@ -531,7 +532,7 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
             frame_cfg = job.frames[frame.index]
             chart = {}
             if "depth" in frame_cfg.panels:  # the numbers the depth panel plots
-                chart["depth_chart"] = compose.depth_chart_record(
+                chart["depth_chart"] = charts.depth_chart_record(
                     depth_chart_data(job, frame_cfg, frame.cameras["primary"], frame.samples))
             io.write_json(out / files["sidecar"], {
                 "digest": digest,

@@ -29,6 +29,7 @@ import numpy as np
 import OpenImageIO as oiio
 
 from . import compose, io, raster
+from . import layout as panel_layout
 
 #: One pixel is a CSS pixel, 1/96 inch: the PDF's user unit, in points, so
 #: that a PDF page rendered at 96 dpi has the frame's size in pixels.
@@ -66,10 +67,10 @@ class Document:
 
 
 def frame_document(recorders: list[raster.Recorder], size: tuple[int, int], mode: str, digest: str) -> Document:
-    """A frame's panels laid out as ``compose.layout`` lays them out; ``size``
+    """A frame's panels laid out as ``panel_layout.layout`` lays them out; ``size``
     is a panel's (height, width)."""
     h, w = size
-    rows, cols = compose.layout_grid(len(recorders), mode)
+    rows, cols = panel_layout.layout_grid(len(recorders), mode)
     panels = [Placed((i % cols) * w, (i // cols) * h, w, h, rec) for i, rec in enumerate(recorders)]
     return Document(cols * w, rows * h, panels, digest)
 
@@ -83,7 +84,7 @@ def figure_document(cells: list[list[raster.Recorder]], origins: list[tuple[int,
         frame = frame_document(recorders, size, mode, digest)
         panels += [Placed(p.x + x, p.y + y, p.width, p.height, p.rec) for p in frame.panels]
     panels.append(Placed(0, 0, sheet[1], sheet[0], captions))
-    return Document(sheet[1], sheet[0], panels, digest, np.asarray(compose.FIGURE_BACKGROUND, np.float64))
+    return Document(sheet[1], sheet[0], panels, digest, np.asarray(panel_layout.FIGURE_BACKGROUND, np.float64))
 
 
 # ------------------------------------------------------------------ shared

@@ -14,7 +14,8 @@ import pytest
 import yaml
 
 from conftest import scene_dict
-from projrender import batch, compose, io, pipeline
+from projrender import batch, io, pipeline
+from projrender import layout as panel_layout
 from projrender.config import ConfigError
 
 OBJECTS = [
@@ -221,7 +222,7 @@ def test_figure_sheet_has_the_right_grid(tmp_path):
     job = pipeline.job_from_dict(raw, tmp_path)
     path = batch.render_figure(job)
     sheet, spec = io.read_image(path)
-    plan = compose.figure_plan(job.config)
+    plan = panel_layout.figure_plan(job.config)
     layout = plan.layout
     assert (layout.rows, layout.columns, layout.cell) == (2, 3, (54, 192))
     assert sheet.shape == (layout.height, layout.width, 3)
@@ -229,14 +230,14 @@ def test_figure_sheet_has_the_right_grid(tmp_path):
     cells = batch.figure_configs(job)
     assert [c.cameras["primary"].O for c, _, _ in cells] == [0.0, 0.25, 0.5, 1.0]
     for i, (cfg, O, u) in enumerate(cells):
-        x, y = compose.figure_cell_origin(i, layout)
+        x, y = panel_layout.figure_cell_origin(i, layout)
         expected = io.encode_srgb8(pipeline.render_config(job, batch.figure_cell_config(cfg, plan), -1).image)
         np.testing.assert_array_equal(sheet[y:y + 54, x:x + 192], expected)
         caption = sheet[y + 54:y + 54 + layout.strip, x:x + 192]
         assert caption.max() > 150  # the caption's text
     # the last row's one cell is centred; the rest of the sheet is background
-    assert compose.figure_cell_origin(3, layout)[0] == compose.figure_cell_origin(1, layout)[0]
-    background = io.encode_srgb8(compose.FIGURE_BACKGROUND)
+    assert panel_layout.figure_cell_origin(3, layout)[0] == panel_layout.figure_cell_origin(1, layout)[0]
+    background = io.encode_srgb8(panel_layout.FIGURE_BACKGROUND)
     for corner in (sheet[0, 0], sheet[-1, -1], sheet[-1, 0], sheet[0, -1]):
         np.testing.assert_array_equal(corner, background)
 

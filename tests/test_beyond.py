@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import compose, config, ndc, overlay, pipeline, projection, raster, spaces
+from projrender import charts, config, ndc, overlay, pipeline, projection, raster, spaces
 from projrender.camera import Camera
 from projrender.trace import EmbreeTracer
 
@@ -96,12 +96,12 @@ def test_ndc_panel_renders_with_parallel_rays(make_job):
 @pytest.mark.parametrize("O", [0.0, 0.35, 1.0])
 def test_depth_chart_curve_is_the_analytic_zn(O):
     cam = Camera.look_at([0, 0, 5], [0, 0, 0], width=160, height=90, near=0.5, far=40, O=O)
-    data = compose.depth_chart(cam, "unorm24", 40.0)
+    data = charts.depth_chart(cam, "unorm24", 40.0)
     eye_points = np.column_stack([np.zeros_like(data["depth"]), np.zeros_like(data["depth"]), -data["depth"]])
     clip = spaces.homogeneous(cam.clip_from_eye, eye_points)
     np.testing.assert_allclose(data["z_n"], clip[:, 2] / clip[:, 3], atol=1e-12)
     assert data["z_n"][0] == pytest.approx(-1) and data["z_n"][-1] == pytest.approx(1)
-    img = compose.depth_panel(320, 180, cam, None, "unorm24", 40.0, 12, (0.05, 0.05, 0.07))
+    img = charts.depth_panel(320, 180, cam, None, "unorm24", 40.0, 12, (0.05, 0.05, 0.07))
     assert img.shape == (180, 320, 3) and np.ptp(img) > 0.3
 
 
@@ -194,7 +194,7 @@ def test_depth_chart_axis_is_stable_and_short(fmt):
     axes = set()
     for near in (0.1, 0.1 * (1 + 2e-16), 0.1 * (1 - 2e-16)):
         cam = Camera.look_at([0, 0, 5], [0, 0, 0], width=160, height=90, near=near, far=FAR, O=0.0)
-        data = compose.depth_chart(cam, fmt, FAR)
+        data = charts.depth_chart(cam, fmt, FAR)
         axes.add(tuple(data["resolution_axis"]))
         lo, hi = data["resolution_axis"]
         shown = data["resolution"][data["shown"]]
@@ -210,7 +210,7 @@ def test_a_depth_panel_without_rays_still_has_its_numbers(make_job):
     pipeline.write_frame(job, pipeline.render_frame(job, 0))
     sidecar = json.loads((job.out_dir / pipeline.frame_files(job, 0)["sidecar"]).read_text())
     assert sidecar["rays"] == [] and sidecar["color"]["range"] is None
-    assert len(sidecar["depth_chart"]["depth"]) == compose.DEPTH_CHART_POINTS and "hits" not in sidecar["depth_chart"]
+    assert len(sidecar["depth_chart"]["depth"]) == charts.DEPTH_CHART_POINTS and "hits" not in sidecar["depth_chart"]
 
 
 def test_depth_chart_numbers_are_in_the_sidecar(make_job):

@@ -192,12 +192,12 @@ def test_edge_arrow_points_where_the_virtual_eye_went():
     cam = Camera.look_at([0, 0, 0], [0, 0, -1], width=200, height=100, near=0.5, far=50)
     for point, side in (([-3.0, 0.0, 2.0], "left"), ([3.0, 0.0, 2.0], "right"), ([-50.0, 0.0, -5.0], "left"),
                         ([0.0, 40.0, -5.0], "top")):
-        clip = compose.virtual_eye_direction(cam.clip_from_world, np.array(point), None)
+        clip = overlay.virtual_eye_direction(cam.clip_from_world, np.array(point), None)
         tip, d = compose.arrow_tip(np.array([100, 50]) + 1e6 * np.array([clip[0], -clip[1]]), 200, 100, 10)
         expected = {"left": tip[0] == pytest.approx(10), "right": tip[0] == pytest.approx(190),
                     "top": tip[1] == pytest.approx(10)}[side]
         assert expected, (point, tip)
-    clip = compose.virtual_eye_direction(cam.clip_from_world, None, np.array([1.0, 0, 0]))
+    clip = overlay.virtual_eye_direction(cam.clip_from_world, None, np.array([1.0, 0, 0]))
     assert clip[3] == 0 and clip[0] > 0  # at infinity, off to the right
 
 

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from conftest import scene_dict
 from projrender import batch, compose, config, io, overlay, pipeline, spaces
+from projrender import layout as panel_layout
 
 OBJECTS = [{"shape": "sphere", "radius": 1.0, "center": [0, 0.3, 0], "color": [0.9, 0.5, 0.3]},
            {"shape": "plane", "size": [12, 12], "center": [0, -0.7, -1], "color": [0.5, 0.5, 0.5]}]
@@ -28,7 +29,7 @@ def figure_raw(figure, width=96, height=54, panels=("primary", "observer"), layo
 
 
 def plan_of(figure, **kw):
-    return compose.figure_plan(config.validate(figure_raw(figure, **kw)))
+    return panel_layout.figure_plan(config.validate(figure_raw(figure, **kw)))
 
 
 #: Frames of every shape the examples have: a 2-panel row (32:9), one 16:9
@@ -81,8 +82,8 @@ def test_any_sheet_is_sound(n, width, height, panels, layout, aspect, sheet, col
                      panels=("primary", "observer", "ndc", "depth")[:panels], layout=layout)
     cfg = config.validate(raw)
     try:
-        plan = compose.figure_plan(cfg)
-    except compose.FigureTooSmall:
+        plan = panel_layout.figure_plan(cfg)
+    except panel_layout.FigureTooSmall:
         assert sheet is not None
         return
     assert_sound(plan.layout, cfg.figure.aspect_ratio)
@@ -135,13 +136,13 @@ def ink_rows(coverage: np.ndarray) -> int:
 def test_caption_text_height_is_points_times_dpi_over_72(tmp_path):
     figure = {"O": [0, 1], "width": "8in", "dpi": 96, "caption_size": "30pt", "caption": "O = {O:.2f}"}
     job = pipeline.job_from_dict(figure_raw(figure), tmp_path)
-    plan = compose.figure_plan(job.config)
+    plan = panel_layout.figure_plan(job.config)
     assert plan.layout.caption_px == 30 * 96 / 72 == 40
     sheet, _ = io.read_image(batch.render_figure(job))
-    x, y = compose.figure_cell_origin(0, plan.layout)
+    x, y = panel_layout.figure_cell_origin(0, plan.layout)
     h, w = plan.layout.cell
     strip = spaces.srgb_to_linear(sheet[y + h:y + h + plan.layout.strip, x:x + w, 1] / 255.0)
-    bg, text = float(compose.FIGURE_BACKGROUND[1]), float(compose.TEXT[1])
+    bg, text = float(panel_layout.FIGURE_BACKGROUND[1]), float(compose.TEXT[1])
     coverage = (strip - bg) / (text - bg)  # the caption is TEXT over the background in linear light
     measured = ink_rows(coverage)
     mask, _, _ = compose.text_mask("O = 0.00", 40)
@@ -153,7 +154,7 @@ def test_caption_text_height_is_points_times_dpi_over_72(tmp_path):
 def test_text_defaults_to_the_readable_minimum():
     for n in (2, 5, 12):
         plan = plan_of({"O": [i / (n - 1) for i in range(n)], "width": "13.33in", "dpi": 150})
-        readable = math.ceil(plan.layout.height * compose.MIN_TEXT_SHARE)
+        readable = math.ceil(plan.layout.height * panel_layout.MIN_TEXT_SHARE)
         assert plan.readable_px == readable == 29
         assert plan.layout.caption_px == readable
     plan = plan_of({"O": [0, 1], "width": "13.33in", "dpi": 150, "text_size": "20pt"})
