@@ -17,6 +17,7 @@ import OpenImageIO as oiio
 from . import labels as lay
 from . import ndc, overlay, raster, spaces
 from .camera import Camera
+from .tolerances import MIN_ARROW_DIRECTION_PX
 
 FONT = "DroidSans"
 FONT_BOLD = "DroidSans-Bold"
@@ -24,9 +25,6 @@ MONO = "DroidSansMono"
 #: Label text height as a share of the panel height (with a floor in pixels).
 TEXT_SCALE = 1 / 30
 MIN_TEXT_PX = 11
-#: A matrix entry counts as changed from the previous frame when it moved by
-#: more than this (relative to the largest entry): rounding noise is not news.
-MATRIX_CHANGE_TOLERANCE = 1e-9
 
 TEXT = np.array([0.92, 0.92, 0.92])  # linear; the figure sheet's captions (themes colour the panels)
 #: In the ndc panel the near face shows the primary image over the warped
@@ -123,7 +121,7 @@ def arrow_tip(toward, width: int, height: int, margin: float) -> tuple[np.ndarra
     ``margin``, and the unit direction. Returns (tip (2,), direction (2,))."""
     centre = np.array([width / 2.0, height / 2.0])
     d = np.asarray(toward, np.float64) - centre
-    if not np.all(np.isfinite(d)) or np.hypot(*d) < 1e-9:
+    if not np.all(np.isfinite(d)) or np.hypot(*d) < MIN_ARROW_DIRECTION_PX:
         d = np.array([0.0, -1.0])
     d = d / np.hypot(*d)
     sx = (width / 2.0 - margin) / abs(d[0]) if d[0] else math.inf

@@ -31,6 +31,7 @@ from .camera import Camera
 from .shade import DEFAULT_AMBIENT
 from .trace import BACKENDS
 from .projection import DEPTH_FORMATS, NEAR_SCALE_MODES, OBLIQUE_PRESETS, Frustum, screen_frustum
+from .tolerances import MAX_PROJECTION_CONDITION
 
 
 class ConfigError(ValueError):
@@ -324,12 +325,6 @@ class CameraConfig(Strict):
         return Camera.look_at(self.eye, self.target, self.up, width=width, height=height, fov_y=self.fov_y,
                               frustum=self.frustum, near=self.near, far=self.far, focus=self.focus_distance,
                               near_scale=self.near_scale, O=self.O, oblique=oblique)
-
-
-#: Largest condition number of P(O): inverting it (rays by unprojection)
-#: loses about log10 of it of float64's 16 digits; past 1e12 fewer than four
-#: remain. Ordinary cameras are below 1e7 (near 1e-3, far 1e4).
-MAX_PROJECTION_CONDITION = 1e12
 
 
 def camera_problem(c: CameraConfig, width: int, height: int) -> str | None:

@@ -35,6 +35,7 @@ import numpy as np
 from . import compose  # its text and fill primitives, used at call time only (compose imports this module)
 from . import raster, spaces
 from .config import ThemeConfig
+from .tolerances import MATRIX_CHANGE_TOLERANCE
 
 Box = tuple[int, int, int, int]  # (x0, y0, x1, y1), raster pixels, x1 and y1 exclusive
 
@@ -469,7 +470,7 @@ def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: C
     line = int(round(size * 1.35))
     scale = max(1.0, float(np.abs(m).max()))
     changed = (np.zeros((4, 4), bool) if previous is None
-               else np.abs(m - previous) > compose.MATRIX_CHANGE_TOLERANCE * scale)
+               else np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * scale)
     texts = [Text(0, size, heading, size, compose.FONT, colours.dim)]
     right = np.cumsum(col_w) + size * np.arange(4)
     for r in range(4):

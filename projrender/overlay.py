@@ -31,6 +31,7 @@ import numpy as np
 from . import projection, spaces
 from .camera import Camera
 from .trace import Tracer
+from .tolerances import RANGE_MIN_SPREAD, RANGE_MIN_SPREAD_ABS
 
 #: corner order of ``view_volume``: near (x-, y-), (x+, y-), (x+, y+), (x-, y+), then far
 VOLUME_CORNERS_NDC = np.array([[x, y, z] for z in (-1.0, 1.0) for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1))],
@@ -270,17 +271,13 @@ def value_range(camera: Camera, centre: np.ndarray, radius: float, color_by: str
     else:
         d = float(-spaces.transform_points(camera.eye_from_world, centre[None])[0, 2])
     lo = max(camera.frustum.near, d - radius)
-    return lo, max(d + radius, lo * (1 + 1e-6) + 1e-9)
+    return lo, max(d + radius, lo * (1 + RANGE_MIN_SPREAD) + RANGE_MIN_SPREAD_ABS)
 
 
 #: Percentiles of the sampled values that span a colour scale by default:
 #: the scale follows what the rays show, and a few outlying hits (a far
 #: floor, a grazing ray) do not squeeze everything else into one colour.
 RANGE_PERCENTILES = (2.0, 98.0)
-#: A scale of one value is widened by this share of it (or by the absolute
-#: floor), so that lo < hi.
-RANGE_MIN_SPREAD = 1e-6
-RANGE_MIN_SPREAD_ABS = 1e-9
 
 
 def sampled_range(values: np.ndarray, fallback: tuple[float, float]) -> tuple[float, float]:

@@ -21,12 +21,9 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from .tolerances import COP_AT_INFINITY_TOLERANCE, RECTANGLE_TOLERANCE, STORED_END_TOLERANCE
 
 NEAR_SCALE_MODES = ("none", "ease5", "focus")
-
-#: |w| of the centre of projection's homogeneous null vector, relative to
-#: its length, below which the centre is at infinity (O = 1 exactly: P_o).
-COP_AT_INFINITY_TOLERANCE = 1e-14
 
 
 @dataclass(frozen=True)
@@ -222,9 +219,6 @@ def oblique_shear(angle_deg: float, factor: float, about: float = 0.0) -> np.nda
 
 # ------------------------------------------------------------------ off-axis screens
 
-#: |screen edges' cosine| above this means the three corners do not make a rectangle.
-RECTANGLE_TOLERANCE = 1e-6
-
 
 def screen_frustum(eye, lower_left, lower_right, upper_left, near: float):
     """Kooima's generalised perspective projection for a physical screen.
@@ -270,9 +264,6 @@ DEPTH_CONVENTIONS = {
                            "(near +1, far -1) rounded to float32 first, then mapped to (z_n + 1)/2",
 }
 
-#: Stored depths within this of 0 or 1 are the ends of [n, f]: float64's
-#: rounding of z_n (about 1e-16) must not decide the step there.
-STORED_END_TOLERANCE = 1e-12
 #: The smallest positive float32 a depth buffer keeps: depth writes flush
 #: subnormals to zero (D3D's float rules), so 0 is followed by FLT_MIN.
 FLOAT32_SMALLEST_STORED = float(np.finfo(np.float32).tiny)

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
+from .tolerances import MIN_SEGMENT_PX, MIN_TRIANGLE_AREA_PX2
 
 #: Depth-test bias in pixels of the surface's footprint at that depth: the
 #: half-width of a 2-px line plus the half-pixel reach of its antialiasing.
@@ -48,8 +49,6 @@ DEPTH_BIAS_PX = 1.5
 #: follows; beyond it (silhouettes, grazing planes) the bias stops growing,
 #: so lines just behind an object's rim are still hidden.
 MAX_SLOPE = 8.0
-#: Segments shorter than this on the screen (pixels) are not drawn.
-MIN_SEGMENT_PX = 1e-6
 
 
 #: numba's default threading layer (workqueue) must not be entered by two
@@ -522,7 +521,7 @@ def _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, te
         return
     dx, dy = bx - ax, by - ay
     length = math.sqrt(dx * dx + dy * dy)
-    if length < 1e-6:
+    if length < MIN_SEGMENT_PX:
         return
     ux, uy = dx / length, dy / length
     on, period = dash[k, 0], dash[k, 0] + dash[k, 1]
@@ -618,7 +617,7 @@ def _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, te
     for k in range(xy.shape[0]):
         x0, y0, x1, y1, x2, y2 = xy[k, 0, 0], xy[k, 0, 1], xy[k, 1, 0], xy[k, 1, 1], xy[k, 2, 0], xy[k, 2, 1]
         area = _edge(x0, y0, x1, y1, x2, y2)
-        if abs(area) < 1e-12:
+        if abs(area) < MIN_TRIANGLE_AREA_PX2:
             continue
         if area < 0:  # make the winding counter-clockwise in raster terms
             x1, y1, x2, y2 = x2, y2, x1, y1
@@ -677,7 +676,6 @@ def _top_left(ax, ay, bx, by):
 
 
 # ------------------------------------------------------------------ drawing
-
 
 
 _NO_TEXTURE = np.zeros((1, 1, 3), np.float32)

@@ -24,18 +24,11 @@ import numba
 import numpy as np
 
 from .trace import MISS, Hits, refine_with_planes, triangle_planes
+from .tolerances import BOX_TOLERANCE, EDGE_TOLERANCE
 
 #: Triangles per BVH leaf: few enough that a leaf costs little more than a
 #: box test, enough to keep the tree shallow.
 LEAF_TRIANGLES = 4
-#: Barycentric slack of the triangle test: a ray through a shared edge or
-#: vertex computes its barycentrics with different rounding in each
-#: neighbour, and with exact bounds (0, 1) both may reject it; 1e-12 (about
-#: 1e4 ulps of 1) closes that gap and moves no hit measurably.
-EDGE_TOLERANCE = 1e-12
-#: Boxes are inflated by this share of the scene's size (and slab tests are
-#: inclusive), so a ray grazing a box face at a vertex is not culled by rounding.
-BOX_TOLERANCE = 1e-12
 #: Depth of the traversal stack: a median-split tree over m triangles is
 #: ceil(log2(m / LEAF_TRIANGLES)) deep; 64 covers any array that fits in memory.
 STACK_DEPTH = 64

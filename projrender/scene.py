@@ -39,6 +39,7 @@ import trimesh
 
 from . import spaces
 from .camera import Camera
+from .tolerances import DEGENERATE_AREA_TOLERANCE, SAME_TOLERANCE_RTOL
 
 log = logging.getLogger("projrender")
 
@@ -51,14 +52,6 @@ MIN_SEGMENTS = 8
 #: Most segments around any curve (a camera grazing a surface would ask for
 #: millions of triangles; 1024 keeps a sphere near 1M triangles).
 MAX_SEGMENTS = 1024
-#: Faces with area below this times the squared bounding-box diagonal are
-#: dropped as degenerate: their sides are under float32's resolution of the
-#: rebased coordinates, so Embree could not intersect them reliably anyway.
-DEGENERATE_AREA_TOLERANCE = 1e-14
-
-#: Chord tolerances this close give the same segment counts (but at a ceil
-#: boundary): a centred symmetric shape is not tessellated twice.
-SAME_TOLERANCE_RTOL = 1e-9
 
 #: Vertices per object (an even stride through its list) tested against each
 #: view when choosing the float32 frame: enough to find what a camera sees,

@@ -24,9 +24,7 @@ is linear light; PNG frames are sRGB-encoded again on the way out.
 from __future__ import annotations
 
 import numpy as np
-
-#: |up x forward| below this (both unit vectors) means the pose is singular.
-PARALLEL_TOLERANCE = 1e-9
+from .tolerances import PARALLEL_TOLERANCE
 
 
 # --------------------------------------------------------------------------

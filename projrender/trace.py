@@ -31,15 +31,13 @@ from typing import Protocol, Sequence
 
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
+from .tolerances import GRAZING_TOLERANCE
 
 #: Rays per Embree call: small enough to spread over the threads and stay in
 #: cache, large enough to amortise the Python call (measured: 64 K is best).
 CHUNK_RAYS = 1 << 16
 #: Embree's "no hit" id (RTC_INVALID_GEOMETRY_ID as int32).
 MISS = -1
-#: |n . d| / (|n| |d|) below this means the ray grazes the hit triangle's
-#: plane: keep Embree's t rather than divide by almost zero.
-GRAZING_TOLERANCE = 1e-12
 #: t passed to Embree for an unbounded ray (float32 max is 3.4e38).
 UNBOUNDED_T = 1e38
 
