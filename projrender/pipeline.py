@@ -10,23 +10,21 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import threading
-import time
-from contextlib import contextmanager, nullcontext
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__, charts, compose, io, labels, ndc, overlay, raster, spaces, sweep, vector
+from . import __version__, compose, io, overlay, panels, raster, spaces, sweep, vector
 from . import layout as panel_layout
-from .camera import Camera, stratified_offsets
+from .camera import Camera
+from .config import CameraConfig, Config, ConfigError, read_yaml, validate, with_source
 from .overlay import RaySamples
-from .config import PANEL_KINDS, CameraConfig, Config, ConfigError, read_yaml, validate, with_source
 from .scene import SceneError, SceneGeometry, build_scene, float32_frame, mesh_file_problem
-from .shade import DEFAULT_AMBIENT, facing_normals, shade
-from .trace import CHUNK_RAYS, Tracer, make_tracer
+from .trace import Tracer, make_tracer
+from .views import Clock, View, render_view
 
 log = logging.getLogger("projrender")
 
@@ -166,115 +164,6 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
 # ---------------------------------------------------------------------- views
 
 
-@dataclass
-class View:
-    """What one camera sees. rgb : (H, W, 3) float32 linear, premultiplied by
-    alpha (background excluded); alpha : (H, W) coverage; depth : (H, W) eye
-    depth -z_e of the nearest hit, 0 where nothing was hit; normal : (H, W, 3)
-    unit world normals facing the camera (mean over samples), 0 where empty;
-    object_id : (H, W) the YAML index of the nearest hit's object, -1 where
-    empty. Each AOV is None unless asked for."""
-
-    rgb: np.ndarray
-    alpha: np.ndarray
-    depth: np.ndarray | None = None
-    normal: np.ndarray | None = None
-    object_id: np.ndarray | None = None
-
-    def over(self, background) -> np.ndarray:
-        """The image over a linear background colour, (H, W, 3) float32."""
-        out = (1.0 - self.alpha)[..., None] * np.asarray(background, dtype=np.float32)
-        out += self.rgb
-        return out
-
-
-def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples: int = 1,
-                seed: int = 0, ambient: float = DEFAULT_AMBIENT, aovs=(), refine: bool = True,
-                object_index: np.ndarray | None = None, timings: dict | None = None) -> View:
-    """Trace and shade every pixel of ``camera``; ``samples`` stratified jittered
-    samples per pixel are averaged in linear light. AOVs ('depth', 'normal',
-    'object_id') are computed only when asked for; depth is refined in float64
-    when ``refine``. object_index : (k,) YAML index per geometry id.
-
-    The image is cut into bands of rows of about CHUNK_RAYS pixels; each band
-    goes through rays -> Embree -> shading -> AOVs on one of the tracer's
-    threads, with its arrays in cache. Bands write disjoint rows, so the
-    result does not depend on the thread count.
-    """
-    w, h = camera.width, camera.height
-    n = w * h
-    want_depth = "depth" in aovs or "object_id" in aovs  # the id is the nearest sample's
-    rgb = np.zeros((n, 3), np.float32)
-    alpha = np.zeros(n, np.float32)
-    nearest = np.full(n, np.inf) if want_depth else None
-    ids = np.full(n, -1, np.int32) if "object_id" in aovs else None
-    normals = np.zeros((n, 3), np.float32) if "normal" in aovs else None
-    t_max = np.inf if camera.frustum.infinite else 1.0
-    clock = _Clock(timings)
-    rows_per_band = max(1, CHUNK_RAYS // w)
-    bands = [(r, min(r + rows_per_band, h)) for r in range(0, h, rows_per_band)]
-
-    def band(rows, offsets):
-        first = rows[0] * w
-        sl = slice(first, rows[1] * w)
-        with clock("rays"):
-            origins, directions = camera.pixel_rays(tracer.origin, offsets, rows)
-        with clock("trace"):
-            hits = tracer.cast(origins, directions, t_max)
-        with clock("shade"):
-            c, a = shade(hits, directions, palette, ambient)
-            rgb[sl] += c
-            alpha[sl] += a
-        if nearest is None and normals is None:
-            return
-        with clock("aov"):
-            idx = np.flatnonzero(hits.mask)
-            if normals is not None:
-                normals[sl] += facing_normals(hits.normal, directions)
-            if nearest is not None and len(idx):
-                t = hits.t[idx].astype(np.float64)
-                if refine:
-                    o64, d64 = camera.pixel_rays(tracer.origin, offsets, rows, np.float64, index=idx)
-                    t = tracer.refine(o64, d64, hits, idx)
-                z = camera.depth_at(t)
-                closer = z < nearest[idx + first]
-                nearest[idx[closer] + first] = z[closer]
-                if ids is not None:
-                    ids[idx[closer] + first] = object_index[hits.geom_id[idx[closer]]]
-
-    for k in range(samples):
-        offsets = None if samples == 1 else stratified_offsets(k, samples, seed, w, h)
-        tracer.map(lambda rows: band(rows, offsets), bands)
-    if samples > 1:
-        rgb /= samples
-        alpha /= samples
-    view = View(rgb.reshape(h, w, 3), alpha.reshape(h, w))
-    if "depth" in aovs:
-        view.depth = np.where(np.isfinite(nearest), nearest, 0.0).astype(np.float32).reshape(h, w)
-    if ids is not None:
-        view.object_id = ids.reshape(h, w)
-    if normals is not None:
-        length = np.linalg.norm(normals, axis=1, keepdims=True)
-        view.normal = np.where(length > 0, normals / np.where(length > 0, length, 1), 0).reshape(h, w, 3)
-    return view
-
-
-class _Clock:
-    """Accumulates time per stage into a dict, summed over threads (or does nothing)."""
-
-    def __init__(self, timings: dict | None):
-        self.timings = timings
-        self.lock = threading.Lock()
-
-    @contextmanager
-    def __call__(self, stage: str):
-        t0 = time.perf_counter()
-        yield
-        if self.timings is not None:
-            with self.lock:
-                self.timings[stage] = self.timings.get(stage, 0.0) + time.perf_counter() - t0
-
-
 # --------------------------------------------------------------------- frames
 
 
@@ -332,7 +221,6 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     primary = cameras["primary"]
     background = spaces.srgb_to_linear(cfg.scene.background)
     observers = [p for p in cfg.panels if p in cfg.cameras and p != "primary"]
-    kinds = [p for p in cfg.panels if p in PANEL_KINDS]
     aovs = set(cfg.output.aovs)
     object_index = np.array([o.index for o in geometry.objects], np.int32)
     options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
@@ -340,88 +228,30 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     views = {"primary": render_view(tracer, primary, palette, aovs=aovs, **options)}
     for name in observers:  # observers need depth for the overlays' depth test
         views[name] = render_view(tracer, cameras[name], palette, aovs=aovs | {"depth"}, **options)
-    clock = _Clock(timings)
+    clock = Clock(timings)
     with clock("overlay"):
-        samples = sample_rays(job, cfg, primary) if (observers or kinds) and cfg.overlay.rays.show else None
-        primary_image = views["primary"].over(background)
-        size = compose.text_size_px(cfg.image.height, cfg.overlay.labels.size)
+        sampled = any(panels.kind_of(cfg, p).uses_samples for p in cfg.panels) and cfg.overlay.rays.show
         before = (camera_from_config(previous.cameras["primary"], cfg.image.width, cfg.image.height).clip_from_eye
                   if previous is not None else None)
-        matrix = (primary.clip_from_eye, before)
-        matrix_in = (observers + [k for k in kinds if k == "ndc"] + ["primary"])[0]  # the live P(O), shown once
-        bounds = job.bounds
-        far_depth = overlay.far_depth(primary, cfg.overlay.view_volume.far, bounds)
-        panels, vectors, layouts = {}, [], {}
+        ctx = panels.FrameContext(
+            job=job, cfg=cfg, cameras=cameras, views=views,
+            samples=sample_rays(job, cfg, primary) if sampled else None,
+            primary_image=views["primary"].over(background), background=background,
+            size=compose.text_size_px(cfg.image.height, cfg.overlay.labels.size), bounds=job.bounds,
+            far_depth=overlay.far_depth(primary, cfg.overlay.view_volume.far, job.bounds),
+            matrix=(primary.clip_from_eye, before), matrix_panel=panels.matrix_panel(cfg))
+        images, vectors, layouts = {}, [], {}
         record = record or bool(cfg.output.vector)
         for name in cfg.panels:
-            shown = matrix if matrix_in == name else None
             rec = raster.Recorder() if record else None
             with raster.recording(rec) if rec is not None else nullcontext():
-                img, layouts[name] = _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image,
-                                                 background, size, bounds, far_depth)
+                img, layouts[name] = panels.kind_of(cfg, name).draw(ctx, name)
             if rec is not None:
                 rec.finish(img)
                 vectors.append(rec)
-            panels[name] = img
-        image = panel_layout.layout([panels[p] for p in cfg.panels], cfg.layout)
-    return Frame(index, image, panels, views, cameras, samples, vectors if record else None, layouts)
-
-
-def _draw_panel(job, cfg, name, shown, cameras, views, samples, primary_image, background, size, bounds, far_depth):
-    """One panel's image: the primary camera's, an observer's, ndc or depth,
-    and where its text went (labels.PanelLayout)."""
-    primary = cameras["primary"]
-    layout = labels.PanelLayout()
-    if name == "primary":
-        img = primary_image.copy() if len(cfg.panels) > 1 else primary_image  # the texture stays clean
-        layout = compose.primary_panel(img, primary, samples, cfg.overlay, bounds, size, shown, cfg.theme)
-    elif name == "ndc":
-        img, layout = render_ndc_panel(job, cfg, primary, samples, primary_image, background, size, shown)
-    elif name == "depth":
-        img = charts.depth_panel(cfg.image.width, cfg.image.height, primary, samples, cfg.depth_panel.format,
-                                  far_depth, size, background)
-    else:
-        img = views[name].over(background)
-        layout = compose.observer_panel(img, views[name].depth, cameras[name], name, primary, primary_image,
-                                        samples, cfg.overlay, bounds, size, shown, cfg.theme)
-    return img, layout
-
-
-def depth_chart_data(job: Job, cfg: Config, primary: Camera, samples: RaySamples | None) -> dict:
-    """What the depth panel of a frame with config ``cfg`` plots (``charts.depth_chart``)."""
-    far_depth = overlay.far_depth(primary, cfg.overlay.view_volume.far, job.bounds)
-    return charts.depth_chart(primary, cfg.depth_panel.format, far_depth, samples)
-
-
-def ndc_viewer(cfg: Config) -> Camera:
-    """The camera that looks at the ndc panel's display space."""
-    o = cfg.ndc_panel
-    return Camera.look_at(o.eye, o.target, o.up, width=cfg.image.width, height=cfg.image.height, fov_y=o.fov_y,
-                          near=NDC_VIEWER_NEAR, far=NDC_VIEWER_FAR)
-
-
-#: The ndc viewer's depth range: display space is a few units across.
-NDC_VIEWER_NEAR, NDC_VIEWER_FAR = 0.01, 1000.0
-
-
-def render_ndc_panel(job: Job, cfg: Config, primary: Camera, samples, primary_image, background, size: int,
-                     matrix) -> tuple[np.ndarray, "labels.PanelLayout"]:
-    """The scene warped by P(O) (``ndc.warp_meshes``) into display space,
-    traced by the ndc viewer (a fresh scene of the job's backend per frame:
-    P(O) changes), with the primary camera's overlays mapped the same way."""
-    geometry, world = job.scene()
-    divide = cfg.ndc_panel.divide
-    warped = ndc.warp_meshes([(o.vertices, o.faces) for o in geometry.objects], primary.clip_from_world, divide)
-    keep = [i for i, (_, f) in enumerate(warped) if len(f)]
-    tracer = make_tracer(cfg.trace.backend, [warped[i] for i in keep], threads=world.threads)
-    viewer = ndc_viewer(cfg)
-    view = render_view(tracer, viewer, job.palette()[keep], samples=cfg.image.samples, seed=cfg.image.seed,
-                       ambient=cfg.scene.ambient, aovs={"depth"}, refine=False)
-    tracer.close()
-    img = view.over(background)
-    layout = compose.ndc_panel(img, view.depth, viewer, primary, primary_image, samples, cfg.overlay, job.bounds,
-                               size, divide, matrix, cfg.theme)
-    return img, layout
+            images[name] = img
+        image = panel_layout.layout([images[p] for p in cfg.panels], cfg.layout)
+    return Frame(index, image, images, views, cameras, ctx.samples, vectors if record else None, layouts)
 
 
 def frame_digits(frames: int) -> int:
@@ -437,11 +267,9 @@ def frame_files(job: Job, k: int) -> dict[str, str]:
     if cfg.output.panels == "separate":
         for name in cfg.panels:
             files[f"panel_{name}"] = f"panels/{name}/frame_{k:0{d}d}.png"
-    if cfg.output.aovs:
-        for name in cfg.panels:
-            if name in cfg.cameras:
-                files[f"aov_{name}"] = f"aov/{name}_{k:0{d}d}.exr"
-    if (any(p != "primary" for p in cfg.panels) and cfg.overlay.rays.show) or "depth" in cfg.panels:
+    for name in cfg.panels:
+        files.update(panels.kind_of(cfg, name).files(cfg, name, f"{k:0{d}d}"))
+    if any(panels.kind_of(cfg, p).writes_sidecar(cfg) for p in cfg.panels):
         files["sidecar"] = f"rays/frame_{k:0{d}d}.json"
     for fmt in cfg.output.vector:  # "vector" is the SVG (as before there was a PDF), "vector_pdf" the PDF
         files["vector" if fmt == "svg" else f"vector_{fmt}"] = f"vector/frame_{k:0{d}d}.{fmt}"
@@ -507,7 +335,7 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
     """Write the frame's files atomically, the frame PNG (which carries the
     record and marks the frame done) last. Returns the manifest entry."""
     check_finite(frame)
-    clock = _Clock(timings)
+    clock = Clock(timings)
     record = frame_record(job, frame)
     files = record["files"]
     out = job.out_dir
@@ -530,10 +358,10 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
         if "sidecar" in files:
             geometry, _ = job.scene()
             frame_cfg = job.frames[frame.index]
-            chart = {}
-            if "depth" in frame_cfg.panels:  # the numbers the depth panel plots
-                chart["depth_chart"] = charts.depth_chart_record(
-                    depth_chart_data(job, frame_cfg, frame.cameras["primary"], frame.samples))
+            extra = {}
+            for name in frame_cfg.panels:  # the numbers a panel shows (the depth chart's)
+                extra.update(panels.kind_of(frame_cfg, name).sidecar(job, frame_cfg, frame.cameras["primary"],
+                                                                      frame.samples))
             io.write_json(out / files["sidecar"], {
                 "digest": digest,
                 "frame": frame.index,
@@ -547,7 +375,7 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                 "color": _color_record(job, frame_cfg),
                 "rays": [] if frame.samples is None else frame.samples.records([o.name for o in geometry.objects]),
                 "dropped_labels": frame.dropped_labels,
-                **chart,
+                **extra,
             })
         if frame.vectors is not None and ("vector" in files or "vector_pdf" in files):
             doc = vector.frame_document(frame.vectors, (job.config.image.height, job.config.image.width),

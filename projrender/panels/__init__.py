@@ -1,0 +1,140 @@
+"""Panel kinds: a registry of what each kind of panel is and how it draws.
+
+A panel named in ``panels:`` is either a camera (``primary`` or an observer,
+``panels/camera.py``) or a panel kind (``ndc``, ``depth``, one module each).
+Each kind declares, in one ``PanelKind`` subclass registered here:
+
+- ``name``: the name listed in ``panels:`` (camera panels: the camera's name);
+- ``config_key`` and ``config_model``: its config section (``cfg.ndc_panel``),
+  or None; the section's model is part of the schema in ``config.py``;
+- ``matrix_priority``: whether it may carry the live matrix P(O) (None: never)
+  and its rank (lowest first; ties go to the panel listed first);
+- ``uses_samples`` and ``files``: whether it shows the primary camera's sampled
+  rays, and the extra files of a frame it writes (besides its PNG);
+- ``draw(ctx, name) -> (image (H, W, 3) float32 linear, labels.PanelLayout)``,
+  taking the frame's ``FrameContext``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import config, labels
+from ..camera import Camera
+from ..overlay import RaySamples
+
+
+@dataclass(frozen=True)
+class FrameContext:
+    """What every panel of one frame is drawn from (built once per frame).
+
+    job : pipeline.Job; cfg : the frame's Config; cameras : every camera of
+    the frame, by name; views : views.View per camera panel (depth: inf where
+    nothing was hit); samples : the primary camera's sampled rays, or None;
+    primary_image : (H, W, 3) float32 linear, the primary camera's picture
+    over the background (never drawn on); background : (3,) linear; size :
+    label text size (px); bounds : the scene's bounding sphere (centre (3,),
+    radius); far_depth : eye depth of the drawn far face; matrix : (P(O), the
+    previous frame's P(O) or None), shown in the panel named ``matrix_panel``."""
+
+    job: Any
+    cfg: config.Config
+    cameras: dict[str, Camera]
+    views: dict[str, Any]
+    samples: RaySamples | None
+    primary_image: np.ndarray
+    background: np.ndarray
+    size: int
+    bounds: tuple[np.ndarray, float]
+    far_depth: float
+    matrix: tuple[np.ndarray, np.ndarray | None]
+    matrix_panel: str | None
+
+    @property
+    def primary(self) -> Camera:
+        return self.cameras["primary"]
+
+    def matrix_in(self, name: str) -> tuple | None:
+        """The live matrix if panel ``name`` carries it, else None."""
+        return self.matrix if self.matrix_panel == name else None
+
+
+class PanelKind:
+    """One kind of panel (see the module docstring). Subclass, then ``register``."""
+
+    name: str = ""
+    config_key: str | None = None
+    config_model: type | None = None
+    matrix_priority: int | None = None
+    uses_samples: bool = True
+
+    def files(self, cfg: config.Config, name: str, number: str) -> dict[str, str]:
+        """Extra files of a frame (key -> path relative to the output folder;
+        ``number`` is the frame's zero-padded index, ``0012``). The PNG of a separate panel, the
+        sidecar and the vector files are the pipeline's."""
+        return {}
+
+    def writes_sidecar(self, cfg: config.Config) -> bool:
+        """Whether a frame with this panel writes the rays sidecar."""
+        return self.uses_samples and cfg.overlay.rays.show
+
+    def sidecar(self, job, cfg: config.Config, primary: Camera, samples: RaySamples | None) -> dict:
+        """Extra keys of the frame's sidecar (the numbers the panel shows)."""
+        return {}
+
+    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+        raise NotImplementedError(f"panel kind {self.name!r} does not say how it draws")
+
+
+#: Panel kinds by name (camera panels are found through ``kind_of``).
+PANELS: dict[str, PanelKind] = {}
+
+
+def register(kind: PanelKind) -> PanelKind:
+    """Add a panel kind to PANELS; its name must be new and, unless it is a
+    camera panel, listed in config.PANEL_KINDS (the schema) with its section."""
+    if not kind.name or kind.name in PANELS:
+        raise ValueError(f"panel kind {kind.name!r}: give it a new name")
+    if type(kind).draw is PanelKind.draw:
+        raise TypeError(f"panel kind {kind.name!r}: define draw(ctx, name)")
+    if kind.config_key is not None and config.Config.model_fields.get(kind.config_key) is None:
+        raise ValueError(f"panel kind {kind.name!r}: config has no section {kind.config_key!r}")
+    PANELS[kind.name] = kind
+    return kind
+
+
+def kind_of(cfg: config.Config, name: str) -> PanelKind:
+    """The kind of panel ``name`` in a frame with config ``cfg``: the primary
+    camera's, an observer's (any other camera) or a registered kind."""
+    if name == "primary":
+        return PANELS["primary"]
+    if name in cfg.cameras:
+        return OBSERVER
+    return PANELS[name]
+
+
+def matrix_panel(cfg: config.Config) -> str | None:
+    """The panel that shows the live matrix: the lowest ``matrix_priority``
+    among the listed panels, the first listed on a tie (None: no panel may)."""
+    ranked = [(kind_of(cfg, p).matrix_priority, i, p) for i, p in enumerate(cfg.panels)]
+    ranked = [r for r in ranked if r[0] is not None]
+    return min(ranked)[2] if ranked else None
+
+
+from .camera import OBSERVER, PRIMARY  # noqa: E402  (the kinds need the classes above)
+from .depth import DEPTH  # noqa: E402
+from .ndc import NDC  # noqa: E402
+
+register(PRIMARY)
+register(NDC)
+register(DEPTH)
+
+missing = set(config.PANEL_KINDS) ^ {k for k in PANELS if k != "primary"}
+if missing:
+    raise RuntimeError(f"panel kinds registered and config.PANEL_KINDS differ: {sorted(missing)}")
+del missing
+
+__all__ = ["FrameContext", "PanelKind", "PANELS", "register", "kind_of", "matrix_panel", "OBSERVER"]

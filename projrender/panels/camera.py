@@ -1,0 +1,51 @@
+"""Camera panels: the primary camera's picture, and an observer watching it work."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import compose, labels
+from . import FrameContext, PanelKind
+
+
+class CameraPanel(PanelKind):
+    """A panel that is a camera's own view (its AOVs are written per frame)."""
+
+    def files(self, cfg, name: str, number: str) -> dict[str, str]:
+        if not cfg.output.aovs:
+            return {}
+        return {f"aov_{name}": f"aov/{name}_{number}.exr"}
+
+
+class PrimaryPanel(CameraPanel):
+    """The primary camera's picture with its sampled pixels, title, O and matrix."""
+
+    name = "primary"
+    matrix_priority = 2  # only when no observer or ndc panel shows it
+    uses_samples = False  # its sampled pixels are drawn only when another panel samples the rays
+
+    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+        cfg = ctx.cfg
+        img = ctx.primary_image.copy() if len(cfg.panels) > 1 else ctx.primary_image  # the texture stays clean
+        layout = compose.primary_panel(img, ctx.primary, ctx.samples, cfg.overlay, ctx.bounds, ctx.size,
+                                       ctx.matrix_in(name), cfg.theme)
+        return img, layout
+
+
+class ObserverPanel(CameraPanel):
+    """Any camera but the primary: the primary camera at work, seen from outside."""
+
+    name = "observer"
+    matrix_priority = 0  # the first observer listed shows the live matrix
+
+    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+        cfg, view = ctx.cfg, ctx.views[name]
+        img = view.over(ctx.background)
+        layout = compose.observer_panel(img, view.depth, ctx.cameras[name], name, ctx.primary, ctx.primary_image,
+                                        ctx.samples, cfg.overlay, ctx.bounds, ctx.size, ctx.matrix_in(name),
+                                        cfg.theme)
+        return img, layout
+
+
+PRIMARY = PrimaryPanel()
+OBSERVER = ObserverPanel()

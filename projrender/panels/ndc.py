@@ -1,0 +1,51 @@
+"""The ndc panel: the scene as P(O) maps it, seen in display space, with the
+primary camera's overlays mapped the same way."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import compose, config, labels, ndc
+from ..camera import Camera
+from ..trace import make_tracer
+from ..views import render_view
+from . import FrameContext, PanelKind
+
+#: The ndc viewer's depth range: display space is a few units across.
+NDC_VIEWER_NEAR, NDC_VIEWER_FAR = 0.01, 1000.0
+
+
+def ndc_viewer(cfg: config.Config) -> Camera:
+    """The camera that looks at the ndc panel's display space."""
+    o = cfg.ndc_panel
+    return Camera.look_at(o.eye, o.target, o.up, width=cfg.image.width, height=cfg.image.height, fov_y=o.fov_y,
+                          near=NDC_VIEWER_NEAR, far=NDC_VIEWER_FAR)
+
+
+class NdcPanel(PanelKind):
+    name = "ndc"
+    config_key = "ndc_panel"
+    config_model = config.NdcPanelConfig
+    matrix_priority = 1  # when no observer shows it
+
+    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+        """The scene warped by P(O) (``ndc.warp_meshes``) into display space,
+        traced by the ndc viewer (a fresh scene of the job's backend per
+        frame: P(O) changes), with the primary camera's overlays mapped the same way."""
+        job, cfg, primary = ctx.job, ctx.cfg, ctx.primary
+        geometry, world = job.scene()
+        divide = cfg.ndc_panel.divide
+        warped = ndc.warp_meshes([(o.vertices, o.faces) for o in geometry.objects], primary.clip_from_world, divide)
+        keep = [i for i, (_, f) in enumerate(warped) if len(f)]
+        tracer = make_tracer(cfg.trace.backend, [warped[i] for i in keep], threads=world.threads)
+        viewer = ndc_viewer(cfg)
+        view = render_view(tracer, viewer, job.palette()[keep], samples=cfg.image.samples, seed=cfg.image.seed,
+                           ambient=cfg.scene.ambient, aovs={"depth"}, refine=False)
+        tracer.close()
+        img = view.over(ctx.background)
+        layout = compose.ndc_panel(img, view.depth, viewer, primary, ctx.primary_image, ctx.samples, cfg.overlay,
+                                   ctx.bounds, ctx.size, divide, ctx.matrix_in(name), cfg.theme)
+        return img, layout
+
+
+NDC = NdcPanel()

@@ -1,0 +1,128 @@
+"""What one camera sees: every pixel traced, shaded and its AOVs measured.
+
+``render_view`` cuts the image into bands of rows, and each band goes
+through rays -> tracer -> shading -> AOVs on one of the tracer's threads;
+bands write disjoint rows, so the result does not depend on the thread count.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import Camera, stratified_offsets
+from .shade import DEFAULT_AMBIENT, facing_normals, shade
+from .trace import CHUNK_RAYS, Tracer
+
+
+@dataclass
+class View:
+    """What one camera sees. rgb : (H, W, 3) float32 linear, premultiplied by
+    alpha (background excluded); alpha : (H, W) coverage; depth : (H, W) eye
+    depth -z_e of the nearest hit, 0 where nothing was hit; normal : (H, W, 3)
+    unit world normals facing the camera (mean over samples), 0 where empty;
+    object_id : (H, W) the YAML index of the nearest hit's object, -1 where
+    empty. Each AOV is None unless asked for."""
+
+    rgb: np.ndarray
+    alpha: np.ndarray
+    depth: np.ndarray | None = None
+    normal: np.ndarray | None = None
+    object_id: np.ndarray | None = None
+
+    def over(self, background) -> np.ndarray:
+        """The image over a linear background colour, (H, W, 3) float32."""
+        out = (1.0 - self.alpha)[..., None] * np.asarray(background, dtype=np.float32)
+        out += self.rgb
+        return out
+
+
+def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples: int = 1,
+                seed: int = 0, ambient: float = DEFAULT_AMBIENT, aovs=(), refine: bool = True,
+                object_index: np.ndarray | None = None, timings: dict | None = None) -> View:
+    """Trace and shade every pixel of ``camera``; ``samples`` stratified jittered
+    samples per pixel are averaged in linear light. AOVs ('depth', 'normal',
+    'object_id') are computed only when asked for; depth is refined in float64
+    when ``refine``. object_index : (k,) YAML index per geometry id.
+
+    The image is cut into bands of rows of about CHUNK_RAYS pixels; each band
+    goes through rays -> Embree -> shading -> AOVs on one of the tracer's
+    threads, with its arrays in cache. Bands write disjoint rows, so the
+    result does not depend on the thread count.
+    """
+    w, h = camera.width, camera.height
+    n = w * h
+    want_depth = "depth" in aovs or "object_id" in aovs  # the id is the nearest sample's
+    rgb = np.zeros((n, 3), np.float32)
+    alpha = np.zeros(n, np.float32)
+    nearest = np.full(n, np.inf) if want_depth else None
+    ids = np.full(n, -1, np.int32) if "object_id" in aovs else None
+    normals = np.zeros((n, 3), np.float32) if "normal" in aovs else None
+    t_max = np.inf if camera.frustum.infinite else 1.0
+    clock = Clock(timings)
+    rows_per_band = max(1, CHUNK_RAYS // w)
+    bands = [(r, min(r + rows_per_band, h)) for r in range(0, h, rows_per_band)]
+
+    def band(rows, offsets):
+        first = rows[0] * w
+        sl = slice(first, rows[1] * w)
+        with clock("rays"):
+            origins, directions = camera.pixel_rays(tracer.origin, offsets, rows)
+        with clock("trace"):
+            hits = tracer.cast(origins, directions, t_max)
+        with clock("shade"):
+            c, a = shade(hits, directions, palette, ambient)
+            rgb[sl] += c
+            alpha[sl] += a
+        if nearest is None and normals is None:
+            return
+        with clock("aov"):
+            idx = np.flatnonzero(hits.mask)
+            if normals is not None:
+                normals[sl] += facing_normals(hits.normal, directions)
+            if nearest is not None and len(idx):
+                t = hits.t[idx].astype(np.float64)
+                if refine:
+                    o64, d64 = camera.pixel_rays(tracer.origin, offsets, rows, np.float64, index=idx)
+                    t = tracer.refine(o64, d64, hits, idx)
+                z = camera.depth_at(t)
+                closer = z < nearest[idx + first]
+                nearest[idx[closer] + first] = z[closer]
+                if ids is not None:
+                    ids[idx[closer] + first] = object_index[hits.geom_id[idx[closer]]]
+
+    for k in range(samples):
+        offsets = None if samples == 1 else stratified_offsets(k, samples, seed, w, h)
+        tracer.map(lambda rows: band(rows, offsets), bands)
+    if samples > 1:
+        rgb /= samples
+        alpha /= samples
+    view = View(rgb.reshape(h, w, 3), alpha.reshape(h, w))
+    if "depth" in aovs:
+        view.depth = np.where(np.isfinite(nearest), nearest, 0.0).astype(np.float32).reshape(h, w)
+    if ids is not None:
+        view.object_id = ids.reshape(h, w)
+    if normals is not None:
+        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        view.normal = np.where(length > 0, normals / np.where(length > 0, length, 1), 0).reshape(h, w, 3)
+    return view
+
+
+class Clock:
+    """Accumulates time per stage into a dict, summed over threads (or does nothing)."""
+
+    def __init__(self, timings: dict | None):
+        self.timings = timings
+        self.lock = threading.Lock()
+
+    @contextmanager
+    def __call__(self, stage: str):
+        t0 = time.perf_counter()
+        yield
+        if self.timings is not None:
+            with self.lock:
+                self.timings[stage] = self.timings.get(stage, 0.0) + time.perf_counter() - t0
