@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import numpy as np
+import trimesh
 import yaml
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag,
                       ValidationError, model_validator)
@@ -30,6 +31,7 @@ from . import spaces
 from .camera import Camera
 from .shade import DEFAULT_AMBIENT
 from .trace import BACKENDS
+from .tessellate import arc, revolve, segments_for
 from .projection import DEPTH_FORMATS, NEAR_SCALE_MODES, OBLIQUE_PRESETS, Frustum, screen_frustum
 from .tolerances import MAX_PROJECTION_CONDITION
 
@@ -149,14 +151,41 @@ class Placement(Strict):
         return self
 
 
+#: Shapes curved in two directions get half the chord tolerance in each
+#: (their facets bend both ways).
+CURVED_TWO_WAYS = 0.5
+
+
 class Sphere(Placement):
     shape: Literal["sphere"]
     radius: Positive = 1.0
+
+    @staticmethod
+    def tessellate(p, tolerance: float, segments: int | None = None):
+        n = segments_for(p["radius"], tolerance * CURVED_TWO_WAYS, segments)
+        n += -n % 4  # half the circle in the profile, with a vertex ring on the equator (symmetric)
+        profile = arc(0, 0, p["radius"], -math.pi / 2, math.pi / 2, n // 2)
+        profile[[0, -1], 0] = 0.0  # the poles are on the axis (cos(pi / 2) is 6e-17, not 0)
+        return revolve(profile, n), n
+
+    @staticmethod
+    def bounding_radius(p) -> float:
+        return float(p["radius"])
 
 
 class Box(Placement):
     shape: Literal["box"]
     size: scalar_or_list(Positive, PositiveVec3) = 1.0
+
+    @staticmethod
+    def tessellate(p, tolerance: float, segments: int | None = None):
+        unit = trimesh.creation.box(extents=(1.0, 1.0, 1.0))  # trimesh merges vertices within 1e-8: unit size
+        size = np.broadcast_to(np.asarray(p["size"], float), (3,))
+        return trimesh.Trimesh(np.asarray(unit.vertices) * size, np.asarray(unit.faces), process=False), None
+
+    @staticmethod
+    def bounding_radius(p) -> float:
+        return float(np.linalg.norm(np.broadcast_to(np.asarray(p["size"], float), (3,)))) / 2
 
 
 class Cylinder(Placement):
@@ -164,11 +193,31 @@ class Cylinder(Placement):
     radius: Positive = 0.5
     height: Positive = 1.0
 
+    @staticmethod
+    def tessellate(p, tolerance: float, segments: int | None = None):
+        r, h = p["radius"], p["height"]
+        n = segments_for(r, tolerance, segments)
+        return revolve(np.array([[0, -h / 2], [r, -h / 2], [r, h / 2], [0, h / 2]]), n), n
+
+    @staticmethod
+    def bounding_radius(p) -> float:
+        return float(math.hypot(p["radius"], p["height"] / 2))
+
 
 class Cone(Placement):
     shape: Literal["cone"]
     radius: Positive = 0.5
     height: Positive = 1.0
+
+    @staticmethod
+    def tessellate(p, tolerance: float, segments: int | None = None):
+        r, h = p["radius"], p["height"]
+        n = segments_for(r, tolerance, segments)
+        return revolve(np.array([[0, -h / 2], [r, -h / 2], [0, h / 2]]), n), n
+
+    @staticmethod
+    def bounding_radius(p) -> float:
+        return float(math.hypot(p["radius"], p["height"] / 2))
 
 
 class Torus(Placement):
@@ -180,6 +229,19 @@ class Torus(Placement):
         if not self.radii[0] > self.radii[1]:
             raise ValueError(f"radii: the major radius must exceed the minor one, got {list(self.radii)}")
         return self
+
+    @staticmethod
+    def tessellate(p, tolerance: float, segments: int | None = None):
+        major, minor = p["radii"]
+        n_major = segments_for(major + minor, tolerance * CURVED_TWO_WAYS, segments)
+        n_minor = segments_for(minor, tolerance * CURVED_TWO_WAYS, segments)
+        ring = arc(major, 0, minor, -math.pi, math.pi, n_minor)
+        ring[-1] = ring[0]  # closed profile
+        return revolve(ring, n_major), n_major
+
+    @staticmethod
+    def bounding_radius(p) -> float:
+        return float(sum(p["radii"]))
 
 
 class Capsule(Placement):
@@ -193,18 +255,65 @@ class Capsule(Placement):
             raise ValueError(f"height (end to end) must be >= 2 * radius = {2 * self.radius}, got {self.height}")
         return self
 
+    @staticmethod
+    def tessellate(p, tolerance: float, segments: int | None = None):
+        r, h = p["radius"], p["height"]
+        n = segments_for(r, tolerance * CURVED_TWO_WAYS, segments)
+        n += n % 4  # each cap is a quarter of the circle
+        half = h / 2 - r
+        profile = np.vstack([arc(0, -half, r, -math.pi / 2, 0, n // 4), arc(0, half, r, 0, math.pi / 2, n // 4)])
+        profile[[0, -1], 0] = 0.0  # the poles are on the axis
+        return revolve(profile, n), n
+
+    @staticmethod
+    def bounding_radius(p) -> float:
+        return float(math.hypot(p["radius"], p["height"] / 2))
+
 
 class Plane(Placement):
     shape: Literal["plane"]
     size: tuple[Positive, Positive] = (10.0, 10.0)  # along x and z; the normal is +y
+
+    @staticmethod
+    def tessellate(p, tolerance: float, segments: int | None = None):
+        sx, sz = p["size"]
+        v = np.array([[-sx, 0, -sz], [sx, 0, -sz], [sx, 0, sz], [-sx, 0, sz]]) / 2.0
+        return trimesh.Trimesh(v, [[0, 2, 1], [0, 3, 2]], process=False), None
+
+    @staticmethod
+    def bounding_radius(p) -> float:
+        return float(np.hypot(*p["size"])) / 2
 
 
 class MeshObject(Placement):
     mesh: str  # a file trimesh reads, relative to the config file's folder
 
 
-SHAPE_MODELS = {"sphere": Sphere, "box": Box, "cylinder": Cylinder, "cone": Cone,
-                "torus": Torus, "capsule": Capsule, "plane": Plane}
+#: Analytic shapes by name: each model says, besides its YAML keys, how it is
+#: tessellated (``tessellate(params, tolerance, segments) -> (trimesh.Trimesh,
+#: segments around its main curve or None)``, in object space) and how far it
+#: reaches from its origin (``bounding_radius(params) -> float``, for the
+#: tessellation rule). ``params`` is the object's mapping (its model_dump).
+SHAPES: dict[str, type] = {}
+
+
+def register_shape(model: type) -> type:
+    """Add an analytic shape model to SHAPES (its name: its ``shape`` literal).
+    A model without its own ``tessellate`` or ``bounding_radius`` is an error."""
+    name = model.model_fields["shape"].annotation.__args__[0]
+    for method in ("tessellate", "bounding_radius"):
+        if method not in vars(model):
+            raise TypeError(f"shape {name!r}: {model.__name__} defines no {method}(params, ...)")
+    if name in SHAPES:
+        raise ValueError(f"shape {name!r} is registered twice")
+    SHAPES[name] = model
+    return model
+
+
+for _model in (Sphere, Box, Cylinder, Cone, Torus, Capsule, Plane):
+    register_shape(_model)
+#: The schema's name for SHAPES.
+SHAPE_MODELS = SHAPES
 
 
 def _object_kind(v: Any) -> str | None:

@@ -39,6 +39,8 @@ import trimesh
 
 from . import spaces
 from .camera import Camera
+from .config import SHAPES
+from .tessellate import MAX_SEGMENTS, MIN_SEGMENTS, segments_for  # noqa: F401  (the tessellation rule's names)
 from .tolerances import DEGENERATE_AREA_TOLERANCE, SAME_TOLERANCE_RTOL
 
 log = logging.getLogger("projrender")
@@ -47,12 +49,6 @@ log = logging.getLogger("projrender")
 #: analytic one, at the closest view of the sweep: a quarter pixel is below
 #: what antialiasing with a few samples per pixel resolves.
 CHORD_TOLERANCE_PX = 0.25
-#: Fewest segments around any curve (keeps far-away shapes recognisable).
-MIN_SEGMENTS = 8
-#: Most segments around any curve (a camera grazing a surface would ask for
-#: millions of triangles; 1024 keeps a sphere near 1M triangles).
-MAX_SEGMENTS = 1024
-
 #: Vertices per object (an even stride through its list) tested against each
 #: view when choosing the float32 frame: enough to find what a camera sees,
 #: and the cost stays linear in views rather than in triangles.
@@ -64,9 +60,6 @@ FLOAT32_PRECISION_PX = 0.1
 #: Largest float32 (Embree skips triangles with a vertex beyond it).
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
-SHAPES = ("sphere", "box", "cylinder", "cone", "torus", "capsule", "plane")
-#: Shapes curved in two directions get half the tolerance in each.
-_CURVED_TWO_WAYS = ("sphere", "torus", "capsule")
 
 
 class SceneError(ValueError):
@@ -120,130 +113,27 @@ def world_from_object(translate=(0.0, 0.0, 0.0), rotate=(0.0, 0.0, 0.0), scale=1
 # ----------------------------------------------------------------- tessellation
 
 
-def segments_for(radius: float, tolerance: float, forced: int | None = None) -> int:
-    """Chords around a circle of ``radius`` keeping the sagitta <= ``tolerance``
-    (or ``forced`` chords, for studies of the rule itself). Any positive radius
-    and tolerance give a count in [MIN_SEGMENTS, MAX_SEGMENTS]."""
-    if forced is not None:
-        return int(forced)
-    ratio = tolerance / radius if radius > 0 else math.inf
-    if not ratio < 1.0:  # also inf and nan: the coarsest polygon is within tolerance
-        return MIN_SEGMENTS
-    half_angle = math.acos(1.0 - ratio)
-    if half_angle <= 0.0:  # ratio below float64's resolution of 1 - ratio: as fine as allowed
-        return MAX_SEGMENTS
-    n = math.ceil(math.pi / half_angle)
-    return int(min(max(n, MIN_SEGMENTS), MAX_SEGMENTS))
-
-
-def _revolve(profile: np.ndarray, sections: int) -> trimesh.Trimesh:
-    """Revolve an (r, h) polyline (m, 2) about the object's +y axis into
-    ``sections`` slices, outward normals.
-
-    Points with r == 0 lie on the axis and become one vertex; a profile whose
-    last point repeats the first is closed (a torus). No tolerance is involved,
-    so the mesh is the same at every size (trimesh's revolve drops triangles
-    below an absolute area, which loses whole millimetre-sized spheres).
-    """
-    profile = np.asarray(profile, dtype=np.float64)
-    closed = len(profile) > 2 and np.array_equal(profile[0], profile[-1])
-    if closed:
-        profile = profile[:-1]
-    theta = np.linspace(0.0, 2.0 * math.pi, sections + 1)[:-1]
-    ring = np.column_stack([np.cos(theta), np.sin(theta)])  # (sections, 2)
-    index = np.empty((len(profile), sections), np.int64)  # vertex of profile point i at angle k
-    vertices = []
-    for i, (r, h) in enumerate(profile):
-        start = sum(len(v) for v in vertices)
-        if r == 0.0:
-            vertices.append(np.array([[0.0, 0.0, h]]))
-            index[i] = start
-        else:
-            vertices.append(np.column_stack([ring * r, np.full(sections, h)]))
-            index[i] = start + np.arange(sections)
-    pairs = [(i, i + 1) for i in range(len(profile) - 1)] + ([(len(profile) - 1, 0)] if closed else [])
-    k0, k1 = np.arange(sections), (np.arange(sections) + 1) % sections
-    faces = []
-    for a, b in pairs:  # the quad (a, k0) (a, k1) (b, k1) (b, k0), cut along (a, k1)-(b, k0)
-        faces.append(np.column_stack([index[a, k0], index[b, k0], index[a, k1]]))
-        faces.append(np.column_stack([index[a, k1], index[b, k0], index[b, k1]]))
-    faces = np.concatenate(faces)
-    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])]
-    vertices = np.concatenate(vertices)
-    size = np.abs(vertices).max()
-    tri = vertices[faces] / (size if size > 0 else 1.0)  # unit size: no overflow at 1e300
-    if np.einsum("ij,ij->", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) < 0:  # 6 x signed volume
-        faces = faces[:, ::-1]
-    mesh = trimesh.Trimesh(vertices, faces, process=False)
-    # revolved about +z; the object's axis is +y: (x, y, z) -> (x, z, -y)
-    mesh.apply_transform(np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]]))
-    return mesh
-
-
-def _arc(cx: float, cy: float, radius: float, a0: float, a1: float, n: int) -> np.ndarray:
-    a = np.linspace(a0, a1, n + 1)
-    return np.column_stack([cx + radius * np.cos(a), cy + radius * np.sin(a)])
-
-
 def shape_mesh(shape: str, params: Mapping, tolerance: float,
                segments: int | None = None) -> tuple[trimesh.Trimesh, int | None]:
     """An analytic shape in object space, tessellated to ``tolerance`` (object
-    units), or with ``segments`` around its curves whatever the tolerance.
+    units), or with ``segments`` around its curves whatever the tolerance: the
+    shape's own ``tessellate`` (``config.SHAPES``).
 
     Returns (mesh, segments around the main curve, or None for flat shapes).
     """
-    two_ways = 0.5 if shape in _CURVED_TWO_WAYS else 1.0
-    if shape == "box":
-        unit = trimesh.creation.box(extents=(1.0, 1.0, 1.0))  # trimesh merges vertices within 1e-8: unit size
-        size = np.broadcast_to(np.asarray(params["size"], float), (3,))
-        return trimesh.Trimesh(np.asarray(unit.vertices) * size, np.asarray(unit.faces), process=False), None
-    if shape == "plane":
-        sx, sz = params["size"]
-        v = np.array([[-sx, 0, -sz], [sx, 0, -sz], [sx, 0, sz], [-sx, 0, sz]]) / 2.0
-        return trimesh.Trimesh(v, [[0, 2, 1], [0, 3, 2]], process=False), None
-    if shape == "sphere":
-        r = params["radius"]
-        n = segments_for(r, tolerance * two_ways, segments)
-        n += -n % 4  # half the circle in the profile, with a vertex ring on the equator (symmetric)
-        profile = _arc(0, 0, r, -math.pi / 2, math.pi / 2, n // 2)
-        profile[[0, -1], 0] = 0.0  # the poles are on the axis (cos(pi / 2) is 6e-17, not 0)
-        return _revolve(profile, n), n
-    if shape in ("cylinder", "cone"):
-        r, h = params["radius"], params["height"]
-        n = segments_for(r, tolerance, segments)
-        top = [[r, h / 2], [0, h / 2]] if shape == "cylinder" else [[0, h / 2]]
-        return _revolve(np.array([[0, -h / 2], [r, -h / 2]] + top), n), n
-    if shape == "capsule":
-        r, h = params["radius"], params["height"]
-        n = segments_for(r, tolerance * two_ways, segments)
-        n += n % 4  # each cap is a quarter of the circle
-        half = h / 2 - r
-        lower = _arc(0, -half, r, -math.pi / 2, 0, n // 4)
-        upper = _arc(0, half, r, 0, math.pi / 2, n // 4)
-        profile = np.vstack([lower, upper])
-        profile[[0, -1], 0] = 0.0  # the poles are on the axis
-        return _revolve(profile, n), n
-    if shape == "torus":
-        major, minor = params["radii"]
-        n_major = segments_for(major + minor, tolerance * two_ways, segments)
-        n_minor = segments_for(minor, tolerance * two_ways, segments)
-        ring = _arc(major, 0, minor, -math.pi, math.pi, n_minor)
-        ring[-1] = ring[0]  # closed profile
-        return _revolve(ring, n_major), n_major
-    raise ValueError(f"unknown shape {shape!r}; expected one of {', '.join(SHAPES)}")
+    return _shape(shape).tessellate(params, tolerance, segments)
 
 
 def bounding_radius(shape: str, params: Mapping) -> float:
-    """Radius of a sphere about the object's centre enclosing the shape (object units)."""
-    if shape == "sphere":
-        return float(params["radius"])
-    if shape == "box":
-        return float(np.linalg.norm(np.broadcast_to(np.asarray(params["size"], float), (3,)))) / 2
-    if shape == "plane":
-        return float(np.hypot(*params["size"])) / 2
-    if shape == "torus":
-        return float(sum(params["radii"]))
-    return float(math.hypot(params["radius"], params["height"] / 2))
+    """Radius of a sphere about the object's centre enclosing the shape (object
+    units): the shape's own ``bounding_radius`` (``config.SHAPES``)."""
+    return float(_shape(shape).bounding_radius(params))
+
+
+def _shape(name: str) -> type:
+    if name not in SHAPES:
+        raise ValueError(f"unknown shape {name!r}; expected one of {', '.join(SHAPES)}")
+    return SHAPES[name]
 
 
 def max_pixels_per_unit(center: np.ndarray, radius: float, views: Iterable[Camera]) -> float:
