@@ -826,7 +826,9 @@ class LimitsConfig(Strict):
 
 # ----------------------------------------------------------------- panel kinds
 
-PANEL_KINDS = ("ndc", "depth")
+#: Names of panel kinds ``panels:`` accepts besides cameras: the built-in ones
+#: (their sections are below); ``panels.register`` adds any other kind.
+PANEL_KINDS = ["ndc", "depth"]
 
 
 class NdcPanelConfig(Strict):

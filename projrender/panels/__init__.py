@@ -94,8 +94,9 @@ PANELS: dict[str, PanelKind] = {}
 
 
 def register(kind: PanelKind) -> PanelKind:
-    """Add a panel kind to PANELS; its name must be new and, unless it is a
-    camera panel, listed in config.PANEL_KINDS (the schema) with its section."""
+    """Add a panel kind to PANELS (and its name to config.PANEL_KINDS, the
+    names ``panels:`` accepts). Its name must be new, it must say how it
+    draws, and its ``config_key``, if any, must be a section of config.Config."""
     if not kind.name or kind.name in PANELS:
         raise ValueError(f"panel kind {kind.name!r}: give it a new name")
     if type(kind).draw is PanelKind.draw:
@@ -103,6 +104,8 @@ def register(kind: PanelKind) -> PanelKind:
     if kind.config_key is not None and config.Config.model_fields.get(kind.config_key) is None:
         raise ValueError(f"panel kind {kind.name!r}: config has no section {kind.config_key!r}")
     PANELS[kind.name] = kind
+    if kind.name != "primary" and kind.name not in config.PANEL_KINDS:
+        config.PANEL_KINDS.append(kind.name)
     return kind
 
 
@@ -131,10 +134,5 @@ from .ndc import NDC  # noqa: E402
 register(PRIMARY)
 register(NDC)
 register(DEPTH)
-
-missing = set(config.PANEL_KINDS) ^ {k for k in PANELS if k != "primary"}
-if missing:
-    raise RuntimeError(f"panel kinds registered and config.PANEL_KINDS differ: {sorted(missing)}")
-del missing
 
 __all__ = ["FrameContext", "PanelKind", "PANELS", "register", "kind_of", "matrix_panel", "OBSERVER"]
