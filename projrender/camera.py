@@ -242,7 +242,7 @@ class Camera:
         """
         p = self.clip_from_eye
         w = p[3, 2] * (-depth) + p[3, 3]
-        lateral = max(self.width * abs(p[0, 0]), self.height * abs(p[1, 1])) / (2.0 * w)
+        lateral = projection.pixels_per_unit_w(p, self.width, self.height) / w
         return lateral * self.max_off_axis_secant
 
 

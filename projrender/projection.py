@@ -182,6 +182,14 @@ def center_of_projection(clip_from_x: np.ndarray) -> np.ndarray | None:
     return null[:3] / null[3] + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
+def pixels_per_unit_w(clip_from_eye: np.ndarray, width: int, height: int) -> float:
+    """Pixels per eye-space unit across the view where w_c = 1, for the finer
+    of x and y: x_n = P00 x_e / w_c + ..., so a step of one unit moves W P00 / 2
+    pixels. At eye depth d the pixel footprint is w_c(d) / this."""
+    p = clip_from_eye
+    return max(width * abs(p[0, 0]), height * abs(p[1, 1])) / 2.0
+
+
 def unproject(x_from_clip: np.ndarray, ndc: np.ndarray) -> np.ndarray:
     """ndc points (x_n, y_n, z_n) to the space x: x_from_clip @ (ndc, 1), divided by w.
 

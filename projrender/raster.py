@@ -40,6 +40,8 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
+
+from . import projection, spaces
 from .tolerances import MIN_SEGMENT_PX, MIN_TRIANGLE_AREA_PX2
 
 #: Depth-test bias in pixels of the surface's footprint at that depth: the
@@ -241,6 +243,14 @@ def record_base(image: np.ndarray) -> None:
 RUN_STEP_PX = 0.5
 
 
+@numba.njit(cache=True, error_model="numpy")
+def perspective_parameter(s, inv_w0, inv_w1):
+    """The parameter along a segment in world (clip) space of the point at
+    screen parameter ``s`` (scalar or array), given 1/w_c at its ends: screen
+    positions interpolate linearly in 1/w, so u = s/w1 / ((1 - s)/w0 + s/w1)."""
+    return s * inv_w1 / ((1.0 - s) * inv_w0 + s * inv_w1)
+
+
 def _visible_runs(target, screen, inv_w, t, eye_z, test):
     """For each clipped segment, the sub-segments that pass the depth test, as
     (index, s0, s1) screen parameters; a segment visible all along gives
@@ -255,8 +265,7 @@ def _visible_runs(target, screen, inv_w, t, eye_z, test):
             runs.append((k, 0.0, 1.0))
             continue
         s = np.linspace(0.0, 1.0, max(2, int(math.ceil(length / RUN_STEP_PX)) + 1))
-        u = s * inv_w[k, 1] / ((1 - s) * inv_w[k, 0] + s * inv_w[k, 1])
-        tw = t[k, 0] + (t[k, 1] - t[k, 0]) * u
+        tw = t[k, 0] + (t[k, 1] - t[k, 0]) * perspective_parameter(s, inv_w[k, 0], inv_w[k, 1])
         z = eye_z[k, 0] + (eye_z[k, 1] - eye_z[k, 0]) * tw
         px = np.clip(np.floor(ax + s * (bx - ax)).astype(int), 0, target.width - 1)
         py = np.clip(np.floor(ay + s * (by - ay)).astype(int), 0, target.height - 1)
@@ -317,8 +326,7 @@ class Target:
 
     def to_raster(self, clip: np.ndarray) -> np.ndarray:
         """Divide and map to raster coordinates (column, row), (n, 4) -> (n, 2)."""
-        ndc = clip[:, :2] / clip[:, 3:4]
-        return np.column_stack([(ndc[:, 0] + 1.0) * (self.width / 2.0), (1.0 - ndc[:, 1]) * (self.height / 2.0)])
+        return spaces.raster_from_ndc(clip[:, :2] / clip[:, 3:4], self.width, self.height)
 
 
 def footprint(depth: np.ndarray, clip_from_eye: np.ndarray, width: int, height: int) -> np.ndarray:
@@ -326,7 +334,7 @@ def footprint(depth: np.ndarray, clip_from_eye: np.ndarray, width: int, height: 
     matrix whose w_c depends on z_e alone: 2 w_c / (H P11) (the finer of x, y)."""
     p = clip_from_eye
     w = p[3, 2] * (-np.asarray(depth, np.float64)) + p[3, 3]
-    return 2.0 * w / max(width * abs(p[0, 0]), height * abs(p[1, 1]))
+    return w / projection.pixels_per_unit_w(p, width, height)
 
 
 @_serialised
@@ -335,7 +343,7 @@ def depth_bias(depth: np.ndarray, clip_from_eye: np.ndarray, width: int, height:
     (1 + local slope in footprints per pixel, at most MAX_SLOPE); the slope is
     the largest depth step to a 4-neighbour that is also a surface."""
     p = clip_from_eye
-    per_w = 2.0 / max(width * abs(p[0, 0]), height * abs(p[1, 1]))  # footprint = per_w * w_c
+    per_w = 1.0 / projection.pixels_per_unit_w(p, width, height)  # footprint = per_w * w_c
     return _bias_kernel(np.ascontiguousarray(depth, np.float32), float(p[3, 2]), float(p[3, 3]), per_w,
                         DEPTH_BIAS_PX, MAX_SLOPE)
 
@@ -407,8 +415,7 @@ def clip_segments(target: Target, p0: np.ndarray, p1: np.ndarray):
     # back to world parameters (perspective-correct) for the new ends
     tw = []
     for s in (s0, s1):
-        u = s * inv_w[:, 1] / ((1.0 - s) * inv_w[:, 0] + s * inv_w[:, 1])
-        tw.append(t0 + (t1 - t0) * u)
+        tw.append(t0 + (t1 - t0) * perspective_parameter(s, inv_w[:, 0], inv_w[:, 1]))
     iw = np.column_stack([(1 - s0) * inv_w[:, 0] + s0 * inv_w[:, 1], (1 - s1) * inv_w[:, 0] + s1 * inv_w[:, 1]])
     keep[idx[~ok]] = False
     sel = ok
@@ -563,7 +570,7 @@ def _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, te
             if cover <= 0.0:
                 continue
             sc = min(max(along / length, 0.0), 1.0)
-            tw = t0 + dt * (sc * iw1 / ((1.0 - sc) * iw0 + sc * iw1))  # world parameter, perspective-correct
+            tw = t0 + dt * perspective_parameter(sc, iw0, iw1)  # world parameter
             if test and eye_z[k, 0] + (eye_z[k, 1] - eye_z[k, 0]) * tw > visible_to[py, px]:
                 continue
             a = (c0[k, 3] + (c1[k, 3] - c0[k, 3]) * tw) * cover
@@ -660,13 +667,17 @@ def _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, te
                     iu, iv = min(int(u), tw - 2) if tw > 1 else 0, min(int(v), th - 2) if th > 1 else 0
                     fu, fv = u - iu, v - iv
                     iu1, iv1 = min(iu + 1, tw - 1), min(iv + 1, th - 1)
-                    r = ((texture[iv, iu, 0] * (1 - fu) + texture[iv, iu1, 0] * fu) * (1 - fv)
-                         + (texture[iv1, iu, 0] * (1 - fu) + texture[iv1, iu1, 0] * fu) * fv)
-                    g = ((texture[iv, iu, 1] * (1 - fu) + texture[iv, iu1, 1] * fu) * (1 - fv)
-                         + (texture[iv1, iu, 1] * (1 - fu) + texture[iv1, iu1, 1] * fu) * fv)
-                    b = ((texture[iv, iu, 2] * (1 - fu) + texture[iv, iu1, 2] * fu) * (1 - fv)
-                         + (texture[iv1, iu, 2] * (1 - fu) + texture[iv1, iu1, 2] * fu) * fv)
+                    r = _bilinear(texture, iv, iu, iv1, iu1, fu, fv, 0)
+                    g = _bilinear(texture, iv, iu, iv1, iu1, fu, fv, 1)
+                    b = _bilinear(texture, iv, iu, iv1, iu1, fu, fv, 2)
                 _composite(image, py, px, r, g, b, a)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _bilinear(texture, iv, iu, iv1, iu1, fu, fv, c):
+    """Channel c of a (h, w, 3) texture between texels (iv, iu) and (iv1, iu1), weights fu, fv in [0, 1]."""
+    return ((texture[iv, iu, c] * (1 - fu) + texture[iv, iu1, c] * fu) * (1 - fv)
+            + (texture[iv1, iu, c] * (1 - fu) + texture[iv1, iu1, c] * fu) * fv)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -717,8 +728,7 @@ def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(
             for k, s0, s1 in _visible_runs(target, screen, inv_w, t, eye_z, depth_test):
                 a, b = screen[k, :2], screen[k, 2:]
                 mid = 0.5 * (s0 + s1)  # vector lines are one colour: the run's middle
-                u = mid * inv_w[k, 1] / ((1 - mid) * inv_w[k, 0] + mid * inv_w[k, 1])
-                tw = t[k, 0] + (t[k, 1] - t[k, 0]) * u
+                tw = t[k, 0] + (t[k, 1] - t[k, 0]) * perspective_parameter(mid, inv_w[k, 0], inv_w[k, 1])
                 rgba = c0[k] + (c1[k] - c0[k]) * tw
                 rec.add(Line(*(a + s0 * (b - a)), *(a + s1 * (b - a)), rgba, float(width[idx[k]]),
                              tuple(float(v) for v in dash[idx[k]]), s0 * float(np.hypot(*(b - a)))))
