@@ -221,12 +221,11 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
                    primary_image: np.ndarray, samples: overlay.RaySamples | None, opts, bounds, size: int,
                    matrix: tuple | None = None, theme=None) -> lay.PanelLayout:
     """Draw the primary camera at work, seen from ``observer``, into ``image``
-    (in place). depth : (H, W) the observer's traced eye depth (0 = nothing).
+    (in place). depth : (H, W) float32, the observer's traced eye depth (inf = nothing).
     Returns where its text went."""
     clean = image.copy()
     colours = lay.theme_colours(theme)
-    target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
-                           observer.clip_from_eye, observer.eye_from_world)
+    target = raster.Target(image, depth, observer.clip_from_eye, observer.eye_from_world)
     scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours)
     cop, _ = overlay.virtual_eye(primary)
     eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours) if opts.virtual_eye.show else None
@@ -242,8 +241,7 @@ def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Cam
     and the centre of projection has gone to infinity. Returns where its text went."""
     clean = image.copy()
     colours = lay.theme_colours(theme)
-    target = raster.Target(image, np.where(depth > 0, depth, np.inf).astype(np.float32),
-                           viewer.clip_from_eye, viewer.eye_from_world)
+    target = raster.Target(image, depth, viewer.clip_from_eye, viewer.eye_from_world)
 
     def space(p):
         return ndc.display_from_world(p, primary.clip_from_world, divide)
@@ -346,7 +344,7 @@ def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: C
         m = samples.mask
         hit = space(np.where(m[:, None], samples.hit, np.nan))
         _, xy, _ = raster.project_points(target, hit)
-        hidden = m & ~_visible(target, hit, m & np.isfinite(hit).all(1))
+        hidden = m & ~raster.visible_points(target, hit, m & np.isfinite(hit).all(1))
         xy[~m | hidden] = np.nan
         dropped = [{"text": f"{samples.distance[i]:.2f}", "kind": "ray", "reason": "its hit is hidden in this view"}
                    for i in np.flatnonzero(hidden)]
@@ -370,13 +368,6 @@ def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colour
     label.leader_from = 8
     label.avoid_markers = True
     return label
-
-
-def _visible(target: raster.Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Which world points pass the depth test at their pixel (for labels)."""
-    ok, xy, z = raster.project_points(target, np.where(mask[:, None], points, 0.0))
-    inside, visible = target.centre_test(xy, z)
-    return ok & mask & inside & visible
 
 
 def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int,

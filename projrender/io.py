@@ -30,7 +30,7 @@ from . import spaces
 #: Temporary files carry this marker, so leftovers of a killed run are easy to
 #: find; their names also say which host and process wrote them.
 TMP_MARKER = ".projrender-tmp"
-_HOST = socket.gethostname().replace(".", "_")
+HOST = socket.gethostname().replace(".", "_")
 #: zlib level for PNG frames: 1 is several times faster than 6 on rendered
 #: frames and the files are only slightly larger (large flat areas compress anyway).
 PNG_COMPRESSION = 1
@@ -107,7 +107,7 @@ def atomic_path(final: Path):
     Any failure (of the writer, fsync or rename) removes the temporary, leaves
     ``final`` as it was and raises WriteError naming ``final``."""
     final = Path(final)
-    tmp = final.parent / f".{final.name}.{_HOST}.{os.getpid()}.{uuid.uuid4().hex[:8]}{TMP_MARKER}"
+    tmp = final.parent / f".{final.name}.{HOST}.{os.getpid()}.{uuid.uuid4().hex[:8]}{TMP_MARKER}"
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         yield tmp
@@ -131,7 +131,7 @@ def atomic_path(final: Path):
 
 def check_writable(folder: Path) -> None:
     """Create and remove a temporary file in ``folder``; raises OSError if it cannot."""
-    probe = Path(folder) / f".probe.{_HOST}.{os.getpid()}.{uuid.uuid4().hex[:8]}{TMP_MARKER}"
+    probe = Path(folder) / f".probe.{HOST}.{os.getpid()}.{uuid.uuid4().hex[:8]}{TMP_MARKER}"
     fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
     os.close(fd)
     probe.unlink()
@@ -150,7 +150,7 @@ def remove_stale_temporaries(folder: Path) -> int:
     for tmp in Path(folder).rglob(f"*{TMP_MARKER}"):
         parts = tmp.name[: -len(TMP_MARKER)].split(".")
         host, pid = (parts[-3], parts[-2]) if len(parts) >= 3 else ("", "")
-        if host == _HOST and pid.isdigit():
+        if host == HOST and pid.isdigit():
             alive = int(pid) == os.getpid() or _alive(int(pid))
         else:
             alive = time.time() - tmp.stat().st_mtime < FOREIGN_TMP_SECONDS

@@ -408,11 +408,11 @@ def _color_record(job: Job, cfg: Config) -> dict:
 
 def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[str, ...]]:
     """EXR channels of a view: R G B A always (A is the coverage AOV), Z, N.X N.Y N.Z
-    and id as computed; with ``half`` the colour and normals are 16-bit."""
+    and id as computed (Z is 0 where nothing was hit); with ``half`` the colour and normals are 16-bit."""
     r, g, b = np.moveaxis(view.rgb, -1, 0)
     channels = {"R": r, "G": g, "B": b, "A": view.alpha}
     if view.depth is not None:
-        channels["Z"] = view.depth
+        channels["Z"] = np.where(np.isfinite(view.depth), view.depth, np.float32(0))  # 0: no hit, in the file
     if view.normal is not None:
         channels.update({"N.X": view.normal[..., 0], "N.Y": view.normal[..., 1], "N.Z": view.normal[..., 2]})
     if view.object_id is not None:

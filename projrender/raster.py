@@ -772,6 +772,14 @@ def project_points(target: Target, points):
     return ok, xy, target.eye_depth(np.where(ok[:, None], p, 0.0))
 
 
+def visible_points(target: Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Which world points (n, 3) of ``mask`` (n,) are on the panel and pass the
+    depth test at their centre pixel (``Target.centre_test``). Returns (n,) bool."""
+    ok, xy, z = project_points(target, np.where(mask[:, None], points, 0.0))
+    inside, visible = target.centre_test(xy, z)
+    return ok & mask & inside & visible
+
+
 @_serialised
 def draw_discs(target: Target, points, color, radius=3.0, depth_test: bool = True) -> np.ndarray:
     """Antialiased discs (markers) at world points, each visible or hidden as a

@@ -103,7 +103,7 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
         alpha /= samples
     view = View(rgb.reshape(h, w, 3), alpha.reshape(h, w))
     if "depth" in aovs:
-        view.depth = np.where(np.isfinite(nearest), nearest, 0.0).astype(np.float32).reshape(h, w)
+        view.depth = nearest.astype(np.float32).reshape(h, w)  # inf where nothing was hit
     if ids is not None:
         view.object_id = ids.reshape(h, w)
     if normals is not None:

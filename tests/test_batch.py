@@ -144,8 +144,8 @@ def test_killed_render_resumes_to_the_same_frames(tmp_path, reference):
 def test_leftover_temporaries_of_dead_writers_are_removed(tmp_path):
     (tmp_path / "frames").mkdir()
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    stale = tmp_path / "frames" / f".frame_0001.png.{io._HOST}.{dead.stdout.strip()}.abcd1234{io.TMP_MARKER}"
-    mine = tmp_path / "frames" / f".frame_0002.png.{io._HOST}.{os.getpid()}.abcd1234{io.TMP_MARKER}"
+    stale = tmp_path / "frames" / f".frame_0001.png.{io.HOST}.{dead.stdout.strip()}.abcd1234{io.TMP_MARKER}"
+    mine = tmp_path / "frames" / f".frame_0002.png.{io.HOST}.{os.getpid()}.abcd1234{io.TMP_MARKER}"
     foreign = tmp_path / "frames" / f".frame_0003.png.otherhost.1.abcd1234{io.TMP_MARKER}"
     for p in (stale, mine, foreign):
         p.write_bytes(b"partial")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import batch, compose, labels, overlay, pipeline, projection, spaces
+from projrender import batch, compose, labels, overlay, pipeline, projection, raster, spaces
 from projrender.camera import Camera
 
 OBJECTS = [
@@ -129,10 +129,9 @@ def test_observer_panel_shows_markers_on_the_visible_hits(make_job):
     job = observer_job(make_job, 0.0, overlay=off | {"rays": rays})
     frame = pipeline.render_frame(job, 0)
     observer = frame.cameras["observer"]
-    target = compose.raster.Target(frame.panels["observer"], np.where(frame.views["observer"].depth > 0,
-                                                                     frame.views["observer"].depth, np.inf),
-                                   observer.clip_from_eye, observer.eye_from_world)
-    visible = compose._visible(target, frame.samples.hit, frame.samples.mask)
+    target = raster.Target(frame.panels["observer"], frame.views["observer"].depth,
+                           observer.clip_from_eye, observer.eye_from_world)
+    visible = raster.visible_points(target, frame.samples.hit, frame.samples.mask)
     assert visible.sum() > 5
     xy = observer.project(frame.samples.hit[visible])
     green = frame.panels["observer"][xy[:, 1].astype(int), xy[:, 0].astype(int)]
@@ -180,7 +179,7 @@ def test_matrix_label_highlights_what_changed():
         box = labels.matrix_box(b, previous, 13)
         box.candidates = [(10, 10)]
         layout = labels.solve([box], 400, 200)
-        labels.draw_labels(compose.raster.Target.blank(img, np.eye(4), np.eye(4)), layout, labels.theme_colours())
+        labels.draw_labels(raster.Target.blank(img, np.eye(4), np.eye(4)), layout, labels.theme_colours())
         return img
 
     orange = lambda img: (img[..., 0] > 0.8) & (img[..., 2] < 0.2)  # noqa: E731

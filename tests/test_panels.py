@@ -1,5 +1,7 @@
 """Panel kinds and shapes are registries: a new one is one class plus its registration."""
 
+from typing import Literal
+
 import numpy as np
 import pytest
 import trimesh
@@ -98,7 +100,7 @@ def test_every_shape_encloses_its_mesh_in_its_bounding_radius(name):
 
 def test_a_shape_without_bounds_is_refused_and_unknown_shapes_have_none():
     class Wedge(config.Placement):
-        shape: config.Literal["wedge"]
+        shape: Literal["wedge"]
 
         @staticmethod
         def tessellate(p, tolerance, segments=None):

@@ -97,7 +97,7 @@ def test_depth_aov_of_a_sphere_matches_the_analytic_intersection(make_job, O):
     rendered_hit = view.alpha > 0
     # coverage differs from the analytic disc only on its rim
     assert (analytic_hit != rendered_hit).sum() <= 0.02 * analytic_hit.sum()
-    assert np.all(view.depth[~rendered_hit] == 0)
+    assert np.all(np.isinf(view.depth[~rendered_hit]))  # in memory; the EXR's Z has 0 there
     # depth: within the chord error of the tessellation (>= the sagitta) over cos(incidence)
     geometry, _ = job.scene()
     n = geometry.objects[0].segments

@@ -93,5 +93,5 @@ def test_every_golden_config_renders_alike_with_both_backends(tmp_path, config):
         b = views["reference"][name]
         agree = ((a.alpha > 0) == (b.alpha > 0)).mean()
         assert agree >= COVERAGE_AGREEMENT, f"{config.stem}/{name}: coverage agrees on {agree:.4%} of pixels"
-        m = (a.depth > 0) & (b.depth > 0) & (a.alpha == 1) & (b.alpha == 1)
+        m = np.isfinite(a.depth) & np.isfinite(b.depth) & (a.alpha == 1) & (b.alpha == 1)
         np.testing.assert_allclose(a.depth[m], b.depth[m], rtol=DEPTH_RTOL, err_msg=f"{config.stem}/{name}")
