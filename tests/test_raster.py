@@ -244,3 +244,28 @@ def test_output_does_not_depend_on_the_order_of_bands():
     assert short_t.image.max() > 0.5
     np.testing.assert_array_equal(tall_t.image[:H], short_t.image)
     assert not tall_t.image[H + 1:].any()
+
+
+@pytest.mark.parametrize("O", [0.0, 0.5, 1.0])
+def test_the_footprint_is_one_pixel_at_its_depth(O):
+    cam = camera(O=O, eye=(1, 2, 3), target=(0, 0, -4))
+    for depth in (2.0, 7.0, 40.0):
+        fp = raster.footprint(depth, cam.clip_from_eye, W, H)
+        eye = np.array([[0, 0, -depth, 1], [fp, 0, -depth, 1], [0, fp, -depth, 1]])
+        xy = cam.project((eye @ cam.world_from_eye.T)[:, :3])
+        step = max(abs(xy[1, 0] - xy[0, 0]), abs(xy[2, 1] - xy[0, 1]))  # the finer axis
+        assert step == pytest.approx(1.0, rel=1e-9)
+        # the tessellation rule's magnification is at least the centre's (the corners' rays tilt)
+        assert cam.pixels_per_unit(depth) * fp >= 1.0 - 1e-12
+
+
+def test_the_perspective_parameter_finds_the_world_point_under_a_screen_point():
+    cam = camera(O=0.2)
+    a, b = np.array([-1.0, 0.5, -2.0]), np.array([2.0, -1.0, -30.0])  # 15 times deeper: far from linear
+    w = np.array([cam.clip_from_world[3, :3] @ p + cam.clip_from_world[3, 3] for p in (a, b)])
+    s = np.linspace(0.0, 1.0, 11)
+    u = raster.perspective_parameter(s, 1.0 / w[0], 1.0 / w[1])
+    screen = cam.project(np.array([a, b]))
+    np.testing.assert_allclose(cam.project(a + u[:, None] * (b - a)), screen[0] + s[:, None] * (screen[1] - screen[0]),
+                               atol=1e-9)
+    assert np.abs(u - s).max() > 0.1  # the screen parameter alone would be far off

@@ -9,8 +9,9 @@ Each kind declares, in one ``PanelKind`` subclass registered here:
   or None; the section's model is part of the schema in ``config.py``;
 - ``matrix_priority``: whether it may carry the live matrix P(O) (None: never)
   and its rank (lowest first; ties go to the panel listed first);
-- ``uses_samples`` and ``files``: whether it shows the primary camera's sampled
-  rays, and the extra files of a frame it writes (besides its PNG);
+- ``uses_samples``, ``files``, ``writes_sidecar`` and ``sidecar``: whether it
+  shows the primary camera's sampled rays, the extra files of a frame it
+  writes (besides its PNG), and whether and what it adds to the rays sidecar;
 - ``draw(ctx, name) -> (image (H, W, 3) float32 linear, labels.PanelLayout)``,
   taking the frame's ``FrameContext``.
 """
