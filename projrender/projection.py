@@ -21,12 +21,9 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from .tolerances import COP_AT_INFINITY_TOLERANCE, RECTANGLE_TOLERANCE, STORED_END_TOLERANCE
 
 NEAR_SCALE_MODES = ("none", "ease5", "focus")
-
-#: |w| of the centre of projection's homogeneous null vector, relative to
-#: its length, below which the centre is at infinity (O = 1 exactly: P_o).
-COP_AT_INFINITY_TOLERANCE = 1e-14
 
 
 @dataclass(frozen=True)
@@ -185,6 +182,14 @@ def center_of_projection(clip_from_x: np.ndarray) -> np.ndarray | None:
     return null[:3] / null[3] + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
+def pixels_per_unit_w(clip_from_eye: np.ndarray, width: int, height: int) -> float:
+    """Pixels per eye-space unit across the view where w_c = 1, for the finer
+    of x and y: x_n = P00 x_e / w_c + ..., so a step of one unit moves W P00 / 2
+    pixels. At eye depth d the pixel footprint is w_c(d) / this."""
+    p = clip_from_eye
+    return max(width * abs(p[0, 0]), height * abs(p[1, 1])) / 2.0
+
+
 def unproject(x_from_clip: np.ndarray, ndc: np.ndarray) -> np.ndarray:
     """ndc points (x_n, y_n, z_n) to the space x: x_from_clip @ (ndc, 1), divided by w.
 
@@ -221,9 +226,6 @@ def oblique_shear(angle_deg: float, factor: float, about: float = 0.0) -> np.nda
 
 
 # ------------------------------------------------------------------ off-axis screens
-
-#: |screen edges' cosine| above this means the three corners do not make a rectangle.
-RECTANGLE_TOLERANCE = 1e-6
 
 
 def screen_frustum(eye, lower_left, lower_right, upper_left, near: float):
@@ -270,9 +272,6 @@ DEPTH_CONVENTIONS = {
                            "(near +1, far -1) rounded to float32 first, then mapped to (z_n + 1)/2",
 }
 
-#: Stored depths within this of 0 or 1 are the ends of [n, f]: float64's
-#: rounding of z_n (about 1e-16) must not decide the step there.
-STORED_END_TOLERANCE = 1e-12
 #: The smallest positive float32 a depth buffer keeps: depth writes flush
 #: subnormals to zero (D3D's float rules), so 0 is followed by FLT_MIN.
 FLOAT32_SMALLEST_STORED = float(np.finfo(np.float32).tiny)

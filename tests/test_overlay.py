@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import batch, compose, labels, overlay, pipeline, projection, spaces
+from projrender import batch, compose, labels, overlay, pipeline, projection, raster, spaces
 from projrender.camera import Camera
 
 OBJECTS = [
@@ -129,10 +129,9 @@ def test_observer_panel_shows_markers_on_the_visible_hits(make_job):
     job = observer_job(make_job, 0.0, overlay=off | {"rays": rays})
     frame = pipeline.render_frame(job, 0)
     observer = frame.cameras["observer"]
-    target = compose.raster.Target(frame.panels["observer"], np.where(frame.views["observer"].depth > 0,
-                                                                     frame.views["observer"].depth, np.inf),
-                                   observer.clip_from_eye, observer.eye_from_world)
-    visible = compose._visible(target, frame.samples.hit, frame.samples.mask)
+    target = raster.Target(frame.panels["observer"], frame.views["observer"].depth,
+                           observer.clip_from_eye, observer.eye_from_world)
+    visible = raster.visible_points(target, frame.samples.hit, frame.samples.mask)
     assert visible.sum() > 5
     xy = observer.project(frame.samples.hit[visible])
     green = frame.panels["observer"][xy[:, 1].astype(int), xy[:, 0].astype(int)]
@@ -180,7 +179,7 @@ def test_matrix_label_highlights_what_changed():
         box = labels.matrix_box(b, previous, 13)
         box.candidates = [(10, 10)]
         layout = labels.solve([box], 400, 200)
-        labels.draw_labels(compose.raster.Target.blank(img, np.eye(4), np.eye(4)), layout, labels.theme_colours())
+        labels.draw_labels(raster.Target.blank(img, np.eye(4), np.eye(4)), layout, labels.theme_colours())
         return img
 
     orange = lambda img: (img[..., 0] > 0.8) & (img[..., 2] < 0.2)  # noqa: E731
@@ -192,12 +191,12 @@ def test_edge_arrow_points_where_the_virtual_eye_went():
     cam = Camera.look_at([0, 0, 0], [0, 0, -1], width=200, height=100, near=0.5, far=50)
     for point, side in (([-3.0, 0.0, 2.0], "left"), ([3.0, 0.0, 2.0], "right"), ([-50.0, 0.0, -5.0], "left"),
                         ([0.0, 40.0, -5.0], "top")):
-        clip = compose.virtual_eye_direction(cam.clip_from_world, np.array(point), None)
+        clip = overlay.virtual_eye_direction(cam.clip_from_world, np.array(point), None)
         tip, d = compose.arrow_tip(np.array([100, 50]) + 1e6 * np.array([clip[0], -clip[1]]), 200, 100, 10)
         expected = {"left": tip[0] == pytest.approx(10), "right": tip[0] == pytest.approx(190),
                     "top": tip[1] == pytest.approx(10)}[side]
         assert expected, (point, tip)
-    clip = compose.virtual_eye_direction(cam.clip_from_world, None, np.array([1.0, 0, 0]))
+    clip = overlay.virtual_eye_direction(cam.clip_from_world, None, np.array([1.0, 0, 0]))
     assert clip[3] == 0 and clip[0] > 0  # at infinity, off to the right
 
 

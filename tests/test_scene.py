@@ -151,7 +151,7 @@ def _far_box(tmp_path, offset=(100.0, 200.0, -50.0)):
 
 
 def test_center_puts_the_bounding_box_centre_there_translate_moves_the_origin(tmp_path):
-    offset = _far_box(tmp_path)
+    _far_box(tmp_path)
     placement = {"rotate": [10, 20, 30], "scale": [2.0, 1.0, 0.5]}
     centred = build({"mesh": "far.obj", "center": [1, 2, 3]} | placement, base_dir=tmp_path).objects[0]
     np.testing.assert_allclose((centred.vertices.min(0) + centred.vertices.max(0)) / 2, [1, 2, 3], atol=1e-9)
