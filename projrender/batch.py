@@ -518,6 +518,7 @@ class Summary:
     warnings: list[str]
     timings: dict = field(default_factory=dict)
     animations: dict = field(default_factory=dict)
+    explorer: Path | None = None  # explorer/index.html, if output.explorer
     figure: Path | None = None
     peak_rss: int = 0  # bytes, the largest of any process that rendered
     threads: int = 0  # tracing threads per process
@@ -599,6 +600,12 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
                 remove_stale_outputs(job, old_animations)
                 old_animations = set()
         io.write_json(manifest_path, manifest(job, entries, shard, summary.animations, old_animations))
+        if shard is None and complete and cfg.output.explorer:
+            from . import explorer  # reads the manifest just written
+
+            summary.explorer = job.out_dir / explorer.EXPLORER_DIR / "index.html"
+            if todo or not summary.explorer.is_file():
+                explorer.write_explorer(job.out_dir, threads)
     except BaseException as exc:
         if isinstance(exc, ConfigError):
             raise  # bad input (say, no Dask): nothing to salvage, nothing written

@@ -147,6 +147,25 @@ def assemble(folder, animation, fps, wait, quiet):
 
 
 @main.command()
+@click.argument("folder", type=click.Path(path_type=Path))
+@click.option("--threads", type=click.IntRange(min=1), help="Tracing threads (default: all cores).")
+@click.option("--quiet", "-q", is_flag=True)
+def explore(folder, threads, quiet):
+    """Build FOLDER/explorer/index.html for the complete render in FOLDER: scrub it, toggle its overlays."""
+    from . import explorer
+
+    _setup_logging(quiet)
+    try:
+        index = explorer.write_explorer(folder, threads)
+    except ConfigError as exc:
+        _fail(str(exc))
+    except (pipeline.NonFiniteColour, OSError) as exc:
+        _fail(str(exc), EXIT_FAILED)
+    if not quiet:
+        click.echo(f"explorer: {index}")
+
+
+@main.command()
 @click.argument("reference", type=click.Path(path_type=Path))
 @click.argument("result", type=click.Path(path_type=Path))
 @click.option("--fail", "fail_", type=click.FloatRange(min=0), default=compare_mod.DEFAULT_FAIL, show_default=True,

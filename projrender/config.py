@@ -522,6 +522,7 @@ class OutputConfig(Strict):
     fps: Positive = 24.0
     gif_width: PositiveInt | None = 960  # GIFs are scaled to this width (null: full size)
     vector: VectorFormats = []  # svg, pdf or both: each frame also as vector/frame_NNNN.svg / .pdf
+    explorer: bool = False  # explorer/index.html: scrub the sweep, toggle the overlays (a complete sweep)
 
 
 #: Inches per unit of a physical length (px lengths need no dpi).
@@ -965,7 +966,7 @@ class Config(Strict):
 
 #: Keys that do not change any frame's files.
 NOT_IN_DIGEST = ("figure", "executor", "scheduler", "workers", "limits")
-OUTPUT_NOT_IN_DIGEST = ("dir", "animation", "fps", "gif_width")
+OUTPUT_NOT_IN_DIGEST = ("dir", "animation", "fps", "gif_width", "explorer")
 
 
 # ----------------------------------------------------------------- formatting

@@ -1,0 +1,218 @@
+"""The explorer: a static page that scrubs a render on disk and toggles its overlays.
+
+``write_explorer(out_dir)`` reads ``out_dir/manifest.json`` and writes
+``out_dir/explorer/``: ``index.html``, ``explorer.js``, ``explorer.css``,
+``data.js`` (the numbers: O, u, P(O), the sampled rays, the layers), a copy
+of every frame and, per layer and frame, a patch: the pixels of the frame
+rendered with that overlay off that differ from the frame, as a cropped
+RGBA PNG (alpha 255 where they differ, 0 elsewhere) with its offset. The
+page draws the frame and, over it, the patch of each layer switched off:
+one layer off is exact; several off is the union of their patches (see
+docs/explorer.md). Everything is loaded by <script src> and <img src>, so
+the folder works from file:// and from any static server.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from . import batch, io, pipeline, sweep
+from .config import ConfigError
+from .tolerances import MATRIX_CHANGE_TOLERANCE
+
+EXPLORER_DIR = "explorer"
+ASSETS = Path(__file__).with_name("explorer_assets")
+#: The page's static files, copied as they are.
+STATIC_FILES = ("explorer.js", "explorer.css")
+
+#: Layer name -> (the overlay settings that switch it off, the setting that must be on for it to exist).
+#: Each setting is a path into config_data.
+LAYERS = {
+    "rays": ([("overlay", "rays", "show")], ("overlay", "rays", "show")),
+    "markers": ([("overlay", "rays", "markers")], ("overlay", "rays", "markers")),
+    "probes": ([("overlay", "rays", "probes")], ("overlay", "rays", "probes")),
+    "view_volume": ([("overlay", "view_volume", "show")], ("overlay", "view_volume", "show")),
+    "image_plane": ([("overlay", "image_plane", "show")], ("overlay", "image_plane", "show")),
+    "virtual_eye": ([("overlay", "virtual_eye", "show")], ("overlay", "virtual_eye", "show")),
+    "labels": ([("overlay", "labels", "titles"), ("overlay", "labels", "O")], ("overlay", "labels", "show")),
+    "matrix": ([("overlay", "labels", "matrix")], ("overlay", "labels", "matrix")),
+}
+#: Ray record keys the page shows (the sidecar's, see README "Outputs").
+RAY_KEYS = ("pixel", "ndc", "hit", "distance", "depth", "object")
+
+
+def _get(data: dict, path: tuple) -> object:
+    for key in path:
+        if not isinstance(data, dict) or key not in data:
+            return None
+        data = data[key]
+    return data
+
+
+def _set(data: dict, path: tuple, value) -> None:
+    for key in path[:-1]:
+        data = data.setdefault(key, {})
+    data[path[-1]] = value
+
+
+def present_layers(config_data: dict) -> list[str]:
+    """The layers a render has: each overlay that was drawn (probes only with far-plane sampling)."""
+    found = []
+    for name, (_, needs) in LAYERS.items():
+        if not _get(config_data, needs):
+            continue
+        rays = _get(config_data, ("overlay", "rays")) or {}
+        if name in ("markers", "probes") and not rays.get("show"):
+            continue
+        if name == "probes" and rays.get("sampling") != "far-plane":
+            continue
+        if name == "labels" and not any(_get(config_data, p) for p in LAYERS[name][0]):
+            continue
+        found.append(name)
+    return found
+
+
+def config_without(config_data: dict, layer: str) -> dict:
+    """config_data with ``layer``'s overlay settings off (a deep copy)."""
+    data = json.loads(json.dumps(config_data))
+    for path in LAYERS[layer][0]:
+        _set(data, path, False)
+    return data
+
+
+def _read_manifest(out_dir: Path) -> dict:
+    m = batch.read_manifest(out_dir / batch.MANIFEST)
+    if m is None:
+        raise ConfigError(f"{out_dir}: no readable {batch.MANIFEST} (render the config first)")
+    if not isinstance(m.get("config_data"), dict) or not isinstance(m.get("frames"), list):
+        raise ConfigError(f"{out_dir / batch.MANIFEST}: not a projrender manifest (no config_data or frames)")
+    if not m.get("complete") or not m["frames"]:
+        raise ConfigError(f"{out_dir}: the render is not complete (render every frame, or assemble its shards)")
+    for e in m["frames"]:
+        if not (out_dir / e["files"]["frame"]).is_file():
+            raise ConfigError(f"{out_dir}: {e['files']['frame']} is missing (render the config again)")
+    return m
+
+
+def _base_dir(manifest: dict, out_dir: Path) -> Path:
+    """The folder mesh paths in config_data are relative to: the source config's."""
+    source = manifest.get("config") or ""
+    if source.startswith("<") or not source:
+        return Path(".")
+    return Path(source).parent
+
+
+def patch(full: np.ndarray, off: np.ndarray) -> tuple[np.ndarray, tuple[int, int]] | None:
+    """The pixels of ``off`` (H, W, 3) that differ from ``full`` (H, W, 3), cropped to their
+    bounding box, as (h, w, 4) RGBA (alpha max where they differ, 0 and RGB 0 elsewhere),
+    with the box's (x, y); None if the two are equal."""
+    differ = np.any(off != full, axis=2)
+    if not differ.any():
+        return None
+    rows, cols = np.flatnonzero(differ.any(axis=1)), np.flatnonzero(differ.any(axis=0))
+    y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    mask = differ[y0:y1, x0:x1]
+    top = np.iinfo(off.dtype).max
+    rgba = np.zeros((y1 - y0, x1 - x0, 4), off.dtype)
+    rgba[..., :3] = np.where(mask[..., None], off[y0:y1, x0:x1], 0)
+    rgba[..., 3] = np.where(mask, top, 0)
+    return rgba, (int(x0), int(y0))
+
+
+def _copy(src: Path, dst: Path) -> None:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    if dst.exists():
+        dst.unlink()
+    try:
+        os.link(src, dst)  # the same bytes, no second copy on disk
+    except OSError:
+        shutil.copyfile(src, dst)
+
+
+def _panel_cells(manifest: dict) -> dict:
+    """Panel name -> [x, y, w, h] of its cell in the frame (the row/column/grid layout)."""
+    from .layout import layout_grid
+
+    names = list(manifest.get("panels") or ["primary"])
+    w, h = manifest["image"]["width"], manifest["image"]["height"]
+    _, cols = layout_grid(len(names), manifest["config_data"].get("layout", "row"))
+    return {n: [(i % cols) * w, (i // cols) * h, w, h] for i, n in enumerate(names)}
+
+
+def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> dict:
+    """Write the frames and the layer patches under out_dir/explorer; return what data.js holds."""
+    root = out_dir / EXPLORER_DIR
+    data = manifest["config_data"]
+    layers = present_layers(data)
+    base = _base_dir(manifest, out_dir)
+    jobs = {name: pipeline.job_from_dict(config_without(data, name), None, base, manifest.get("config", ""),
+                                         threads) for name in layers}
+    count = manifest["frame_count"]
+    frames, previous = [], None
+    for e in sorted(manifest["frames"], key=lambda e: e["index"]):
+        k = e["index"]
+        src = out_dir / e["files"]["frame"]
+        frame_file = f"frames/{src.name}"
+        _copy(src, root / frame_file)
+        full, _ = io.read_image(src)
+        patches = {}
+        for name, job in jobs.items():
+            rendered = pipeline.render_frame(job, k)
+            pipeline.check_finite(rendered)
+            off = io.encode_srgb(rendered.image, job.config.output.bit_depth)
+            found = patch(full, off)
+            if found is not None:
+                rgba, (x, y) = found
+                rel = f"layers/{name}/{src.name}"
+                (root / rel).parent.mkdir(parents=True, exist_ok=True)
+                io.write_png(root / rel, rgba, {"oiio:UnassociatedAlpha": 1})
+                patches[name] = [rel, x, y, int(rgba.shape[1]), int(rgba.shape[0])]
+        primary = (e.get("cameras") or {}).get("primary") or {}
+        m = np.array(primary.get("clip_from_eye", np.eye(4)), float)
+        changed = (np.zeros((4, 4), bool) if previous is None
+                   else np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * max(1.0, float(np.abs(m).max())))
+        previous = m
+        rays = []
+        if "sidecar" in e["files"] and (out_dir / e["files"]["sidecar"]).is_file():
+            side = json.loads((out_dir / e["files"]["sidecar"]).read_text())
+            rays = [{key: r.get(key) for key in RAY_KEYS} for r in side.get("rays", [])]
+        frames.append({"index": k, "O": e.get("O", primary.get("O")), "u": sweep.frame_parameter(k, count),
+                       "file": frame_file, "matrix": m.tolist(), "changed": changed.tolist(),
+                       "rays": rays, "patches": patches})
+    theme = data.get("theme") or {}
+    return {"name": manifest.get("name", ""), "width": int(full.shape[1]), "height": int(full.shape[0]),
+            "fps": float((data.get("output") or {}).get("fps", 24.0)), "layers": layers,
+            "panels": _panel_cells(manifest), "theme": theme.get("name", "dark"), "frames": frames}
+
+
+def _css_colour(rgb) -> str:
+    return "rgb(" + ",".join(str(int(round(255 * float(c)))) for c in rgb) + ")"
+
+
+def write_explorer(out_dir: str | Path, threads: int | None = None) -> Path:
+    """Build out_dir/explorer/ for the complete render in ``out_dir``; return index.html's path.
+    ConfigError if out_dir holds no complete render."""
+    out_dir = Path(out_dir)
+    manifest = _read_manifest(out_dir)
+    root = out_dir / EXPLORER_DIR
+    if root.exists():
+        shutil.rmtree(root)  # patches of layers or frames that are gone must not stay
+    root.mkdir(parents=True)
+    data = explorer_data(out_dir, manifest, threads)
+    (root / "data.js").write_text("window.PROJRENDER_EXPLORER = " + json.dumps(data, separators=(",", ":"))
+                                  + ";\n")
+    for name in STATIC_FILES:
+        shutil.copyfile(ASSETS / name, root / name)
+    theme = manifest["config_data"].get("theme") or {}
+    colours = {"bg": theme.get("figure_background", (0.1, 0.1, 0.11)), "fg": theme.get("text", (0.95,) * 3),
+               "dim": theme.get("dim", (0.8,) * 3), "hi": theme.get("highlight", (1.0, 0.77, 0.25))}
+    style = ";".join(f"--{k}:{_css_colour(v)}" for k, v in colours.items())
+    html = (ASSETS / "index.html").read_text().replace("@TITLE@", data["name"]).replace("@STYLE@", style) \
+        .replace("@THEME@", data["theme"])
+    (root / "index.html").write_text(html)
+    return root / "index.html"

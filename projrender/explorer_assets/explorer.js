@@ -1,0 +1,191 @@
+// projrender explorer: scrub the sweep, switch overlays off (exact patches), read the numbers.
+"use strict";
+(function () {
+  const D = window.PROJRENDER_EXPLORER;
+  const N = D.frames.length;
+  const PRELOAD_AHEAD = 8;      // frames decoded ahead of the one shown (and behind, half as many)
+  const RAY_PICK_PX = 6;        // a pointer within this many frame pixels of a sampled pixel picks its ray
+  const state = { frame: 0, hidden: new Set(), chrome: true, playing: false, view: "all" };
+  const $ = (id) => document.getElementById(id);
+  const stack = $("stack"), viewport = $("viewport");
+  const cache = new Map();      // url -> decoded Image
+
+  function image(url) {
+    let img = cache.get(url);
+    if (!img) {
+      img = new Image();
+      img.src = url;
+      img.alt = "";
+      if (img.decode) img.decode().catch(() => {});
+      cache.set(url, img);
+    }
+    return img;
+  }
+
+  function parseHash(hash) {
+    const s = { frame: 0, hidden: new Set(), chrome: true, view: "all" };
+    for (const part of hash.replace(/^#/, "").split("&")) {
+      const [k, v = ""] = part.split("=");
+      if (k === "frame") { const n = parseInt(v, 10); if (!isNaN(n)) s.frame = Math.min(Math.max(n, 0), N - 1); }
+      else if (k === "hide") v.split(",").filter((x) => D.layers.includes(x)).forEach((x) => s.hidden.add(x));
+      else if (k === "chrome") s.chrome = v !== "0";
+      else if (k === "view" && (v === "all" || v in D.panels)) s.view = v;
+    }
+    return s;
+  }
+
+  function formatHash(s) {
+    let h = "#frame=" + s.frame;
+    const hidden = D.layers.filter((x) => s.hidden.has(x));
+    if (hidden.length) h += "&hide=" + hidden.join(",");
+    if (s.view !== "all") h += "&view=" + s.view;
+    if (!s.chrome) h += "&chrome=0";
+    return h;
+  }
+
+  function fmt(x) { return x === null || x === undefined ? "—" : (Math.abs(x) < 1e-12 ? "0" : x.toPrecision(6)); }
+
+  function showMatrix(f) {
+    const pre = $("matrix");
+    pre.textContent = "";
+    f.matrix.forEach((row, r) => {
+      row.forEach((x, c) => {
+        const span = document.createElement("span");
+        span.textContent = fmt(x).padStart(13);
+        if (f.changed[r][c]) span.className = "hi";
+        pre.appendChild(span);
+      });
+      pre.appendChild(document.createTextNode("\n"));
+    });
+  }
+
+  function draw() {
+    const f = D.frames[state.frame];
+    const nodes = [image(f.file)];
+    for (const name of D.layers) {
+      const p = f.patches[name];
+      if (!p) continue;
+      const img = image(p[0]);
+      img.style.left = p[1] + "px"; img.style.top = p[2] + "px";
+      img.className = state.hidden.has(name) ? "" : "off";
+      img.dataset.layer = name;
+      nodes.push(img);
+    }
+    nodes[0].style.left = "0px"; nodes[0].style.top = "0px"; nodes[0].className = "";
+    stack.replaceChildren(...nodes);
+    const cell = state.view === "all" ? [0, 0, D.width, D.height] : D.panels[state.view];
+    viewport.style.width = cell[2] + "px"; viewport.style.height = cell[3] + "px";
+    stack.style.left = -cell[0] + "px"; stack.style.top = -cell[1] + "px";
+    $("slider").value = state.frame;
+    $("where").textContent = `frame ${f.index} of ${N - 1}: O = ${f.O.toFixed(4)}, u = ${f.u.toFixed(4)}`;
+    $("slider").setAttribute("aria-valuetext", $("where").textContent);
+    showMatrix(f);
+    for (const box of document.querySelectorAll("#layers input")) box.checked = !state.hidden.has(box.value);
+    $("view").value = state.view;
+    $("play").textContent = state.playing ? "Pause" : "Play";
+    $("play").setAttribute("aria-label", state.playing ? "Pause" : "Play");
+    document.body.classList.toggle("bare", !state.chrome);
+    document.body.dataset.frame = state.frame;
+    document.body.dataset.hidden = D.layers.filter((x) => state.hidden.has(x)).join(",");
+    document.body.dataset.view = state.view;
+    if (location.hash !== formatHash(state)) history.replaceState(null, "", formatHash(state));
+    preload();
+  }
+
+  function preload() {
+    for (let d = -PRELOAD_AHEAD / 2; d <= PRELOAD_AHEAD; d++) {
+      const k = state.frame + d;
+      if (k < 0 || k >= N) continue;
+      const f = D.frames[k];
+      image(f.file);
+      for (const name of state.hidden) if (f.patches[name]) image(f.patches[name][0]);
+    }
+  }
+
+  function go(k) {
+    state.frame = Math.min(Math.max(k, 0), N - 1);
+    draw();
+  }
+
+  let timer = null, last = 0;
+  function tick(t) {
+    const speed = parseFloat($("speed").value);
+    if (!last) last = t;
+    if (t - last >= 1000 / (D.fps * speed)) {
+      last = t;
+      if (state.frame === N - 1) {
+        if ($("loop").checked) go(0); else { setPlaying(false); return; }
+      } else go(state.frame + 1);
+    }
+    timer = requestAnimationFrame(tick);
+  }
+  function setPlaying(on) {
+    state.playing = on;
+    if (timer) cancelAnimationFrame(timer);
+    timer = null; last = 0;
+    if (on) timer = requestAnimationFrame(tick);
+    draw();
+  }
+
+  function key(e) {
+    if (e.target.tagName === "SELECT" || (e.target.tagName === "INPUT" && e.target.type !== "range"
+        && e.target.type !== "checkbox")) return;
+    const moves = { ArrowRight: 1, ArrowLeft: -1 };
+    if (e.key in moves) go(state.frame + moves[e.key]);
+    else if (e.key === "Home") go(0);
+    else if (e.key === "End") go(N - 1);
+    else if (e.key === " ") setPlaying(!state.playing);
+    else return;
+    e.preventDefault();
+  }
+
+  function pick(e) {
+    const f = D.frames[state.frame], prim = D.panels.primary;
+    if (!prim || !f.rays.length) return null;
+    const box = viewport.getBoundingClientRect();
+    const cell = state.view === "all" ? [0, 0] : D.panels[state.view];
+    const x = e.clientX - box.left + cell[0] - prim[0], y = e.clientY - box.top + cell[1] - prim[1];
+    let best = null, bestD = RAY_PICK_PX;
+    for (const r of f.rays) {
+      const d = Math.hypot(r.pixel[0] - x, r.pixel[1] - y);
+      if (d <= bestD) { best = r; bestD = d; }
+    }
+    return best;
+  }
+  let pinned = false;
+  function showRay(r) {
+    $("ray").textContent = r === null ? "—" : Object.entries(r).map(([k, v]) =>
+      k.padEnd(9) + (Array.isArray(v) ? "(" + v.map(fmt).join(", ") + ")" : typeof v === "number" ? fmt(v) : (v ?? "—"))
+    ).join("\n");
+  }
+
+  function build() {
+    $("slider").max = N - 1;
+    $("slider").addEventListener("input", () => go(parseInt($("slider").value, 10)));
+    $("play").addEventListener("click", () => setPlaying(!state.playing));
+    const fs = $("layers");
+    for (const name of D.layers) {
+      const id = "layer-" + name;
+      const box = document.createElement("input");
+      box.type = "checkbox"; box.id = id; box.value = name; box.checked = true;
+      box.addEventListener("change", () => { box.checked ? state.hidden.delete(name) : state.hidden.add(name); draw(); });
+      const label = document.createElement("label");
+      label.htmlFor = id; label.textContent = name.replace("_", " ");
+      fs.append(box, label);
+    }
+    if (!D.layers.length) fs.hidden = true;
+    const view = $("view");
+    for (const v of ["all", ...Object.keys(D.panels)]) view.add(new Option(v === "all" ? "all panels" : v, v));
+    view.disabled = Object.keys(D.panels).length < 2;
+    view.addEventListener("change", () => { state.view = view.value; draw(); });
+    document.addEventListener("keydown", key);
+    viewport.addEventListener("mousemove", (e) => { if (!pinned) showRay(pick(e)); });
+    viewport.addEventListener("click", (e) => { const r = pick(e); pinned = r !== null; showRay(r); });
+    window.addEventListener("hashchange", () => { Object.assign(state, parseHash(location.hash)); draw(); });
+  }
+
+  window.projrenderExplorer = { state, parseHash, formatHash, go, key, draw };
+  build();
+  Object.assign(state, parseHash(location.hash));
+  draw();
+})();
