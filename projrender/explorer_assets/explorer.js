@@ -184,8 +184,26 @@
     window.addEventListener("hashchange", () => { Object.assign(state, parseHash(location.hash)); draw(); });
   }
 
+  // ?selftest: drive the controls as a user would and report what the page did (for the tests).
+  function selftest() {
+    const out = [];
+    const press = (k) => { document.dispatchEvent(new KeyboardEvent("keydown", { key: k, bubbles: true }));
+      out.push([k, state.frame, location.hash]); };
+    press("Home"); press("ArrowRight"); press("ArrowRight"); press("ArrowLeft"); press("End"); press("ArrowRight");
+    press("Home"); press("ArrowLeft");
+    const slider = $("slider");
+    slider.value = String(N - 1); slider.dispatchEvent(new Event("input"));
+    out.push(["slider", state.frame, location.hash]);
+    const box = document.querySelector("#layers input");
+    if (box) { box.checked = false; box.dispatchEvent(new Event("change")); out.push(["toggle " + box.value, state.frame, location.hash]); }
+    press(" "); out.push(["playing", state.playing]); press(" "); out.push(["playing", state.playing]);
+    const pre = document.createElement("pre"); pre.id = "selftest"; pre.textContent = JSON.stringify(out);
+    document.body.appendChild(pre);
+  }
+
   window.projrenderExplorer = { state, parseHash, formatHash, go, key, draw };
   build();
   Object.assign(state, parseHash(location.hash));
   draw();
+  if (new URLSearchParams(location.search).has("selftest")) selftest();
 })();

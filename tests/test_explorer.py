@@ -1,0 +1,147 @@
+"""The explorer (output.explorer, projrender explore) in the real Chromium.
+
+One small render (output: {explorer: true}) is built once; Chromium (headless)
+takes screenshots of its page at deep links and runs the page's ?selftest,
+which presses keys and moves the slider and reports the state it reached.
+"""
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import projrender
+from projrender import io
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+#: The page stacks the PNGs at 1:1 in sRGB; decoded screenshot pixels may differ by this much (8-bit levels).
+SCREENSHOT_TOLERANCE = 0
+#: Headless Chromium's window is larger than its page area: screenshot this and crop the frame.
+WINDOW = (800, 500)
+FRAMES = 3
+CONFIG = {
+    "name": "tiny",
+    "output": {"explorer": True},
+    "image": {"width": 240, "height": 135, "samples": 1},
+    "scene": {"objects": [
+        {"shape": "plane", "size": [30, 60], "center": [0, 0, -10], "color": [0.42, 0.44, 0.46]},
+        {"shape": "sphere", "radius": 0.8, "center": [0, 0.8, 0], "color": [0.9, 0.5, 0.3]},
+        {"shape": "box", "size": 0.9, "center": [1.0, 0.45, -2], "color": [0.35, 0.75, 0.4]}]},
+    "cameras": {"primary": {"eye": [0, 2.2, 7], "target": [0, 0.8, 0], "fov_y": 40, "near": 1.5, "far": 40},
+                "observer": {"eye": [7, 4.5, 13], "target": [0, 1.2, 3], "fov_y": 50, "near": 0.5, "far": 120}},
+    "sweep": {"frames": FRAMES, "vary": {"cameras.primary.O": {"from": 0.0, "to": 1.0}}},
+    "panels": ["primary", "observer"],
+    "overlay": {"rays": {"grid": [3, 2]}},
+}
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    out = tmp_path_factory.mktemp("explorer") / "out"
+    result = projrender.render(CONFIG, out)
+    assert result.summary.explorer == out / "explorer" / "index.html"
+    return out
+
+
+def chromium(args: list[str], tmp: Path) -> str:
+    return subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                           "--disable-quic", "--no-first-run", "--disable-background-networking",
+                           "--disable-component-update", "--disable-sync", "--force-color-profile=srgb",
+                           "--hide-scrollbars", "--virtual-time-budget=5000", f"--user-data-dir={tmp / 'profile'}",
+                           *args], check=True, capture_output=True, text=True, timeout=120).stdout
+
+
+def screenshot(site: Path, fragment: str, tmp: Path) -> np.ndarray:
+    shot = tmp / "shot.png"
+    chromium([f"--screenshot={shot}", f"--window-size={WINDOW[0]},{WINDOW[1]}",
+              (site / "explorer" / "index.html").as_uri() + fragment], tmp)
+    pixels, _ = io.read_image(shot)
+    return pixels[..., :3].astype(int)
+
+
+def test_every_layer_on_is_the_frame(site, tmp_path):
+    frame, _ = io.read_image(site / "frames" / "frame_0001.png")
+    shot = screenshot(site, "#frame=1&chrome=0", tmp_path)
+    h, w = frame.shape[:2]
+    assert np.abs(shot[:h, :w] - frame).max() <= SCREENSHOT_TOLERANCE
+    assert (shot[h:, :] == shot[h, 0]).all() and (shot[:, w:] == shot[0, w]).all()  # nothing but the frame
+
+
+def test_rays_off_is_the_render_without_rays(site, tmp_path):
+    no_rays = json.loads(json.dumps(CONFIG))
+    no_rays["overlay"]["rays"]["show"] = False
+    expected = np.asarray(projrender.frame(no_rays, 1)).astype(int)
+    frame, _ = io.read_image(site / "frames" / "frame_0001.png")
+    assert (expected != frame).any()  # the rays are there to be switched off
+    shot = screenshot(site, "#frame=1&hide=rays&chrome=0", tmp_path)
+    h, w = expected.shape[:2]
+    assert np.abs(shot[:h, :w] - expected).max() <= SCREENSHOT_TOLERANCE
+
+
+def test_the_page_needs_nothing_outside_its_folder(site):
+    root = site / "explorer"
+    texts = {p: p.read_text() for p in root.rglob("*") if p.suffix in (".html", ".js", ".css")}
+    assert set(p.name for p in texts) == {"index.html", "explorer.js", "explorer.css", "data.js"}
+    for path, text in texts.items():
+        assert "http" not in text and not re.search(r"""["'(]\s*//""", text), path
+    refs = re.findall(r"""(?:src|href)="([^"]+)\"""", texts[root / "index.html"])
+    data = json.loads(texts[root / "data.js"].split("=", 1)[1].rstrip(";\n"))
+    refs += [f["file"] for f in data["frames"]] + [p[0] for f in data["frames"] for p in f["patches"].values()]
+    assert len(refs) > FRAMES
+    for ref in refs:
+        target = (root / ref).resolve()
+        assert target.is_file() and root.resolve() in target.parents, ref
+
+
+def test_layers_are_exact_patches(site):
+    """Each patch is the pixels the layer-off render changes, nothing else, and it exists for each overlay."""
+    data = json.loads((site / "explorer" / "data.js").read_text().split("=", 1)[1].rstrip(";\n"))
+    assert {"rays", "markers", "view_volume", "image_plane", "virtual_eye", "labels"} <= set(data["layers"])
+    off = json.loads(json.dumps(CONFIG))
+    off["overlay"]["view_volume"] = {"show": False}
+    expected = np.asarray(projrender.frame(off, 2)).astype(int)
+    frame, _ = io.read_image(site / "frames" / "frame_0002.png")
+    file, x, y, w, h = data["frames"][2]["patches"]["view_volume"]
+    rgba, _ = io.read_image(site / "explorer" / file)
+    composed = frame.astype(int).copy()
+    region = composed[y:y + h, x:x + w]
+    region[rgba[..., 3] == 255] = rgba[..., :3][rgba[..., 3] == 255]
+    assert (composed == expected).all()
+
+
+def dom(site: Path, url_tail: str, tmp: Path) -> str:
+    return chromium(["--dump-dom", (site / "explorer" / "index.html").as_uri() + url_tail], tmp)
+
+
+def test_deep_links_restore_the_state(site, tmp_path):
+    page = dom(site, "#frame=2&hide=rays,matrix,nonsense&chrome=0", tmp_path)
+    body = re.search(r"<body[^>]*>", page).group(0)
+    assert 'data-frame="2"' in body and 'data-hidden="rays,matrix"' in body and "bare" in body
+    assert "frame 2 of 2: O = 1.0000, u = 1.0000" in page
+    page = dom(site, "#frame=99", tmp_path)  # clamped to the last frame
+    assert 'data-frame="2"' in re.search(r"<body[^>]*>", page).group(0)
+
+
+def test_keys_and_slider_change_the_frame(site, tmp_path):
+    page = dom(site, "?selftest#frame=1", tmp_path)
+    found = re.search(r'<pre id="selftest">(.*?)</pre>', page, re.S)
+    assert found, "the page's self-test did not run"
+    steps = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    frames = [s[1] for s in steps[:8]]
+    assert frames == [0, 1, 2, 1, 2, 2, 0, 0]  # Home, →, →, ←, End, → (at the end), Home, ← (at 0)
+    assert steps[1][2] == "#frame=1"  # the address follows
+    assert steps[8] == ["slider", 2, "#frame=2"]
+    assert steps[9][0].startswith("toggle ") and "&hide=" in steps[9][2]
+    assert steps[11] == ["playing", True] and steps[13] == ["playing", False]  # space plays, space pauses
+
+
+def test_explore_bad_folder_is_one_error_line(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "projrender", "explore", str(tmp_path / "missing")],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and run.stderr.count("\n") == 1 and run.stderr.startswith("error: ")
+    assert not (tmp_path / "missing").exists()
