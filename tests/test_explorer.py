@@ -48,12 +48,16 @@ def site(tmp_path_factory):
     return out
 
 
-def chromium(args: list[str], tmp: Path) -> str:
-    return subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+def chromium(args: list[str], tmp: Path, log: list | None = None) -> str:
+    """Chromium's stdout; with ``log``, its console messages (one per line) are appended to it."""
+    run = subprocess.run([CHROMIUM, "--enable-logging=stderr", "--v=0", "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
                            "--disable-quic", "--no-first-run", "--disable-background-networking",
                            "--disable-component-update", "--disable-sync", "--force-color-profile=srgb",
                            "--hide-scrollbars", "--virtual-time-budget=5000", f"--user-data-dir={tmp / 'profile'}",
-                           *args], check=True, capture_output=True, text=True, timeout=120).stdout
+                           *args], check=True, capture_output=True, text=True, timeout=120)
+    if log is not None:
+        log.extend(line for line in run.stderr.splitlines() if ":CONSOLE" in line)
+    return run.stdout
 
 
 def screenshot(site: Path, fragment: str, tmp: Path) -> np.ndarray:
@@ -114,8 +118,8 @@ def test_layers_are_exact_patches(site):
     assert (composed == expected).all()
 
 
-def dom(site: Path, url_tail: str, tmp: Path) -> str:
-    return chromium(["--dump-dom", (site / "explorer" / "index.html").as_uri() + url_tail], tmp)
+def dom(site: Path, url_tail: str, tmp: Path, log: list | None = None) -> str:
+    return chromium(["--dump-dom", (site / "explorer" / "index.html").as_uri() + url_tail], tmp, log)
 
 
 def test_deep_links_restore_the_state(site, tmp_path):
@@ -128,7 +132,9 @@ def test_deep_links_restore_the_state(site, tmp_path):
 
 
 def test_keys_and_slider_change_the_frame(site, tmp_path):
-    page = dom(site, "?selftest#frame=1", tmp_path)
+    console = []
+    page = dom(site, "?selftest#frame=1", tmp_path, console)
+    assert console == []  # no errors, no failed loads, nothing logged
     found = re.search(r'<pre id="selftest">(.*?)</pre>', page, re.S)
     assert found, "the page's self-test did not run"
     steps = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
@@ -138,6 +144,13 @@ def test_keys_and_slider_change_the_frame(site, tmp_path):
     assert steps[8] == ["slider", 2, "#frame=2"]
     assert steps[9][0].startswith("toggle ") and "&hide=" in steps[9][2]
     assert steps[11] == ["playing", True] and steps[13] == ["playing", False]  # space plays, space pauses
+    side = json.loads((site / "rays" / "frame_0002.json").read_text())["rays"]
+    hovered = next(r for r in side if r["hit"] is not None)
+    assert steps[14][:2] == ["hover", hovered["pixel"]]
+    shown = steps[14][2]
+    assert f"distance {hovered['distance']:.6g}" in shown
+    assert f"depth    {hovered['depth']:.6g}" in shown
+    assert steps[15] == ["pinned", shown]  # a click pins the record: moving away keeps it
 
 
 def test_explore_bad_folder_is_one_error_line(tmp_path):

@@ -197,6 +197,17 @@
     const box = document.querySelector("#layers input");
     if (box) { box.checked = false; box.dispatchEvent(new Event("change")); out.push(["toggle " + box.value, state.frame, location.hash]); }
     press(" "); out.push(["playing", state.playing]); press(" "); out.push(["playing", state.playing]);
+    state.view = "all"; draw();
+    const ray = D.frames[state.frame].rays.find((r) => r.hit !== null), prim = D.panels.primary;
+    if (ray && prim) {
+      const box = viewport.getBoundingClientRect();
+      const at = { clientX: box.left + prim[0] + ray.pixel[0], clientY: box.top + prim[1] + ray.pixel[1], bubbles: true };
+      viewport.dispatchEvent(new MouseEvent("mousemove", at));
+      out.push(["hover", ray.pixel, $("ray").textContent]);
+      viewport.dispatchEvent(new MouseEvent("click", at));
+      viewport.dispatchEvent(new MouseEvent("mousemove", { clientX: box.left + 1, clientY: box.top + 1, bubbles: true }));
+      out.push(["pinned", $("ray").textContent]);
+    }
     const pre = document.createElement("pre"); pre.id = "selftest"; pre.textContent = JSON.stringify(out);
     document.body.appendChild(pre);
   }
