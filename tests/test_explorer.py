@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import projrender
-from projrender import io
+from projrender import explorer, io
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 #: The page stacks the PNGs at 1:1 in sRGB; decoded screenshot pixels may differ by this much (8-bit levels).
@@ -102,20 +102,27 @@ def test_the_page_needs_nothing_outside_its_folder(site):
         assert target.is_file() and root.resolve() in target.parents, ref
 
 
-def test_layers_are_exact_patches(site):
-    """Each patch is the pixels the layer-off render changes, nothing else, and it exists for each overlay."""
+def test_each_layer_off_is_the_render_without_it(site):
+    """Frame + a layer's patch = the frame rendered with that overlay off, for every layer; the patch
+    covers only the pixels that differ."""
     data = json.loads((site / "explorer" / "data.js").read_text().split("=", 1)[1].rstrip(";\n"))
-    assert {"rays", "markers", "view_volume", "image_plane", "virtual_eye", "labels"} <= set(data["layers"])
-    off = json.loads(json.dumps(CONFIG))
-    off["overlay"]["view_volume"] = {"show": False}
-    expected = np.asarray(projrender.frame(off, 2)).astype(int)
+    assert {"rays", "markers", "view_volume", "image_plane", "virtual_eye", "labels", "matrix"} == set(data["layers"])
     frame, _ = io.read_image(site / "frames" / "frame_0002.png")
-    file, x, y, w, h = data["frames"][2]["patches"]["view_volume"]
-    rgba, _ = io.read_image(site / "explorer" / file)
-    composed = frame.astype(int).copy()
-    region = composed[y:y + h, x:x + w]
-    region[rgba[..., 3] == 255] = rgba[..., :3][rgba[..., 3] == 255]
-    assert (composed == expected).all()
+    for layer in data["layers"]:
+        expected = np.asarray(projrender.frame(explorer.config_without(CONFIG, layer), 2)).astype(int)
+        composed = frame.astype(int).copy()
+        patch = data["frames"][2]["patches"].get(layer)
+        if patch is None:
+            assert (composed == expected).all(), layer
+            continue
+        file, x, y, w, h = patch
+        rgba, _ = io.read_image(site / "explorer" / file)
+        assert set(np.unique(rgba[..., 3])) == {0, 255}, layer
+        on = rgba[..., 3] == 255
+        region = composed[y:y + h, x:x + w]
+        assert (region[on] != rgba[..., :3][on]).any(axis=1).all(), layer  # only pixels that change
+        region[on] = rgba[..., :3][on]
+        assert (composed == expected).all(), layer
 
 
 def dom(site: Path, url_tail: str, tmp: Path, log: list | None = None) -> str:
@@ -129,6 +136,22 @@ def test_deep_links_restore_the_state(site, tmp_path):
     assert "frame 2 of 2: O = 1.0000, u = 1.0000" in page
     page = dom(site, "#frame=99", tmp_path)  # clamped to the last frame
     assert 'data-frame="2"' in re.search(r"<body[^>]*>", page).group(0)
+    assert "theme-dark" in body and "--bg:rgb(26,26,28)" in body  # the dark theme's figure_background
+
+
+def test_view_shows_one_panel(site, tmp_path):
+    frame, _ = io.read_image(site / "frames" / "frame_0000.png")
+    shot = screenshot(site, "#frame=0&view=observer&chrome=0", tmp_path)
+    w, h = CONFIG["image"]["width"], CONFIG["image"]["height"]
+    assert np.abs(shot[:h, :w] - frame[:, w:2 * w]).max() <= SCREENSHOT_TOLERANCE
+    assert (shot[h:, :] == shot[h, 0]).all() and (shot[:, w:] == shot[0, w]).all()
+
+
+def test_light_theme(tmp_path):
+    light = dict(CONFIG, theme="light", sweep={"frames": 1}, overlay={"rays": False})
+    projrender.render(light, tmp_path / "out")
+    body = re.search(r"<body[^>]*>", (tmp_path / "out" / "explorer" / "index.html").read_text()).group(0)
+    assert "theme-light" in body and "--bg:rgb(255,255,255)" in body
 
 
 def test_keys_and_slider_change_the_frame(site, tmp_path):
@@ -158,3 +181,9 @@ def test_explore_bad_folder_is_one_error_line(tmp_path):
                          capture_output=True, text=True)
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and run.stderr.startswith("error: ")
     assert not (tmp_path / "missing").exists()
+    (tmp_path / "part").mkdir()
+    (tmp_path / "part" / "manifest.json").write_text(json.dumps({"config_data": {}, "frames": [], "complete": False}))
+    run = subprocess.run([sys.executable, "-m", "projrender", "explore", str(tmp_path / "part")],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and run.stderr.count("\n") == 1 and "not complete" in run.stderr
+    assert not (tmp_path / "part" / "explorer").exists()

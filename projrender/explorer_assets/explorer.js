@@ -62,7 +62,7 @@
   function draw() {
     const f = D.frames[state.frame];
     const nodes = [image(f.file)];
-    for (const name of D.layers) {
+    for (const name of [...D.layers].reverse()) {  // the first layers on top: rays over markers (see docs)
       const p = f.patches[name];
       if (!p) continue;
       const img = image(p[0]);
