@@ -893,6 +893,10 @@ def _assemble(out_dir: Path, formats: list[str] | None, fps: float | None) -> As
     animations = animate(out_dir, entries, formats, fps or cfg.output.fps, cfg.output.gif_width, cfg.name)
     merged = dict(first, frames=entries, complete=True, shard=None, animations=animations)
     io.write_json(out_dir / MANIFEST, merged)
+    if cfg.output.explorer:
+        from . import explorer  # reads the manifest just written
+
+        explorer.write_explorer(out_dir)
     return Assembled(out_dir / MANIFEST, len(entries), animations)
 
 

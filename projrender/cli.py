@@ -149,14 +149,15 @@ def assemble(folder, animation, fps, wait, quiet):
 @main.command()
 @click.argument("folder", type=click.Path(path_type=Path))
 @click.option("--threads", type=click.IntRange(min=1), help="Tracing threads (default: all cores).")
+@click.option("--wait", is_flag=True, help="Wait for a render of FOLDER to end.")
 @click.option("--quiet", "-q", is_flag=True)
-def explore(folder, threads, quiet):
+def explore(folder, threads, wait, quiet):
     """Build FOLDER/explorer/index.html for the complete render in FOLDER: scrub it, toggle its overlays."""
     from . import explorer
 
     _setup_logging(quiet)
     try:
-        index = explorer.write_explorer(folder, threads)
+        index = explorer.explore(folder, threads, wait)
     except ConfigError as exc:
         _fail(str(exc))
     except (pipeline.NonFiniteColour, OSError) as exc:

@@ -190,6 +190,15 @@ def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> 
             "panels": _panel_cells(manifest), "theme": theme.get("name", "dark"), "frames": frames}
 
 
+def explore(out_dir: str | Path, threads: int | None = None, wait: bool = False) -> Path:
+    """``projrender explore``: write_explorer holding the folder's lock (``wait``: for another holder)."""
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise ConfigError(f"{out_dir}: not a folder; give a render's output folder")
+    with batch.output_lock(out_dir, wait=wait):
+        return write_explorer(out_dir, threads)
+
+
 def _css_colour(rgb) -> str:
     return "rgb(" + ",".join(str(int(round(255 * float(c)))) for c in rgb) + ")"
 
