@@ -148,8 +148,12 @@ def test_view_shows_one_panel(site, tmp_path):
 
 
 def test_light_theme(tmp_path):
-    light = dict(CONFIG, theme="light", sweep={"frames": 1}, overlay={"rays": False})
+    light = dict(CONFIG, theme="light", sweep={"frames": 1}, overlay={"rays": False}, output={})
     projrender.render(light, tmp_path / "out")
+    assert not (tmp_path / "out" / "explorer").exists()
+    light["output"] = {"explorer": True}
+    again = projrender.render(light, tmp_path / "out")
+    assert again.summary.rendered == 0  # output.explorer is not in the digest: the frame stays
     body = re.search(r"<body[^>]*>", (tmp_path / "out" / "explorer" / "index.html").read_text()).group(0)
     assert "theme-light" in body and "--bg:rgb(255,255,255)" in body
 

@@ -216,5 +216,9 @@
   build();
   Object.assign(state, parseHash(location.hash));
   draw();
+  const first = image(D.frames[state.frame].file);  // when the first frame is decoded (ms since navigation)
+  (first.decode ? first.decode() : Promise.resolve()).then(() => {
+    document.body.dataset.firstFrameMs = Math.round(performance.now());
+  }).catch(() => {});
   if (new URLSearchParams(location.search).has("selftest")) selftest();
 })();
