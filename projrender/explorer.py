@@ -94,6 +94,10 @@ def _read_manifest(out_dir: Path) -> dict:
     if not m.get("complete") or not m["frames"]:
         raise ConfigError(f"{out_dir}: the render is not complete (render every frame, or assemble its shards)")
     for e in m["frames"]:
+        if not (isinstance(e, dict) and isinstance(e.get("index"), int) and isinstance(e.get("files"), dict)
+                and isinstance(e["files"].get("frame"), str)):
+            raise ConfigError(f"{out_dir / batch.MANIFEST}: frames: an entry without index or files.frame; "
+                              f"render again")
         if not (out_dir / e["files"]["frame"]).is_file():
             raise ConfigError(f"{out_dir}: {e['files']['frame']} is missing (render the config again)")
     return m

@@ -130,6 +130,7 @@
   function key(e) {
     if (e.target.tagName === "SELECT" || (e.target.tagName === "INPUT" && e.target.type !== "range"
         && e.target.type !== "checkbox")) return;
+    if (e.key === " " && (e.target.tagName === "BUTTON" || e.target.type === "checkbox")) return;  // its own action
     const moves = { ArrowRight: 1, ArrowLeft: -1 };
     if (e.key in moves) go(state.frame + moves[e.key]);
     else if (e.key === "Home") go(0);
