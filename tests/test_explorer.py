@@ -87,6 +87,24 @@ def test_rays_off_is_the_render_without_rays(site, tmp_path):
     assert np.abs(shot[:h, :w] - expected).max() <= SCREENSHOT_TOLERANCE
 
 
+def test_each_toggle_changes_exactly_its_layer(site, tmp_path):
+    """In the browser, each layer off (and rays with markers off) is the render without that overlay."""
+    frame, _ = io.read_image(site / "frames" / "frame_0002.png")
+    h, w = frame.shape[:2]
+    cases = [[layer] for layer in explorer.present_layers(config_data(site))] + [["rays", "markers"]]
+    for hidden in cases:
+        off = CONFIG
+        for layer in hidden:
+            off = explorer.config_without(off, layer)
+        expected = np.asarray(projrender.frame(off, 2)).astype(int)
+        shot = screenshot(site, f"#frame=2&hide={','.join(hidden)}&chrome=0", tmp_path)
+        assert np.abs(shot[:h, :w] - expected).max() <= SCREENSHOT_TOLERANCE, hidden
+
+
+def config_data(site: Path) -> dict:
+    return json.loads((site / "manifest.json").read_text())["config_data"]
+
+
 def test_the_page_needs_nothing_outside_its_folder(site):
     root = site / "explorer"
     texts = {p: p.read_text() for p in root.rglob("*") if p.suffix in (".html", ".js", ".css")}
