@@ -103,7 +103,7 @@ def _read_manifest(out_dir: Path) -> dict:
     return m
 
 
-def _base_dir(manifest: dict, out_dir: Path) -> Path:
+def _base_dir(manifest: dict) -> Path:
     """The folder mesh paths in config_data are relative to: the source config's."""
     source = manifest.get("config") or ""
     if source.startswith("<") or not source:
@@ -143,7 +143,7 @@ def _panel_cells(manifest: dict) -> dict:
     from .layout import layout_grid
 
     names = list(manifest.get("panels") or ["primary"])
-    w, h = manifest["image"]["width"], manifest["image"]["height"]
+    w, h = manifest["config_data"]["image"]["width"], manifest["config_data"]["image"]["height"]
     _, cols = layout_grid(len(names), manifest["config_data"].get("layout", "row"))
     return {n: [(i % cols) * w, (i // cols) * h, w, h] for i, n in enumerate(names)}
 
@@ -153,10 +153,10 @@ def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> 
     root = out_dir / EXPLORER_DIR
     data = manifest["config_data"]
     layers = present_layers(data)
-    base = _base_dir(manifest, out_dir)
+    base = _base_dir(manifest)
     jobs = {name: pipeline.job_from_dict(config_without(data, name), None, base, manifest.get("config", ""),
                                          threads) for name in layers}
-    count = manifest["frame_count"]
+    count = int(manifest.get("frame_count") or len(manifest["frames"]))
     frames, previous = [], None
     for e in sorted(manifest["frames"], key=lambda e: e["index"]):
         k = e["index"]
