@@ -209,3 +209,17 @@ def test_explore_bad_folder_is_one_error_line(tmp_path):
                          capture_output=True, text=True)
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and "not complete" in run.stderr
     assert not (tmp_path / "part" / "explorer").exists()
+
+
+def test_far_plane_sampling_has_a_probes_layer(tmp_path):
+    far = dict(CONFIG, sweep={"frames": 1}, overlay={"rays": {"grid": [3, 2], "sampling": "far-plane"}})
+    projrender.render(far, tmp_path / "out")
+    data = json.loads((tmp_path / "out" / "explorer" / "data.js").read_text().split("=", 1)[1].rstrip(";\n"))
+    assert "probes" in data["layers"]
+    file, x, y, w, h = data["frames"][0]["patches"]["probes"]
+    frame, _ = io.read_image(tmp_path / "out" / "frames" / "frame_0000.png")
+    rgba, _ = io.read_image(tmp_path / "out" / "explorer" / file)
+    on = rgba[..., 3] == 255
+    composed = frame.astype(int).copy()
+    composed[y:y + h, x:x + w][on] = rgba[..., :3][on]
+    assert (composed == np.asarray(projrender.frame(explorer.config_without(far, "probes"), 0))).all()
