@@ -76,7 +76,14 @@ def cli(*args, fault=None, **kw):
     if fault:
         env[FAULT_ENV] = fault
     return subprocess.run([sys.executable, "-m", "projrender", *map(str, args)], capture_output=True, text=True,
-                          env=env, **kw)
+                          env=env, preexec_fn=_default_sigint, **kw)
+
+
+def _default_sigint() -> None:
+    """The render gets Ctrl-C as a terminal would give it: a test suite started
+    in the background (``pytest &``) inherits SIGINT ignored, and Python then
+    keeps ignoring it (the Ctrl-C tests would see a render that never stops)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 @pytest.fixture(scope="module")
