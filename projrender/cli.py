@@ -47,7 +47,7 @@ def _fail(message: str, status: int = EXIT_BAD_INPUT) -> None:
 
 def _load(config: Path, out: Path | None, threads: int | None = None) -> pipeline.Job:
     try:
-        return pipeline.load_job(config, out, threads)
+        return api.load(config, out, threads)
     except ConfigError as exc:
         _fail(str(exc))
 

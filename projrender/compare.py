@@ -112,14 +112,10 @@ class Header:
 
 def read_header(path: Path) -> Header:
     """The header of an image file (no pixel is decoded); Unreadable if not an image."""
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        raise Unreadable(f"{path}: cannot read image ({oiio.geterror() or 'unknown format'})")
-    try:
-        spec = inp.spec()
-        return Header(spec.width, spec.height, tuple(spec.channelnames), str(spec.format))
-    finally:
-        inp.close()
+    head = io.read_attributes(path)
+    if head is None:
+        raise Unreadable(f"{path}: cannot read image (not an image OpenImageIO knows)")
+    return Header(head["width"], head["height"], head["channelnames"], head["format"])
 
 
 def _read(path: Path) -> np.ndarray:

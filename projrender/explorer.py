@@ -14,6 +14,7 @@ the folder works from file:// and from any static server.
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import shutil
@@ -21,9 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import batch, io, pipeline, sweep
+from . import batch, io, labels, pipeline, sweep
 from .config import ConfigError
-from .tolerances import MATRIX_CHANGE_TOLERANCE
 
 EXPLORER_DIR = "explorer"
 ASSETS = Path(__file__).with_name("explorer_assets")
@@ -54,12 +54,6 @@ def _get(data: dict, path: tuple) -> object:
     return data
 
 
-def _set(data: dict, path: tuple, value) -> None:
-    for key in path[:-1]:
-        data = data.setdefault(key, {})
-    data[path[-1]] = value
-
-
 def present_layers(config_data: dict) -> list[str]:
     """The layers a render has: each overlay that was drawn (probes only with far-plane sampling)."""
     found = []
@@ -79,9 +73,9 @@ def present_layers(config_data: dict) -> list[str]:
 
 def config_without(config_data: dict, layer: str) -> dict:
     """config_data with ``layer``'s overlay settings off (a deep copy)."""
-    data = json.loads(json.dumps(config_data))
+    data = copy.deepcopy(config_data)
     for path in LAYERS[layer][0]:
-        _set(data, path, False)
+        sweep.set_path(data, ".".join(path), False)
     return data
 
 
@@ -140,12 +134,12 @@ def _copy(src: Path, dst: Path) -> None:
 
 def _panel_cells(manifest: dict) -> dict:
     """Panel name -> [x, y, w, h] of its cell in the frame (the row/column/grid layout)."""
-    from .layout import layout_grid
+    from .layout import panel_origins
 
     names = list(manifest.get("panels") or ["primary"])
     w, h = manifest["config_data"]["image"]["width"], manifest["config_data"]["image"]["height"]
-    _, cols = layout_grid(len(names), manifest["config_data"].get("layout", "row"))
-    return {n: [(i % cols) * w, (i // cols) * h, w, h] for i, n in enumerate(names)}
+    origins, _ = panel_origins(len(names), manifest["config_data"].get("layout", "row"), (h, w))
+    return {n: [x, y, w, h] for n, (x, y) in zip(names, origins)}
 
 
 def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> dict:
@@ -154,8 +148,10 @@ def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> 
     data = manifest["config_data"]
     layers = present_layers(data)
     base = _base_dir(manifest)
-    jobs = {name: pipeline.job_from_dict(config_without(data, name), None, base, manifest.get("config", ""),
-                                         threads) for name in layers}
+    jobs = {}
+    for name in layers:  # the geometry is the same whatever is drawn over it: one scene, built once
+        jobs[name] = pipeline.job_from_dict(config_without(data, name), None, base, manifest.get("config", ""),
+                                            threads, scene_of=next(iter(jobs.values()), None))
     count = int(manifest.get("frame_count") or len(manifest["frames"]))
     frames, previous = [], None
     for e in sorted(manifest["frames"], key=lambda e: e["index"]):
@@ -178,8 +174,7 @@ def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> 
                 patches[name] = [rel, x, y, int(rgba.shape[1]), int(rgba.shape[0])]
         primary = (e.get("cameras") or {}).get("primary") or {}
         m = np.array(primary.get("clip_from_eye", np.eye(4)), float)
-        changed = (np.zeros((4, 4), bool) if previous is None
-                   else np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * max(1.0, float(np.abs(m).max())))
+        changed = labels.changed_entries(m, previous)
         previous = m
         rays = []
         if "sidecar" in e["files"] and (out_dir / e["files"]["sidecar"]).is_file():

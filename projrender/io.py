@@ -313,7 +313,8 @@ def read_attributes(path: Path) -> dict | None:
     try:
         spec = inp.spec()
         out = {a.name: a.value for a in spec.extra_attribs}
-        out.update(width=spec.width, height=spec.height, channels=spec.nchannels)
+        out.update(width=spec.width, height=spec.height, channels=spec.nchannels,
+                   channelnames=tuple(spec.channelnames), format=str(spec.format))
         return out
     finally:
         inp.close()

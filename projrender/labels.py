@@ -471,6 +471,14 @@ def format_entry(x: float) -> str:
     return f"{x:.4g}" if 1e-3 <= abs(x) < 1e4 else f"{x:.2e}"
 
 
+def changed_entries(m: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+    """(4, 4) bool: the entries of ``m`` that moved since ``previous`` by more
+    than MATRIX_CHANGE_TOLERANCE of the largest entry (none without a previous)."""
+    if previous is None:
+        return np.zeros(np.shape(m), bool)
+    return np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * max(1.0, float(np.abs(m).max()))
+
+
 def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: Colours | None = None,
                heading: str = "P(O) = clip_from_eye") -> Label:
     """The 4x4 matrix as a table under its heading; entries that changed
@@ -479,9 +487,7 @@ def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: C
     cells = [[format_entry(v) for v in row] for row in m]
     col_w = [max(compose.measure(cells[r][c], size, compose.MONO)[0] for r in range(4)) for c in range(4)]
     line = int(round(size * 1.35))
-    scale = max(1.0, float(np.abs(m).max()))
-    changed = (np.zeros((4, 4), bool) if previous is None
-               else np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * scale)
+    changed = changed_entries(m, previous)
     texts = [Text(0, size, heading, size, compose.FONT, colours.dim)]
     right = np.cumsum(col_w) + size * np.arange(4)
     for r in range(4):

@@ -24,18 +24,24 @@ def layout_grid(n: int, mode: str = "row") -> tuple[int, int]:
     return math.ceil(n / cols), cols
 
 
+def panel_origins(n: int, mode: str, size: tuple[int, int]) -> tuple[list[tuple[int, int]], tuple[int, int]]:
+    """Where ``n`` panels of ``size`` (height, width) go in a frame laid out
+    by ``mode``: each panel's top-left (x, y), row-major, and the frame's
+    (height, width). The one rule the PNG, the SVG/PDF and the explorer share."""
+    h, w = size
+    rows, cols = layout_grid(n, mode)
+    return [((i % cols) * w, (i // cols) * h) for i in range(n)], (rows * h, cols * w)
+
+
 def layout(panels: list[np.ndarray], mode: str = "row") -> np.ndarray:
-    """Place equally sized panels (H, W, 3) by ``layout_grid``, row-major,
-    empty cells black."""
-    n = len(panels)
-    if n == 1:
+    """Place equally sized panels (H, W, 3) by ``panel_origins``, empty cells black."""
+    if len(panels) == 1:
         return panels[0]
     h, w = panels[0].shape[:2]
-    rows, cols = layout_grid(n, mode)
-    out = np.zeros((rows * h, cols * w, 3), np.float32)
-    for i, p in enumerate(panels):
-        r, c = divmod(i, cols)
-        out[r * h:(r + 1) * h, c * w:(c + 1) * w] = p
+    origins, frame = panel_origins(len(panels), mode, (h, w))
+    out = np.zeros(frame + (3,), np.float32)
+    for (x, y), p in zip(origins, panels):
+        out[y:y + h, x:x + w] = p
     return out
 
 

@@ -133,9 +133,11 @@ def load_job(path: Path, out_dir: Path | None = None, threads: int | None = None
 
 
 def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path("."),
-                  source: str = "", threads: int | None = None) -> Job:
+                  source: str = "", threads: int | None = None, scene_of: Job | None = None) -> Job:
     """A Job from a config mapping (what the YAML file holds); mesh paths are
-    relative to ``base_dir``. Builds the scene, so every error comes first."""
+    relative to ``base_dir``. Builds the scene, so every error comes first,
+    or takes ``scene_of``'s (another job of the same objects and cameras,
+    differing only in what is drawn over them: built once, not again)."""
     raw = dict(raw)
     raw.setdefault("name", "projrender")
     base = validate(raw, source=source)
@@ -152,13 +154,13 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
         if problem:
             raise ConfigError(with_source(source, f"scene.objects[{i}].mesh: {problem}"))
     out = Path(out_dir) if out_dir is not None else Path(base.output.dir or f"outputs/{base.name}")
-    job = Job(base, frames, out, base_dir, source, raw, threads)
+    job = Job(base, frames, out, base_dir, source, raw, threads,
+              _scene=scene_of.scene() if scene_of is not None else None)
     try:
         job.scene()
     except SceneError as exc:
         raise ConfigError(with_source(source, str(exc))) from None
     return job
-
 
 
 # ---------------------------------------------------------------------- views

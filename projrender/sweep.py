@@ -98,11 +98,11 @@ def _with_values(raw: dict, values: dict) -> dict:
     data = copy.deepcopy(raw)
     data.pop("sweep", None)
     for key, value in values.items():
-        _set_path(data, key, value)
+        set_path(data, key, value)
     return data
 
 
-def _set_path(data: dict, key: str, value) -> None:
+def set_path(data: dict, key: str, value) -> None:
     """data[a][b][0][c] = value for key 'a.b.0.c', creating mappings on the way."""
     parts = key.split(".")
     node = data

@@ -70,9 +70,9 @@ def frame_document(recorders: list[raster.Recorder], size: tuple[int, int], mode
     """A frame's panels laid out as ``panel_layout.layout`` lays them out; ``size``
     is a panel's (height, width)."""
     h, w = size
-    rows, cols = panel_layout.layout_grid(len(recorders), mode)
-    panels = [Placed((i % cols) * w, (i // cols) * h, w, h, rec) for i, rec in enumerate(recorders)]
-    return Document(cols * w, rows * h, panels, digest)
+    origins, (height, width) = panel_layout.panel_origins(len(recorders), mode, size)
+    panels = [Placed(x, y, w, h, rec) for (x, y), rec in zip(origins, recorders)]
+    return Document(width, height, panels, digest)
 
 
 def figure_document(cells: list[list[raster.Recorder]], origins: list[tuple[int, int]], size: tuple[int, int],
