@@ -165,24 +165,51 @@ class Camera:
             out.append(np.stack([c, px - c, py - c]))
         return out[0], out[1]
 
+    def ray_bases(self, origin=None, dtype=np.float64) -> np.ndarray:
+        """The affine unprojection's coefficients, rebased and cast: (6, 3) of
+        ``dtype`` with rows c0, a_x, a_y (the near plane, c0 less ``origin``,
+        subtracted in float64) and dc, da_x, da_y (far plane minus near), so
+        that the ray through ndc (x, y) is o = c0 + x a_x + y a_y,
+        d = dc + x da_x + y da_y."""
+        near, far = self.plane_bases
+        shift = np.zeros(3) if origin is None else np.asarray(origin, dtype=np.float64)
+        return np.ascontiguousarray(np.concatenate([[near[0] - shift], near[1:], far - near]), dtype=dtype)
+
     def rays_ndc(self, x_n, y_n, origin=None, dtype=np.float64):
-        """Rays through ndc points, by the affine unprojection.
+        """Rays through ndc points, by the affine unprojection (``ray_bases``).
 
         x_n, y_n : broadcastable arrays of shape S (e.g. (1, W) and (H, 1)).
         origin : (3,) float64 subtracted (in float64) before the cast, i.e.
         the rays are returned in a frame rebased to ``origin``.
         Returns (origins, directions), each S + (3,) of ``dtype``; the point
         at parameter t is origins + t * directions, t = 0 on the near plane,
-        t = 1 at eye depth ``ray_far``.
+        t = 1 at eye depth ``ray_far``. Evaluated as (c0 + x a_x) + y a_y in
+        ``dtype``, the order packets.py's lanes follow.
         """
-        near, far = self.plane_bases
-        shift = np.zeros(3) if origin is None else np.asarray(origin, dtype=np.float64)
-        c0 = (near[0] - shift).astype(dtype)
-        ax0, ay0 = near[1].astype(dtype), near[2].astype(dtype)
-        dc, dax, day = (far - near).astype(dtype)
+        c0, ax0, ay0, dc, dax, day = self.ray_bases(origin, dtype)
         x = np.asarray(x_n, dtype=dtype)[..., None]
         y = np.asarray(y_n, dtype=dtype)[..., None]
         return c0 + x * ax0 + y * ay0, dc + x * dax + y * day
+
+    def sample_ndc(self, rows: tuple[int, int] | None = None, offsets=None, dtype=np.float64,
+                   index: np.ndarray | None = None):
+        """ndc (x_n, y_n) of the samples of rows [r0, r1) (default all): the
+        pixel centres, or ``offsets`` (H, W, 2) in [0, 1) inside each pixel.
+        Returns two arrays of ``dtype`` broadcastable to (r1 - r0, W), or (m,)
+        each for the flat positions ``index`` within the rows."""
+        r0, r1 = rows if rows is not None else (0, self.height)
+        if offsets is None and index is None:
+            xs, ys = spaces.pixel_centres_ndc(self.width, self.height)
+            return xs[None, :].astype(dtype), ys[r0:r1, None].astype(dtype)
+        flat = np.arange((r1 - r0) * self.width) if index is None else np.asarray(index)
+        row, col = np.divmod(flat, self.width)
+        row = row + r0
+        inside = 0.5 if offsets is None else offsets[row, col]
+        ndc = spaces.ndc_from_raster(np.column_stack([col, row]) + inside, self.width, self.height)
+        x_n, y_n = ndc[..., 0].astype(dtype), ndc[..., 1].astype(dtype)
+        if index is None:
+            return x_n.reshape(r1 - r0, self.width), y_n.reshape(r1 - r0, self.width)
+        return x_n, y_n
 
     def pixel_rays(self, origin=None, offsets=None, rows: tuple[int, int] | None = None, dtype=np.float32,
                    index: np.ndarray | None = None):
@@ -196,17 +223,7 @@ class Camera:
         rebased to ``origin``; a pixel's ray is the same whichever of these
         calls builds it.
         """
-        r0, r1 = rows if rows is not None else (0, self.height)
-        if offsets is None and index is None:
-            xs, ys = spaces.pixel_centres_ndc(self.width, self.height)
-            x_n, y_n = xs[None, :], ys[r0:r1, None]
-        else:
-            flat = np.arange((r1 - r0) * self.width) if index is None else np.asarray(index)
-            row, col = np.divmod(flat, self.width)
-            row = row + r0
-            inside = 0.5 if offsets is None else offsets[row, col]
-            ndc = spaces.ndc_from_raster(np.column_stack([col, row]) + inside, self.width, self.height)
-            x_n, y_n = ndc[..., 0], ndc[..., 1]
+        x_n, y_n = self.sample_ndc(rows, offsets, dtype, index)
         o, d = self.rays_ndc(x_n, y_n, origin, dtype=dtype)
         return o.reshape(-1, 3), d.reshape(-1, 3)
 

@@ -637,7 +637,9 @@ class ImageConfig(Strict):
 
 class TraceConfig(Strict):
     refine: bool = True  # float64 re-intersection of every hit with its triangle
-    backend: Literal[BACKENDS] = "embree"  # reference: float64 BVH, exact and slow (tests, accuracy studies)
+    # packets: Embree's 16-ray packets (falls back to embree, with a warning, where its library will not load);
+    # embree: embreex's one-ray API; reference: float64 BVH, exact and slow (tests, accuracy studies)
+    backend: Literal[BACKENDS] = BACKENDS[0]
 
 
 # ---------------------------------------------------------------------- overlay

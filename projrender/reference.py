@@ -23,7 +23,7 @@ from typing import Sequence
 import numba
 import numpy as np
 
-from .trace import MISS, Hits, refine_with_planes, triangle_planes
+from .trace import MISS, Hits, PooledTracer, refine_with_planes, triangle_planes
 from .tolerances import BOX_TOLERANCE, EDGE_TOLERANCE
 
 #: Triangles per BVH leaf: few enough that a leaf costs little more than a
@@ -212,6 +212,8 @@ class ReferenceTracer:
         normal = np.zeros((n, 3), np.float32)
         normal[hit] = self._planes[k[hit], :3]
         return Hits(t, geom, prim, normal)
+
+    trace_pixels = PooledTracer.trace_pixels  # the camera's rays, then cast
 
     def intersect(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
         """``cast`` for any number of rays (the kernel spreads them over numba's threads)."""

@@ -1,9 +1,12 @@
-"""Ray casting: the Tracer protocol, its factory, and the Embree backend.
+"""Ray casting: the Tracer protocol, its factory, and the Embree backends.
 
-Every backend (``trace.backend``: ``embree``, this module's EmbreeTracer,
-the default; ``reference``, projrender.reference's float64 BVH) takes the
-same rays in the same rebased frame and returns the same Hits. See
-docs/design.md, "Precision".
+Every backend (``trace.backend``) takes the same rays in the same rebased
+frame and returns the same Hits. ``packets`` (projrender.packets, the
+default) calls Embree's 16-ray packet kernels in the library the embreex
+wheel ships and builds each pixel's ray lane by lane; ``embree`` (this
+module's EmbreeTracer) is embreex's one-ray API, and the fallback when that
+library cannot be loaded; ``reference`` (projrender.reference) is a float64
+BVH. See docs/design.md, "Precision" and "Tracing".
 
 Embree works in float32. Far from the origin float32 puts rays on the wrong
 triangle (at 1e5 units about a third of them), so the scene is rebased: the
@@ -14,17 +17,18 @@ and rays are built in that frame by the camera
 centre of the scene's bounding box. trimesh's own
 ``intersects_first`` casts to float32 first and is therefore not used.
 
-The Embree scene is created with the robust flag set explicitly, so rays
+The Embree scenes are created with the robust flag set explicitly, so rays
 through shared edges and vertices of a closed mesh do not leak.
 
-embreex releases the GIL inside ``run``: rays are cut into chunks that a
-thread pool traces concurrently; each ray's result is independent of the
-chunking, so the output does not depend on the thread count.
+Both Embree backends release the GIL while tracing: the renderer's bands of
+rows go to a thread pool; each ray's result is independent of the banding,
+so the output does not depend on the thread count.
 """
 
 from __future__ import annotations
 
 import os
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Protocol, Sequence
@@ -92,6 +96,10 @@ class Tracer(Protocol):
     def intersect(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
         """``cast`` for any number of rays, on every thread of the budget."""
 
+    def trace_pixels(self, camera, rows: tuple[int, int], offsets, t_max: float = 1.0) -> tuple[Hits, np.ndarray]:
+        """The rays of camera pixels of rows [r0, r1) (Camera.pixel_rays's, bit
+        for bit) and their hits, on this thread: (Hits, directions (n, 3) float32)."""
+
     def map(self, fn, items) -> list:
         """[fn(item) for item in items] on the tracer's threads, in item order."""
 
@@ -105,13 +113,27 @@ class Tracer(Protocol):
         """Release threads and native memory."""
 
 
-#: The backends of ``trace.backend``.
-BACKENDS = ("embree", "reference")
+#: The backends of ``trace.backend``; the first is the default.
+BACKENDS = ("packets", "embree", "reference")
+
+
+class TracerFallback(UserWarning):
+    """The packets backend could not be used; the embree backend traces instead."""
 
 
 def make_tracer(backend: str, meshes: Meshes, threads: int | None = None, origin=None) -> Tracer:
     """The tracer of ``backend`` over ``meshes`` (see Tracer), rebased at
-    ``origin`` (default: the meshes' bounding-box centre)."""
+    ``origin`` (default: the meshes' bounding-box centre). ``packets`` falls
+    back to ``embree``, with one TracerFallback warning saying why, where the
+    Embree library cannot be loaded."""
+    if backend == "packets":
+        from .packets import PacketsUnavailable, PacketTracer
+
+        try:
+            return PacketTracer(meshes, threads=threads, origin=origin)
+        except PacketsUnavailable as e:
+            warnings.warn(f"packet tracing unavailable ({e}); tracing with the embree backend", TracerFallback)
+            backend = "embree"
     if backend == "embree":
         return EmbreeTracer(meshes, threads=threads, origin=origin)
     if backend == "reference":
@@ -159,30 +181,26 @@ def refine_with_planes(plane: np.ndarray, origins: np.ndarray, directions: np.nd
     return t64
 
 
-class EmbreeTracer:
-    """The Tracer protocol on one Embree scene (embreex), built once per sweep.
+class PooledTracer:
+    """What the Embree backends share: the rebased frame, the float64 planes
+    of every triangle (for refinement), a thread pool of the budget's size.
 
     meshes : sequence of (vertices (v, 3) float64 world, faces (f, 3) int);
-    the geometry id of a hit is the index in this sequence. origin : the
-    rebased frame's origin (default the bounding-box centre; zeros gives raw
-    world coordinates, to show why we rebase).
+    ``local_meshes`` holds them rebased to ``origin`` (float64 vertices,
+    int32 faces) for the subclass to hand to its library.
     """
 
-    def __init__(self, meshes: Meshes, threads: int | None = None, robust: bool = True, origin=None):
+    def __init__(self, meshes: Meshes, threads: int | None = None, origin=None):
         self.threads = threads or default_threads()
         self.origin = scene_origin(meshes) if origin is None else np.asarray(origin, dtype=np.float64)
-        self.robust = robust
-        self._scene = rtcore_scene.EmbreeScene(robust=robust)  # robust: no leaks at shared edges
-        local = []
+        self.local_meshes = []
         for v, f in meshes:
-            faces = np.ascontiguousarray(f, dtype=np.int32)
             # beyond float32's range (1e300 units away) vertices become inf and
             # Embree skips their triangles; scene.float32_frame warns if a camera sees them
             with np.errstate(over="ignore", invalid="ignore"):
                 rebased = np.asarray(v, np.float64) - self.origin
-                mesh_construction.TriangleMesh(self._scene, np.ascontiguousarray(rebased, dtype=np.float32), faces)
-            local.append((rebased, faces))
-        self._planes = triangle_planes(local)  # float64 rebased, for refinement
+            self.local_meshes.append((rebased, np.ascontiguousarray(f, dtype=np.int32)))
+        self._planes = triangle_planes(self.local_meshes)  # float64 rebased, for refinement
         self._first_face = np.cumsum([0] + [len(f) for _, f in meshes])[:-1]
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
 
@@ -195,28 +213,18 @@ class EmbreeTracer:
             self._pool.shutdown()
             self._pool = None
 
-    def __getstate__(self):
-        raise TypeError("an EmbreeTracer holds an Embree scene; build one per process")
+    @staticmethod
+    def misses(n: int) -> Hits:
+        """Hits of n rays that hit nothing."""
+        return Hits(np.full(n, np.inf, np.float32), np.full(n, MISS, np.int32),
+                    np.full(n, MISS, np.int32), np.zeros((n, 3), np.float32))
 
-    # ------------------------------------------------------------------ casting
-
-    def cast(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
-        """Nearest hit of each ray in (0, t_max], in one Embree call on this thread.
-
-        origins, directions : (n, 3) float32 in the rebased frame, n of the
-        order of CHUNK_RAYS. Returns Hits (normal zero where missed).
-        """
-        n = len(origins)
-        if self.empty or n == 0:
-            return Hits(np.full(n, np.inf, np.float32), np.full(n, MISS, np.int32),
-                        np.full(n, MISS, np.int32), np.zeros((n, 3), np.float32))
-        r = self._scene.run(np.ascontiguousarray(origins, dtype=np.float32),
-                            np.ascontiguousarray(directions, dtype=np.float32),
-                            dists=float(min(t_max, UNBOUNDED_T)), output=1)
-        geom = r["geomID"]
-        hit = geom != MISS
-        return Hits(np.where(hit, r["tfar"], np.float32(np.inf)), geom, np.where(hit, r["primID"], MISS),
-                    np.where(hit[:, None], r["Ng"], np.float32(0.0)))
+    def trace_pixels(self, camera, rows: tuple[int, int], offsets, t_max: float = 1.0):
+        """The rays of the pixels of rows [r0, r1) (Camera.pixel_rays, in the
+        rebased frame) and their nearest hits; offsets : None for pixel centres
+        or (H, W, 2) jitter. Returns (Hits, directions (n, 3) float32)."""
+        origins, directions = camera.pixel_rays(self.origin, offsets, rows)
+        return self.cast(origins, directions, t_max), directions
 
     def intersect(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
         """``cast`` for any number of rays, in CHUNK_RAYS chunks over the thread pool.
@@ -236,8 +244,6 @@ class EmbreeTracer:
             return [fn(item) for item in items]
         return list(self._pool.map(fn, items))
 
-    # --------------------------------------------------------------- precision
-
     def planes(self, geom_id: np.ndarray, prim_id: np.ndarray) -> np.ndarray:
         """Planes (n, n . v0) of the hit triangles in the rebased frame, (m, 4) float64;
         n = (v1 - v0) x (v2 - v0), unnormalised."""
@@ -255,6 +261,45 @@ class EmbreeTracer:
         """
         return refine_with_planes(self.planes(hits.geom_id[index], hits.prim_id[index]), origins, directions,
                                   hits.t[index])
+
+
+class EmbreeTracer(PooledTracer):
+    """The Tracer protocol on one Embree scene through embreex (Embree's
+    one-ray API), built once per sweep.
+
+    meshes : sequence of (vertices (v, 3) float64 world, faces (f, 3) int);
+    the geometry id of a hit is the index in this sequence. origin : the
+    rebased frame's origin (default the bounding-box centre; zeros gives raw
+    world coordinates, to show why we rebase).
+    """
+
+    def __init__(self, meshes: Meshes, threads: int | None = None, robust: bool = True, origin=None):
+        super().__init__(meshes, threads, origin)
+        self.robust = robust
+        self._scene = rtcore_scene.EmbreeScene(robust=robust)  # robust: no leaks at shared edges
+        for rebased, faces in self.local_meshes:
+            with np.errstate(over="ignore", invalid="ignore"):
+                mesh_construction.TriangleMesh(self._scene, np.ascontiguousarray(rebased, dtype=np.float32), faces)
+
+    def __getstate__(self):
+        raise TypeError("an EmbreeTracer holds an Embree scene; build one per process")
+
+    def cast(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
+        """Nearest hit of each ray in (0, t_max], in one Embree call on this thread.
+
+        origins, directions : (n, 3) float32 in the rebased frame, n of the
+        order of CHUNK_RAYS. Returns Hits (normal zero where missed).
+        """
+        n = len(origins)
+        if self.empty or n == 0:
+            return self.misses(n)
+        r = self._scene.run(np.ascontiguousarray(origins, dtype=np.float32),
+                            np.ascontiguousarray(directions, dtype=np.float32),
+                            dists=float(min(t_max, UNBOUNDED_T)), output=1)
+        geom = r["geomID"]
+        hit = geom != MISS
+        return Hits(np.where(hit, r["tfar"], np.float32(np.inf)), geom, np.where(hit, r["primID"], MISS),
+                    np.where(hit[:, None], r["Ng"], np.float32(0.0)))
 
 
 # Offsetting a spawned ray's origin off the surface (Waechter and Binder, "A

@@ -50,8 +50,8 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
     when ``refine``. object_index : (k,) YAML index per geometry id.
 
     The image is cut into bands of rows of about CHUNK_RAYS pixels; each band
-    goes through rays -> Embree -> shading -> AOVs on one of the tracer's
-    threads, with its arrays in cache. Bands write disjoint rows, so the
+    goes through rays and Embree (``tracer.trace_pixels``) -> shading -> AOVs
+    on one of the tracer's threads, with its arrays in cache. Bands write disjoint rows, so the
     result does not depend on the thread count.
     """
     w, h = camera.width, camera.height
@@ -70,10 +70,8 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
     def band(rows, offsets):
         first = rows[0] * w
         sl = slice(first, rows[1] * w)
-        with clock("rays"):
-            origins, directions = camera.pixel_rays(tracer.origin, offsets, rows)
-        with clock("trace"):
-            hits = tracer.cast(origins, directions, t_max)
+        with clock("trace"):  # rays and trace: the packets backend builds each ray in its lane
+            hits, directions = tracer.trace_pixels(camera, rows, offsets, t_max)
         with clock("shade"):
             c, a = shade(hits, directions, palette, ambient)
             rgb[sl] += c
