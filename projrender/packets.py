@@ -67,12 +67,26 @@ _ORG_X, _ORG_Y, _ORG_Z, _TNEAR = 0, 16, 32, 48
 _DIR_X, _DIR_Y, _DIR_Z, _TIME = 64, 80, 96, 112
 _TFAR, _MASK, _ID, _FLAGS = 128, 144, 160, 176
 _NG_X, _NG_Y, _NG_Z = 192, 208, 224
-_PRIM_ID, _GEOM_ID = 272, 288
+_U, _V, _PRIM_ID, _GEOM_ID = 240, 256, 272, 288
+# RTCRayHit (one ray) word offsets: the same fields, one word each
+_ONE_ORG, _ONE_TNEAR, _ONE_DIR, _ONE_TIME, _ONE_TFAR, _ONE_MASK, _ONE_ID, _ONE_FLAGS = 0, 3, 4, 7, 8, 9, 10, 11
+_ONE_NG, _ONE_PRIM_ID, _ONE_GEOM_ID = 12, 17, 18
+#: Words reserved for one RTCRayHit (19 up to the instance ids).
+ONE_RAY_WORDS = 64
 #: Words reserved for one RTCRayHit16: 304 up to the instance ids, which take
 #: 16 (or 32) per instance level of the build; 1024 leaves room for 22 levels.
 PACKET_WORDS = 1024
 #: Embree reads packets with aligned SIMD loads.
 PACKET_ALIGN = 64
+#: A hit this close to an edge of its triangle (smallest barycentric
+#: coordinate) may be a tie: a ray through a shared edge or vertex meets the
+#: neighbouring triangles at the same t, and which one is reported depends on
+#: the traversal order, which differs between packets and single rays. Such
+#: lanes (a handful per frame) are traced again with rtcIntersect1, so they
+#: report what the embree backend reports. Ties exactly on an edge have a
+#: barycentric of 0 (Embree's watertight test); 1e-6 covers the rounding of
+#: 1 - u - v.
+EDGE_TIE_BARYCENTRIC = 1e-6
 #: Packet side in pixels: 4 x 4 = 16 lanes.
 TILE = 4
 LANES = TILE * TILE
@@ -141,6 +155,7 @@ class Library:
         # pointers passed as 64-bit integers: numba hands array addresses over as integers
         word = ctypes.c_uint64
         self.intersect16 = ctypes.CFUNCTYPE(None, word, word, word, word)(address)
+        self.intersect1 = ctypes.CFUNCTYPE(None, word, word, word)(ctypes.cast(lib.rtcIntersect1, ctypes.c_void_p).value)
         self._lib = lib
         self.device = self.NewDevice(None)
         if not self.device:
@@ -204,6 +219,37 @@ def _start_lane(ray, word, k, ox, oy, oz, dx, dy, dz, t_far):
 
 
 @numba.njit(inline="always")
+def _settle_ties(intersect1, scene, ray, word, one, valid, t_far):
+    """Trace again, one ray at a time, the hit lanes that may be edge ties
+    (EDGE_TIE_BARYCENTRIC), writing rtcIntersect1's answer into the packet.
+    one : (ONE_RAY_WORDS,) float32 scratch, 16-byte aligned."""
+    one_word = one.view(np.uint32)
+    for k in range(LANES):
+        if valid[k] == 0 or word[_GEOM_ID + k] == _INVALID_ID:
+            continue
+        u = ray[_U + k]
+        v = ray[_V + k]
+        if min(u, v, 1.0 - u - v) > EDGE_TIE_BARYCENTRIC:
+            continue
+        for a in range(3):
+            one[_ONE_ORG + a] = ray[_ORG_X + 16 * a + k]
+            one[_ONE_DIR + a] = ray[_DIR_X + 16 * a + k]
+        one[_ONE_TNEAR] = 0.0
+        one[_ONE_TIME] = 0.0
+        one[_ONE_TFAR] = t_far
+        one_word[_ONE_MASK] = _INVALID_ID
+        one_word[_ONE_ID] = 0
+        one_word[_ONE_FLAGS] = 0
+        one_word[_ONE_GEOM_ID] = _INVALID_ID
+        intersect1(scene, one.ctypes.data, 0)  # no arguments: as embreex calls it
+        ray[_TFAR + k] = one[_ONE_TFAR]
+        for a in range(3):
+            ray[_NG_X + 16 * a + k] = one[_ONE_NG + a]
+        word[_PRIM_ID + k] = one_word[_ONE_PRIM_ID]
+        word[_GEOM_ID + k] = one_word[_ONE_GEOM_ID]
+
+
+@numba.njit(inline="always")
 def _finish_lane(ray, word, k, i, t_out, geom_out, prim_out, normal_out):
     geom = word[_GEOM_ID + k]
     if geom == _INVALID_ID:
@@ -223,11 +269,12 @@ def _finish_lane(ray, word, k, i, t_out, geom_out, prim_out, normal_out):
 
 
 @numba.njit(nogil=True, cache=True)
-def _cast(intersect16, scene, arguments, origins, directions, t_far, ray, valid,
+def _cast(intersect16, intersect1, scene, arguments, origins, directions, t_far, ray, one, valid,
           t_out, geom_out, prim_out, normal_out):
     """Trace n rays ((n, 3) float32 each), 16 consecutive rays a packet.
-    ray : (PACKET_WORDS,) float32, PACKET_ALIGN-aligned scratch; valid : (16,)
-    int32 scratch; outputs (n,) float32, (n,) int32, (n,) int32, (n, 3) float32."""
+    ray : (PACKET_WORDS,) float32, PACKET_ALIGN-aligned scratch; one :
+    (ONE_RAY_WORDS,) the same for single rays; valid : (16,) int32 scratch;
+    outputs (n,) float32, (n,) int32, (n,) int32, (n, 3) float32."""
     word = ray.view(np.uint32)
     n = origins.shape[0]
     for first in range(0, n, LANES):
@@ -241,12 +288,13 @@ def _cast(intersect16, scene, arguments, origins, directions, t_far, ray, valid,
             else:
                 valid[k] = 0
         intersect16(valid.ctypes.data, scene, ray.ctypes.data, arguments)
+        _settle_ties(intersect1, scene, ray, word, one, valid, t_far)
         for k in range(lanes):
             _finish_lane(ray, word, k, first + k, t_out, geom_out, prim_out, normal_out)
 
 
 @numba.njit(nogil=True, cache=True)
-def _trace_pixels(intersect16, scene, arguments, bases, x_n, y_n, t_far, ray, valid,
+def _trace_pixels(intersect16, intersect1, scene, arguments, bases, x_n, y_n, t_far, ray, one, valid,
                   t_out, geom_out, prim_out, normal_out, direction_out):
     """Build and trace the rays of an (h, w) block of pixels in 4 x 4 tiles.
 
@@ -282,6 +330,7 @@ def _trace_pixels(intersect16, scene, arguments, bases, x_n, y_n, t_far, ray, va
                 else:
                     valid[k] = 0
             intersect16(valid.ctypes.data, scene, ray.ctypes.data, arguments)
+            _settle_ties(intersect1, scene, ray, word, one, valid, t_far)
             for k in range(LANES):
                 row = tile_row + k // TILE
                 col = tile_col + k % TILE
@@ -337,6 +386,15 @@ class PacketTracer(PooledTracer):
     def __getstate__(self):
         raise TypeError("a PacketTracer holds an Embree scene; build one per process")
 
+    def _handles(self):
+        """The kernels' first arguments: the two entry points, the scene, the arguments' address."""
+        return self.library.intersect16, self.library.intersect1, self._scene, self._arguments.ctypes.data
+
+    @staticmethod
+    def _scratch():
+        """Per-call scratch (calls run on several threads): a packet, a single ray, the lane mask."""
+        return aligned_words(PACKET_WORDS), aligned_words(ONE_RAY_WORDS), np.zeros(LANES, np.int32)
+
     @staticmethod
     def _outputs(n: int):
         return (np.empty(n, np.float32), np.empty(n, np.int32), np.empty(n, np.int32),
@@ -351,9 +409,9 @@ class PacketTracer(PooledTracer):
         if self.empty or n == 0:
             return self.misses(n)
         out = self._outputs(n)
-        _cast(self.library.intersect16, self._scene, self._arguments.ctypes.data,
-              np.ascontiguousarray(origins, dtype=np.float32), np.ascontiguousarray(directions, dtype=np.float32),
-              np.float32(min(t_max, UNBOUNDED_T)), aligned_words(PACKET_WORDS), np.zeros(LANES, np.int32), *out)
+        _cast(*self._handles(), np.ascontiguousarray(origins, dtype=np.float32),
+              np.ascontiguousarray(directions, dtype=np.float32), np.float32(min(t_max, UNBOUNDED_T)),
+              *self._scratch(), *out)
         return Hits(*out)
 
     def trace_pixels(self, camera, rows, offsets, t_max: float = 1.0):
@@ -370,7 +428,6 @@ class PacketTracer(PooledTracer):
         if self.empty:
             _, direction = camera.pixel_rays(self.origin, offsets, rows)
             return self.misses(n), direction
-        _trace_pixels(self.library.intersect16, self._scene, self._arguments.ctypes.data,
-                      camera.ray_bases(self.origin, np.float32), x_n, y_n, np.float32(min(t_max, UNBOUNDED_T)),
-                      aligned_words(PACKET_WORDS), np.zeros(LANES, np.int32), *out, direction)
+        _trace_pixels(*self._handles(), camera.ray_bases(self.origin, np.float32), x_n, y_n,
+                      np.float32(min(t_max, UNBOUNDED_T)), *self._scratch(), *out, direction)
         return Hits(*out), direction

@@ -14,7 +14,11 @@ from conftest import scene_dict
 from projrender import batch, compare, config, io, pipeline, raster, scene, spaces
 from projrender.camera import Camera
 from projrender.reference import ReferenceTracer
+from projrender.packets import PacketTracer
 from projrender.trace import EmbreeTracer, spawn_origins
+
+#: The float32 Embree backends (one-ray and packets): the cases of float32 tracing run on both.
+EMBREE_TRACERS = pytest.mark.parametrize("embree_tracer", [EmbreeTracer, PacketTracer], ids=["embree", "packets"])
 
 OBJECTS = [
     {"shape": "sphere", "radius": 1.0, "center": [0, 0, 0], "color": [0.9, 0.5, 0.3]},
@@ -51,7 +55,8 @@ def test_S01_far_from_the_origin_rebasing_keeps_the_picture(make_job, offset):
     assert (np.abs(far - origin) > 1).mean() < 1e-3
 
 
-def test_S01_control_without_rebasing_float32_puts_rays_on_wrong_triangles(make_job):
+@EMBREE_TRACERS
+def test_S01_control_without_rebasing_float32_puts_rays_on_wrong_triangles(make_job, embree_tracer):
     """The failure rebasing prevents: raw world coordinates cast to float32,
     measured against the float64 reference tracer on the same far scene and
     float64 rays. Measured on this scene at 96x72: 16% of the rays on another
@@ -64,7 +69,7 @@ def test_S01_control_without_rebasing_float32_puts_rays_on_wrong_triangles(make_
     xs, ys = spaces.pixel_centres_ndc(cam.width, cam.height)
     o64, d64 = cam.rays_ndc(xs[None, :], ys[:, None], reference.origin)
     truth = reference.cast(o64.reshape(-1, 3), d64.reshape(-1, 3), 1.0)
-    raw = EmbreeTracer(meshes, origin=np.zeros(3))
+    raw = embree_tracer(meshes, origin=np.zeros(3))
     for tracer, limit in ((rebased, 1e-3), (raw, None)):
         hits = tracer.intersect(*cam.pixel_rays(tracer.origin), 1.0)
         wrong = ((hits.prim_id != truth.prim_id) | (hits.geom_id != truth.geom_id)).mean()
@@ -107,24 +112,26 @@ def test_S04_an_infinite_far_plane_uses_the_limit_matrix(make_job, O):
     assert (np.abs(picture(make_job, moved([0, 0, 0], O=O, far=math.inf)) - big) > 1).mean() < 1e-3
 
 
-def test_S05_rays_through_shared_edges_and_vertices_of_a_closed_mesh_do_not_leak():
+@EMBREE_TRACERS
+def test_S05_rays_through_shared_edges_and_vertices_of_a_closed_mesh_do_not_leak(embree_tracer):
     mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=24)
     v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
     edges = np.unique(np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
     targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])  # every vertex and edge midpoint
     rng = np.random.default_rng(4)
     start = targets * 3.0 + rng.normal(0, 0.2, targets.shape)  # from outside, aimed exactly at them
-    tracer = EmbreeTracer([(v, f)], robust=True)
+    tracer = embree_tracer([(v, f)])  # both are robust
     o = (start - tracer.origin).astype(np.float32)
     d = (targets - start).astype(np.float32) * 2.0
     hits = tracer.intersect(o, d, 1.0)
     assert hits.mask.all(), f"{(~hits.mask).sum()} of {len(o)} rays leaked through edges or vertices"
 
 
-def test_S06_a_ray_recast_from_a_hit_never_hits_its_own_triangle():
+@EMBREE_TRACERS
+def test_S06_a_ray_recast_from_a_hit_never_hits_its_own_triangle(embree_tracer):
     mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=48)
     v, f = np.asarray(mesh.vertices) + [3e3, 0, 0], np.asarray(mesh.faces)
-    tracer = EmbreeTracer([(v, f)])
+    tracer = embree_tracer([(v, f)])
     cam = Camera.look_at([3e3, 0.5, 4], [3e3, 0, 0], width=64, height=64, near=0.5, far=20)
     o, d = cam.pixel_rays(tracer.origin)
     hits = tracer.intersect(o, d, 1.0)
@@ -142,11 +149,12 @@ def test_S06_a_ray_recast_from_a_hit_never_hits_its_own_triangle():
     assert naive.mask.mean() > 0.05  # control: without the offset, rays start behind their own triangle
 
 
-def test_S07_inverted_meshes_still_shade(make_job):
+@EMBREE_TRACERS
+def test_S07_inverted_meshes_still_shade(make_job, embree_tracer):
     job = make_job(objects=[{"shape": "box", "size": 1.0, "rotate": [20, 30, 0]}])
     geometry, tracer = job.scene()
     obj = geometry.objects[0]
-    flipped = EmbreeTracer([(obj.vertices, obj.faces[:, ::-1])])  # every normal inwards
+    flipped = embree_tracer([(obj.vertices, obj.faces[:, ::-1])])  # every normal inwards
     cam, palette = job.views()[0], np.array([obj.color], np.float32)
     outward = pipeline.render_view(tracer, cam, palette, aovs={"normal"})
     inward = pipeline.render_view(flipped, cam, palette, aovs={"normal"})
@@ -242,9 +250,10 @@ def test_S14_degenerate_nan_bearing_and_empty_meshes_render_with_warnings(make_j
     assert len(m) == len(geometry.warnings)
 
 
-def test_S15_normals_from_embree_are_normalised_and_faced():
+@EMBREE_TRACERS
+def test_S15_normals_from_embree_are_normalised_and_faced(embree_tracer):
     mesh, _ = scene.shape_mesh("sphere", {"radius": 2.0}, 0.0, segments=32)
-    tracer = EmbreeTracer([(np.asarray(mesh.vertices), np.asarray(mesh.faces)[:, ::-1])])  # inside out
+    tracer = embree_tracer([(np.asarray(mesh.vertices), np.asarray(mesh.faces)[:, ::-1])])  # inside out
     cam = Camera.look_at([0, 0, 6], [0, 0, 0], width=32, height=32, near=0.5, far=20)
     o, d = cam.pixel_rays(tracer.origin)
     hits = tracer.intersect(o, d, 1.0)

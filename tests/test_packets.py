@@ -1,0 +1,208 @@
+"""The packets backend: Embree's 16-ray packets through the library embreex ships.
+
+The promise: for every pixel the same triangle as embreex's one-ray API
+(both robust), t within one float32 ulp (in practice bit-identical), and so
+the same frames; the library is found, checked, and its absence costs a
+warning, not a render.
+"""
+
+import os
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import scene_dict
+from projrender import packets, pipeline, scene
+from projrender.camera import Camera, stratified_offsets
+from projrender.config import read_yaml
+from projrender.packets import PacketsUnavailable, PacketTracer
+from projrender.trace import CHUNK_RAYS, EmbreeTracer, TracerFallback, make_tracer
+
+GOLDEN = Path(__file__).parent / "golden" / "configs"
+#: The issue's bound on t between the backends, before the float64 refinement.
+T_ULPS = 1
+
+
+def both(meshes, threads=1, origin=None):
+    """A packet tracer and an embreex tracer over the same meshes, in the same frame."""
+    p = PacketTracer(meshes, threads=threads, origin=origin)
+    return p, EmbreeTracer(meshes, threads=threads, origin=p.origin)
+
+
+def bands(camera):
+    step = max(1, CHUNK_RAYS // camera.width)
+    return [(r, min(r + step, camera.height)) for r in range(0, camera.height, step)]
+
+
+def trace_image(tracer, camera, offsets=None, t_max=1.0):
+    """(Hits fields, directions) of every pixel, band by band as render_view traces them."""
+    parts = tracer.map(lambda rows: tracer.trace_pixels(camera, rows, offsets, t_max), bands(camera))
+    fields = {f: np.concatenate([getattr(h, f) for h, _ in parts]) for f in ("t", "geom_id", "prim_id", "normal")}
+    return fields, np.concatenate([d for _, d in parts])
+
+
+def assert_same_hits(a, b, where=""):
+    """The same triangle for every ray, t within T_ULPS float32 ulps, the same normal."""
+    np.testing.assert_array_equal(a["geom_id"], b["geom_id"], err_msg=where)
+    np.testing.assert_array_equal(a["prim_id"], b["prim_id"], err_msg=where)
+    hit = a["geom_id"] >= 0
+    ulp = np.spacing(np.abs(b["t"][hit]))
+    assert np.all(np.abs(a["t"][hit] - b["t"][hit]) <= T_ULPS * ulp), where
+    assert np.all(np.isinf(a["t"][~hit])) and np.all(np.isinf(b["t"][~hit])), where
+    np.testing.assert_array_equal(a["normal"], b["normal"], err_msg=where)
+
+
+def sphere_and_ground(subdivisions=3):
+    import trimesh
+
+    s = trimesh.creation.icosphere(subdivisions=subdivisions)
+    ground = (np.array([[-4, -1, -4], [4, -1, -4], [4, -1, 4], [-4, -1, 4]], float), np.array([[0, 2, 1], [0, 3, 2]]))
+    return [(np.asarray(s.vertices), np.asarray(s.faces)), ground]
+
+
+# ---------------------------------------------------------------- the library
+
+
+def test_the_wheel_ships_an_embree_4_library_that_loads_and_is_checked():
+    assert packets.library_candidates(), "embreex's Embree library was not found"
+    lib = packets.library()
+    assert lib.version // 10000 == packets.EMBREE_MAJOR
+    assert "embree4" in lib.path.name
+
+
+def test_a_library_that_is_not_embree_is_refused_with_the_reason(monkeypatch):
+    libs = packets.library_candidates()[0].parent
+    other = sorted(libs.glob("libtbb*"))  # a real shared library without Embree's API
+    assert other
+    with pytest.raises(PacketsUnavailable, match="has no rtcNewDevice: not an Embree 4 library"):
+        packets.Library(other[0])
+    with pytest.raises(PacketsUnavailable, match="cannot load"):
+        packets.Library(Path(__file__))
+    monkeypatch.setattr(packets, "EMBREE_MAJOR", packets.EMBREE_MAJOR + 1)  # as if a future major were loaded
+    with pytest.raises(PacketsUnavailable, match="the packet layout written here is Embree"):
+        packets.Library(packets.library_candidates()[0])
+
+
+def test_without_the_library_the_packets_backend_falls_back_to_embree_with_one_warning(monkeypatch, tmp_path):
+    monkeypatch.setenv(packets.LIBRARY_ENV, str(tmp_path / "missing.so"))
+    packets.library.cache_clear()
+    try:
+        with pytest.warns(TracerFallback, match="packet tracing unavailable .*missing.so.*embree backend"):
+            tracer = make_tracer("packets", sphere_and_ground(1), threads=1)
+        assert isinstance(tracer, EmbreeTracer)
+    finally:
+        monkeypatch.delenv(packets.LIBRARY_ENV)
+        packets.library.cache_clear()
+    assert isinstance(make_tracer("packets", sphere_and_ground(1), threads=1), PacketTracer)
+
+
+def test_the_cli_falls_back_with_a_one_line_warning_and_renders(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(yaml.safe_dump(scene_dict([{"shape": "sphere", "radius": 1.0}],
+                                             {"eye": [0, 0, 4], "target": [0, 0, 0], "fov_y": 40, "near": 0.5,
+                                              "far": 10}, width=32, height=24)))
+    env = dict(os.environ, **{packets.LIBRARY_ENV: str(tmp_path / "missing.so")})
+    run = subprocess.run([sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, env=env)
+    assert run.returncode == 0, run.stderr
+    lines = [line for line in run.stderr.splitlines() if "packet tracing unavailable" in line]
+    assert len(lines) == 1 and lines[0].startswith("warning: TracerFallback:"), run.stderr
+    assert "Traceback" not in run.stderr
+    assert list((tmp_path / "o").rglob("*.png"))
+
+
+def test_a_packet_tracer_is_not_pickled():
+    tracer = PacketTracer(sphere_and_ground(1), threads=1)
+    with pytest.raises(TypeError, match="build one per process"):
+        pickle.dumps(tracer)
+    tracer.close()
+
+
+# ---------------------------------------------------------- identical results
+
+
+@pytest.mark.parametrize("config", sorted(GOLDEN.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_golden_config_hits_the_same_triangles_and_renders_the_same_frame(tmp_path, config):
+    raw = read_yaml(config)
+    frames = {}
+    for backend in ("packets", "embree"):
+        data = yaml.safe_load(yaml.safe_dump(raw))
+        data.setdefault("trace", {})["backend"] = backend
+        job = pipeline.job_from_dict(data, tmp_path / backend, base_dir=config.parent)
+        frames[backend] = (job, pipeline.render_frame(job, 0))
+    (job_p, frame_p), (job_e, frame_e) = frames["packets"], frames["embree"]
+    assert isinstance(job_p.scene()[1], PacketTracer) and isinstance(job_e.scene()[1], EmbreeTracer)
+    for name, cam in frame_p.cameras.items():  # every camera, whether or not it is drawn as a panel
+        a, da = trace_image(job_p.scene()[1], cam, t_max=np.inf if cam.frustum.infinite else 1.0)
+        b, db = trace_image(job_e.scene()[1], cam, t_max=np.inf if cam.frustum.infinite else 1.0)
+        assert_same_hits(a, b, f"{config.stem}/{name}")
+        np.testing.assert_array_equal(da, db)
+    np.testing.assert_array_equal(frame_p.image, frame_e.image)  # bit-identical frames
+    for name, view in frame_p.views.items():
+        for aov in ("rgb", "alpha", "depth", "normal", "object_id"):
+            x, y = getattr(view, aov), getattr(frame_e.views[name], aov)
+            assert (x is None) == (y is None)
+            if x is not None:
+                np.testing.assert_array_equal(x, y, err_msg=f"{config.stem}/{name}/{aov}")
+
+
+@pytest.mark.parametrize("width,height", [(37, 23), (4, 4), (1, 9), (130, 1)])
+def test_partial_tiles_jitter_and_an_infinite_far_plane_trace_as_the_one_ray_api(width, height):
+    p, e = both(sphere_and_ground(3))
+    for far in (12.0, np.inf):
+        cam = Camera.look_at([0.3, 0.7, 3.5], [0, 0, 0], width=width, height=height, near=0.5, far=far, O=0.3)
+        t_max = np.inf if far == np.inf else 1.0
+        for offsets in (None, stratified_offsets(1, 3, 7, width, height)):
+            a, da = trace_image(p, cam, offsets, t_max)
+            b, db = trace_image(e, cam, offsets, t_max)
+            assert_same_hits(a, b, f"{width}x{height} far={far}")
+            np.testing.assert_array_equal(da, db)
+            o, d = cam.pixel_rays(p.origin, offsets)
+            np.testing.assert_array_equal(da, d)  # the lanes build Camera.pixel_rays's rays, bit for bit
+            c = p.cast(o, d, t_max)  # and the prebuilt-ray kernel agrees with the tiled one
+            assert_same_hits({f: getattr(c, f) for f in a}, a)
+    assert (a["geom_id"] >= 0).any() or width * height < 10
+
+
+def test_rays_through_every_vertex_and_edge_hit_the_same_triangle_as_the_one_ray_api():
+    """Ties at shared edges are where traversal order could pick another triangle."""
+    mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=24)
+    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    edges = np.unique(np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])
+    start = targets * 3.0 + np.random.default_rng(4).normal(0, 0.2, targets.shape)
+    p, e = both([(v, f)])
+    o = (start - p.origin).astype(np.float32)
+    d = ((targets - start) * 2.0).astype(np.float32)
+    a, b = p.intersect(o, d), e.intersect(o, d)
+    assert a.mask.all()
+    assert_same_hits(vars(a), vars(b))
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e4, 1e6])
+def test_far_from_the_origin_both_backends_agree_on_every_pixel(offset):
+    shift = np.array([offset, -0.5 * offset, 0.7 * offset])
+    meshes = [(v + shift, f) for v, f in sphere_and_ground(4)]
+    cam = Camera.look_at(shift + [0.6, 0.8, 4], shift, width=96, height=72, near=0.5, far=30)
+    p, e = both(meshes, origin=shift)
+    assert_same_hits(trace_image(p, cam)[0], trace_image(e, cam)[0], f"offset {offset}")
+
+
+def test_the_frame_does_not_depend_on_the_thread_count(tmp_path):
+    raw = scene_dict([{"shape": "sphere", "radius": 1.0}, {"shape": "box", "size": 0.8, "center": [1.2, 0, -1]}],
+                     {"eye": [0.5, 0.6, 4], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 10},
+                     width=301, height=250)  # several bands, tiles cut at the right and bottom edges
+    raw["image"]["samples"] = 2
+    images = []
+    for threads in (1, 2, 3):
+        job = pipeline.job_from_dict(raw, tmp_path / str(threads), threads=threads)
+        frame = pipeline.render_frame(job, 0)
+        assert isinstance(job.scene()[1], PacketTracer) and job.scene()[1].threads == threads
+        images.append(frame.image)
+    for image in images[1:]:
+        np.testing.assert_array_equal(image, images[0])
