@@ -52,6 +52,10 @@ FIGURE = "figure.png"
 FRAME_FOLDERS = ("frames", "aov", "rays", "panels", "vector")
 #: The output folder's lock (not an output: it stays, unlocked, after a run).
 LOCK_FILE = ".projrender.lock"
+#: Frames rendered and waiting for the writer, at most: a slow write (a
+#: busy disk, a PNG that compresses badly) does not stall the tracer, and
+#: memory stays bounded (a 1080p frame's buffers are about 100 MB).
+WRITE_AHEAD = 3
 #: Test hook: "kill-at:K" makes the process that wrote frame K SIGKILL itself
 #: right after; "interrupt-after:N" sends SIGINT to the render (to its process
 #: group when it leads one, like Ctrl-C) once N frames rendered by this run
@@ -738,22 +742,23 @@ def _all_done(job: Job, records: dict[int, dict]) -> list[dict]:
 
 
 def _run_here(job: Job, todo: list[int], timings: dict, finished) -> int:
-    """In this process: frame k + 1 renders while frame k is written (the
-    writers release the GIL)."""
+    """In this process: the next frames render while the writer thread
+    encodes and writes the ones before (the writers release the GIL); the
+    renderer waits only when WRITE_AHEAD frames are queued."""
     def write(frame: pipeline.Frame) -> dict:
         record = pipeline.write_frame(job, frame, timings)
         _after_write(frame.index)
         return record
 
-    pending: Future | None = None
+    pending: collections.deque[Future] = collections.deque()
     with ThreadPoolExecutor(1) as writer:
         for k in todo:
             frame = pipeline.render_frame(job, k, timings)
-            if pending is not None:
-                finished(pending.result())
-            pending = writer.submit(write, frame)
-        if pending is not None:
-            finished(pending.result())
+            pending.append(writer.submit(write, frame))
+            while len(pending) > WRITE_AHEAD or (pending and pending[0].done()):
+                finished(pending.popleft().result())  # in frame order
+        while pending:
+            finished(pending.popleft().result())
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 

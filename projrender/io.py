@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from . import spaces
+from . import pixelops, spaces
 
 #: Temporary files carry this marker, so leftovers of a killed run are easy to
 #: find; their names also say which host and process wrote them.
@@ -45,8 +45,7 @@ _SRGB8_LUT = np.round(spaces.linear_to_srgb(np.linspace(0.0, 1.0, SRGB_LUT_SIZE)
 
 def encode_srgb8(linear: np.ndarray) -> np.ndarray:
     """Linear light to 8-bit sRGB, any shape, through a lookup table (fast, exact to 0.05 LSB)."""
-    idx = np.clip(linear, 0.0, 1.0) * np.float32(SRGB_LUT_SIZE - 1) + np.float32(0.5)
-    return _SRGB8_LUT[idx.astype(np.uint16)]
+    return pixelops.encode_lut(linear, _SRGB8_LUT)
 
 
 def encode_srgb16(linear: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, compose, io, overlay, panels, raster, spaces, sweep, vector
+from . import __version__, compose, io, overlay, panels, pixelops, raster, spaces, sweep, vector
 from . import layout as panel_layout
 from .camera import Camera
 from .config import CameraConfig, Config, ConfigError, read_yaml, validate, with_source
@@ -435,7 +435,7 @@ def check_finite(frame: Frame) -> None:
     buffer of ``frame`` (its panels, then the composed image) has a NaN or inf."""
     buffers = list(frame.panels.items()) + [("layout", frame.image)]
     for name, pixels in buffers:
-        bad = int((~np.isfinite(pixels)).any(axis=-1).sum())
+        bad = pixelops.nonfinite_pixels(pixels)
         if bad:
             raise NonFiniteColour(f"frame {frame.index}, panel {name}: {bad} non-finite pixels (NaN or inf) "
                                   f"in the colour buffer")

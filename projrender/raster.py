@@ -296,10 +296,11 @@ class Target:
         self.height, self.width = self.depth.shape
         if np.isfinite(self.depth).any():
             self.bias = depth_bias(self.depth, self.clip_from_eye, self.width, self.height)
-        else:  # nothing traced (a blank target): no surface, no bias to compute
-            self.bias = np.zeros_like(self.depth, dtype=np.float32)
-        #: a fragment at eye depth z is visible where z <= visible_to (one read per pixel)
-        self.visible_to = (self.depth + self.bias).astype(np.float32)
+            #: a fragment at eye depth z is visible where z <= visible_to (one read per pixel)
+            self.visible_to = (self.depth + self.bias).astype(np.float32)
+        else:  # nothing traced (a blank target): no surface, no bias; every test passes (read only)
+            self.bias = np.zeros(self.depth.shape, np.float32)  # calloc: untouched pages cost nothing
+            self.visible_to = self.depth
 
     def centre_test(self, xy: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(inside the panel, visible) of points at raster ``xy`` (n, 2) and eye

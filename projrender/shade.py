@@ -8,6 +8,7 @@ still shade).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from .trace import Hits
@@ -52,9 +53,44 @@ def shade(hits: Hits, directions: np.ndarray, colors: np.ndarray,
     geometry id. Returns (rgb (n, 3) float32, zero where missed; coverage (n,)
     float32 in {0, 1}).
     """
-    mask = hits.mask
-    if not len(colors):
-        return np.zeros((len(mask), 3), np.float32), mask.astype(np.float32)
-    light = np.float32(ambient) + np.float32(1.0 - ambient) * lambert(hits.normal, directions)
-    light *= mask  # misses: no colour (their geometry id -1 would pick the last colour)
-    return np.asarray(colors, np.float32)[hits.geom_id] * light[:, None], mask.astype(np.float32)
+    n = len(hits.geom_id)
+    rgb, alpha = np.zeros((n, 3), np.float32), np.zeros(n, np.float32)
+    shade_into(hits, directions, colors, ambient, rgb, alpha)
+    return rgb, alpha
+
+
+def shade_into(hits: Hits, directions: np.ndarray, colors: np.ndarray, ambient: float,
+               rgb: np.ndarray, alpha: np.ndarray) -> None:
+    """``shade``, added into ``rgb`` (n, 3) and ``alpha`` (n,) float32 (views of
+    the frame's buffers) in one pass: the same float32 operations, in the same
+    order, as ``lambert`` and ``facing_normals``, so the colours do not depend
+    on which is used."""
+    colors = np.ascontiguousarray(colors, np.float32).reshape(-1, 3)
+    _shade(hits.geom_id, np.ascontiguousarray(hits.normal, np.float32), np.ascontiguousarray(directions, np.float32),
+           colors, np.float32(ambient), np.float32(1.0 - ambient), rgb, alpha)
+
+
+@numba.njit(nogil=True, cache=True)
+def _shade(geom, normal, directions, colors, ambient, diffuse, rgb, alpha):
+    """Per ray: coverage 1 where hit; colour (ambient + diffuse cos) times the
+    object's, cos the headlight term of ``lambert``."""
+    coloured = colors.shape[0] > 0
+    for i in range(geom.shape[0]):
+        g = geom[i]
+        if g < 0:
+            continue
+        alpha[i] += np.float32(1.0)
+        if not coloured:
+            continue
+        n0, n1, n2 = normal[i, 0], normal[i, 1], normal[i, 2]
+        d0, d1, d2 = directions[i, 0], directions[i, 1], directions[i, 2]
+        length = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+        flip = np.float32(-1.0) if n0 * d0 + n1 * d1 + n2 * d2 > 0 else np.float32(1.0)
+        scale = flip / length if length > 0 else np.float32(0.0)
+        f0, f1, f2 = n0 * scale, n1 * scale, n2 * scale
+        dd = d0 * d0 + d1 * d1 + d2 * d2
+        cos = -(f0 * d0 + f1 * d1 + f2 * d2) / np.sqrt(dd) if dd > 0 else np.float32(0.0)
+        light = ambient + diffuse * cos
+        rgb[i, 0] += colors[g, 0] * light
+        rgb[i, 1] += colors[g, 1] * light
+        rgb[i, 2] += colors[g, 2] * light

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import pixelops
 from .camera import Camera, stratified_offsets
-from .shade import DEFAULT_AMBIENT, facing_normals, shade
+from .shade import DEFAULT_AMBIENT, facing_normals, shade_into
 from .trace import CHUNK_RAYS, Tracer
 
 
@@ -36,9 +37,7 @@ class View:
 
     def over(self, background) -> np.ndarray:
         """The image over a linear background colour, (H, W, 3) float32."""
-        out = (1.0 - self.alpha)[..., None] * np.asarray(background, dtype=np.float32)
-        out += self.rgb
-        return out
+        return pixelops.over(self.rgb, self.alpha, background)
 
 
 def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples: int = 1,
@@ -73,9 +72,7 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
         with clock("trace"):  # rays and trace: the packets backend builds each ray in its lane
             hits, directions = tracer.trace_pixels(camera, rows, offsets, t_max)
         with clock("shade"):
-            c, a = shade(hits, directions, palette, ambient)
-            rgb[sl] += c
-            alpha[sl] += a
+            shade_into(hits, directions, palette, ambient, rgb[sl], alpha[sl])
         if nearest is None and normals is None:
             return
         with clock("aov"):

@@ -124,10 +124,12 @@ def test_ctrl_c_stops_cleanly_and_a_rerun_finishes(tmp_path, clean, workers):
     m = re.fullmatch(r"interrupted after (\d) of 6 frames; run again to finish\n", r.stderr)
     assert m, r.stderr
     done = done_frames(out, small_config())
-    # 2 reported, and at most one more in flight per worker written before they stopped
-    assert int(m.group(1)) == len(done) and 2 <= len(done) <= 2 + workers
+    # 2 reported, and what was in flight written before stopping: one frame per
+    # worker process; in one process, the frames queued for the writer
+    in_flight = batch.WRITE_AHEAD + 1 if workers == 1 else workers
+    assert int(m.group(1)) == len(done) and 2 <= len(done) <= 2 + in_flight
     if workers == 1:
-        assert done == [0, 1]  # frame 2 was rendered but never written
+        assert done == list(range(len(done)))  # the writer goes in frame order: nothing rendered is lost
     assert not temporaries(out)
     assert cli(*args).returncode == 0
     assert snapshot(out) == clean

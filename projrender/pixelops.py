@@ -1,0 +1,76 @@
+"""Whole-image passes in one sweep each (numba): compositing over the
+background, the non-finite check, 8-bit sRGB encoding.
+
+At 1920x1080 numpy spends more on its temporaries than on the arithmetic in
+these (the composite made four full-size arrays); one loop per pass keeps
+them at memory speed. The float32 operations are numpy's, in numpy's order,
+so the results are the same bit for bit. The kernels are serial and release
+the GIL: the frame writer runs them beside the tracing threads (numba's
+parallel kernels must not be launched from two threads at once).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(nogil=True, cache=True)
+def _over(rgb, alpha, background, out):
+    for i in range(alpha.shape[0]):
+        keep = np.float32(1.0) - alpha[i]
+        for c in range(3):
+            out[i, c] = keep * background[c] + rgb[i, c]
+
+
+def over(rgb: np.ndarray, alpha: np.ndarray, background) -> np.ndarray:
+    """(1 - alpha) background + rgb, premultiplied rgb (..., 3) and alpha (...)
+    float32 over a linear colour (3,). Returns (..., 3) float32."""
+    shape = rgb.shape
+    out = np.empty(shape, np.float32)
+    _over(np.ascontiguousarray(rgb, np.float32).reshape(-1, 3), np.ascontiguousarray(alpha, np.float32).reshape(-1),
+          np.asarray(background, np.float32).reshape(3), out.reshape(-1, 3))
+    return out
+
+
+#: The exponent bits of a float32: all set for inf and NaN.
+_EXPONENT = np.uint32(0x7F800000)
+
+
+@numba.njit(nogil=True, cache=True)
+def _any_nonfinite(bits):
+    """Any value of a float32 array (as uint32 bits) with every exponent bit set;
+    integer ops, so the loop vectorises."""
+    found = np.uint32(0)
+    for i in range(bits.shape[0]):
+        found |= np.uint32((bits[i] & _EXPONENT) == _EXPONENT)
+    return found != 0
+
+
+def nonfinite_pixels(image: np.ndarray) -> int:
+    """Pixels of an (H, W, C) float32 image with a NaN or inf in any channel
+    (one integer pass; counted only when there are any)."""
+    image = np.ascontiguousarray(image, np.float32)
+    if not _any_nonfinite(image.reshape(-1).view(np.uint32)):
+        return 0
+    return int((~np.isfinite(image)).any(axis=-1).sum())
+
+
+@numba.njit(nogil=True, cache=True)
+def _encode_lut(linear, scale, lut, out):
+    for i in range(linear.shape[0]):
+        x = linear[i]
+        if not x > 0.0:  # negative, zero or NaN
+            x = np.float32(0.0)
+        elif x > 1.0:
+            x = np.float32(1.0)
+        out[i] = lut[np.uint16(x * scale + np.float32(0.5))]
+
+
+def encode_lut(linear: np.ndarray, lut: np.ndarray) -> np.ndarray:
+    """lut[uint16(clip(x, 0, 1) (len(lut) - 1) + 0.5)] of every value of a
+    float32 array (any shape; NaN as 0). Returns ``lut``'s dtype, same shape."""
+    flat = np.ascontiguousarray(linear, np.float32).reshape(-1)
+    out = np.empty(flat.shape, lut.dtype)
+    _encode_lut(flat, np.float32(len(lut) - 1), lut, out)
+    return out.reshape(np.shape(linear))
