@@ -167,9 +167,11 @@ def primary_panel(image: np.ndarray, primary: Camera, samples: overlay.RaySample
     """Decorate the primary panel in place: sampled pixels, title, O, matrix.
     Returns where its text went."""
     raster.record_base(image)
-    clean = image.copy() if matrix is not None else None  # the matrix's corner is chosen by what it hides
+    discs = samples is not None and opts.rays.show and opts.rays.pixels
+    # the matrix's corner is chosen by what it hides: the sampled pixels' discs, if any (else nothing)
+    clean = None if matrix is None else image.copy() if discs else image
     target = raster.Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
-    if samples is not None and opts.rays.show and opts.rays.pixels:
+    if discs:
         colors, _ = ray_colors(samples, opts.rays, primary, bounds)
         m = samples.mask
         ring = max(2.0, opts.rays.marker_radius)

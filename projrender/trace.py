@@ -33,8 +33,10 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Protocol, Sequence
 
+import numba
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
+from . import spaces
 from .tolerances import GRAZING_TOLERANCE
 
 #: Rays per Embree call: small enough to spread over the threads and stay in
@@ -179,6 +181,47 @@ def refine_with_planes(plane: np.ndarray, origins: np.ndarray, directions: np.nd
     t64 = np.asarray(t, dtype=np.float64).copy()
     t64[ok] = (plane[ok, 3] - no[ok]) / nd[ok]
     return t64
+
+
+def refine_pixels(tracer: Tracer, camera, rows: tuple[int, int], offsets, hits: Hits,
+                  index: np.ndarray) -> np.ndarray:
+    """float64 t of the hit pixels ``index`` (flat positions within rows
+    [r0, r1)) against the triangles they hit: what ``tracer.refine`` gives
+    for ``camera.pixel_rays(tracer.origin, offsets, rows, np.float64,
+    index)`` (to a few float64 ulps), with each float64 ray built and intersected with its plane in
+    one numba pass instead of a dozen numpy passes. Returns (m,) float64."""
+    plane = tracer.planes(hits.geom_id[index], hits.prim_id[index])
+    if offsets is None:  # pixel centres: the ndc of each column and row, looked up
+        xs, ys = spaces.pixel_centres_ndc(camera.width, camera.height)
+        row, col = np.divmod(index, camera.width)
+        x_n, y_n = xs[col], ys[rows[0] + row]
+    else:
+        x_n, y_n = camera.sample_ndc(rows, offsets, np.float64, index)
+    return _refine_rays(camera.ray_bases(tracer.origin, np.float64), x_n, y_n, np.ascontiguousarray(plane),
+                        np.asarray(hits.t[index], np.float64), GRAZING_TOLERANCE)
+
+
+@numba.njit(nogil=True, cache=True)
+def _refine_rays(bases, x_n, y_n, plane, t, grazing):
+    """``refine_with_planes`` for rays o = c0 + x a_x + y a_y, d = dc + x da_x
+    + y da_y (bases (6, 3) float64, Camera.ray_bases), the same operations
+    as numpy evaluates them but for the dot products (einsum may sum in
+    another order: equal to a few float64 ulps)."""
+    out = np.empty(plane.shape[0])
+    for i in range(plane.shape[0]):
+        x, y = x_n[i], y_n[i]
+        o0 = bases[0, 0] + x * bases[1, 0] + y * bases[2, 0]
+        o1 = bases[0, 1] + x * bases[1, 1] + y * bases[2, 1]
+        o2 = bases[0, 2] + x * bases[1, 2] + y * bases[2, 2]
+        d0 = bases[3, 0] + x * bases[4, 0] + y * bases[5, 0]
+        d1 = bases[3, 1] + x * bases[4, 1] + y * bases[5, 1]
+        d2 = bases[3, 2] + x * bases[4, 2] + y * bases[5, 2]
+        p0, p1, p2 = plane[i, 0], plane[i, 1], plane[i, 2]
+        nd = p0 * d0 + p1 * d1 + p2 * d2
+        no = p0 * o0 + p1 * o1 + p2 * o2
+        scale = np.sqrt((p0 * p0 + p1 * p1 + p2 * p2) * (d0 * d0 + d1 * d1 + d2 * d2))
+        out[i] = (plane[i, 3] - no) / nd if abs(nd) > grazing * scale else t[i]
+    return out
 
 
 class PooledTracer:

@@ -17,7 +17,7 @@ import numpy as np
 from . import pixelops
 from .camera import Camera, stratified_offsets
 from .shade import DEFAULT_AMBIENT, facing_normals, shade_into
-from .trace import CHUNK_RAYS, Tracer
+from .trace import CHUNK_RAYS, Tracer, refine_pixels
 
 
 @dataclass
@@ -82,8 +82,7 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
             if nearest is not None and len(idx):
                 t = hits.t[idx].astype(np.float64)
                 if refine:
-                    o64, d64 = camera.pixel_rays(tracer.origin, offsets, rows, np.float64, index=idx)
-                    t = tracer.refine(o64, d64, hits, idx)
+                    t = refine_pixels(tracer, camera, rows, offsets, hits, idx)
                 z = camera.depth_at(t)
                 closer = z < nearest[idx + first]
                 nearest[idx[closer] + first] = z[closer]

@@ -26,6 +26,8 @@ from projrender.trace import CHUNK_RAYS, EmbreeTracer, TracerFallback, make_trac
 GOLDEN = Path(__file__).parent / "golden" / "configs"
 #: The issue's bound on t between the backends, before the float64 refinement.
 T_ULPS = 1
+#: The fused float64 refinement against numpy's: a few float64 ulps (2.2e-16 each).
+REFINE_RTOL = 1e-14
 
 
 def both(meshes, threads=1, origin=None):
@@ -206,3 +208,20 @@ def test_the_frame_does_not_depend_on_the_thread_count(tmp_path):
         images.append(frame.image)
     for image in images[1:]:
         np.testing.assert_array_equal(image, images[0])
+
+
+@pytest.mark.parametrize("jitter", [False, True])
+def test_the_fused_refinement_equals_refining_the_cameras_float64_rays(jitter):
+    from projrender.trace import refine_pixels
+
+    p = PacketTracer(sphere_and_ground(3), threads=1)
+    cam = Camera.look_at([0.3, 0.7, 3.5], [0, 0, 0], width=67, height=45, near=0.5, far=12, O=0.4)
+    offsets = stratified_offsets(2, 4, 3, cam.width, cam.height) if jitter else None
+    rows = (5, 40)
+    hits, _ = p.trace_pixels(cam, rows, offsets)
+    idx = np.flatnonzero(hits.mask)
+    assert len(idx) > 500
+    o64, d64 = cam.pixel_rays(p.origin, offsets, rows, np.float64, index=idx)
+    # the same to float64 rounding: numpy's einsum sums the dot products in another order
+    np.testing.assert_allclose(refine_pixels(p, cam, rows, offsets, hits, idx), p.refine(o64, d64, hits, idx),
+                               rtol=REFINE_RTOL, atol=0)
