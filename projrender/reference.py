@@ -214,6 +214,7 @@ class ReferenceTracer:
         return Hits(t, geom, prim, normal)
 
     trace_pixels = PooledTracer.trace_pixels  # the camera's rays, then cast
+    plane_table = PooledTracer.plane_table
 
     def intersect(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
         """``cast`` for any number of rays (the kernel spreads them over numba's threads)."""

@@ -108,6 +108,9 @@ class Tracer(Protocol):
     def planes(self, geom_id: np.ndarray, prim_id: np.ndarray) -> np.ndarray:
         """(n, n . v0) of the given triangles in the rebased frame, (m, 4) float64."""
 
+    def plane_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(planes (total, 4) float64 of every triangle, first triangle of each mesh (k,) int64)."""
+
     def refine(self, origins: np.ndarray, directions: np.ndarray, hits: Hits, index: np.ndarray) -> np.ndarray:
         """float64 t of the rays ``index`` against the triangles they hit, (m,)."""
 
@@ -188,39 +191,45 @@ def refine_pixels(tracer: Tracer, camera, rows: tuple[int, int], offsets, hits: 
     """float64 t of the hit pixels ``index`` (flat positions within rows
     [r0, r1)) against the triangles they hit: what ``tracer.refine`` gives
     for ``camera.pixel_rays(tracer.origin, offsets, rows, np.float64,
-    index)`` (to a few float64 ulps), with each float64 ray built and intersected with its plane in
-    one numba pass instead of a dozen numpy passes. Returns (m,) float64."""
-    plane = tracer.planes(hits.geom_id[index], hits.prim_id[index])
-    if offsets is None:  # pixel centres: the ndc of each column and row, looked up
+    index)`` (to a few float64 ulps), with each float64 ray built, its
+    triangle's plane looked up and intersected in one numba pass instead of
+    a dozen numpy passes. Returns (m,) float64."""
+    shape = (rows[1] - rows[0], camera.width)
+    if offsets is None:  # pixel centres: the ndc of each column and row
         xs, ys = spaces.pixel_centres_ndc(camera.width, camera.height)
-        row, col = np.divmod(index, camera.width)
-        x_n, y_n = xs[col], ys[rows[0] + row]
+        x_n, y_n = np.broadcast_to(xs[None, :], shape), np.broadcast_to(ys[rows[0]:rows[1], None], shape)
     else:
-        x_n, y_n = camera.sample_ndc(rows, offsets, np.float64, index)
-    return _refine_rays(camera.ray_bases(tracer.origin, np.float64), x_n, y_n, np.ascontiguousarray(plane),
-                        np.asarray(hits.t[index], np.float64), GRAZING_TOLERANCE)
+        x_n, y_n = camera.sample_ndc(rows, offsets, np.float64)
+    planes, first_face = tracer.plane_table()
+    return _refine_rays(camera.ray_bases(tracer.origin, np.float64), x_n, y_n, planes, first_face,
+                        hits.geom_id, hits.prim_id, hits.t, np.asarray(index, np.int64), GRAZING_TOLERANCE)
 
 
 @numba.njit(nogil=True, cache=True)
-def _refine_rays(bases, x_n, y_n, plane, t, grazing):
-    """``refine_with_planes`` for rays o = c0 + x a_x + y a_y, d = dc + x da_x
-    + y da_y (bases (6, 3) float64, Camera.ray_bases), the same operations
-    as numpy evaluates them but for the dot products (einsum may sum in
-    another order: equal to a few float64 ulps)."""
-    out = np.empty(plane.shape[0])
-    for i in range(plane.shape[0]):
-        x, y = x_n[i], y_n[i]
+def _refine_rays(bases, x_n, y_n, planes, first_face, geom, prim, t, index, grazing):
+    """``refine_with_planes`` for the rays of pixels ``index`` of an (h, w)
+    block, o = c0 + x a_x + y a_y, d = dc + x da_x + y da_y (bases (6, 3)
+    float64, Camera.ray_bases; x_n, y_n (h, w) float64), each against plane
+    planes[first_face[geom] + prim]: numpy's operations in numpy's order but
+    for the dot products (einsum may sum in another order: equal to a few
+    float64 ulps)."""
+    w = x_n.shape[1]
+    out = np.empty(index.shape[0])
+    for i in range(index.shape[0]):
+        k = index[i]
+        x, y = x_n[k // w, k % w], y_n[k // w, k % w]
         o0 = bases[0, 0] + x * bases[1, 0] + y * bases[2, 0]
         o1 = bases[0, 1] + x * bases[1, 1] + y * bases[2, 1]
         o2 = bases[0, 2] + x * bases[1, 2] + y * bases[2, 2]
         d0 = bases[3, 0] + x * bases[4, 0] + y * bases[5, 0]
         d1 = bases[3, 1] + x * bases[4, 1] + y * bases[5, 1]
         d2 = bases[3, 2] + x * bases[4, 2] + y * bases[5, 2]
-        p0, p1, p2 = plane[i, 0], plane[i, 1], plane[i, 2]
+        f = first_face[geom[k]] + prim[k]
+        p0, p1, p2 = planes[f, 0], planes[f, 1], planes[f, 2]
         nd = p0 * d0 + p1 * d1 + p2 * d2
         no = p0 * o0 + p1 * o1 + p2 * o2
         scale = np.sqrt((p0 * p0 + p1 * p1 + p2 * p2) * (d0 * d0 + d1 * d1 + d2 * d2))
-        out[i] = (plane[i, 3] - no) / nd if abs(nd) > grazing * scale else t[i]
+        out[i] = (planes[f, 3] - no) / nd if abs(nd) > grazing * scale else np.float64(t[k])
     return out
 
 
@@ -291,6 +300,11 @@ class PooledTracer:
         """Planes (n, n . v0) of the hit triangles in the rebased frame, (m, 4) float64;
         n = (v1 - v0) x (v2 - v0), unnormalised."""
         return self._planes[self._first_face[geom_id] + prim_id]
+
+    def plane_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every triangle's plane, (total, 4) float64, and the index of each
+        mesh's first triangle in it, (k,) int64."""
+        return self._planes, self._first_face
 
     def refine(self, origins: np.ndarray, directions: np.ndarray, hits: Hits, index: np.ndarray) -> np.ndarray:
         """float64 t of rays ``index`` against the triangle Embree reported.
