@@ -18,9 +18,19 @@ antialiasing      the rasteriser's box-filter coverage, point sampling and
                   2x2 / 4x4 supersampling, against 16x16 supersampled exact
                   coverage: relative L1 coverage error against time
 cost growth       trace time against ray count and against triangle count
-                  (log-log, fitted slope); their "error" is the accuracy that
-                  buys: the pixel footprint on the sphere (scene units) for
-                  ray counts, the silhouette error for triangle counts
+                  (log-log, fitted slope), for both Embree backends; their
+                  "error" is the accuracy that buys: the pixel footprint on
+                  the sphere (scene units) for ray counts, the silhouette
+                  error for triangle counts
+tracer            the backends (Embree's one-ray API through embreex, its
+                  16-ray packets, the float64 reference BVH) on the W scene
+                  (an icosphere of 20,480 triangles over a ground quad):
+                  seconds per million camera rays (built and traced, every
+                  thread) against the largest relative t error before
+                  refinement, measured against the float64 reference
+png               the frame PNG's zlib level 0-9 on a rendered frame: file
+                  size against encode + write time; the default is chosen
+                  from this chart (io.PNG_COMPRESSION)
 
 Times are the best of a few repeats (this kind of machine drifts); errors are
 deterministic. ``--quick`` keeps every category small enough for CI.
@@ -37,10 +47,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, pipeline, raster, scene, spaces
+from . import __version__, io, pipeline, raster, scene, spaces
 from .camera import Camera
 from .reference import ReferenceTracer
-from .trace import CHUNK_RAYS, EmbreeTracer, Tracer
+from .trace import CHUNK_RAYS, EmbreeTracer, Tracer, make_tracer
 
 #: Radial lines along which a silhouette is bisected, and the bisection depth.
 SILHOUETTE_ANGLES = 90
@@ -367,50 +377,142 @@ def line_antialiasing(quick: bool) -> list[Point]:
 # ------------------------------------------------------------------ cost growth
 
 
+#: The Embree backends the cost-growth chart follows.
+GROWTH_BACKENDS = ("packets", "embree")
+
+
 def cost_growth(quick: bool) -> tuple[list[Point], dict]:
+    """Trace time against rays (every thread) and triangles (one thread), per
+    Embree backend. Returns the points and the fitted log-log slopes,
+    {backend: {"rays": k, "triangles": k}}."""
     points = []
     mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=64)
-    tracer_mt = EmbreeTracer([(np.asarray(mesh.vertices), np.asarray(mesh.faces))])
+    sphere = [(np.asarray(mesh.vertices), np.asarray(mesh.faces))]
     exps = range(14, 19) if quick else range(14, 22)
-    for e in exps:
-        side = int(round(math.sqrt(2 ** e)))
-        cam = sphere_camera(side, side)
-        o, d = cam.pixel_rays(tracer_mt.origin)
-        tracer_mt.intersect(o[:CHUNK_RAYS], d[:CHUNK_RAYS], 1.0)
-        t, _ = best_time(lambda: tracer_mt.intersect(o, d, 1.0), 3)
-        footprint = 1.0 / cam.pixels_per_unit(3.0)
-        points.append(Point("cost growth: rays", f"{len(o)} rays", t, footprint, "s (trace)",
-                            "scene units per pixel at the sphere", extra={"rays": len(o)}))
-    cam = sphere_camera(256, 256) if quick else sphere_camera(512, 512)
-    o, d = cam.pixel_rays()
-    for n in ((16, 32, 64, 128, 256) if quick else (16, 32, 64, 128, 256, 512, 1024)):
-        tr, segs, tris = sphere_tracer(n, cam)  # one thread: the growth of the work itself
-        oo = o - tr.origin.astype(np.float32)
-        tr.cast(oo[:10], d[:10], 1.0)  # commit outside the clock
-        t, _ = best_time(lambda: tr.intersect(oo, d, 1.0), 3)
-        points.append(Point("cost growth: triangles", f"{tris} triangles", t, silhouette_error_px(tr, cam, 1.0),
-                            "s (trace)", "px (silhouette)", extra={"triangles": tris}))
+    cam_t = sphere_camera(256, 256) if quick else sphere_camera(512, 512)
+    o_t, d_t = cam_t.pixel_rays()
+    for backend in GROWTH_BACKENDS:
+        tracer_mt = make_tracer(backend, sphere)
+        for e in exps:
+            side = int(round(math.sqrt(2 ** e)))
+            cam = sphere_camera(side, side)
+            o, d = cam.pixel_rays(tracer_mt.origin)
+            tracer_mt.intersect(o[:CHUNK_RAYS], d[:CHUNK_RAYS], 1.0)
+            t, _ = best_time(lambda: tracer_mt.intersect(o, d, 1.0), 3)
+            footprint = 1.0 / cam.pixels_per_unit(3.0)
+            points.append(Point("cost growth: rays", f"{backend}: {len(o)} rays", t, footprint, "s (trace)",
+                                "scene units per pixel at the sphere", extra={"rays": len(o), "backend": backend}))
+        tracer_mt.close()
+        for n in ((16, 32, 64, 128, 256) if quick else (16, 32, 64, 128, 256, 512, 1024)):
+            mesh_n, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=n)
+            tr = make_tracer(backend, [(np.asarray(mesh_n.vertices), np.asarray(mesh_n.faces))], threads=1)
+            oo = o_t - tr.origin.astype(np.float32)  # one thread: the growth of the work itself
+            tr.cast(oo[:10], d_t[:10], 1.0)  # commit outside the clock
+            t, _ = best_time(lambda: tr.intersect(oo, d_t, 1.0), 3)
+            tris = len(mesh_n.faces)
+            points.append(Point("cost growth: triangles", f"{backend}: {tris} triangles", t,
+                                silhouette_error_px(tr, cam_t, 1.0), "s (trace)", "px (silhouette)",
+                                extra={"triangles": tris, "backend": backend}))
     slopes = {}
-    for cat, key in (("cost growth: rays", "rays"), ("cost growth: triangles", "triangles")):
-        pts = [p for p in points if p.category == cat]
-        x = np.log([p.extra[key] for p in pts])
-        y = np.log([p.time_s for p in pts])
-        slopes[key] = float(np.polyfit(x, y, 1)[0])
+    for backend in GROWTH_BACKENDS:
+        for cat, key in (("cost growth: rays", "rays"), ("cost growth: triangles", "triangles")):
+            pts = [p for p in points if p.category == cat and p.extra["backend"] == backend]
+            x = np.log([p.extra[key] for p in pts])
+            y = np.log([p.time_s for p in pts])
+            slopes.setdefault(backend, {})[key] = float(np.polyfit(x, y, 1)[0])
     return points, slopes
+
+
+# ------------------------------------------------------------------ tracers
+
+
+def w_scene() -> list[tuple[np.ndarray, np.ndarray]]:
+    """The W scene: a unit icosphere of 20,480 triangles (5 subdivisions) on
+    an 8 x 8 ground quad at y = -1."""
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
+    ground = np.array([[-4, -1, -4], [4, -1, -4], [4, -1, 4], [-4, -1, 4]], float)
+    return [(np.asarray(sphere.vertices), np.asarray(sphere.faces)), (ground, np.array([[0, 2, 1], [0, 3, 2]]))]
+
+
+def w_camera(width: int, height: int) -> Camera:
+    """Looking at the W scene's sphere from slightly above: sphere, ground and sky in view."""
+    return Camera.look_at([0, 0.6, 4.0], [0, 0, 0], width=width, height=height, fov_y=40, near=0.5, far=20)
+
+
+def trace_camera(tracer: Tracer, camera: Camera, rows: tuple[int, int] | None = None):
+    """Every pixel of rows [r0, r1) (default all) built and traced in bands on
+    the tracer's threads, as render_view does. Returns (t, geom, prim), (n,) each."""
+    r0, r1 = rows or (0, camera.height)
+    step = max(1, CHUNK_RAYS // camera.width)
+    bands = [(r, min(r + step, r1)) for r in range(r0, r1, step)]
+    parts = tracer.map(lambda b: tracer.trace_pixels(camera, b, None, 1.0)[0], bands)
+    return tuple(np.concatenate([getattr(h, f) for h in parts]) for f in ("t", "geom_id", "prim_id"))
+
+
+def tracers(quick: bool) -> list[Point]:
+    """The backends on the W scene (see the module docstring): s per Mray against max relative t error."""
+    w, h = (640, 360) if quick else (1920, 1080)
+    cam = w_camera(w, h)
+    meshes = w_scene()
+    truth_rows = (h // 2 - h // 16, h // 2 + h // 16)  # the reference is slow: a strip across the sphere
+    built = {b: make_tracer(b, meshes) for b in ("packets", "embree", "reference")}
+    origin = built["packets"].origin
+    assert all(np.array_equal(t.origin, origin) for t in built.values())
+    truth = trace_camera(built["reference"], cam, truth_rows)
+    points = []
+    for backend, tracer in built.items():
+        rows = truth_rows if backend == "reference" else None
+        trace_camera(tracer, cam, (0, 1))  # compile and commit outside the clock
+        seconds, _ = best_time(lambda: trace_camera(tracer, cam, rows), 1 if backend == "reference" else 5)
+        n = (rows[1] - rows[0]) * w if rows else w * h
+        t, geom, prim = trace_camera(tracer, cam, truth_rows)
+        same = (geom == truth[1]) & (prim == truth[2]) & (geom >= 0)
+        error = float(np.max(np.abs(t[same] - truth[0][same]) / truth[0][same])) if same.any() else 0.0
+        points.append(Point("tracer", backend, seconds / n * 1e6, error, "s per million rays",
+                            "max relative t error (before refinement)", default=backend == "packets",
+                            extra={"mrays_per_s": n / seconds / 1e6, "threads": tracer.threads, "rays": n,
+                                   "triangles": sum(len(f) for _, f in meshes),
+                                   "other_triangle": float(((geom != truth[1]) | (prim != truth[2])).mean())}))
+        tracer.close()
+    return points
+
+
+# ------------------------------------------------------------------ png
+
+
+#: zlib levels the png category measures (PNG allows 0-9).
+PNG_LEVELS = tuple(range(10))
+
+
+def png_levels(quick: bool, out: Path) -> list[Point]:
+    """Encode + atomic write of a rendered frame at every zlib level: the
+    file size (KiB) against the time, best of a few."""
+    w, h = (640, 360) if quick else (1920, 1080)
+    job = bench_job(w, h, out)
+    pixels = io.encode_srgb(pipeline.render_frame(job, 0).image)
+    path = Path(out) / "level.png"
+    points = []
+    for level in PNG_LEVELS:
+        t, _ = best_time(lambda: io.write_png(path, pixels, level=level), 3 if quick else 5)
+        points.append(Point("png", f"level {level}", t, path.stat().st_size / 1024, "s per frame (encode + write)",
+                            "KiB per frame", default=level == io.PNG_COMPRESSION, extra={"resolution": [w, h]}))
+    return points
 
 
 # ------------------------------------------------------------------ throughput
 
 
 def throughput(quick: bool) -> dict:
-    """Mrays/s of projrender's tracer (banded, threaded) and of one raw
-    embreex call (one thread) on the same rays and scene."""
+    """Mrays/s of projrender's default tracer (packets, threaded) and of one
+    raw embreex call (one thread) on the same rays and scene."""
     from embreex import mesh_construction, rtcore_scene
 
     cam = sphere_camera(640, 480) if quick else sphere_camera(1920, 1080)
     mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=128)
     v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    tracer = EmbreeTracer([(v, f)])
+    tracer = make_tracer("packets", [(v, f)])
     o, d = cam.pixel_rays(tracer.origin)
     tracer.intersect(o[:10], d[:10], 1.0)
     t_ours, _ = best_time(lambda: tracer.intersect(o, d, 1.0), 3)
@@ -431,6 +533,8 @@ CHARTS = {
     "samples": "samples.png",
     "hit precision": "hit_precision.png",
     "antialiasing": "antialiasing.png",
+    "tracer": "tracer.png",
+    "png": "png_levels.png",
 }
 
 
@@ -471,12 +575,13 @@ def growth_chart(points: list[Point], slopes: dict, path: Path) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), dpi=110)
     for ax, (cat, key) in zip(axes, (("cost growth: rays", "rays"), ("cost growth: triangles", "triangles"))):
-        pts = [p for p in points if p.category == cat]
-        x = np.array([p.extra[key] for p in pts], float)
-        y = np.array([p.time_s for p in pts])
-        ax.loglog(x, y, "o", color="#4c72b0")
-        k, c = np.polyfit(np.log(x), np.log(y), 1)
-        ax.loglog(x, np.exp(c) * x ** k, "--", color="#dd8452", label=f"slope {k:.2f}")
+        for backend, colour in zip(GROWTH_BACKENDS, ("#4c72b0", "#55a868")):
+            pts = [p for p in points if p.category == cat and p.extra["backend"] == backend]
+            x = np.array([p.extra[key] for p in pts], float)
+            y = np.array([p.time_s for p in pts])
+            ax.loglog(x, y, "o", color=colour, label=f"{backend}: slope {slopes[backend][key]:.2f}")
+            k, c = np.polyfit(np.log(x), np.log(y), 1)
+            ax.loglog(x, np.exp(c) * x ** k, "--", color=colour, alpha=0.7)
         ax.set_xlabel(key)
         ax.set_ylabel("trace time (s)")
         ax.grid(True, which="both", alpha=0.25)
@@ -496,7 +601,7 @@ def run(quick: bool, out: Path) -> dict:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         points = tessellation(quick) + samples_per_pixel(quick, Path(tmp)) + hit_precision(quick) \
-            + line_antialiasing(quick)
+            + line_antialiasing(quick) + tracers(quick) + png_levels(quick, Path(tmp))
     growth, slopes = cost_growth(quick)
     categories = {}
     for p in points + growth:

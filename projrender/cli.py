@@ -369,7 +369,8 @@ def bench(quick, out):
                        f"{p['error']:10.4g} {p['error_unit']}{mark}{front}")
     slopes = result["slopes"]
     tp = result["throughput"]
-    click.echo(f"cost growth: time ~ rays^{slopes['rays']:.2f}, ~ triangles^{slopes['triangles']:.2f}")
+    for backend, k in slopes.items():
+        click.echo(f"cost growth ({backend}): time ~ rays^{k['rays']:.2f}, ~ triangles^{k['triangles']:.2f}")
     click.echo(f"tracer {tp['projrender_mrays_per_s']:.2f} Mrays/s ({tp['threads']} threads) against one raw "
                f"embreex call {tp['raw_embreex_one_call_mrays_per_s']:.2f} Mrays/s")
     click.echo(f"{result['seconds']:.0f} s; results in {out}")

@@ -31,9 +31,11 @@ from . import pixelops, spaces
 #: find; their names also say which host and process wrote them.
 TMP_MARKER = ".projrender-tmp"
 HOST = socket.gethostname().replace(".", "_")
-#: zlib level for PNG frames: 1 is several times faster than 6 on rendered
-#: frames and the files are only slightly larger (large flat areas compress anyway).
-PNG_COMPRESSION = 1
+#: zlib level for PNG frames, from the bench's png chart (a rendered 1080p
+#: frame, encode + atomic write): levels 1-3 take the same time (18.3, 18.7,
+#: 19.2 ms) and 3 is 9% smaller (179 against 196 KiB); 4 costs 40% more
+#: time for 17% less, 6 (zlib's default) 75% more, 9 fifteen times as much.
+PNG_COMPRESSION = 3
 #: libpng row filter: "up" alone (32) instead of the adaptive choice among all
 #: five: measured on a 1080p frame of the main job, 3x faster and 3% smaller.
 PNG_FILTER_UP = 32
@@ -210,12 +212,13 @@ def _write_image(path: Path, pixels: np.ndarray, fmt: str, spec: oiio.ImageSpec)
             raise _write_error(path, reason=reason or "write failed")
 
 
-def write_png(path: Path, pixels: np.ndarray, attributes: dict | None = None) -> None:
+def write_png(path: Path, pixels: np.ndarray, attributes: dict | None = None, level: int | None = None) -> None:
     """Write (H, W, C) uint8 or uint16 (already sRGB-encoded) as PNG, atomically.
-    attributes : text chunks (str) and other header entries."""
+    attributes : text chunks (str) and other header entries; level : zlib
+    level 0-9 (default PNG_COMPRESSION)."""
     h, w, c = pixels.shape
     spec = oiio.ImageSpec(w, h, c, oiio.UINT16 if pixels.dtype == np.uint16 else oiio.UINT8)
-    spec.attribute("png:compressionLevel", PNG_COMPRESSION)
+    spec.attribute("png:compressionLevel", PNG_COMPRESSION if level is None else int(level))
     spec.attribute("png:filter", PNG_FILTER_UP)
     spec.attribute("oiio:ColorSpace", "sRGB")
     for k, v in (attributes or {}).items():

@@ -9,7 +9,7 @@ from click.testing import CliRunner
 from projrender import bench, cli
 
 CATEGORIES = ("tessellation", "samples", "hit precision", "antialiasing", "cost growth: rays",
-              "cost growth: triangles")
+              "cost growth: triangles", "tracer", "png")
 
 
 def test_quick_bench_writes_every_category(tmp_path):
@@ -35,6 +35,20 @@ def test_quick_bench_writes_every_category(tmp_path):
     assert aa["box-filter coverage (projrender)"] < aa["4x4 supersampling"] < aa["point sampling (aliased)"]
     spp = [p["error"] for p in result["categories"]["samples"]]
     assert spp == sorted(spp, reverse=True)
+    # the tracers: packets give embreex's t exactly, the reference is its own truth, packets are the default
+    tr = {p["label"]: p for p in result["categories"]["tracer"]}
+    assert tr["packets"]["default"] and tr["packets"]["error"] == tr["embree"]["error"] > 0 == tr["reference"]["error"]
+    assert tr["packets"]["extra"]["other_triangle"] == tr["embree"]["extra"]["other_triangle"] < 1e-3
+    assert tr["packets"]["extra"]["triangles"] == 20482
+    # both backends on the cost-growth chart
+    assert set(result["slopes"]) == {"packets", "embree"}
+    for cat in ("cost growth: rays", "cost growth: triangles"):
+        assert {p["extra"]["backend"] for p in result["categories"][cat]} == {"packets", "embree"}
+    # png: level 0 stores, every other level compresses a rendered frame; the default is one of them
+    png = {p["label"]: p for p in result["categories"]["png"]}
+    assert len(png) == 10 and sum(p["default"] for p in png.values()) == 1
+    assert png["level 0"]["error"] > 5 * max(p["error"] for k, p in png.items() if k != "level 0")
+    assert png["level 9"]["error"] <= png["level 1"]["error"]
 
 
 def test_automatic_tessellation_keeps_the_silhouette_within_a_quarter_pixel():
