@@ -14,7 +14,8 @@ Both run in this process, on the same machine, in the same run:
 Both get warm-up frames first (the first frames of a process pay for
 Embree's BVH commit and for first-touch page faults of the big arrays).
 
-Goal (issue 2): projrender's frame costs at most 1.5x the baseline's.
+Goals: projrender's frame costs at most 0.5x the baseline's (issue 14; it
+was 1.5x in issue 2), and a 1080p frame at most 120 ms (median of rounds).
 
 The machine's speed drifts by 2-3x over seconds (a shared VM), so the two
 run in interleaved rounds and the ratio is the median of the per-round ratios.
@@ -40,7 +41,8 @@ from projrender import batch, io, pipeline
 from projrender.config import read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-GOAL_RATIO = 1.5
+GOAL_RATIO = 0.5
+GOAL_FRAME_S = 0.120
 
 
 def job_at_1080p(frames: int, out: Path) -> pipeline.Job:
@@ -94,7 +96,7 @@ class Baseline:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=6, help="frames per round")
+    ap.add_argument("--frames", type=int, default=16, help="frames per round")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "spine.json")
     args = ap.parse_args()
@@ -134,12 +136,16 @@ def main():
         "ratio_per_round": ratios,
         "ratio_median": float(np.median(ratios)),
         "goal_ratio": GOAL_RATIO,
+        "projrender_s_per_frame_median": float(np.median(ours)),
+        "goal_s_per_frame": GOAL_FRAME_S,
+        "backend": type(tracer).__name__,
         "projrender_split_s_per_frame_best_round": splits[best],
         "note": "split times are summed over the tracing threads; the write runs beside the next frame",
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"projrender {min(ours) * 1e3:.0f} ms/frame best, {np.median(ours) * 1e3:.0f} median "
+          f"(goal <= {GOAL_FRAME_S * 1e3:.0f}) "
           f"(best round: " + ", ".join(f"{k} {v * 1e3:.0f}" for k, v in splits[best].items()) + " ms)")
     print(f"baseline   {min(theirs) * 1e3:.0f} ms/frame best, {np.median(theirs) * 1e3:.0f} median")
     print(f"ratio      {np.median(ratios):.2f}x median of {args.rounds} interleaved rounds "
