@@ -250,6 +250,13 @@ def _settle_ties(intersect1, scene, ray, word, one, valid, t_far):
 
 
 @numba.njit(inline="always")
+def _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far):
+    """rtcIntersect16 on the packet's valid lanes, then the possible edge ties one ray at a time."""
+    intersect16(valid.ctypes.data, scene, ray.ctypes.data, arguments)
+    _settle_ties(intersect1, scene, ray, word, one, valid, t_far)
+
+
+@numba.njit(inline="always")
 def _finish_lane(ray, word, k, i, t_out, geom_out, prim_out, normal_out):
     geom = word[_GEOM_ID + k]
     if geom == _INVALID_ID:
@@ -287,8 +294,7 @@ def _cast(intersect16, intersect1, scene, arguments, origins, directions, t_far,
                 valid[k] = -1
             else:
                 valid[k] = 0
-        intersect16(valid.ctypes.data, scene, ray.ctypes.data, arguments)
-        _settle_ties(intersect1, scene, ray, word, one, valid, t_far)
+        _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far)
         for k in range(lanes):
             _finish_lane(ray, word, k, first + k, t_out, geom_out, prim_out, normal_out)
 
@@ -329,8 +335,7 @@ def _trace_pixels(intersect16, intersect1, scene, arguments, bases, x_n, y_n, t_
                     valid[k] = -1
                 else:
                     valid[k] = 0
-            intersect16(valid.ctypes.data, scene, ray.ctypes.data, arguments)
-            _settle_ties(intersect1, scene, ray, word, one, valid, t_far)
+            _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far)
             for k in range(LANES):
                 row = tile_row + k // TILE
                 col = tile_col + k % TILE
