@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, io, pipeline, raster, scene, spaces
+from . import __version__, io, pipeline, raster, scene, spaces, views
 from .camera import Camera
 from .reference import ReferenceTracer
 from .trace import CHUNK_RAYS, EmbreeTracer, Tracer, make_tracer
@@ -444,10 +444,7 @@ def w_camera(width: int, height: int) -> Camera:
 def trace_camera(tracer: Tracer, camera: Camera, rows: tuple[int, int] | None = None):
     """Every pixel of rows [r0, r1) (default all) built and traced in bands on
     the tracer's threads, as render_view does. Returns (t, geom, prim), (n,) each."""
-    r0, r1 = rows or (0, camera.height)
-    step = max(1, CHUNK_RAYS // camera.width)
-    bands = [(r, min(r + step, r1)) for r in range(r0, r1, step)]
-    parts = tracer.map(lambda b: tracer.trace_pixels(camera, b, None, 1.0)[0], bands)
+    parts = tracer.map(lambda b: tracer.trace_pixels(camera, b, None, 1.0)[0], views.row_bands(camera, rows))
     return tuple(np.concatenate([getattr(h, f) for h in parts]) for f in ("t", "geom_id", "prim_id"))
 
 

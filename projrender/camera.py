@@ -195,12 +195,15 @@ class Camera:
                    index: np.ndarray | None = None):
         """ndc (x_n, y_n) of the samples of rows [r0, r1) (default all): the
         pixel centres, or ``offsets`` (H, W, 2) in [0, 1) inside each pixel.
-        Returns two arrays of ``dtype`` broadcastable to (r1 - r0, W), or (m,)
-        each for the flat positions ``index`` within the rows."""
+        Returns two (r1 - r0, W) arrays of ``dtype`` (for the centres,
+        read-only broadcasts of a row and a column), or (m,) each for the flat
+        positions ``index`` within the rows."""
         r0, r1 = rows if rows is not None else (0, self.height)
+        shape = (r1 - r0, self.width)
         if offsets is None and index is None:
             xs, ys = spaces.pixel_centres_ndc(self.width, self.height)
-            return xs[None, :].astype(dtype), ys[r0:r1, None].astype(dtype)
+            return (np.broadcast_to(xs[None, :].astype(dtype), shape),
+                    np.broadcast_to(ys[r0:r1, None].astype(dtype), shape))
         flat = np.arange((r1 - r0) * self.width) if index is None else np.asarray(index)
         row, col = np.divmod(flat, self.width)
         row = row + r0
@@ -208,7 +211,7 @@ class Camera:
         ndc = spaces.ndc_from_raster(np.column_stack([col, row]) + inside, self.width, self.height)
         x_n, y_n = ndc[..., 0].astype(dtype), ndc[..., 1].astype(dtype)
         if index is None:
-            return x_n.reshape(r1 - r0, self.width), y_n.reshape(r1 - r0, self.width)
+            return x_n.reshape(shape), y_n.reshape(shape)
         return x_n, y_n
 
     def pixel_rays(self, origin=None, offsets=None, rows: tuple[int, int] | None = None, dtype=np.float32,

@@ -40,7 +40,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from .trace import MISS, UNBOUNDED_T, Hits, Meshes, PooledTracer
+from .trace import MISS, UNBOUNDED_T, Hits, Meshes, RebasedTracer, affine_ray
 
 #: Set to a path to load that Embree library instead of the one embreex ships.
 LIBRARY_ENV = "PROJRENDER_EMBREE_LIBRARY"
@@ -148,14 +148,14 @@ class Library:
                 raise PacketsUnavailable(f"{path} has no {name}: not an Embree 4 library") from None
             fn.restype, fn.argtypes = restype, argtypes
             setattr(self, name[3:], fn)
-        try:
-            address = ctypes.cast(lib.rtcIntersect16, ctypes.c_void_p).value
-        except AttributeError:
-            raise PacketsUnavailable(f"{path} has no rtcIntersect16") from None
-        # pointers passed as 64-bit integers: numba hands array addresses over as integers
+        # the kernels' entry points, pointers passed as 64-bit integers (numba hands array addresses over so)
         word = ctypes.c_uint64
-        self.intersect16 = ctypes.CFUNCTYPE(None, word, word, word, word)(address)
-        self.intersect1 = ctypes.CFUNCTYPE(None, word, word, word)(ctypes.cast(lib.rtcIntersect1, ctypes.c_void_p).value)
+        for name, arguments in (("rtcIntersect16", 4), ("rtcIntersect1", 3)):
+            try:
+                address = ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
+            except AttributeError:
+                raise PacketsUnavailable(f"{path} has no {name}") from None
+            setattr(self, name[3:].lower(), ctypes.CFUNCTYPE(None, *[word] * arguments)(address))
         self._lib = lib
         self.device = self.NewDevice(None)
         if not self.device:
@@ -308,9 +308,8 @@ def _trace_pixels(intersect16, intersect1, scene, arguments, bases, x_n, y_n, t_
     da_x, da_y (far minus near), Camera.ray_bases; x_n, y_n : (h, w) float32
     ndc of each pixel's sample (broadcast views are fine). Outputs are
     row-major over the block: t, geometry id, triangle id, Ng, and the ray
-    directions (n, 3) float32 for shading. A lane's ray is
-    (c0 + x a_x) + y a_y and (dc + x da_x) + y da_y, in float32, as numpy
-    evaluates Camera.pixel_rays."""
+    directions (n, 3) float32 for shading. A lane's ray is ``affine_ray``'s,
+    in float32: Camera.pixel_rays's, bit for bit."""
     word = ray.view(np.uint32)
     h, w = x_n.shape
     for tile_row in range(0, h, TILE):
@@ -319,15 +318,8 @@ def _trace_pixels(intersect16, intersect1, scene, arguments, bases, x_n, y_n, t_
                 row = tile_row + k // TILE
                 col = tile_col + k % TILE
                 if row < h and col < w:
-                    x = x_n[row, col]
-                    y = y_n[row, col]
-                    dx = bases[3, 0] + x * bases[4, 0] + y * bases[5, 0]
-                    dy = bases[3, 1] + x * bases[4, 1] + y * bases[5, 1]
-                    dz = bases[3, 2] + x * bases[4, 2] + y * bases[5, 2]
-                    _start_lane(ray, word, k,
-                                bases[0, 0] + x * bases[1, 0] + y * bases[2, 0],
-                                bases[0, 1] + x * bases[1, 1] + y * bases[2, 1],
-                                bases[0, 2] + x * bases[1, 2] + y * bases[2, 2], dx, dy, dz, t_far)
+                    ox, oy, oz, dx, dy, dz = affine_ray(bases, x_n[row, col], y_n[row, col])
+                    _start_lane(ray, word, k, ox, oy, oz, dx, dy, dz, t_far)
                     i = row * w + col
                     direction_out[i, 0] = dx
                     direction_out[i, 1] = dy
@@ -346,7 +338,7 @@ def _trace_pixels(intersect16, intersect1, scene, arguments, bases, x_n, y_n, t_
 # ------------------------------------------------------------------ the tracer
 
 
-class PacketTracer(PooledTracer):
+class PacketTracer(RebasedTracer):
     """The Tracer protocol on Embree's rtcIntersect16 (see the module docstring).
 
     meshes : sequence of (vertices (v, 3) float64 world, faces (f, 3) int);
@@ -424,15 +416,13 @@ class PacketTracer(PooledTracer):
 
         The rays are Camera.pixel_rays's (bit for bit); offsets : None for
         pixel centres or (H, W, 2) jitter. Returns (Hits, directions (n, 3) float32)."""
-        r0, r1 = rows
-        n = (r1 - r0) * camera.width
-        shape = (r1 - r0, camera.width)
-        x_n, y_n = (np.broadcast_to(a, shape) for a in camera.sample_ndc(rows, offsets, np.float32))
-        direction = np.empty((n, 3), np.float32)
-        out = self._outputs(n)
         if self.empty:
             _, direction = camera.pixel_rays(self.origin, offsets, rows)
-            return self.misses(n), direction
+            return self.misses(len(direction)), direction
+        x_n, y_n = camera.sample_ndc(rows, offsets, np.float32)
+        n = x_n.size
+        direction = np.empty((n, 3), np.float32)
+        out = self._outputs(n)
         _trace_pixels(*self._handles(), camera.ray_bases(self.origin, np.float32), x_n, y_n,
                       np.float32(min(t_max, UNBOUNDED_T)), *self._scratch(), *out, direction)
         return Hits(*out), direction

@@ -433,7 +433,9 @@ class NonFiniteColour(RuntimeError):
 def check_finite(frame: Frame) -> None:
     """Raise NonFiniteColour, naming the frame and panel, if any colour
     buffer of ``frame`` (its panels, then the composed image) has a NaN or inf."""
-    buffers = list(frame.panels.items()) + [("layout", frame.image)]
+    buffers = list(frame.panels.items())
+    if not any(frame.image is panel for panel in frame.panels.values()):  # a one-panel frame's layout is its panel
+        buffers.append(("layout", frame.image))
     for name, pixels in buffers:
         bad = pixelops.nonfinite_pixels(pixels)
         if bad:

@@ -23,7 +23,7 @@ from typing import Sequence
 import numba
 import numpy as np
 
-from .trace import MISS, Hits, PooledTracer, refine_with_planes, triangle_planes
+from .trace import MISS, Hits, RebasedTracer
 from .tolerances import BOX_TOLERANCE, EDGE_TOLERANCE
 
 #: Triangles per BVH leaf: few enough that a leaf costs little more than a
@@ -165,36 +165,27 @@ def _trace(origins, directions, t_max, tri, node_lo, node_hi, left, right, start
     return t_out, tri_out
 
 
-class ReferenceTracer:
+class ReferenceTracer(RebasedTracer):
     """The Tracer protocol in float64 (see the module docstring).
 
     meshes : sequence of (vertices (v, 3) float64 world, faces (f, 3) int);
     the geometry id of a hit is the index in this sequence. origin : the
-    frame the rays are given in (like Embree's rebased frame, so the two
-    backends take the same rays); default the bounding-box centre.
+    frame the rays are given in (like Embree's rebased frame, so the
+    backends take the same rays); default the bounding-box centre. No thread
+    pool: the kernel spreads each cast over numba's threads.
     """
+
+    pooled = False
 
     def __init__(self, meshes: Sequence[tuple[np.ndarray, np.ndarray]], threads: int | None = None,
                  origin=None):
-        from .trace import default_threads, scene_origin
-
-        self.threads = threads or default_threads()
-        self.origin = scene_origin(meshes) if origin is None else np.asarray(origin, dtype=np.float64)
-        tris = [np.asarray(v, np.float64)[np.asarray(f, np.int64)] - self.origin for v, f in meshes if len(f)]
+        super().__init__(meshes, threads, origin)
+        tris = [rebased[faces] for rebased, faces in self.local_meshes if len(faces)]
         self._tri = np.ascontiguousarray(np.concatenate(tris)) if tris else np.zeros((0, 3, 3))
-        self._first_face = np.cumsum([0] + [len(f) for _, f in meshes])[:-1]
-        self._planes = triangle_planes([(np.asarray(v, np.float64) - self.origin, f) for v, f in meshes])
         if len(self._tri):
             pad = BOX_TOLERANCE * (float(np.abs(self._tri).max()) + 1.0)
             self._bvh = _build(self._tri.mean(axis=1), self._tri.min(axis=1) - pad, self._tri.max(axis=1) + pad,
                                LEAF_TRIANGLES)
-
-    @property
-    def empty(self) -> bool:
-        return len(self._tri) == 0
-
-    def close(self) -> None:
-        """Nothing to release (the tree is plain arrays)."""
 
     def cast(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
         """Nearest hit of each ray in [0, t_max]. origins, directions : (n, 3)
@@ -212,23 +203,3 @@ class ReferenceTracer:
         normal = np.zeros((n, 3), np.float32)
         normal[hit] = self._planes[k[hit], :3]
         return Hits(t, geom, prim, normal)
-
-    trace_pixels = PooledTracer.trace_pixels  # the camera's rays, then cast
-    plane_table = PooledTracer.plane_table
-
-    def intersect(self, origins: np.ndarray, directions: np.ndarray, t_max: float = 1.0) -> Hits:
-        """``cast`` for any number of rays (the kernel spreads them over numba's threads)."""
-        return self.cast(origins, directions, t_max)
-
-    def map(self, fn, items) -> list:
-        """[fn(item) for item in items], in order, on this thread (each cast is parallel inside)."""
-        return [fn(item) for item in items]
-
-    def planes(self, geom_id: np.ndarray, prim_id: np.ndarray) -> np.ndarray:
-        """Planes (n, n . v0) of the hit triangles in the rebased frame, (m, 4) float64."""
-        return self._planes[self._first_face[geom_id] + prim_id]
-
-    def refine(self, origins: np.ndarray, directions: np.ndarray, hits: Hits, index: np.ndarray) -> np.ndarray:
-        """float64 t of rays ``index`` against the triangle reported (as the Embree backend does)."""
-        return refine_with_planes(self.planes(hits.geom_id[index], hits.prim_id[index]), origins, directions,
-                                  hits.t[index])

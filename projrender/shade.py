@@ -36,35 +36,15 @@ def facing_normals(normal: np.ndarray, directions: np.ndarray) -> np.ndarray:
     return (normal * scale[:, None]).astype(np.float32, copy=False)
 
 
-def lambert(normal: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Headlight cosine -n . d / |d| for the facing unit normal; (n,) float32, 0 for n = 0."""
-    facing = facing_normals(normal, directions)
-    dd = _dot(directions, directions)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cos = -_dot(facing, directions) / np.sqrt(dd)
-    return np.where(dd > 0, cos, np.float32(0.0)).astype(np.float32, copy=False)
-
-
-def shade(hits: Hits, directions: np.ndarray, colors: np.ndarray,
-          ambient: float = DEFAULT_AMBIENT) -> tuple[np.ndarray, np.ndarray]:
-    """Premultiplied linear colour and coverage of each ray.
-
+def shade(hits: Hits, directions: np.ndarray, colors: np.ndarray, ambient: float,
+          rgb: np.ndarray, alpha: np.ndarray) -> None:
+    """Premultiplied linear colour and coverage of each ray, added into
+    ``rgb`` (n, 3) and ``alpha`` (n,) float32 (views of the frame's buffers),
+    in one pass: coverage 1 where hit, colour (ambient + (1 - ambient) cos)
+    times the object's, with cos = -f . d / |d| for the facing normal f of
+    ``facing_normals`` (the same float32 operations, in the same order).
     directions : (n, 3) float32 rays; colors : (k, 3) float32 linear RGB per
-    geometry id. Returns (rgb (n, 3) float32, zero where missed; coverage (n,)
-    float32 in {0, 1}).
-    """
-    n = len(hits.geom_id)
-    rgb, alpha = np.zeros((n, 3), np.float32), np.zeros(n, np.float32)
-    shade_into(hits, directions, colors, ambient, rgb, alpha)
-    return rgb, alpha
-
-
-def shade_into(hits: Hits, directions: np.ndarray, colors: np.ndarray, ambient: float,
-               rgb: np.ndarray, alpha: np.ndarray) -> None:
-    """``shade``, added into ``rgb`` (n, 3) and ``alpha`` (n,) float32 (views of
-    the frame's buffers) in one pass: the same float32 operations, in the same
-    order, as ``lambert`` and ``facing_normals``, so the colours do not depend
-    on which is used."""
+    geometry id."""
     colors = np.ascontiguousarray(colors, np.float32).reshape(-1, 3)
     _shade(hits.geom_id, np.ascontiguousarray(hits.normal, np.float32), np.ascontiguousarray(directions, np.float32),
            colors, np.float32(ambient), np.float32(1.0 - ambient), rgb, alpha)
@@ -72,8 +52,7 @@ def shade_into(hits: Hits, directions: np.ndarray, colors: np.ndarray, ambient: 
 
 @numba.njit(nogil=True, cache=True)
 def _shade(geom, normal, directions, colors, ambient, diffuse, rgb, alpha):
-    """Per ray: coverage 1 where hit; colour (ambient + diffuse cos) times the
-    object's, cos the headlight term of ``lambert``."""
+    """``shade``'s loop: misses are skipped (their geometry id -1 has no colour)."""
     coloured = colors.shape[0] > 0
     for i in range(geom.shape[0]):
         g = geom[i]

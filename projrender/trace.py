@@ -36,7 +36,6 @@ from typing import Protocol, Sequence
 import numba
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
-from . import spaces
 from .tolerances import GRAZING_TOLERANCE
 
 #: Rays per Embree call: small enough to spread over the threads and stay in
@@ -104,9 +103,6 @@ class Tracer(Protocol):
 
     def map(self, fn, items) -> list:
         """[fn(item) for item in items] on the tracer's threads, in item order."""
-
-    def planes(self, geom_id: np.ndarray, prim_id: np.ndarray) -> np.ndarray:
-        """(n, n . v0) of the given triangles in the rebased frame, (m, 4) float64."""
 
     def plane_table(self) -> tuple[np.ndarray, np.ndarray]:
         """(planes (total, 4) float64 of every triangle, first triangle of each mesh (k,) int64)."""
@@ -194,36 +190,37 @@ def refine_pixels(tracer: Tracer, camera, rows: tuple[int, int], offsets, hits: 
     index)`` (to a few float64 ulps), with each float64 ray built, its
     triangle's plane looked up and intersected in one numba pass instead of
     a dozen numpy passes. Returns (m,) float64."""
-    shape = (rows[1] - rows[0], camera.width)
-    if offsets is None:  # pixel centres: the ndc of each column and row
-        xs, ys = spaces.pixel_centres_ndc(camera.width, camera.height)
-        x_n, y_n = np.broadcast_to(xs[None, :], shape), np.broadcast_to(ys[rows[0]:rows[1], None], shape)
-    else:
-        x_n, y_n = camera.sample_ndc(rows, offsets, np.float64)
+    x_n, y_n = camera.sample_ndc(rows, offsets, np.float64)
     planes, first_face = tracer.plane_table()
     return _refine_rays(camera.ray_bases(tracer.origin, np.float64), x_n, y_n, planes, first_face,
                         hits.geom_id, hits.prim_id, hits.t, np.asarray(index, np.int64), GRAZING_TOLERANCE)
 
 
+@numba.njit(inline="always")
+def affine_ray(bases, x, y):
+    """The ray through ndc (x, y): o = (c0 + x a_x) + y a_y, d = (dc + x da_x)
+    + y da_y, in the dtype of ``bases`` ((6, 3), Camera.ray_bases) and the
+    order numpy evaluates Camera.rays_ndc. Returns (o0, o1, o2, d0, d1, d2)."""
+    return (bases[0, 0] + x * bases[1, 0] + y * bases[2, 0],
+            bases[0, 1] + x * bases[1, 1] + y * bases[2, 1],
+            bases[0, 2] + x * bases[1, 2] + y * bases[2, 2],
+            bases[3, 0] + x * bases[4, 0] + y * bases[5, 0],
+            bases[3, 1] + x * bases[4, 1] + y * bases[5, 1],
+            bases[3, 2] + x * bases[4, 2] + y * bases[5, 2])
+
+
 @numba.njit(nogil=True, cache=True)
 def _refine_rays(bases, x_n, y_n, planes, first_face, geom, prim, t, index, grazing):
     """``refine_with_planes`` for the rays of pixels ``index`` of an (h, w)
-    block, o = c0 + x a_x + y a_y, d = dc + x da_x + y da_y (bases (6, 3)
-    float64, Camera.ray_bases; x_n, y_n (h, w) float64), each against plane
-    planes[first_face[geom] + prim]: numpy's operations in numpy's order but
-    for the dot products (einsum may sum in another order: equal to a few
-    float64 ulps)."""
+    block (``affine_ray``; bases (6, 3) float64, x_n, y_n (h, w) float64),
+    each against plane planes[first_face[geom] + prim]: numpy's operations
+    in numpy's order but for the dot products (einsum may sum in another
+    order: equal to a few float64 ulps)."""
     w = x_n.shape[1]
     out = np.empty(index.shape[0])
     for i in range(index.shape[0]):
         k = index[i]
-        x, y = x_n[k // w, k % w], y_n[k // w, k % w]
-        o0 = bases[0, 0] + x * bases[1, 0] + y * bases[2, 0]
-        o1 = bases[0, 1] + x * bases[1, 1] + y * bases[2, 1]
-        o2 = bases[0, 2] + x * bases[1, 2] + y * bases[2, 2]
-        d0 = bases[3, 0] + x * bases[4, 0] + y * bases[5, 0]
-        d1 = bases[3, 1] + x * bases[4, 1] + y * bases[5, 1]
-        d2 = bases[3, 2] + x * bases[4, 2] + y * bases[5, 2]
+        o0, o1, o2, d0, d1, d2 = affine_ray(bases, x_n[k // w, k % w], y_n[k // w, k % w])
         f = first_face[geom[k]] + prim[k]
         p0, p1, p2 = planes[f, 0], planes[f, 1], planes[f, 2]
         nd = p0 * d0 + p1 * d1 + p2 * d2
@@ -233,14 +230,18 @@ def _refine_rays(bases, x_n, y_n, planes, first_face, geom, prim, t, index, graz
     return out
 
 
-class PooledTracer:
-    """What the Embree backends share: the rebased frame, the float64 planes
-    of every triangle (for refinement), a thread pool of the budget's size.
+class RebasedTracer:
+    """What every backend shares: the rebased frame, the float64 planes of
+    every triangle (for refinement), the camera's rays, and a thread pool of
+    the budget's size for the backends whose calls release the GIL
+    (``pooled``; the reference parallelises inside its kernel instead).
 
     meshes : sequence of (vertices (v, 3) float64 world, faces (f, 3) int);
     ``local_meshes`` holds them rebased to ``origin`` (float64 vertices,
     int32 faces) for the subclass to hand to its library.
     """
+
+    pooled = True
 
     def __init__(self, meshes: Meshes, threads: int | None = None, origin=None):
         self.threads = threads or default_threads()
@@ -254,7 +255,7 @@ class PooledTracer:
             self.local_meshes.append((rebased, np.ascontiguousarray(f, dtype=np.int32)))
         self._planes = triangle_planes(self.local_meshes)  # float64 rebased, for refinement
         self._first_face = np.cumsum([0] + [len(f) for _, f in meshes])[:-1]
-        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        self._pool = ThreadPoolExecutor(self.threads) if self.pooled and self.threads > 1 else None
 
     @property
     def empty(self) -> bool:
@@ -296,18 +297,14 @@ class PooledTracer:
             return [fn(item) for item in items]
         return list(self._pool.map(fn, items))
 
-    def planes(self, geom_id: np.ndarray, prim_id: np.ndarray) -> np.ndarray:
-        """Planes (n, n . v0) of the hit triangles in the rebased frame, (m, 4) float64;
-        n = (v1 - v0) x (v2 - v0), unnormalised."""
-        return self._planes[self._first_face[geom_id] + prim_id]
-
     def plane_table(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every triangle's plane, (total, 4) float64, and the index of each
-        mesh's first triangle in it, (k,) int64."""
+        """Every triangle's plane (n, n . v0) in the rebased frame, (total, 4)
+        float64 with n = (v1 - v0) x (v2 - v0) unnormalised, and the index of
+        each mesh's first triangle in it, (k,) int64."""
         return self._planes, self._first_face
 
     def refine(self, origins: np.ndarray, directions: np.ndarray, hits: Hits, index: np.ndarray) -> np.ndarray:
-        """float64 t of rays ``index`` against the triangle Embree reported.
+        """float64 t of rays ``index`` against the triangle the tracer reported.
 
         origins, directions : (m, 3) float64 rays (rebased frame) for the hits
         in ``index`` (int array into ``hits``). Embree has already found the
@@ -316,11 +313,11 @@ class PooledTracer:
         float64 where Embree's float32 t is good to about 1e-7 relative.
         Returns (m,) float64.
         """
-        return refine_with_planes(self.planes(hits.geom_id[index], hits.prim_id[index]), origins, directions,
-                                  hits.t[index])
+        plane = self._planes[self._first_face[hits.geom_id[index]] + hits.prim_id[index]]
+        return refine_with_planes(plane, origins, directions, hits.t[index])
 
 
-class EmbreeTracer(PooledTracer):
+class EmbreeTracer(RebasedTracer):
     """The Tracer protocol on one Embree scene through embreex (Embree's
     one-ray API), built once per sweep.
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import pixelops
 from .camera import Camera, stratified_offsets
-from .shade import DEFAULT_AMBIENT, facing_normals, shade_into
+from .shade import DEFAULT_AMBIENT, facing_normals, shade
 from .trace import CHUNK_RAYS, Tracer, refine_pixels
 
 
@@ -63,8 +63,7 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
     normals = np.zeros((n, 3), np.float32) if "normal" in aovs else None
     t_max = np.inf if camera.frustum.infinite else 1.0
     clock = Clock(timings)
-    rows_per_band = max(1, CHUNK_RAYS // w)
-    bands = [(r, min(r + rows_per_band, h)) for r in range(0, h, rows_per_band)]
+    bands = row_bands(camera)
 
     def band(rows, offsets):
         first = rows[0] * w
@@ -72,7 +71,7 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
         with clock("trace"):  # rays and trace: the packets backend builds each ray in its lane
             hits, directions = tracer.trace_pixels(camera, rows, offsets, t_max)
         with clock("shade"):
-            shade_into(hits, directions, palette, ambient, rgb[sl], alpha[sl])
+            shade(hits, directions, palette, ambient, rgb[sl], alpha[sl])
         if nearest is None and normals is None:
             return
         with clock("aov"):
@@ -80,9 +79,10 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
             if normals is not None:
                 normals[sl] += facing_normals(hits.normal, directions)
             if nearest is not None and len(idx):
-                t = hits.t[idx].astype(np.float64)
                 if refine:
                     t = refine_pixels(tracer, camera, rows, offsets, hits, idx)
+                else:
+                    t = hits.t[idx].astype(np.float64)
                 z = camera.depth_at(t)
                 closer = z < nearest[idx + first]
                 nearest[idx[closer] + first] = z[closer]
@@ -104,6 +104,14 @@ def render_view(tracer: Tracer, camera: Camera, palette: np.ndarray, *, samples:
         length = np.linalg.norm(normals, axis=1, keepdims=True)
         view.normal = np.where(length > 0, normals / np.where(length > 0, length, 1), 0).reshape(h, w, 3)
     return view
+
+
+def row_bands(camera: Camera, rows: tuple[int, int] | None = None) -> list[tuple[int, int]]:
+    """Rows [r0, r1) (default all) cut into bands of about CHUNK_RAYS pixels,
+    [(b0, b1), ...]: how render_view shares an image among threads."""
+    r0, r1 = rows or (0, camera.height)
+    step = max(1, CHUNK_RAYS // camera.width)
+    return [(r, min(r + step, r1)) for r in range(r0, r1, step)]
 
 
 class Clock:

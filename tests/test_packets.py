@@ -21,7 +21,8 @@ from projrender import packets, pipeline, scene
 from projrender.camera import Camera, stratified_offsets
 from projrender.config import read_yaml
 from projrender.packets import PacketsUnavailable, PacketTracer
-from projrender.trace import CHUNK_RAYS, EmbreeTracer, TracerFallback, make_tracer
+from projrender.trace import EmbreeTracer, TracerFallback, make_tracer
+from projrender.views import row_bands
 
 GOLDEN = Path(__file__).parent / "golden" / "configs"
 #: The issue's bound on t between the backends, before the float64 refinement.
@@ -36,14 +37,9 @@ def both(meshes, threads=1, origin=None):
     return p, EmbreeTracer(meshes, threads=threads, origin=p.origin)
 
 
-def bands(camera):
-    step = max(1, CHUNK_RAYS // camera.width)
-    return [(r, min(r + step, camera.height)) for r in range(0, camera.height, step)]
-
-
 def trace_image(tracer, camera, offsets=None, t_max=1.0):
     """(Hits fields, directions) of every pixel, band by band as render_view traces them."""
-    parts = tracer.map(lambda rows: tracer.trace_pixels(camera, rows, offsets, t_max), bands(camera))
+    parts = tracer.map(lambda rows: tracer.trace_pixels(camera, rows, offsets, t_max), row_bands(camera))
     fields = {f: np.concatenate([getattr(h, f) for h, _ in parts]) for f in ("t", "geom_id", "prim_id", "normal")}
     return fields, np.concatenate([d for _, d in parts])
 
