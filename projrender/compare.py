@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from . import io, spaces
+from . import io, pixelops, spaces
 
 #: One 8-bit level, and a little more, so that 1-LSB noise passes.
 LSB8 = 1.0 / 255.0
@@ -149,7 +149,7 @@ def nonfinite_pixels(path: Path) -> int:
     integer formats, which cannot hold one, without decoding them)."""
     if not read_header(path).is_float:
         return 0
-    return int((~np.isfinite(_read(path))).any(axis=2).sum())
+    return pixelops.nonfinite_pixels(_read(path))
 
 
 def compare_images(reference: Path, result: Path, t: Thresholds | None = None, name: str | None = None) -> Result:
@@ -349,18 +349,6 @@ def compare_paths(reference: Path, result: Path, t: Thresholds | None = None, up
 # ------------------------------------------------------------------ reports
 
 
-def strict_json(value):
-    """``value`` with every NaN or infinite float replaced by the string
-    "nan", "inf" or "-inf" (strict JSON has no such numbers)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    if isinstance(value, dict):
-        return {k: strict_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [strict_json(v) for v in value]
-    return value
-
-
 def _to_png8(rgb: np.ndarray) -> np.ndarray:
     return (np.clip(np.nan_to_num(rgb, nan=1.0), 0, 1) * 255 + 0.5).astype(np.uint8)
 
@@ -472,6 +460,6 @@ body{{font-family:sans-serif;background:#111;color:#ddd;margin:1em}} h2 span{{fo
     index = folder / "index.html"
     io.write_text(index, page)
     summary = folder / "summary.json"
-    io.write_json(summary, strict_json({"counts": report.counts, "failed": report.failed, "updated": report.updated,
-                                        "thresholds": asdict(t), "results": [asdict(r) for r in report.results]}))
+    io.write_json(summary, {"counts": report.counts, "failed": report.failed, "updated": report.updated,
+                            "thresholds": asdict(t), "results": [asdict(r) for r in report.results]})
     return index, summary

@@ -8,6 +8,7 @@ Masks are cached by (text, size, font): titles and matrix entries repeat.
 
 from __future__ import annotations
 
+import functools
 import math
 from functools import lru_cache
 
@@ -129,9 +130,10 @@ def arrow_tip(toward, width: int, height: int, margin: float) -> tuple[np.ndarra
     return centre + min(sx, sy) * d, d
 
 
-def edge_arrow(target: raster.Target, toward: np.ndarray, color, size: int) -> lay.Box:
+def edge_arrow(target: raster.Target, toward: np.ndarray, color, size: int) -> tuple[lay.Box, np.ndarray]:
     """An arrow at the panel's edge pointing at the off-panel raster position
-    ``toward``. Returns the box it covers (no label may go there)."""
+    ``toward``. Returns the box it covers (no label may go there) and its
+    unit direction (2,)."""
     tip, d = arrow_tip(toward, target.width, target.height, 2.5 * size)
     length = 2.2 * size
     tail = tip - length * d
@@ -143,7 +145,7 @@ def edge_arrow(target: raster.Target, toward: np.ndarray, color, size: int) -> l
     raster.draw_screen_polygon(target, head, color)
     pts = np.vstack([head, tail[None]])
     lo, hi = np.floor(pts.min(0) - width), np.ceil(pts.max(0) + width)
-    return (int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1]))
+    return (int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])), d
 
 
 # ------------------------------------------------------------------ panels
@@ -168,8 +170,7 @@ def primary_panel(image: np.ndarray, primary: Camera, samples: overlay.RaySample
     Returns where its text went."""
     raster.record_base(image)
     discs = samples is not None and opts.rays.show and opts.rays.pixels
-    # the matrix's corner is chosen by what it hides: the sampled pixels' discs, if any (else nothing)
-    clean = None if matrix is None else image.copy() if discs else image
+    clean = _before_overlays(image, matrix, opts) if discs else None  # without discs it hides nothing
     target = raster.Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
     if discs:
         colors, _ = ray_colors(samples, opts.rays, primary, bounds)
@@ -213,9 +214,17 @@ OVERLAY_PIXEL_DELTA = 1e-3
 COST_STRIDE = 2
 
 
+def _before_overlays(image: np.ndarray, matrix, opts) -> np.ndarray | None:
+    """A copy of the panel before its overlays, when its matrix will be
+    placed where it hides the fewest overlay pixels (``_place_and_draw``);
+    None when the panel shows no matrix."""
+    return image.copy() if matrix is not None and opts.labels.show and opts.labels.matrix else None
+
+
 def _place_and_draw(target, clean, texts: list[lay.Label], obstacles, colours: lay.Colours) -> lay.PanelLayout:
     """Solve the panel's layout (cost: the overlay pixels, what differs from
     ``clean``) and draw it."""
+    @functools.lru_cache(maxsize=None)  # the search asks again for the same few corners
     def cost(box) -> int:  # overlay pixels under a candidate box (a few corners), on every COST_STRIDE-th pixel
         h, w = clean.shape[:2]
         x0, y0, x1, y1 = max(0, int(box[0])), max(0, int(box[1])), min(w, int(box[2])), min(h, int(box[3]))
@@ -237,7 +246,7 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
     """Draw the primary camera at work, seen from ``observer``, into ``image``
     (in place). depth : (H, W) float32, the observer's traced eye depth (inf = nothing).
     Returns where its text went."""
-    clean = image.copy()
+    clean = _before_overlays(image, matrix, opts)
     colours = lay.theme_colours(theme)
     target = raster.Target(image, depth, observer.clip_from_eye, observer.eye_from_world)
     scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours)
@@ -253,7 +262,7 @@ def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Cam
     """The same overlays in display space (x_n, y_n, -z_n) / w^divide: the view
     volume is the cube at divide 1, every projection ray is parallel to z,
     and the centre of projection has gone to infinity. Returns where its text went."""
-    clean = image.copy()
+    clean = _before_overlays(image, matrix, opts)
     colours = lay.theme_colours(theme)
     target = raster.Target(image, depth, viewer.clip_from_eye, viewer.eye_from_world)
 
@@ -357,9 +366,10 @@ def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: C
     if samples is not None and rays.show and rays.labels:
         m = samples.mask
         hit = space(np.where(m[:, None], samples.hit, np.nan))
-        _, xy, _ = raster.project_points(target, hit)
-        hidden = m & ~raster.visible_points(target, hit, m & np.isfinite(hit).all(1))
-        xy[~m | hidden] = np.nan
+        ok, xy, z = raster.project_points(target, hit)
+        inside, visible = target.centre_test(xy, z)
+        hidden = m & ok & inside & ~visible  # on the panel, behind a surface: dropped, saying why
+        xy[~(ok & inside & visible)] = np.nan  # off the panel or hidden: no label
         dropped = [{"text": f"{samples.distance[i]:.2f}", "kind": "ray", "reason": "its hit is hidden in this view"}
                    for i in np.flatnonzero(hidden)]
         for i in lay.spread_order(xy):
@@ -370,10 +380,15 @@ def _panel_text(target: raster.Target, clean, name: str, cam: Camera, primary: C
     return layout
 
 
+def _one_line(kind: str, text: str, size: int, colour, colours: lay.Colours) -> lay.Label:
+    """A one-line label block in the regular font on the theme's backdrop."""
+    return lay.block(kind, text, [(text, size, FONT, colour)], lay.pad_for(size), colours.backdrop_opacity)
+
+
 def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colours: lay.Colours) -> lay.Label:
     """A one-line label naming the marker at raster ``xy`` (of ``radius``):
     beside it first, then farther out with a leader line."""
-    label = lay.block(kind, text, [(text, size, FONT, colour)], lay.pad_for(size), colours.backdrop_opacity)
+    label = _one_line(kind, text, size, colour, colours)
     r = radius
     keep = (int(np.floor(xy[0] - r)), int(np.floor(xy[1] - r)), int(np.ceil(xy[0] + r)), int(np.ceil(xy[1] + r)))
     label.keep_out = [keep]
@@ -406,16 +421,15 @@ def _virtual_eye(target: raster.Target, primary: Camera, cop, opts, size: int,
     direction = np.array([clip[0], -clip[1]])
     centre = np.array([w / 2.0, h / 2.0])
     toward = centre + direction * 1e6 / max(np.hypot(*direction), 1e-300)
-    arrow = edge_arrow(target, toward, color, size)
-    label = lay.block("virtual_eye", text, [(text, size, FONT, color[:3])], lay.pad_for(size), colours.backdrop_opacity)
-    _, d = arrow_tip(toward, w, h, 2.5 * size)
+    arrow, d = edge_arrow(target, toward, color, size)
+    label = _one_line("virtual_eye", text, size, color[:3], colours)
     mid = np.array([(arrow[0] + arrow[2]) / 2, (arrow[1] + arrow[3]) / 2])
     rings = []
     for gap in ((2,), (size,), (3 * size,)):  # inwards first, within each ring
         ring = lay.around(arrow, label.width, label.height, gap)
         inward = [-float(np.dot(np.array([x + label.width / 2, y + label.height / 2]) - mid, d)) for x, y in ring]
         rings += [ring[i] for i in sorted(range(len(ring)), key=lambda i: (-inward[i], i))]
-    label.candidates = rings + [(x, y) for x, y in lay.corners(w, h, label.width, label.height, 2)]
+    label.candidates = rings + lay.corners(w, h, label.width, label.height, 2)
     label.anchor = (float(mid[0]), float(mid[1]))
     label.leader_from = 16
     return label, arrow

@@ -152,6 +152,7 @@ def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> 
     for name in layers:  # the geometry is the same whatever is drawn over it: one scene, built once
         jobs[name] = pipeline.job_from_dict(config_without(data, name), None, base, manifest.get("config", ""),
                                             threads, scene_of=next(iter(jobs.values()), None))
+    first = next(iter(jobs.values()), None)
     count = int(manifest.get("frame_count") or len(manifest["frames"]))
     frames, previous = [], None
     for e in sorted(manifest["frames"], key=lambda e: e["index"]):
@@ -161,8 +162,10 @@ def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> 
         _copy(src, root / frame_file)
         full, _ = io.read_image(src)
         patches = {}
+        # the layers differ only in what is drawn over the views: trace them once (no AOVs are written here)
+        views = pipeline.trace_views(first, first.frames[k], aovs=()) if first is not None else None
         for name, job in jobs.items():
-            rendered = pipeline.render_frame(job, k)
+            rendered = pipeline.render_frame(job, k, views=views)
             pipeline.check_finite(rendered)
             off = io.encode_srgb(rendered.image, job.config.output.bit_depth)
             found = patch(full, off)

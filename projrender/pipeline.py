@@ -199,37 +199,52 @@ def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
     return overlay.trace_far_plane(tracer, primary, rays.grid, far)
 
 
-def render_frame(job: Job, k: int, timings: dict | None = None) -> Frame:
-    """Render frame k of the sweep (pure function of the config and k)."""
+def render_frame(job: Job, k: int, timings: dict | None = None, views: dict[str, View] | None = None) -> Frame:
+    """Render frame k of the sweep (pure function of the config and k);
+    ``views``: frame k already traced (render_config)."""
     k = int(k)
     previous = job.frames[k - 1] if k > 0 else None
-    return render_config(job, job.frames[k], k, previous, timings)
+    return render_config(job, job.frames[k], k, previous, timings, views=views)
+
+
+def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -> dict[str, View]:
+    """What every camera of ``cfg`` that renders a panel sees: the primary's
+    View with ``aovs`` (default the config's), each observer's with depth too
+    (the overlays' depth test)."""
+    geometry, tracer = job.scene()
+    cameras = frame_cameras(cfg)
+    aovs = set(cfg.output.aovs if aovs is None else aovs)
+    object_index = np.array([o.index for o in geometry.objects], np.int32)
+    options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
+                   refine=cfg.trace.refine, object_index=object_index, timings=timings)
+    palette = job.palette()
+    views = {"primary": render_view(tracer, cameras["primary"], palette, aovs=aovs, **options)}
+    for name in cfg.panels:
+        if name in cfg.cameras and name != "primary":
+            views[name] = render_view(tracer, cameras[name], palette, aovs=aovs | {"depth"}, **options)
+    return views
 
 
 def render_config(job: Job, cfg: Config, index: int, previous: Config | None = None,
-                  timings: dict | None = None, record: bool = False) -> Frame:
+                  timings: dict | None = None, record: bool = False,
+                  views: dict[str, View] | None = None) -> Frame:
     """Render one frame's config with the job's scene. ``previous`` (the
     config of the frame before, if any) decides which matrix entries are
     highlighted as changed. The panels' marks are recorded for vector output
-    when the config asks for it or ``record``."""
-    geometry, tracer = job.scene()
+    when the config asks for it or ``record``. ``views``: what trace_views
+    gives for a config with the same scene, cameras and image (one that
+    differs only in what is drawn over them), else traced here."""
+    _, tracer = job.scene()
     if job.ray_range is not None and cfg.overlay.rays.range is None:  # the sweep's colour scale
         rays = cfg.overlay.rays.model_copy(update={"range": job.ray_range})
         cfg = cfg.model_copy(update={"overlay": cfg.overlay.model_copy(update={"rays": rays})})
     raster.use_threads(tracer.threads)  # every stage keeps to the job's thread budget
     io.use_threads(tracer.threads)
-    palette = job.palette()
     cameras = frame_cameras(cfg)
     primary = cameras["primary"]
     background = spaces.srgb_to_linear(cfg.scene.background)
-    observers = [p for p in cfg.panels if p in cfg.cameras and p != "primary"]
-    aovs = set(cfg.output.aovs)
-    object_index = np.array([o.index for o in geometry.objects], np.int32)
-    options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
-                   refine=cfg.trace.refine, object_index=object_index, timings=timings)
-    views = {"primary": render_view(tracer, primary, palette, aovs=aovs, **options)}
-    for name in observers:  # observers need depth for the overlays' depth test
-        views[name] = render_view(tracer, cameras[name], palette, aovs=aovs | {"depth"}, **options)
+    if views is None:
+        views = trace_views(job, cfg, timings)
     clock = Clock(timings)
     with clock("overlay"):
         sampled = any(panels.kind_of(cfg, p).uses_samples for p in cfg.panels) and cfg.overlay.rays.show
