@@ -141,16 +141,17 @@ def sphere_depth_error(tracer: Tracer, camera: Camera, radius: float) -> float:
     return float(np.abs(camera.depth_at(t) - camera.depth_at(t_exact[idx][m])).max())
 
 
-def sphere_tracer(segments: int | None, camera: Camera, radius: float = 1.0) -> tuple[Tracer, int, int]:
-    """A tracer over a sphere with ``segments`` (None: the automatic rule for
-    ``camera``). Returns (tracer, segments, triangles)."""
+def sphere_tracer(segments: int | None, camera: Camera, radius: float = 1.0,
+                  backend: str = "embree") -> tuple[Tracer, int, int]:
+    """A one-thread ``backend`` tracer over a sphere with ``segments`` (None:
+    the automatic rule for ``camera``). Returns (tracer, segments, triangles)."""
     if segments is None:
         geo = scene.build_scene([{"shape": "sphere", "radius": radius, "color": (1, 1, 1)}], [camera])
         v, f, n = geo.objects[0].vertices, geo.objects[0].faces, geo.objects[0].segments
     else:
         mesh, n = scene.shape_mesh("sphere", {"radius": radius}, 0.0, segments=segments)
         v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    return EmbreeTracer([(v, f)], threads=1), n, len(f)
+    return make_tracer(backend, [(v, f)], threads=1), n, len(f)
 
 
 def tessellation(quick: bool) -> list[Point]:
@@ -404,23 +405,30 @@ def cost_growth(quick: bool) -> tuple[list[Point], dict]:
                                 "scene units per pixel at the sphere", extra={"rays": len(o), "backend": backend}))
         tracer_mt.close()
         for n in ((16, 32, 64, 128, 256) if quick else (16, 32, 64, 128, 256, 512, 1024)):
-            mesh_n, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=n)
-            tr = make_tracer(backend, [(np.asarray(mesh_n.vertices), np.asarray(mesh_n.faces))], threads=1)
-            oo = o_t - tr.origin.astype(np.float32)  # one thread: the growth of the work itself
+            tr, _, tris = sphere_tracer(n, cam_t, backend=backend)  # one thread: the growth of the work itself
+            oo = o_t - tr.origin.astype(np.float32)
             tr.cast(oo[:10], d_t[:10], 1.0)  # commit outside the clock
             t, _ = best_time(lambda: tr.intersect(oo, d_t, 1.0), 3)
-            tris = len(mesh_n.faces)
             points.append(Point("cost growth: triangles", f"{backend}: {tris} triangles", t,
                                 silhouette_error_px(tr, cam_t, 1.0), "s (trace)", "px (silhouette)",
                                 extra={"triangles": tris, "backend": backend}))
-    slopes = {}
-    for backend in GROWTH_BACKENDS:
-        for cat, key in (("cost growth: rays", "rays"), ("cost growth: triangles", "triangles")):
-            pts = [p for p in points if p.category == cat and p.extra["backend"] == backend]
-            x = np.log([p.extra[key] for p in pts])
-            y = np.log([p.time_s for p in pts])
-            slopes.setdefault(backend, {})[key] = float(np.polyfit(x, y, 1)[0])
+    slopes = {backend: {key: growth_fit(points, cat, key, backend)[0] for cat, key in GROWTH_AXES}
+              for backend in GROWTH_BACKENDS}
     return points, slopes
+
+
+#: The cost-growth categories and the quantity each grows with.
+GROWTH_AXES = (("cost growth: rays", "rays"), ("cost growth: triangles", "triangles"))
+
+
+def growth_fit(points: list[Point], category: str, key: str, backend: str):
+    """Least-squares line through log(time) against log(``key``) of one
+    backend's points: (slope, intercept, x, time)."""
+    pts = [p for p in points if p.category == category and p.extra["backend"] == backend]
+    x = np.array([p.extra[key] for p in pts], float)
+    y = np.array([p.time_s for p in pts])
+    k, c = np.polyfit(np.log(x), np.log(y), 1)
+    return float(k), float(c), x, y
 
 
 # ------------------------------------------------------------------ tracers
@@ -454,17 +462,19 @@ def tracers(quick: bool) -> list[Point]:
     cam = w_camera(w, h)
     meshes = w_scene()
     truth_rows = (h // 2 - h // 16, h // 2 + h // 16)  # the reference is slow: a strip across the sphere
-    built = {b: make_tracer(b, meshes) for b in ("packets", "embree", "reference")}
+    built = {b: make_tracer(b, meshes) for b in ("reference", "packets", "embree")}  # the truth first
     origin = built["packets"].origin
     assert all(np.array_equal(t.origin, origin) for t in built.values())
-    truth = trace_camera(built["reference"], cam, truth_rows)
-    points = []
+    points, truth = [], None
+    strip = slice(truth_rows[0] * w, truth_rows[1] * w)
     for backend, tracer in built.items():
         rows = truth_rows if backend == "reference" else None
         trace_camera(tracer, cam, (0, 1))  # compile and commit outside the clock
-        seconds, _ = best_time(lambda: trace_camera(tracer, cam, rows), 1 if backend == "reference" else 5)
+        seconds, traced = best_time(lambda: trace_camera(tracer, cam, rows), 1 if backend == "reference" else 5)
         n = (rows[1] - rows[0]) * w if rows else w * h
-        t, geom, prim = trace_camera(tracer, cam, truth_rows)
+        t, geom, prim = traced if rows else (a[strip] for a in traced)
+        if truth is None:
+            truth = t, geom, prim
         same = (geom == truth[1]) & (prim == truth[2]) & (geom >= 0)
         error = float(np.max(np.abs(t[same] - truth[0][same]) / truth[0][same])) if same.any() else 0.0
         points.append(Point("tracer", backend, seconds / n * 1e6, error, "s per million rays",
@@ -564,20 +574,17 @@ def chart(points: list[Point], path: Path, title: str) -> None:
     plt.close(fig)
 
 
-def growth_chart(points: list[Point], slopes: dict, path: Path) -> None:
+def growth_chart(points: list[Point], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), dpi=110)
-    for ax, (cat, key) in zip(axes, (("cost growth: rays", "rays"), ("cost growth: triangles", "triangles"))):
+    for ax, (cat, key) in zip(axes, GROWTH_AXES):
         for backend, colour in zip(GROWTH_BACKENDS, ("#4c72b0", "#55a868")):
-            pts = [p for p in points if p.category == cat and p.extra["backend"] == backend]
-            x = np.array([p.extra[key] for p in pts], float)
-            y = np.array([p.time_s for p in pts])
-            ax.loglog(x, y, "o", color=colour, label=f"{backend}: slope {slopes[backend][key]:.2f}")
-            k, c = np.polyfit(np.log(x), np.log(y), 1)
+            k, c, x, y = growth_fit(points, cat, key, backend)
+            ax.loglog(x, y, "o", color=colour, label=f"{backend}: slope {k:.2f}")
             ax.loglog(x, np.exp(c) * x ** k, "--", color=colour, alpha=0.7)
         ax.set_xlabel(key)
         ax.set_ylabel("trace time (s)")
@@ -607,7 +614,7 @@ def run(quick: bool, out: Path) -> dict:
         pareto(pts)
     for cat, name in CHARTS.items():
         chart(categories[cat], out / name, cat)
-    growth_chart(growth, slopes, out / "cost_growth.png")
+    growth_chart(growth, out / "cost_growth.png")
     tp = throughput(quick)
     result = {
         "projrender": __version__, "quick": quick, "seconds": time.perf_counter() - t0,

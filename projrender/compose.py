@@ -329,7 +329,7 @@ def _primary_at_work(target: raster.Target, space, primary: Camera, primary_imag
         # of projection: a lattice of them, thin, fading out as they converge, each
         # dashed from the centre out, so lines that coincide on screen (a side view)
         # have their dashes in the same places
-        e = m & overlay.extension_rays(rays.grid, len(samples))
+        e = m & overlay.extension_rays(rays.grid)
         at_near = np.column_stack([colors[e, :3], np.full(e.sum(), EXTENSION_ALPHA)])
         at_centre = np.column_stack([colors[e, :3], np.full(e.sum(), EXTENSION_END_ALPHA)])
         raster.draw_segments(target, np.broadcast_to(space(cop[None])[0], (e.sum(), 3)), near[e], at_centre, at_near,

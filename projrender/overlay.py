@@ -175,17 +175,16 @@ def trace_far_plane(tracer: Tracer, camera: Camera, grid: tuple[int, int], far_d
 EXTENSION_LATTICE = (5, 3)
 
 
-def extension_rays(grid: tuple[int, int], n: int) -> np.ndarray:
-    """Which of the n sampled rays (an nx x ny grid, row-major) get a dashed
-    extension: an evenly spread lattice of at most EXTENSION_LATTICE,
-    corners included. (n,) bool."""
+def extension_rays(grid: tuple[int, int]) -> np.ndarray:
+    """Which of the sampled rays (an nx x ny grid, row-major, as both
+    samplings give them) get a dashed extension: an evenly spread lattice of
+    at most EXTENSION_LATTICE, corners included. (nx ny,) bool."""
     nx, ny = grid
     pick = np.zeros((ny, nx), bool)
     cols = np.unique(np.round(np.linspace(0, nx - 1, min(nx, EXTENSION_LATTICE[0])))).astype(int)
     rows = np.unique(np.round(np.linspace(0, ny - 1, min(ny, EXTENSION_LATTICE[1])))).astype(int)
     pick[np.ix_(rows, cols)] = True
-    out = pick.ravel()
-    return out if len(out) == n else np.ones(n, bool)
+    return pick.ravel()
 
 
 # ------------------------------------------------------------- view volume

@@ -231,6 +231,21 @@ def drawing(image: np.ndarray, translucent: bool, region: tuple | None = None):
         rec._patch(image, before, held, x0, y0)
 
 
+#: Pixels beyond a mark's geometry its antialiased edge can reach.
+REGION_PAD_PX = 2.0
+
+
+def _region(points: np.ndarray, pad=0.0) -> tuple:
+    """The box (x0, y0, x1, y1) a translucent block can change: around raster
+    points (m, 2), each widened by ``pad`` (scalar or (m,)) and REGION_PAD_PX."""
+    points = np.asarray(points, np.float64).reshape(-1, 2)
+    if len(points) == 0:
+        return (0, 0, 0, 0)
+    reach = np.broadcast_to(np.asarray(pad, np.float64), (len(points),))[:, None] + REGION_PAD_PX
+    lo, hi = np.floor((points - reach).min(0)), np.ceil((points + reach).max(0)) + 1
+    return (lo[0], lo[1], hi[0], hi[1])
+
+
 def record_base(image: np.ndarray) -> None:
     """The raster layer the recorded marks go on top of: a copy of ``image`` now."""
     rec = _RECORDER.get()
@@ -297,7 +312,7 @@ class Target:
         if np.isfinite(self.depth).any():
             self.bias = depth_bias(self.depth, self.clip_from_eye, self.width, self.height)
             #: a fragment at eye depth z is visible where z <= visible_to (one read per pixel)
-            self.visible_to = (self.depth + self.bias).astype(np.float32)
+            self.visible_to = np.add(self.depth, self.bias, dtype=np.float32)
         else:  # nothing traced (a blank target): no surface, no bias; every test passes (read only)
             self.bias = np.zeros(self.depth.shape, np.float32)  # calloc: untouched pages cost nothing
             self.visible_to = self.depth
@@ -442,7 +457,8 @@ def _liang_barsky(a, b, xmin, xmax, ymin, ymax):
 
 
 def clip_polygon(target: Target, points: np.ndarray, attributes: np.ndarray | None = None):
-    """Sutherland-Hodgman against the near and far planes in clip space.
+    """Sutherland-Hodgman against the near and far planes in clip space; a
+    polygon that keeps a vertex on the eye plane (w = 0) is dropped.
 
     points : (k, 3) world, a convex planar polygon; attributes : (k, a) values
     carried along (world positions and affine attributes are linear in the
@@ -467,6 +483,8 @@ def clip_polygon(target: Target, points: np.ndarray, attributes: np.ndarray | No
         if not out:
             return np.zeros((0, 4)), np.zeros((0, 3)), np.zeros((0, attr.shape[1]))
         poly = np.array(out)
+    if not (poly[:, 3] > 0).all():  # a vertex on the eye plane (z = w = 0): no projection, as clip_segments
+        return np.zeros((0, 4)), np.zeros((0, 3)), np.zeros((0, attr.shape[1]))
     return poly[:, :4], poly[:, 4:7], poly[:, 7:]
 
 
@@ -650,9 +668,7 @@ def _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, te
                         or (e2 == 0 and not _top_left(x0, y0, x1, y1)):
                     continue
                 l0, l1, l2 = e0 / area, e1 / area, e2 / area
-                iw = l0 * inv_w[k, 0] + l1 * inv_w[k, v1] + l2 * inv_w[k, v2]
-                if not iw > 0.0:  # on the eye plane (1/w = 0) nothing is defined: a NaN uv would index anywhere
-                    continue
+                iw = l0 * inv_w[k, 0] + l1 * inv_w[k, v1] + l2 * inv_w[k, v2]  # > 0: clip_polygon keeps w > 0
                 if test:
                     z = (l0 * z_w[k, 0] + l1 * z_w[k, v1] + l2 * z_w[k, v2]) / iw
                     if z > visible_to[py, px]:
@@ -724,7 +740,8 @@ def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(
     idx = np.flatnonzero(keep)
     eye_z = np.column_stack([target.eye_depth(p0[idx]), target.eye_depth(p1[idx])])
     c0, c1 = c0[idx], c1[idx]
-    with drawing(target.image, bool((c0[:, 3] < 1).any() or (c1[:, 3] < 1).any())) as rec:
+    region = _region(np.vstack([screen[:, :2], screen[:, 2:]]), np.tile(width[idx], 2))
+    with drawing(target.image, bool((c0[:, 3] < 1).any() or (c1[:, 3] < 1).any()), region) as rec:
         if rec is not None:
             for k, s0, s1 in _visible_runs(target, screen, inv_w, t, eye_z, depth_test):
                 a, b = screen[k, :2], screen[k, 2:]
@@ -752,7 +769,8 @@ def draw_screen_segments(target: Target, a, b, color, width=2.0) -> None:
     m = len(a2)
     c = _rgba(color, n)[ok]
     widths = np.broadcast_to(np.asarray(width, np.float64), (n,))[ok]
-    with drawing(target.image, bool((c[:, 3] < 1).any())) as rec:
+    region = _region(np.vstack([a2, b2]), np.tile(widths, 2))
+    with drawing(target.image, bool((c[:, 3] < 1).any()), region) as rec:
         if rec is not None:
             for k in range(m):
                 rec.add(Line(*a2[k], *b2[k], c[k], float(widths[k])))
@@ -789,7 +807,7 @@ def draw_discs(target: Target, points, color, radius=3.0, depth_test: bool = Tru
     n = len(ok)
     c = _rgba(color, n)
     r = np.broadcast_to(np.asarray(radius, np.float64), (n,))
-    with drawing(target.image, bool((c[ok, 3] < 1).any())) as rec:
+    with drawing(target.image, bool((c[ok, 3] < 1).any()), _region(xy[ok], r[ok])) as rec:
         if rec is not None:
             shown = ok & (target.centre_test(xy, z)[1] if depth_test else True)
             for k in np.flatnonzero(shown):
@@ -806,7 +824,7 @@ def draw_screen_discs(target: Target, xy, color, radius=3.0) -> None:
     n = len(xy)
     c = _rgba(color, n)
     r = np.broadcast_to(np.asarray(radius, np.float64), (n,)).copy()
-    with drawing(target.image, bool((c[:, 3] < 1).any())) as rec:
+    with drawing(target.image, bool((c[:, 3] < 1).any()), _region(xy, r)) as rec:
         if rec is not None:
             for (x, y), rk, ck in zip(xy, r, c):
                 rec.add(Disc(float(x), float(y), float(rk), ck))
@@ -834,7 +852,7 @@ def draw_polygon(target: Target, points, color, texture=None, uv=None, depth_tes
     else:
         extent = np.hypot(np.ptp(np.clip(xy[:, 0], 0, target.width)), np.ptp(np.clip(xy[:, 1], 0, target.height)))
         tex = prefilter(np.ascontiguousarray(texture, np.float32), extent)
-    with drawing(target.image, True):  # textured or depth-tested: no vector form, a Patch
+    with drawing(target.image, True, _region(xy)):  # textured or depth-tested: no vector form, a Patch
         _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]),
                           np.ascontiguousarray(inv_w[fan]), np.ascontiguousarray(z_w[fan]),
                           np.ascontiguousarray(uv_w), colour, tex, texture is not None, depth_test)
@@ -847,7 +865,7 @@ def draw_screen_polygon(target: Target, xy, color) -> None:
     rgba = _rgba(color, 1)[0]
     fan = np.array([[0, i, i + 1] for i in range(1, len(xy) - 1)])
     n = len(fan)
-    with drawing(target.image, bool(rgba[3] < 1)) as rec:
+    with drawing(target.image, bool(rgba[3] < 1), _region(xy)) as rec:
         if rec is not None:
             rec.add(Polygon(xy.copy(), rgba))
         _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]), np.ones((n, 3)),

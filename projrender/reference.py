@@ -123,21 +123,29 @@ def _trace(origins, directions, t_max, tri, node_lo, node_hi, left, right, start
             inv_d[a] = 1.0 / d[a] if d[a] != 0.0 else 0.0
         best_t, best = t_max, -1
         stack = np.empty(STACK_DEPTH, np.int64)
+        entry = np.empty(STACK_DEPTH)  # where the ray enters each stacked box (finite: it does)
         top = 0
-        stack[0] = 0
+        stack[0], entry[0] = 0, _box_entry(o, inv_d, d, node_lo[0], node_hi[0], best_t)
+        if entry[0] == np.inf:
+            top = -1
         while top >= 0:
-            node = stack[top]
+            node, enters = stack[top], entry[top]
             top -= 1
-            if _box_entry(o, inv_d, d, node_lo[node], node_hi[node], best_t) == np.inf:
+            if enters > best_t:  # a nearer hit was found since it was stacked
                 continue
             if count[node] == 0:
                 a_t = _box_entry(o, inv_d, d, node_lo[left[node]], node_hi[left[node]], best_t)
                 b_t = _box_entry(o, inv_d, d, node_lo[right[node]], node_hi[right[node]], best_t)
-                first, second = (left[node], right[node]) if a_t <= b_t else (right[node], left[node])
-                top += 1
-                stack[top] = second  # the nearer child is popped first
-                top += 1
-                stack[top] = first
+                if a_t <= b_t:
+                    first, second, t_first, t_second = left[node], right[node], a_t, b_t
+                else:
+                    first, second, t_first, t_second = right[node], left[node], b_t, a_t
+                if t_second != np.inf:  # boxes the ray misses are not stacked
+                    top += 1
+                    stack[top], entry[top] = second, t_second  # the nearer child is popped first
+                if t_first != np.inf:
+                    top += 1
+                    stack[top], entry[top] = first, t_first
                 continue
             for j in range(start[node], start[node] + count[node]):
                 k = order[j]

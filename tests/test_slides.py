@@ -266,7 +266,7 @@ def test_dashed_extensions_stay_apart_where_they_converge(make_job):
 @pytest.mark.parametrize("grid,count", [((11, 6), 15), ((16, 9), 15), ((3, 2), 6), ((1, 1), 1), ((40, 1), 5)])
 def test_extension_lattice(grid, count):
     nx, ny = grid
-    pick = overlay.extension_rays(grid, nx * ny).reshape(ny, nx)
+    pick = overlay.extension_rays(grid).reshape(ny, nx)
     assert pick.sum() == count
     assert pick[0, 0] and pick[0, -1] and pick[-1, 0] and pick[-1, -1]  # the corners frame the cone
 
