@@ -35,7 +35,6 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
-from xml.etree import ElementTree
 
 import numpy as np
 
@@ -434,7 +433,7 @@ class _Worker:
     frame: int | None = None  # the frame it renders
 
 
-def _run_processes(job: Job, todo: list[int], workers: int, threads: int | None, finished) -> int:
+def _run_processes(job: Job, todo: list[int], workers: int, threads: int, finished) -> int:
     """A pool of ``workers`` processes (spawned: no threads or Embree state is
     forked); each builds the scene once and renders many frames, one at a
     time, sent over a pipe. A worker that dies is reported (WorkerDied) with
@@ -443,7 +442,7 @@ def _run_processes(job: Job, todo: list[int], workers: int, threads: int | None,
     from multiprocessing.connection import wait as wait_any
 
     ctx = multiprocessing.get_context("spawn")
-    spec = JobSpec.of(job, _threads_per_worker(workers, threads))
+    spec = JobSpec.of(job, threads)  # tracing threads per process
     queue = collections.deque(todo)
     pool: list[_Worker] = []
     peak = 0
@@ -525,7 +524,7 @@ class Summary:
     explorer: Path | None = None  # explorer/index.html, if output.explorer
     figure: Path | None = None
     peak_rss: int = 0  # bytes, the largest of any process that rendered
-    threads: int = 0  # tracing threads per process
+    threads: int = 0  # tracing threads per process (0: a remote cluster's workers chose)
 
 
 def render_sweep(job: Job, *, frames: list[int] | None = None, shard: tuple[int, int] | None = None,
@@ -582,14 +581,17 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
         _after_finish(done_count[0] - skipped)
 
     try:
-        if executor == "dask":
-            peak = _run_dask(job, todo, scheduler, workers, threads, finished)
+        if executor == "dask":  # a remote cluster's workers keep their own count unless told
+            per_process = threads if scheduler else _threads_per_worker(workers, threads)
+            peak = _run_dask(job, todo, scheduler, workers, per_process, finished)
         elif workers > 1 and len(todo) > 1:
-            peak = _run_processes(job, todo, workers, threads, finished)
+            per_process = _threads_per_worker(workers, threads)
+            peak = _run_processes(job, todo, workers, per_process, finished)
         else:
+            per_process = job.scene()[1].threads
             peak = _run_here(job, todo, timings, finished)
         summary = Summary(total, len(todo), skipped, 0.0, job.out_dir, None, job.scene()[0].warnings, timings,
-                          peak_rss=peak, threads=_threads_used(job, executor, workers, threads, len(todo)))
+                          peak_rss=peak, threads=per_process or 0)
         entries = [records[k] for k in sorted(records)]
         if shard is None:
             entries = _all_done(job, records)  # resumed frames outside the selection count too
@@ -624,13 +626,6 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
     return summary
 
 
-def _threads_used(job: Job, executor: str, workers: int, threads: int | None, todo: int) -> int:
-    """Tracing threads per process of this run."""
-    if executor == "dask" or (workers > 1 and todo > 1):
-        return _threads_per_worker(workers, threads)
-    return job.scene()[1].threads
-
-
 def _salvage(job: Job, records: dict[int, dict], selection: list[int], shard, manifest_path: Path,
              old_animations: set[str]) -> int:
     """After a sweep stopped early (workers already ended): remove the dead
@@ -639,18 +634,14 @@ def _salvage(job: Job, records: dict[int, dict], selection: list[int], shard, ma
     frames known done; the others are checked (a worker may have written one
     it never reported)."""
     io.remove_stale_temporaries(job.out_dir)
-    done = dict(records)
-    for k in range(len(job.frames)):
-        if k not in done:
-            record = verify_frame(job.out_dir, pipeline.frame_files(job, k), job.digest, warn=False)
-            if record is not None:
-                done[k] = record
-    entries = [done[k] for k in sorted(done) if shard is None or k in selection]
+    done = _all_done(job, records)
+    chosen = set(selection)
     try:
-        io.write_json(manifest_path, manifest(job, entries, shard, {}, old_animations))
+        io.write_json(manifest_path, manifest(job, [e for e in done if shard is None or e["index"] in chosen], shard,
+                                              {}, old_animations))
     except OSError:
         pass  # a full disk: the frames on disk still count on the next run
-    return sum(1 for k in selection if k in done)
+    return sum(e["index"] in chosen for e in done)
 
 
 def _animation_settings(job: Job) -> dict:
@@ -697,12 +688,7 @@ def _figure_current(job: Job) -> bool:
 
 def _vector_digest(path: Path) -> str | None:
     """The digest an SVG or PDF written by ``vector`` carries, or None."""
-    if path.suffix == ".pdf":
-        return vector.pdf_digest(path)
-    try:
-        return ElementTree.parse(path).getroot().get("data-projrender-digest")
-    except (OSError, ElementTree.ParseError):
-        return None
+    return vector.pdf_digest(path) if path.suffix == ".pdf" else vector.svg_digest(path)
 
 
 def read_manifest(path: Path) -> dict | None:
@@ -733,6 +719,8 @@ def _drop_if_stale(path: Path, digest: str) -> None:
 
 
 def _all_done(job: Job, records: dict[int, dict]) -> list[dict]:
+    """The record of every frame of the sweep that is done, in frame order:
+    ``records`` (known done), the others verified on disk."""
     out = []
     for k in range(len(job.frames)):
         record = records.get(k) or verify_frame(job.out_dir, pipeline.frame_files(job, k), job.digest, warn=False)
@@ -781,7 +769,8 @@ def _collect(futures: list[Future], finished) -> int:
 def _run_dask(job: Job, todo: list[int], scheduler: str | None, workers: int, threads: int | None,
               finished) -> int:
     """On a dask.distributed cluster through its concurrent.futures executor:
-    the scheduler at ``scheduler``, or a LocalCluster of ``workers`` processes."""
+    the scheduler at ``scheduler``, or a LocalCluster of ``workers`` processes;
+    ``threads`` tracing threads per process (None: each worker's cores)."""
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -789,13 +778,12 @@ def _run_dask(job: Job, todo: list[int], scheduler: str | None, workers: int, th
     if not todo:
         return 0
     cluster = None
+    spec = JobSpec.of(job, threads)
     if scheduler:
         client = Client(scheduler)
-        spec = JobSpec.of(job, threads)
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
-        spec = JobSpec.of(job, _threads_per_worker(workers, threads))
     try:
         pool = client.get_executor(pure=False)
         return _collect([pool.submit(render_task, spec, k) for k in todo], finished)

@@ -102,8 +102,10 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
         click.echo(f"figure -> {result.figure} ({batch.figure_description(result.config)})")
         return
     plural = "s" if summary.threads != 1 else ""
+    threads = f"{summary.threads} tracing thread{plural} per process" if summary.threads else \
+        "each worker's own tracing threads"
     click.echo(f"{summary.rendered} frames rendered, {summary.skipped} already done, in {summary.seconds:.1f} s "
-               f"with {summary.threads} tracing thread{plural} per process "
+               f"with {threads} "
                f"-> {summary.out_dir} (manifest: {summary.manifest})")
     for fmt, a in summary.animations.items():
         preview = ""

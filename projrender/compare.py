@@ -28,9 +28,7 @@ from __future__ import annotations
 
 import html
 import math
-import os
 import shutil
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -230,7 +228,7 @@ def write_diff_images(result: Result, folder: Path, t: Thresholds) -> None:
 def check_output_folder(folder: Path, *compared: Path) -> None:
     """Raise BadOutputFolder unless files can be written under ``folder`` and
     it lies outside the ``compared`` folders. Checked by creating (and at once
-    removing) a temporary folder in its nearest existing ancestor, so nothing
+    removing) a temporary file in its nearest existing ancestor, so nothing
     is left behind either way."""
     folder = Path(folder)
     target = folder.resolve()
@@ -246,7 +244,7 @@ def check_output_folder(folder: Path, *compared: Path) -> None:
     if not ancestor.is_dir():
         raise BadOutputFolder(f"{ancestor} is a file, not a folder")
     try:
-        os.rmdir(tempfile.mkdtemp(prefix=".projrender-probe-", suffix=io.TMP_MARKER, dir=ancestor))
+        io.check_writable(ancestor)
     except OSError as exc:
         raise BadOutputFolder(f"cannot write under {ancestor} ({exc.strerror or exc}); "
                               f"choose a writable folder") from None

@@ -188,10 +188,21 @@ class Box(Placement):
         return float(np.linalg.norm(np.broadcast_to(np.asarray(p["size"], float), (3,)))) / 2
 
 
-class Cylinder(Placement):
-    shape: Literal["cylinder"]
+class RadiusHeight(Placement):
+    """A solid of revolution sized by its radius and its height along the
+    axis (y), centred on its origin: the corner of its axial section is the
+    farthest point."""
+
     radius: Positive = 0.5
     height: Positive = 1.0
+
+    @staticmethod
+    def bounding_radius(p) -> float:
+        return float(math.hypot(p["radius"], p["height"] / 2))
+
+
+class Cylinder(RadiusHeight):
+    shape: Literal["cylinder"]
 
     @staticmethod
     def tessellate(p, tolerance: float, segments: int | None = None):
@@ -199,25 +210,15 @@ class Cylinder(Placement):
         n = segments_for(r, tolerance, segments)
         return revolve(np.array([[0, -h / 2], [r, -h / 2], [r, h / 2], [0, h / 2]]), n), n
 
-    @staticmethod
-    def bounding_radius(p) -> float:
-        return float(math.hypot(p["radius"], p["height"] / 2))
 
-
-class Cone(Placement):
+class Cone(RadiusHeight):
     shape: Literal["cone"]
-    radius: Positive = 0.5
-    height: Positive = 1.0
 
     @staticmethod
     def tessellate(p, tolerance: float, segments: int | None = None):
         r, h = p["radius"], p["height"]
         n = segments_for(r, tolerance, segments)
         return revolve(np.array([[0, -h / 2], [r, -h / 2], [0, h / 2]]), n), n
-
-    @staticmethod
-    def bounding_radius(p) -> float:
-        return float(math.hypot(p["radius"], p["height"] / 2))
 
 
 class Torus(Placement):
@@ -244,9 +245,8 @@ class Torus(Placement):
         return float(sum(p["radii"]))
 
 
-class Capsule(Placement):
+class Capsule(RadiusHeight):
     shape: Literal["capsule"]
-    radius: Positive = 0.5
     height: Positive = 2.0  # end to end, caps included
 
     @model_validator(mode="after")
@@ -259,15 +259,11 @@ class Capsule(Placement):
     def tessellate(p, tolerance: float, segments: int | None = None):
         r, h = p["radius"], p["height"]
         n = segments_for(r, tolerance * CURVED_TWO_WAYS, segments)
-        n += n % 4  # each cap is a quarter of the circle
+        n += -n % 4  # up to a multiple of 4: each cap is a quarter of the circle
         half = h / 2 - r
         profile = np.vstack([arc(0, -half, r, -math.pi / 2, 0, n // 4), arc(0, half, r, 0, math.pi / 2, n // 4)])
         profile[[0, -1], 0] = 0.0  # the poles are on the axis
         return revolve(profile, n), n
-
-    @staticmethod
-    def bounding_radius(p) -> float:
-        return float(math.hypot(p["radius"], p["height"] / 2))
 
 
 class Plane(Placement):
@@ -299,10 +295,10 @@ SHAPES: dict[str, type] = {}
 
 def register_shape(model: type) -> type:
     """Add an analytic shape model to SHAPES (its name: its ``shape`` literal).
-    A model without its own ``tessellate`` or ``bounding_radius`` is an error."""
+    A model without ``tessellate`` or ``bounding_radius`` is an error."""
     name = model.model_fields["shape"].annotation.__args__[0]
     for method in ("tessellate", "bounding_radius"):
-        if method not in vars(model):
+        if getattr(model, method, None) is None:  # its own, or a shape base's (Placement has neither)
             raise TypeError(f"shape {name!r}: {model.__name__} defines no {method}(params, ...)")
     if name in SHAPES:
         raise ValueError(f"shape {name!r} is registered twice")
@@ -312,8 +308,6 @@ def register_shape(model: type) -> type:
 
 for _model in (Sphere, Box, Cylinder, Cone, Torus, Capsule, Plane):
     register_shape(_model)
-#: The schema's name for SHAPES.
-SHAPE_MODELS = SHAPES
 
 
 def _object_kind(v: Any) -> str | None:
@@ -323,7 +317,7 @@ def _object_kind(v: Any) -> str | None:
 
 
 SceneObject = Annotated[
-    Union[tuple(Annotated[m, Tag(k)] for k, m in SHAPE_MODELS.items()) + (Annotated[MeshObject, Tag("mesh")],)],
+    Union[tuple(Annotated[m, Tag(k)] for k, m in SHAPES.items()) + (Annotated[MeshObject, Tag("mesh")],)],
     Discriminator(_object_kind),
 ]
 
@@ -987,7 +981,7 @@ def format_loc(loc) -> str:
             out += f"[{part}]"
         elif part in _UNION_TAGS or "[" in str(part) or str(part).startswith("function-"):
             pass
-        elif isinstance(prev, int) and (part in SHAPE_MODELS or part == "mesh"):
+        elif isinstance(prev, int) and (part in SHAPES or part == "mesh"):
             pass  # the object kind pydantic picked, not a key of the YAML
         else:
             out += ("." if out else "") + str(part)
@@ -1016,11 +1010,11 @@ def _message(err: dict) -> str:
         return str(ctx.get("error", err["msg"]))
     if kind in ("union_tag_invalid",):
         tag = ctx.get("tag", "")
-        close = difflib.get_close_matches(str(tag).strip("'"), list(SHAPE_MODELS), n=1)
+        close = difflib.get_close_matches(str(tag).strip("'"), list(SHAPES), n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
-        return f"unknown shape {tag}; expected one of {', '.join(SHAPE_MODELS)} (or a 'mesh' file){hint}"
+        return f"unknown shape {tag}; expected one of {', '.join(SHAPES)} (or a 'mesh' file){hint}"
     if kind == "union_tag_not_found":
-        return f"each object needs a 'shape' ({', '.join(SHAPE_MODELS)}) or a 'mesh' file"
+        return f"each object needs a 'shape' ({', '.join(SHAPES)}) or a 'mesh' file"
     if kind == "missing":
         return "required key is missing"
     text = err["msg"]

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from . import batch, io, labels, pipeline, sweep
-from .config import ConfigError
+from .config import Config, ConfigError
 
 EXPLORER_DIR = "explorer"
 ASSETS = Path(__file__).with_name("explorer_assets")
@@ -123,26 +123,24 @@ def patch(full: np.ndarray, off: np.ndarray) -> tuple[np.ndarray, tuple[int, int
 
 
 def _copy(src: Path, dst: Path) -> None:
+    """``src`` at ``dst`` (a new name in a fresh folder): a hard link, else a copy."""
     dst.parent.mkdir(parents=True, exist_ok=True)
-    if dst.exists():
-        dst.unlink()
     try:
         os.link(src, dst)  # the same bytes, no second copy on disk
     except OSError:
         shutil.copyfile(src, dst)
 
 
-def _panel_cells(manifest: dict) -> dict:
+def _panel_cells(cfg: Config) -> dict:
     """Panel name -> [x, y, w, h] of its cell in the frame (the row/column/grid layout)."""
     from .layout import panel_origins
 
-    names = list(manifest.get("panels") or ["primary"])
-    w, h = manifest["config_data"]["image"]["width"], manifest["config_data"]["image"]["height"]
-    origins, _ = panel_origins(len(names), manifest["config_data"].get("layout", "row"), (h, w))
-    return {n: [x, y, w, h] for n, (x, y) in zip(names, origins)}
+    w, h = cfg.image.width, cfg.image.height
+    origins, _ = panel_origins(len(cfg.panels), cfg.layout, (h, w))
+    return {n: [x, y, w, h] for n, (x, y) in zip(cfg.panels, origins)}
 
 
-def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> dict:
+def explorer_data(out_dir: Path, manifest: dict, cfg: Config, threads: int | None = None) -> dict:
     """Write the frames and the layer patches under out_dir/explorer; return what data.js holds."""
     root = out_dir / EXPLORER_DIR
     data = manifest["config_data"]
@@ -172,7 +170,6 @@ def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> 
             if found is not None:
                 rgba, (x, y) = found
                 rel = f"layers/{name}/{src.name}"
-                (root / rel).parent.mkdir(parents=True, exist_ok=True)
                 io.write_png(root / rel, rgba, {"oiio:UnassociatedAlpha": 1})
                 patches[name] = [rel, x, y, int(rgba.shape[1]), int(rgba.shape[0])]
         primary = (e.get("cameras") or {}).get("primary") or {}
@@ -186,10 +183,9 @@ def explorer_data(out_dir: Path, manifest: dict, threads: int | None = None) -> 
         frames.append({"index": k, "O": e.get("O", primary.get("O")), "u": sweep.frame_parameter(k, count),
                        "file": frame_file, "matrix": m.tolist(), "changed": changed.tolist(),
                        "rays": rays, "patches": patches})
-    theme = data.get("theme") or {}
     return {"name": manifest.get("name", ""), "width": int(full.shape[1]), "height": int(full.shape[0]),
-            "fps": float((data.get("output") or {}).get("fps", 24.0)), "layers": layers,
-            "panels": _panel_cells(manifest), "theme": theme.get("name", "dark"), "frames": frames}
+            "fps": float(cfg.output.fps), "layers": layers, "panels": _panel_cells(cfg), "theme": cfg.theme.name,
+            "frames": frames}
 
 
 def explore(out_dir: str | Path, threads: int | None = None, wait: bool = False) -> Path:
@@ -214,16 +210,15 @@ def write_explorer(out_dir: str | Path, threads: int | None = None) -> Path:
     if root.exists():
         shutil.rmtree(root)  # patches of layers or frames that are gone must not stay
     root.mkdir(parents=True)
-    data = explorer_data(out_dir, manifest, threads)
-    (root / "data.js").write_text("window.PROJRENDER_EXPLORER = " + json.dumps(data, separators=(",", ":"))
-                                  + ";\n")
+    cfg = Config.model_validate(manifest["config_data"])
+    data = explorer_data(out_dir, manifest, cfg, threads)
+    io.write_text(root / "data.js", "window.PROJRENDER_EXPLORER = " + json.dumps(data, separators=(",", ":")) + ";\n")
     for name in STATIC_FILES:
         shutil.copyfile(ASSETS / name, root / name)
-    theme = manifest["config_data"].get("theme") or {}
-    colours = {"bg": theme.get("figure_background", (0.1, 0.1, 0.11)), "fg": theme.get("text", (0.95,) * 3),
-               "dim": theme.get("dim", (0.8,) * 3), "hi": theme.get("highlight", (1.0, 0.77, 0.25))}
+    theme = cfg.theme
+    colours = {"bg": theme.figure_background, "fg": theme.text, "dim": theme.dim, "hi": theme.highlight}
     style = ";".join(f"--{k}:{_css_colour(v)}" for k, v in colours.items())
     html = (ASSETS / "index.html").read_text().replace("@TITLE@", data["name"]).replace("@STYLE@", style) \
         .replace("@THEME@", data["theme"])
-    (root / "index.html").write_text(html)
+    io.write_text(root / "index.html", html)
     return root / "index.html"

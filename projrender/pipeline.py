@@ -20,7 +20,7 @@ import numpy as np
 from . import __version__, compose, io, overlay, panels, pixelops, raster, spaces, sweep, vector
 from . import layout as panel_layout
 from .camera import Camera
-from .config import CameraConfig, Config, ConfigError, read_yaml, validate, with_source
+from .config import Config, ConfigError, read_yaml, validate, with_source
 from .overlay import RaySamples
 from .scene import SceneError, SceneGeometry, build_scene, float32_frame, mesh_file_problem
 from .trace import Tracer, make_tracer
@@ -29,13 +29,8 @@ from .views import Clock, View, render_view
 log = logging.getLogger("projrender")
 
 
-def camera_from_config(c: CameraConfig, width: int, height: int) -> Camera:
-    """The Camera a validated camera config describes, at a panel's resolution."""
-    return c.camera(width, height)
-
-
 def frame_cameras(cfg: Config) -> dict[str, Camera]:
-    return {name: camera_from_config(c, cfg.image.width, cfg.image.height) for name, c in cfg.cameras.items()}
+    return {name: c.camera(cfg.image.width, cfg.image.height) for name, c in cfg.cameras.items()}
 
 
 # ------------------------------------------------------------------------ job
@@ -248,7 +243,7 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     clock = Clock(timings)
     with clock("overlay"):
         sampled = any(panels.kind_of(cfg, p).uses_samples for p in cfg.panels) and cfg.overlay.rays.show
-        before = (camera_from_config(previous.cameras["primary"], cfg.image.width, cfg.image.height).clip_from_eye
+        before = (previous.cameras["primary"].camera(cfg.image.width, cfg.image.height).clip_from_eye
                   if previous is not None else None)
         ctx = panels.FrameContext(
             job=job, cfg=cfg, cameras=cameras, views=views,

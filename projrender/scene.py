@@ -302,9 +302,14 @@ def _placed_shape(obj: Mapping, m: np.ndarray, tol: float) -> tuple[np.ndarray, 
     """An analytic shape tessellated to ``tol`` and placed by ``m`` (4, 4).
     Returns (world vertices (v, 3), faces (f, 3), segments)."""
     mesh, segments = shape_mesh(obj["shape"], obj, tol)
-    with np.errstate(invalid="ignore", over="ignore"):  # non-finite results are dropped by clean_triangles
-        vertices = np.asarray(mesh.vertices) @ m[:3, :3].T + m[:3, 3]
-    return vertices, np.asarray(mesh.faces), segments
+    return _placed(m, np.asarray(mesh.vertices)), np.asarray(mesh.faces), segments
+
+
+def _placed(world_from_object: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Object-space (v, 3) vertices in world space; what overflows is left
+    non-finite (clean_triangles drops its faces)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        return spaces.homogeneous(world_from_object, vertices)[:, :3]
 
 
 def _bbox_centre(vertices: np.ndarray) -> np.ndarray:
@@ -348,8 +353,7 @@ def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: P
                 vertices, faces = load_mesh_file(base_dir / obj["mesh"])
             except SceneError as exc:
                 raise SceneError(f"scene.objects[{index}].mesh: {exc}") from None
-            with np.errstate(invalid="ignore", over="ignore"):  # non-finite input is dropped below
-                vertices = vertices @ m[:3, :3].T + m[:3, 3]
+            vertices = _placed(m, vertices)
         if np.linalg.det(m[:3, :3]) < 0:
             faces = faces[:, ::-1]  # a mirroring scale keeps the winding outward
         vertices, faces, messages = clean_triangles(vertices, faces, label)
@@ -381,8 +385,8 @@ def _samples(vertices: np.ndarray) -> np.ndarray:
 def _visible(cam: Camera, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Which of (n, 3) world points are inside the view volume of ``cam``, and
     their eye depths. Returns (mask (n,), depth (n,))."""
-    eye = points @ cam.eye_from_world[:3, :3].T + cam.eye_from_world[:3, 3]
-    clip = np.column_stack([eye, np.ones(len(eye))]) @ cam.clip_from_eye.T
+    eye = spaces.homogeneous(cam.eye_from_world, points)[:, :3]
+    clip = spaces.homogeneous(cam.clip_from_eye, eye)
     depth, w = -eye[:, 2], clip[:, 3]
     fr = cam.frustum
     inside = (depth >= fr.near) & (depth <= fr.far) & (w > 0)
@@ -427,7 +431,7 @@ def float32_frame(geometry: SceneGeometry, views: Sequence[Camera]) -> np.ndarra
                 seen.append((cam, np.flatnonzero(mask), depth[mask]))
     if seen:
         inside = points[np.unique(np.concatenate([idx for _, idx, _ in seen]))]
-        origin = 0.5 * inside.min(axis=0) + 0.5 * inside.max(axis=0)  # halves first: no overflow near 1e308
+        origin = _bbox_centre(inside)
     else:  # nothing seen: precise rays at least (and large triangles around the camera)
         origin = views[0].eye if views else _bbox_centre(points)
     worst = np.zeros(len(objects))  # per object: float32 spacing in pixels where a camera sees it

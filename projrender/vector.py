@@ -226,7 +226,7 @@ def svg(doc: Document, translucency: str = "raster") -> str:
         faces.append(f'@font-face{{font-family:"{FAMILIES[font]}";src:url(data:font/ttf;base64,{data}) '
                      f'format("truetype")}}')
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" width="{doc.width}" height="{doc.height}" '
-           f'viewBox="0 0 {doc.width} {doc.height}" data-projrender-digest="{doc.digest}">',
+           f'viewBox="0 0 {doc.width} {doc.height}" {SVG_DIGEST}="{doc.digest}">',
            "<defs>", "<style>", *faces,
            "text{white-space:pre;font-kerning:none}", "line{stroke-linecap:butt}", "</style>"]
     for i, p in enumerate(doc.panels):
@@ -293,6 +293,20 @@ def pdf(doc: Document) -> bytes:
 
 
 _STARTXREF = re.compile(rb"startxref\s+(\d+)\s+%%EOF\s*$")
+
+
+#: The root attribute of an SVG that carries the config digest.
+SVG_DIGEST = "data-projrender-digest"
+
+
+def svg_digest(path: Path) -> str | None:
+    """The config digest an SVG written by ``svg`` carries, or None (unreadable, not XML, none)."""
+    from xml.etree import ElementTree
+
+    try:
+        return ElementTree.parse(path).getroot().get(SVG_DIGEST)
+    except (OSError, ElementTree.ParseError):
+        return None
 
 
 def pdf_digest(path: Path) -> str | None:

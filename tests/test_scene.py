@@ -10,7 +10,7 @@ import trimesh
 
 from projrender import pipeline, scene
 from projrender.camera import Camera
-from projrender.config import SHAPE_MODELS, ConfigError
+from projrender.config import SHAPES, ConfigError
 
 VIEW = Camera.look_at([0, 0, 10], [0, 0, 0], width=320, height=240, near=0.5, far=50)
 
@@ -18,7 +18,7 @@ VIEW = Camera.look_at([0, 0, 10], [0, 0, 0], width=320, height=240, near=0.5, fa
 def build(obj, views=(VIEW,), base_dir=".", validated=True):
     """build_scene of one object; ``validated=False`` skips the config's rules
     (sizes beyond its magnitude limit), to test the scene code's own robustness."""
-    model = SHAPE_MODELS[obj["shape"]] if "shape" in obj else None
+    model = SHAPES[obj["shape"]] if "shape" in obj else None
     full = (model.model_validate(obj).model_dump() if validated else model.model_construct().model_dump() | obj) if model else \
         {"color": (0.8, 0.8, 0.8)} | obj
     return scene.build_scene([full], list(views), Path(base_dir))
@@ -175,7 +175,7 @@ def test_center_of_a_turned_cone_is_its_bounding_box_centre():
 
 def test_center_and_translate_together_are_an_error():
     with pytest.raises(Exception, match="give center .* or translate .*not both"):
-        SHAPE_MODELS["sphere"].model_validate({"shape": "sphere", "center": [0, 0, 0], "translate": [1, 0, 0]})
+        SHAPES["sphere"].model_validate({"shape": "sphere", "center": [0, 0, 0], "translate": [1, 0, 0]})
 
 
 # -------------------------------------------------------------- bad mesh files
@@ -227,3 +227,13 @@ def test_an_eye_at_1e308_does_not_overflow_the_tessellation_rule():
         o = build({"shape": "sphere", "radius": 1.0, "center": [0, 0, -1e308]}, [cam], validated=False).objects[0]
     assert m == math.inf or m >= 0
     assert scene.MIN_SEGMENTS <= o.segments <= scene.MAX_SEGMENTS
+
+
+@pytest.mark.parametrize("asked", [9, 10, 11, 12, 13])
+def test_a_capsule_rounds_its_segments_up_to_whole_quarter_caps(asked):
+    """Each cap is a quarter circle: n is rounded up to a multiple of 4, never
+    down to fewer chords than the tolerance asked for (9 once became 10: two
+    chords a quarter where 9 / 4 were needed)."""
+    mesh, n = SHAPES["capsule"].tessellate({"radius": 0.5, "height": 2.0}, 1e-3, segments=asked)
+    assert n % 4 == 0 and asked <= n < asked + 4
+    assert len(mesh.vertices) > 0

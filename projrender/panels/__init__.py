@@ -5,8 +5,8 @@ A panel named in ``panels:`` is either a camera (``primary`` or an observer,
 Each kind declares, in one ``PanelKind`` subclass registered here:
 
 - ``name``: the name listed in ``panels:`` (camera panels: the camera's name);
-- ``config_key`` and ``config_model``: its config section (``cfg.ndc_panel``),
-  or None; the section's model is part of the schema in ``config.py``;
+- ``config_key``: its config section (``cfg.ndc_panel``), or None; the
+  section's model is part of the schema in ``config.py``;
 - ``matrix_priority``: whether it may carry the live matrix P(O) (None: never)
   and its rank (lowest first; ties go to the panel listed first);
 - ``uses_samples``, ``files``, ``writes_sidecar`` and ``sidecar``: whether it
@@ -68,7 +68,6 @@ class PanelKind:
 
     name: str = ""
     config_key: str | None = None
-    config_model: type | None = None
     matrix_priority: int | None = None
     uses_samples: bool = True
 

@@ -17,7 +17,6 @@ def chart_data(cfg: config.Config, primary: Camera, far_depth: float, samples) -
 class DepthPanel(PanelKind):
     name = "depth"
     config_key = "depth_panel"
-    config_model = config.DepthPanelConfig
 
     def writes_sidecar(self, cfg) -> bool:
         return True  # the numbers it plots

@@ -25,7 +25,6 @@ def ndc_viewer(cfg: config.Config) -> Camera:
 class NdcPanel(PanelKind):
     name = "ndc"
     config_key = "ndc_panel"
-    config_model = config.NdcPanelConfig
     matrix_priority = 1  # when no observer shows it
 
     def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
