@@ -277,17 +277,26 @@ def _frame_label(files: dict[str, str]) -> str:
     return f"frame {int(stem)}" if stem.isdigit() else files["frame"]
 
 
+def _frame_folder_files(job: Job):
+    """(folder, path) of every file under the FRAME_FOLDERS of the job's
+    output, temporaries aside, in sorted order."""
+    for folder in FRAME_FOLDERS:
+        root = job.out_dir / folder
+        for path in sorted(root.rglob("*")) if root.is_dir() else ():
+            if path.is_file() and io.TMP_MARKER not in path.name:
+                yield folder, path
+
+
 def remove_stale_frames(job: Job) -> int:
     """Remove numbered frame files past the end of the sweep (left by a longer,
     older config): they can never belong to this one."""
     n = len(job.frames)
     removed = 0
-    for folder in FRAME_FOLDERS:
-        for path in (job.out_dir / folder).rglob("*") if (job.out_dir / folder).is_dir() else ():
-            stem = path.stem.rsplit("_", 1)[-1]
-            if path.is_file() and stem.isdigit() and int(stem) >= n and io.TMP_MARKER not in path.name:
-                path.unlink()
-                removed += 1
+    for _, path in _frame_folder_files(job):
+        stem = path.stem.rsplit("_", 1)[-1]
+        if stem.isdigit() and int(stem) >= n:
+            path.unlink()
+            removed += 1
     return removed
 
 
@@ -299,13 +308,10 @@ def remove_stale_outputs(job: Job, old_animations: set[str]) -> int:
     keep = {rel for k in range(len(job.frames)) for rel in pipeline.frame_files(job, k).values()}
     current = {f"{job.config.name}.{fmt}" for fmt in job.config.output.animation}
     gone: dict[str, int] = {}
-    for folder in FRAME_FOLDERS:
-        root = job.out_dir / folder
-        for path in sorted(root.rglob("*")) if root.is_dir() else ():
-            rel = path.relative_to(job.out_dir).as_posix()
-            if path.is_file() and rel not in keep and io.TMP_MARKER not in path.name:
-                path.unlink()
-                gone[folder + "/"] = gone.get(folder + "/", 0) + 1
+    for folder, path in _frame_folder_files(job):
+        if path.relative_to(job.out_dir).as_posix() not in keep:
+            path.unlink()
+            gone[folder + "/"] = gone.get(folder + "/", 0) + 1
     for name in sorted(old_animations - current):
         path = job.out_dir / name
         if Path(name).name == name and path.is_file():

@@ -6,7 +6,6 @@ and exits with status 2, without a traceback and without writing anything.
 
 from __future__ import annotations
 
-import json
 import logging
 import sys
 import warnings
@@ -298,28 +297,36 @@ def matrix(config, frame, camera, O, fov_y, aspect, frustum, near, far, focus, n
     except ValueError as exc:
         _fail(str(exc))
     cop = projection.center_of_projection(m)
-    if fmt == "json":
-        click.echo(json.dumps({
-            "O": O, "focus": focus, "focus_note": note, "near_scale": near_scale,
-            "frustum": {"left": fr.left, "right": fr.right, "bottom": fr.bottom, "top": fr.top,
-                        "near": fr.near, "far": None if fr.infinite else fr.far},
-            "clip_from_eye": m.tolist(),
-            "center_of_projection": None if cop is None else cop.tolist(),
-        }, indent=2))
-    elif fmt == "latex":
-        click.echo(matrixtext.latex(m, O, focus, digits=_digits(digits, matrixtext.DEFAULT_DIGITS), env=latex_env,
-                                    comments=[note]))
-    else:
-        click.echo(f"{matrixtext.matrix_name(O)}, d = {focus:g}, near_scale = {near_scale}")
-        click.echo(note)
-        for line in matrixtext.text(m, _digits(digits, 6)):
-            click.echo(line)
-        click.echo("centre of projection (eye): " + ("at infinity" if cop is None
-                                                    else "(" + ", ".join(f"{x:.6g}" for x in cop) + ")"))
+    record = {"O": O, "focus": focus, "focus_note": note, "near_scale": near_scale,
+              "frustum": {"left": fr.left, "right": fr.right, "bottom": fr.bottom, "top": fr.top,
+                          "near": fr.near, "far": None if fr.infinite else fr.far},
+              "clip_from_eye": m.tolist(), "center_of_projection": None if cop is None else cop.tolist()}
+    _print_matrix(fmt, record, f"{matrixtext.matrix_name(O)}, d = {focus:g}, near_scale = {near_scale}", "eye",
+                  digits, latex_env)
 
 
 def _digits(digits: int | None, default: int) -> int:
     return default if digits is None else digits
+
+
+def _print_matrix(fmt: str, record: dict, header: str, space: str, digits: int | None, env: str,
+                  oblique=None) -> None:
+    """``matrix``'s output of a record (O, focus, focus_note, clip_from_eye,
+    center_of_projection in ``space``, ...): JSON, LaTeX, or text under ``header``."""
+    m, note = np.array(record["clip_from_eye"]), record["focus_note"]
+    if fmt == "json":
+        click.echo(io.dumps(record, indent=2))
+    elif fmt == "latex":
+        click.echo(matrixtext.latex(m, record["O"], record["focus"], digits=_digits(digits, matrixtext.DEFAULT_DIGITS),
+                                    env=env, oblique=oblique, comments=[note]))
+    else:
+        click.echo(header)
+        click.echo(note)
+        for line in matrixtext.text(m, _digits(digits, 6)):
+            click.echo(line)
+        cop = record["center_of_projection"]
+        click.echo(f"centre of projection ({space}): " + ("at infinity" if cop is None
+                                                         else "(" + ", ".join(f"{x:.6g}" for x in cop) + ")"))
 
 
 def _matrix_of_config(config: Path, frame: int, camera: str, fmt: str, digits: int | None, env: str) -> None:
@@ -336,22 +343,11 @@ def _matrix_of_config(config: Path, frame: int, camera: str, fmt: str, digits: i
     rec = pipeline.frame_matrices(cfg)[camera]
     oblique, how = matrixtext.camera_extras(cfg.cameras[camera])
     note = f"frame {frame} of {config}, camera {camera}: focus d = {rec['focus']:g} ({how})"
-    m = np.array(rec["clip_from_eye"])
-    if fmt == "json":
-        click.echo(io.dumps(dict(rec, config=str(config), frame=frame, camera=camera, focus_note=note), indent=2))
-    elif fmt == "latex":
-        click.echo(matrixtext.latex(m, rec["O"], rec["focus"], digits=_digits(digits, matrixtext.DEFAULT_DIGITS),
-                                    env=env, oblique=oblique, comments=[note]))
-    else:
-        click.echo(f"clip_from_eye = {matrixtext.matrix_name(rec['O'], oblique)}, d = {rec['focus']:g}, "
-                   f"near_scale = {rec['near_scale']}" + (f", oblique shear {oblique[0]:g} deg x {oblique[1]:g}"
-                                                          if oblique else ""))
-        click.echo(note)
-        for line in matrixtext.text(m, _digits(digits, 6)):
-            click.echo(line)
-        cop = rec["center_of_projection"]
-        click.echo("centre of projection (world): " + ("at infinity" if cop is None
-                                                      else "(" + ", ".join(f"{x:.6g}" for x in cop) + ")"))
+    header = (f"clip_from_eye = {matrixtext.matrix_name(rec['O'], oblique)}, d = {rec['focus']:g}, "
+              f"near_scale = {rec['near_scale']}" + (f", oblique shear {oblique[0]:g} deg x {oblique[1]:g}"
+                                                     if oblique else ""))
+    _print_matrix(fmt, dict(rec, config=str(config), frame=frame, camera=camera, focus_note=note), header, "world",
+                  digits, env, oblique)
 
 
 @main.command()
