@@ -191,7 +191,8 @@ class Box(Placement):
 class RadiusHeight(Placement):
     """A solid of revolution sized by its radius and its height along the
     axis (y), centred on its origin: the corner of its axial section is the
-    farthest point."""
+    farthest point. A subclass gives its ``profile(r, h)`` (k, 2) polyline
+    from the bottom of the axis to its top (or its own ``tessellate``)."""
 
     radius: Positive = 0.5
     height: Positive = 1.0
@@ -200,25 +201,28 @@ class RadiusHeight(Placement):
     def bounding_radius(p) -> float:
         return float(math.hypot(p["radius"], p["height"] / 2))
 
+    @classmethod
+    def tessellate(cls, p, tolerance: float, segments: int | None = None):
+        """The ``profile`` (r, y) polyline revolved about y into enough segments for ``tolerance``."""
+        r, h = p["radius"], p["height"]
+        n = segments_for(r, tolerance, segments)
+        return revolve(cls.profile(r, h), n), n
+
 
 class Cylinder(RadiusHeight):
     shape: Literal["cylinder"]
 
     @staticmethod
-    def tessellate(p, tolerance: float, segments: int | None = None):
-        r, h = p["radius"], p["height"]
-        n = segments_for(r, tolerance, segments)
-        return revolve(np.array([[0, -h / 2], [r, -h / 2], [r, h / 2], [0, h / 2]]), n), n
+    def profile(r: float, h: float) -> np.ndarray:
+        return np.array([[0, -h / 2], [r, -h / 2], [r, h / 2], [0, h / 2]])
 
 
 class Cone(RadiusHeight):
     shape: Literal["cone"]
 
     @staticmethod
-    def tessellate(p, tolerance: float, segments: int | None = None):
-        r, h = p["radius"], p["height"]
-        n = segments_for(r, tolerance, segments)
-        return revolve(np.array([[0, -h / 2], [r, -h / 2], [0, h / 2]]), n), n
+    def profile(r: float, h: float) -> np.ndarray:
+        return np.array([[0, -h / 2], [r, -h / 2], [0, h / 2]])
 
 
 class Torus(Placement):
