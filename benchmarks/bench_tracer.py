@@ -67,7 +67,7 @@ def build_native(tmp: Path, tracer: PacketTracer, camera) -> list[str] | None:
             fh.write(np.ascontiguousarray(faces, np.uint32).tobytes())
         fh.write(camera.ray_bases(tracer.origin, np.float32).tobytes())
         xs, ys = camera.sample_ndc(None, None, np.float32)
-        fh.write(np.ascontiguousarray(xs[0]).tobytes() + np.ascontiguousarray(ys[:, 0]).tobytes())
+        fh.write(np.ascontiguousarray(xs.ravel()).tobytes() + np.ascontiguousarray(ys.ravel()).tobytes())
     return [str(exe), str(lib), str(tmp / "scene.bin"), str(WIDTH), str(HEIGHT), str(THREADS), str(REPEATS)]
 
 

@@ -195,15 +195,15 @@ class Camera:
                    index: np.ndarray | None = None):
         """ndc (x_n, y_n) of the samples of rows [r0, r1) (default all): the
         pixel centres, or ``offsets`` (H, W, 2) in [0, 1) inside each pixel.
-        Returns two (r1 - r0, W) arrays of ``dtype`` (for the centres,
-        read-only broadcasts of a row and a column), or (m,) each for the flat
+        Returns two arrays of ``dtype`` that broadcast to (r1 - r0, W) (for
+        the centres a (1, W) row and an (r1 - r0, 1) column: numpy then
+        computes each term once per column or row), or (m,) each for the flat
         positions ``index`` within the rows."""
         r0, r1 = rows if rows is not None else (0, self.height)
         shape = (r1 - r0, self.width)
         if offsets is None and index is None:
             xs, ys = spaces.pixel_centres_ndc(self.width, self.height)
-            return (np.broadcast_to(xs[None, :].astype(dtype), shape),
-                    np.broadcast_to(ys[r0:r1, None].astype(dtype), shape))
+            return xs[None, :].astype(dtype), ys[r0:r1, None].astype(dtype)
         flat = np.arange((r1 - r0) * self.width) if index is None else np.asarray(index)
         row, col = np.divmod(flat, self.width)
         row = row + r0
@@ -213,6 +213,12 @@ class Camera:
         if index is None:
             return x_n.reshape(shape), y_n.reshape(shape)
         return x_n, y_n
+
+    def sample_grid(self, rows: tuple[int, int], offsets=None, dtype=np.float64):
+        """``sample_ndc`` as two (r1 - r0, W) arrays (read-only broadcasts for
+        the centres): what a per-pixel kernel indexes."""
+        shape = (rows[1] - rows[0], self.width)
+        return tuple(np.broadcast_to(a, shape) for a in self.sample_ndc(rows, offsets, dtype))
 
     def pixel_rays(self, origin=None, offsets=None, rows: tuple[int, int] | None = None, dtype=np.float32,
                    index: np.ndarray | None = None):

@@ -419,7 +419,7 @@ class PacketTracer(RebasedTracer):
         if self.empty:
             _, direction = camera.pixel_rays(self.origin, offsets, rows)
             return self.misses(len(direction)), direction
-        x_n, y_n = camera.sample_ndc(rows, offsets, np.float32)
+        x_n, y_n = camera.sample_grid(rows, offsets, np.float32)
         n = x_n.size
         direction = np.empty((n, 3), np.float32)
         out = self._outputs(n)

@@ -190,7 +190,7 @@ def refine_pixels(tracer: Tracer, camera, rows: tuple[int, int], offsets, hits: 
     index)`` (to a few float64 ulps), with each float64 ray built, its
     triangle's plane looked up and intersected in one numba pass instead of
     a dozen numpy passes. Returns (m,) float64."""
-    x_n, y_n = camera.sample_ndc(rows, offsets, np.float64)
+    x_n, y_n = camera.sample_grid(rows, offsets, np.float64)
     planes, first_face = tracer.plane_table()
     return _refine_rays(camera.ray_bases(tracer.origin, np.float64), x_n, y_n, planes, first_face,
                         hits.geom_id, hits.prim_id, hits.t, np.asarray(index, np.int64), GRAZING_TOLERANCE)
