@@ -923,18 +923,15 @@ def _frames_8bit(out_dir: Path, entries: list[dict]):
 
 def animate(out_dir: Path, entries: list[dict], formats, fps: float, gif_width: int | None,
             name: str) -> dict:
-    """Encode the frames (in index order) as MP4 and/or GIF beside them.
-    Returns {format: {"file", "width", "height", "bytes", "frames"}}."""
-    out = {}
-    for fmt in formats:
-        path = out_dir / f"{name}.{fmt}"
-        if fmt == "mp4":
-            w, h = io.write_mp4(path, _frames_8bit(out_dir, entries), fps)
-        else:
-            w, h = io.write_gif(path, _frames_8bit(out_dir, entries), fps, gif_width)
-        out[fmt] = {"file": path.name, "width": w, "height": h, "bytes": path.stat().st_size,
-                    "frames": len(entries), "fps": fps}
-    return out
+    """Encode the frames (in index order) as MP4 and/or GIF beside them, the
+    encoders side by side on one read of the frames (io.encode_together).
+    Returns {format: {"file", "width", "height", "bytes", "frames", "fps"}}."""
+    paths = {fmt: out_dir / f"{name}.{fmt}" for fmt in formats}
+    writers = {fmt: (lambda frames, p=paths[fmt]: io.write_mp4(p, frames, fps)) if fmt == "mp4"
+               else (lambda frames, p=paths[fmt]: io.write_gif(p, frames, fps, gif_width)) for fmt in formats}
+    sizes = io.encode_together(writers, _frames_8bit(out_dir, entries))
+    return {fmt: {"file": paths[fmt].name, "width": sizes[fmt][0], "height": sizes[fmt][1],
+                  "bytes": paths[fmt].stat().st_size, "frames": len(entries), "fps": fps} for fmt in formats}
 
 
 def gif_text_px(cfg: Config, gif_width: int) -> float:

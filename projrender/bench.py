@@ -31,6 +31,14 @@ tracer            the backends (Embree's one-ray API through embreex, its
 png               the frame PNG's zlib level 0-9 on a rendered frame: file
                   size against encode + write time; the default is chosen
                   from this chart (io.PNG_COMPRESSION)
+exr               a frame's AOV EXR (colour, coverage, depth) in float and
+                  half colour with each lossless compression: file size
+                  against write time; the default (output.exr) is chosen
+                  from this chart
+mp4               x264's presets on a short sweep: file size against encode
+                  time (the decoded frames' RMS error in the labels, CPU
+                  time in the data); the default (io.MP4_PRESET) is chosen
+                  from this chart
 
 Times are the best of a few repeats (this kind of machine drifts); errors are
 deterministic. ``--quick`` keeps every category small enough for CI.
@@ -196,11 +204,12 @@ BENCH_SCENE = [
 ]
 
 
-def bench_job(width: int, height: int, out: Path) -> pipeline.Job:
+def bench_job(width: int, height: int, out: Path, **more) -> pipeline.Job:
+    """The bench scene seen by one camera; ``more``: further top-level config sections."""
     raw = {"name": "bench", "image": {"width": width, "height": height},
            "scene": {"objects": BENCH_SCENE},
            "cameras": {"primary": {"eye": [0.5, 1.2, 5], "target": [0, 0.2, 0], "fov_y": 40, "near": 1, "far": 30,
-                                   "O": 0.3}}}
+                                   "O": 0.3}}, **more}
     return pipeline.job_from_dict(raw, out)
 
 
@@ -508,6 +517,69 @@ def png_levels(quick: bool, out: Path) -> list[Point]:
     return points
 
 
+# ------------------------------------------------------------------ exr
+
+
+def exr_formats(quick: bool, out: Path) -> list[Point]:
+    """The AOV EXR of a rendered frame (colour, coverage, depth) in float and
+    half colour, with each lossless compression: the file size (KiB)
+    against the time of the atomic write, best of a few."""
+    from .config import OutputConfig
+
+    w, h = (640, 360) if quick else (960, 540)
+    job = bench_job(w, h, out, output={"aovs": ["depth"]})
+    view = pipeline.render_frame(job, 0).views["primary"]
+    path = Path(out) / "aov.exr"
+    default = OutputConfig().exr
+    points = []
+    for fmt in ("float", "half"):
+        channels, half = pipeline.aov_channels(view, fmt == "half")
+        for compression in io.EXR_COMPRESSIONS:
+            t, _ = best_time(lambda: io.write_exr(path, channels, half=half, compression=compression),
+                             3 if quick else 5)
+            points.append(Point("exr", f"{fmt} {compression}", t, path.stat().st_size / 1024,
+                                "s per file (write)", "KiB per file",
+                                default=fmt == default and compression == "zip",
+                                extra={"resolution": [w, h], "channels": list(channels)}))
+    return points
+
+
+# ------------------------------------------------------------------ mp4
+
+
+def mp4_presets(quick: bool, out: Path) -> list[Point]:
+    """x264's presets (at CRF io.MP4_CRF) on the frames of a short sweep (O
+    from 0 to 1): the file size (KiB) against the encode's wall time, best of
+    a few; the RMS error of the decoded frames against the frames (8-bit
+    levels, in the label) and the encoder's CPU time in ``extra``."""
+    import resource
+
+    import imageio_ffmpeg
+
+    w, h, n = (320, 180, 12) if quick else (960, 540, 48)
+    job = bench_job(w, h, out, sweep={"frames": n, "vary": {"cameras.primary.O": {"from": 0.0, "to": 1.0}}})
+    frames = [io.encode_srgb8(pipeline.render_frame(job, k).image)[..., :3] for k in range(n)]
+    truth = np.stack(frames).astype(np.float64)
+    path = Path(out) / "sweep.mp4"
+    points = []
+    for preset in io.MP4_PRESETS:
+        def encode():
+            used = resource.getrusage(resource.RUSAGE_CHILDREN)
+            io.write_mp4(path, frames, 24, preset)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            return after.ru_utime + after.ru_stime - used.ru_utime - used.ru_stime
+        t, cpu = best_time(encode, 1 if quick else 2)
+        reader = imageio_ffmpeg.read_frames(str(path))
+        size = next(reader)["size"]
+        decoded = np.stack([np.frombuffer(b, np.uint8).reshape(size[1], size[0], 3) for b in reader])
+        rms = float(np.sqrt(np.mean((decoded[:, :h, :w].astype(np.float64) - truth) ** 2)))
+        points.append(Point("mp4", f"{preset} (RMS {rms:.2f})", t, path.stat().st_size / 1024,
+                            "s per animation (encode)", "KiB per animation", default=preset == io.MP4_PRESET,
+                            extra={"preset": preset, "rms_8bit": rms, "cpu_s": cpu, "frames": n,
+                                   "resolution": [w, h], "crf": io.MP4_CRF}))
+    return points
+
+
 # ------------------------------------------------------------------ throughput
 
 
@@ -542,6 +614,8 @@ CHARTS = {
     "antialiasing": "antialiasing.png",
     "tracer": "tracer.png",
     "png": "png_levels.png",
+    "exr": "exr_formats.png",
+    "mp4": "mp4_presets.png",
 }
 
 
@@ -605,7 +679,8 @@ def run(quick: bool, out: Path) -> dict:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         points = tessellation(quick) + samples_per_pixel(quick, Path(tmp)) + hit_precision(quick) \
-            + line_antialiasing(quick) + tracers(quick) + png_levels(quick, Path(tmp))
+            + line_antialiasing(quick) + tracers(quick) + png_levels(quick, Path(tmp)) \
+            + exr_formats(quick, Path(tmp)) + mp4_presets(quick, Path(tmp))
     growth, slopes = cost_growth(quick)
     categories = {}
     for p in points + growth:

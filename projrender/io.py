@@ -4,7 +4,7 @@ A file is written under a temporary name in its final folder, fsync'ed, then
 renamed over the final name (``os.replace`` is atomic on POSIX), and the
 folder is fsync'ed, so an interrupted batch leaves each file whole or absent.
 Images go through OpenImageIO (format chosen by name, not by the temporary
-file's extension).
+file's extension), EXRs through OpenEXR's binding (write_exr says why).
 """
 
 from __future__ import annotations
@@ -15,14 +15,17 @@ import itertools
 import json
 import math
 import os
+import queue
 import socket
 import subprocess
+import threading
 import time
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+import OpenEXR
 import OpenImageIO as oiio
 
 from . import pixelops, spaces
@@ -171,10 +174,16 @@ def _alive(pid: int) -> bool:
     return True
 
 
+#: Threads OpenEXR's compression may use (use_threads).
+_exr_threads = 1
+
+
 def use_threads(n: int) -> None:
-    """Threads OpenImageIO (and OpenEXR's compression) may use in this process."""
+    """Threads OpenImageIO and OpenEXR's compression may use in this process."""
+    global _exr_threads
     oiio.attribute("threads", int(n))
     oiio.attribute("exr_threads", int(n))
+    _exr_threads = int(n)
 
 
 #: The last 12 bytes of every complete PNG: the empty IEND chunk and its CRC.
@@ -226,28 +235,33 @@ def write_png(path: Path, pixels: np.ndarray, attributes: dict | None = None, le
     _write_image(path, pixels, "png", spec)
 
 
-def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | None = None,
-              half: tuple[str, ...] = ()) -> None:
-    """Write named (H, W) float channels as an EXR, atomically; the channels
-    named in ``half`` are stored as 16-bit floats, the rest as 32-bit.
+#: The lossless EXR compressions write_exr offers (the bench's exr category
+#: measures them): zip (deflate, 16 scanlines a block) is the default.
+EXR_COMPRESSIONS = {"zip": OpenEXR.ZIP_COMPRESSION, "rle": OpenEXR.RLE_COMPRESSION, "none": OpenEXR.NO_COMPRESSION}
 
-    attributes : header entries; str and float values are stored as such.
+
+def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | None = None,
+              half: tuple[str, ...] = (), compression: str = "zip") -> None:
+    """Write named (H, W) float channels as a scanline EXR, atomically; the
+    channels named in ``half`` are stored as 16-bit floats, the rest as 32-bit.
+
+    attributes : header entries; str, int and float values are stored as such.
+    compression : one of EXR_COMPRESSIONS (lossless; zip unless told).
+
+    Written with OpenEXR's own binding, each channel from its own array:
+    OpenImageIO converts an interleaved buffer to mixed per-channel formats
+    one strided channel at a time (70 ms for a 960x540 RGBA half + Z float
+    file, against 30 ms here; the compressed bytes are the same size).
     """
-    names = list(channels)
-    stack = np.stack([np.asarray(channels[n], dtype=np.float32) for n in names], axis=-1)
-    h, w, c = stack.shape
-    spec = oiio.ImageSpec(w, h, c, oiio.HALF if half else oiio.FLOAT)
-    spec.channelnames = tuple(names)
-    spec.channelformats = tuple(oiio.TypeDesc("half" if n in half else "float") for n in names)
-    if "A" in names:
-        spec.alpha_channel = names.index("A")
-    if "Z" in names:
-        spec.z_channel = names.index("Z")
-    spec.attribute("compression", "zip")
-    spec.attribute("DateTime", "")  # OpenImageIO would stamp the time (capDate): same frame, same bytes
-    for k, v in (attributes or {}).items():
-        spec.attribute(k, v)
-    _write_image(path, stack, "openexr", spec)
+    data = {name: np.ascontiguousarray(values, np.float16 if name in half else np.float32)
+            for name, values in channels.items()}
+    header = {"compression": EXR_COMPRESSIONS[compression], "type": OpenEXR.scanlineimage, **(attributes or {})}
+    with atomic_path(path) as tmp:
+        try:
+            with OpenEXR.File(header, data, num_threads=_exr_threads) as exr:
+                exr.write(str(tmp))
+        except (RuntimeError, ValueError, TypeError) as exc:  # the binding's errors carry no errno
+            raise _write_error(path, reason=str(exc) or "write failed") from None
 
 
 #: How non-finite numbers are written in JSON, which has none: as strings
@@ -364,6 +378,14 @@ def _even(frame: np.ndarray) -> np.ndarray:
 
 #: x264 constant rate factor: 18 is visually lossless for flat-shaded figures.
 MP4_CRF = 18
+#: x264's speed preset, from the bench's mp4 chart (48 frames of 960x540:
+#: the smallest file of every preset up to "slow", in half the time of x264's
+#: default "medium"). On the main job's 120 frames of 1920x540: 2.5 s of CPU
+#: against medium's 5.0, a 3% smaller file, 0.24 dB less PSNR (33.16 against
+#: 33.40 dB, which the 4:2:0 chroma of thin lines caps for every preset).
+MP4_PRESET = "veryfast"
+#: The x264 presets, fastest first (the bench's mp4 category measures them).
+MP4_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow")
 
 
 def _ffmpeg(path: Path, args: list[str], frames, size: tuple[int, int], fps: float) -> None:
@@ -393,13 +415,77 @@ def _ffmpeg(path: Path, args: list[str], frames, size: tuple[int, int], fps: flo
             raise _write_error(path, reason=err.splitlines()[-1] if err else f"ffmpeg exited with {status}")
 
 
-def write_mp4(path: Path, frames, fps: float) -> tuple[int, int]:
+#: Frames each encoder of encode_together may have queued (each about one
+#: frame's bytes): enough to ride out one encoder's stalls, little memory.
+ENCODER_QUEUE_FRAMES = 4
+
+
+class _Stop(Exception):
+    """The frames' source failed: an encoder must not finish its file."""
+
+
+def encode_together(writers: dict, frames) -> dict:
+    """Run every writer (name -> callable(frames) -> result) on one pass over
+    ``frames``: each in its own thread, fed through a queue of
+    ENCODER_QUEUE_FRAMES, so the frames are read (decoded) once and the
+    encoders (ffmpeg processes) run side by side. Returns {name: result}.
+
+    If reading a frame fails, every writer is stopped before it finishes
+    its file (nothing is left; atomic writes) and the error is raised; a
+    writer's own error is raised after the others end."""
+    end, stop = object(), object()
+    queues = {name: queue.Queue(ENCODER_QUEUE_FRAMES) for name in writers}
+    results, errors = {}, {}
+
+    def run(name):
+        q, last = queues[name], [None]
+
+        def feed():
+            while (item := q.get()) is not end:
+                if item is stop:
+                    last[0] = stop
+                    raise _Stop
+                yield item
+            last[0] = end
+
+        try:
+            results[name] = writers[name](feed())
+        except BaseException as exc:  # noqa: BLE001 - raised again in the caller's thread
+            errors[name] = exc
+        while last[0] is None:  # drain: the reader must never wait on a writer that stopped early
+            item = q.get()
+            last[0] = item if item is end or item is stop else None
+
+    threads = [threading.Thread(target=run, args=(name,), daemon=True) for name in writers]
+    for t in threads:
+        t.start()
+    failure = None
+    try:
+        for frame in frames:
+            for q in queues.values():
+                q.put(frame)
+    except BaseException as exc:
+        failure = exc
+    for q in queues.values():
+        q.put(stop if failure is not None else end)
+    for t in threads:
+        t.join()
+    if failure is not None:
+        raise failure
+    for exc in errors.values():
+        if not isinstance(exc, _Stop):
+            raise exc
+    return results
+
+
+def write_mp4(path: Path, frames, fps: float, preset: str = "") -> tuple[int, int]:
     """Encode (H, W, 3) uint8 sRGB frames as H.264 MP4 (yuv420p, even size,
-    faststart), atomically, with imageio-ffmpeg's ffmpeg. Returns the encoded size."""
+    faststart, CRF MP4_CRF), atomically, with imageio-ffmpeg's ffmpeg; x264's
+    ``preset`` (default MP4_PRESET). Returns the encoded size."""
     frames = iter(frames)
     first = _even(next(frames))
     h, w = first.shape[:2]
-    args = ["-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", str(MP4_CRF), "-preset", "medium",
+    args = ["-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", str(MP4_CRF), "-preset", preset or MP4_PRESET,
             "-movflags", "+faststart", "-f", "mp4"]
     _ffmpeg(path, args, itertools.chain([first], map(_even, frames)), (w, h), fps)
     return w, h

@@ -275,3 +275,85 @@ def test_formats_and_metadata(tmp_path):
     n = np.stack([exr[..., names.index(c)] for c in ("N.X", "N.Y", "N.Z")], axis=-1)[covered]
     np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=2e-3)
     assert np.all(exr[..., names.index("Z")][~covered] == 0) and np.all(ids[~covered] == -1)
+
+
+@pytest.mark.parametrize("fmt", ["half", "float"])
+def test_exr_channels_hold_the_rendered_values(tmp_path, fmt):
+    raw = batch_config(frames=2)
+    raw["output"].update(exr=fmt, aovs=["depth"])
+    job = pipeline.job_from_dict(raw, tmp_path)
+    batch.render_sweep(job)
+    view = pipeline.render_frame(job, 1).views["primary"]
+    exr, spec = io.read_image(tmp_path / "aov" / "primary_0001.exr")
+    names = list(spec.channelnames)
+    colour = np.float16 if fmt == "half" else np.float32
+    assert {n: str(spec.channelformat(i)) for i, n in enumerate(names)} == \
+        {n: "float" if n == "Z" or fmt == "float" else "half" for n in names}
+    for i, c in enumerate("RGB"):  # exactly the view's numbers, rounded to the file's type
+        np.testing.assert_array_equal(exr[..., names.index(c)], view.rgb[..., i].astype(colour).astype(np.float32))
+    np.testing.assert_array_equal(exr[..., names.index("A")], view.alpha.astype(colour).astype(np.float32))
+    depth = np.where(np.isfinite(view.depth), view.depth, 0)
+    np.testing.assert_array_equal(exr[..., names.index("Z")], depth)
+    assert spec.getattribute("compression") == "zip" and spec.getattribute("projrender:frame") == 1
+
+
+def test_half_is_the_default_exr_colour():
+    assert pipeline.job_from_dict(batch_config(frames=2), Path(".")).config.output.exr == "half"
+
+
+def _counted(frames, reads):
+    for f in frames:
+        reads.append(1)
+        yield f
+
+
+def test_encoders_read_the_frames_once_and_write_what_each_writes_alone(tmp_path):
+    frames = [np.full((34, 60, 3), 20 * k, np.uint8) for k in range(io.ENCODER_QUEUE_FRAMES * 3)]
+    reads = []
+    made = io.encode_together({"mp4": lambda f: io.write_mp4(tmp_path / "a.mp4", f, 10),
+                               "gif": lambda f: io.write_gif(tmp_path / "a.gif", f, 10, 30)}, _counted(frames, reads))
+    assert made == {"mp4": (60, 34), "gif": (30, 16)} and len(reads) == len(frames)
+    io.write_mp4(tmp_path / "b.mp4", frames, 10)
+    io.write_gif(tmp_path / "b.gif", frames, 10, 30)
+    assert (tmp_path / "a.mp4").read_bytes() == (tmp_path / "b.mp4").read_bytes()
+    assert (tmp_path / "a.gif").read_bytes() == (tmp_path / "b.gif").read_bytes()
+
+
+def test_a_frame_that_cannot_be_read_leaves_no_animation(tmp_path):
+    def frames():
+        for k in range(io.ENCODER_QUEUE_FRAMES * 2):
+            if k == io.ENCODER_QUEUE_FRAMES + 1:
+                raise OSError(f"frame {k}: cannot decode")
+            yield np.full((16, 16, 3), 10 * k, np.uint8)
+
+    with pytest.raises(OSError, match="cannot decode"):
+        io.encode_together({"mp4": lambda f: io.write_mp4(tmp_path / "a.mp4", f, 10),
+                            "gif": lambda f: io.write_gif(tmp_path / "a.gif", f, 10)}, frames())
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # neither file, nor a temporary
+
+
+def test_an_encoder_that_fails_stalls_neither_the_read_nor_the_other(tmp_path):
+    def broken(frames):
+        next(frames)
+        raise io.WriteError(28, "No space left on device", str(tmp_path / "a.mp4"))
+
+    frames = [np.full((16, 16, 3), 10 * k, np.uint8) for k in range(io.ENCODER_QUEUE_FRAMES * 4)]
+    with pytest.raises(io.WriteError, match="no space left"):
+        io.encode_together({"mp4": broken, "gif": lambda f: io.write_gif(tmp_path / "a.gif", f, 10)}, iter(frames))
+    assert len(iio.imread(tmp_path / "a.gif", index=None)) == len(frames)
+
+
+def _x264_options(path: Path) -> bytes:
+    """The settings x264 writes into the stream (its SEI): "options: cabac=1 ref=1 ..."."""
+    data = path.read_bytes()
+    start = data.index(b"options: ")
+    return data[start:data.index(b"\x00", start)]
+
+
+def test_the_mp4_uses_the_chosen_x264_preset(tmp_path):
+    frames = [np.full((16, 16, 3), 10 * k, np.uint8) for k in range(3)]
+    for name, preset in (("default", ""), ("chosen", io.MP4_PRESET), ("medium", "medium")):
+        io.write_mp4(tmp_path / f"{name}.mp4", frames, 10, preset=preset)
+    default = _x264_options(tmp_path / "default.mp4")
+    assert default == _x264_options(tmp_path / "chosen.mp4") != _x264_options(tmp_path / "medium.mp4")
+    assert b"crf=18.0" in default

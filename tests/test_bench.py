@@ -6,10 +6,10 @@ import math
 
 from click.testing import CliRunner
 
-from projrender import bench, cli
+from projrender import bench, cli, io
 
 CATEGORIES = ("tessellation", "samples", "hit precision", "antialiasing", "cost growth: rays",
-              "cost growth: triangles", "tracer", "png")
+              "cost growth: triangles", "tracer", "png", "exr", "mp4")
 
 
 def test_quick_bench_writes_every_category(tmp_path):
@@ -49,6 +49,14 @@ def test_quick_bench_writes_every_category(tmp_path):
     assert len(png) == 10 and sum(p["default"] for p in png.values()) == 1
     assert png["level 0"]["error"] > 5 * max(p["error"] for k, p in png.items() if k != "level 0")
     assert png["level 9"]["error"] <= png["level 1"]["error"]
+    # exr: half colour zip, the default, is both smaller and faster to write than float colour zip
+    exr = {p["label"]: p for p in result["categories"]["exr"]}
+    assert [k for k, p in exr.items() if p["default"]] == ["half zip"]
+    assert exr["half zip"]["error"] < exr["float zip"]["error"] / 3 < exr["float none"]["error"]
+    # mp4: every preset decodes close to the frames; the default is the chosen one
+    mp4 = {p["extra"]["preset"]: p for p in result["categories"]["mp4"]}
+    assert [k for k, p in mp4.items() if p["default"]] == [io.MP4_PRESET] and len(mp4) == len(io.MP4_PRESETS)
+    assert all(p["extra"]["rms_8bit"] < 8 for p in mp4.values())
 
 
 def test_automatic_tessellation_keeps_the_silhouette_within_a_quarter_pixel():
