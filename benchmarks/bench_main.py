@@ -3,6 +3,9 @@
 * today: the project at an earlier commit (``--today``, default the commit
   before the packets backend), from a temporary git worktree;
 * embree: this checkout with ``trace: {backend: embree}`` (the one-ray API);
+* float_exr: this checkout with ``output.exr: float``, the EXR colour of
+  today's files (the default became half: a sixth of the bytes, half the
+  write time; see the bench's exr chart);
 * packets: this checkout as it is (the default backend).
 
 Each is ``python -m projrender render configs/transition.yaml`` into a fresh
@@ -43,6 +46,14 @@ def run(tree: Path, config: Path, out: Path, frames: str | None = None) -> float
     return time.perf_counter() - t0
 
 
+def variant(config: Path, path: Path, section: str, **settings) -> Path:
+    """A copy of ``config`` at ``path`` with ``settings`` merged into ``section``."""
+    raw = yaml.safe_load(config.read_text())
+    raw[section] = {**raw.get(section, {}), **settings}
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--today", default=TODAY, help="the commit to compare with")
@@ -56,11 +67,9 @@ def main():
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(today), args.today],
                        check=True)
         try:
-            raw = yaml.safe_load(config.read_text())
-            raw["trace"] = {"backend": "embree"}
-            embree_config = tmp / "transition_embree.yaml"
-            embree_config.write_text(yaml.safe_dump(raw))
-            variants = {"today": (today, today / "configs" / "transition.yaml"), "embree": (ROOT, embree_config),
+            variants = {"today": (today, today / "configs" / "transition.yaml"),
+                        "embree": (ROOT, variant(config, tmp / "transition_embree.yaml", "trace", backend="embree")),
+                        "float_exr": (ROOT, variant(config, tmp / "transition_float.yaml", "output", exr="float")),
                         "packets": (ROOT, config)}
             for name, (tree, cfg) in variants.items():
                 run(tree, cfg, tmp / f"warm_{name}", "0:2")
@@ -74,12 +83,14 @@ def main():
     best = {k: min(v) for k, v in seconds.items()}
     result = {"config": "configs/transition.yaml", "today": args.today, "rounds": args.rounds, "cores": os.cpu_count(),
               "seconds": seconds, "speedup_over_today": best["today"] / best["packets"],
+              "speedup_over_today_float_exr": best["today"] / best["float_exr"],
               "speedup_over_embree_backend": best["embree"] / best["packets"], "goal_speedup": GOAL_SPEEDUP}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"today {best['today']:.1f} s, embree backend {best['embree']:.1f} s, packets {best['packets']:.1f} s: "
-          f"{result['speedup_over_today']:.2f}x over today, {result['speedup_over_embree_backend']:.2f}x over the "
-          f"embree backend (goal >= {GOAL_SPEEDUP:g}x over today)")
+    print(f"today {best['today']:.1f} s, embree backend {best['embree']:.1f} s, float EXRs {best['float_exr']:.1f} s, "
+          f"packets {best['packets']:.1f} s: {result['speedup_over_today']:.2f}x over today "
+          f"({result['speedup_over_today_float_exr']:.2f}x writing float EXRs as today), "
+          f"{result['speedup_over_embree_backend']:.2f}x over the embree backend (goal >= {GOAL_SPEEDUP:g}x over today)")
 
 
 if __name__ == "__main__":
