@@ -458,11 +458,26 @@ def w_camera(width: int, height: int) -> Camera:
     return Camera.look_at([0, 0.6, 4.0], [0, 0, 0], width=width, height=height, fov_y=40, near=0.5, far=20)
 
 
-def trace_camera(tracer: Tracer, camera: Camera, rows: tuple[int, int] | None = None):
+def trace_camera(tracer: Tracer, camera: Camera, rows: tuple[int, int] | None = None, out=None):
     """Every pixel of rows [r0, r1) (default all) built and traced in bands on
-    the tracer's threads, as render_view does. Returns (t, geom, prim), (n,) each."""
-    parts = tracer.map(lambda b: tracer.trace_pixels(camera, b, None, 1.0)[0], views.row_bands(camera, rows))
-    return tuple(np.concatenate([getattr(h, f) for h in parts]) for f in ("t", "geom_id", "prim_id"))
+    the tracer's threads, as render_view does: each band's hits go into the
+    frame-sized (t, geom, prim) arrays ``out`` ((n,) float32, int32, int32;
+    allocated here if None: pass the same ones again to measure a sweep,
+    where a renderer's buffers are reused) and are dropped, so the next band
+    reuses their memory. Returns ``out``."""
+    r0, r1 = rows or (0, camera.height)
+    w = camera.width
+    if out is None:
+        n = (r1 - r0) * w
+        out = (np.empty(n, np.float32), np.empty(n, np.int32), np.empty(n, np.int32))
+
+    def band(b):
+        hits, _ = tracer.trace_pixels(camera, b, None, 1.0)
+        s = slice((b[0] - r0) * w, (b[1] - r0) * w)
+        out[0][s], out[1][s], out[2][s] = hits.t, hits.geom_id, hits.prim_id
+
+    tracer.map(band, views.row_bands(camera, rows))
+    return out
 
 
 def tracers(quick: bool) -> list[Point]:
@@ -479,7 +494,8 @@ def tracers(quick: bool) -> list[Point]:
     for backend, tracer in built.items():
         rows = truth_rows if backend == "reference" else None
         trace_camera(tracer, cam, (0, 1))  # compile and commit outside the clock
-        seconds, traced = best_time(lambda: trace_camera(tracer, cam, rows), 1 if backend == "reference" else 5)
+        out = trace_camera(tracer, cam, rows)  # the frame's buffers, reused in the timed runs
+        seconds, traced = best_time(lambda: trace_camera(tracer, cam, rows, out), 1 if backend == "reference" else 5)
         n = (rows[1] - rows[0]) * w if rows else w * h
         t, geom, prim = traced if rows else (a[strip] for a in traced)
         if truth is None:
