@@ -8,7 +8,7 @@
 name: transition
 output: {aovs: [depth], animation: [mp4, gif], fps: 24}   # -> outputs/transition
 figure: {O: [0, 0.25, 0.5, 0.75, 1], caption: "O = {O:.2f}", width: 13.33in, dpi: 150}   # a 2000x1125 slide
-workers: 2                       # two processes: about 30% faster than two threads here
+workers: 2                       # two processes: 1.7x the frames/s of two threads here (bench_batch)
 image: {width: 960, height: 540, samples: 1}
 scene:
   background: [0.06, 0.07, 0.09]
