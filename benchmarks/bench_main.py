@@ -4,7 +4,7 @@
   before the packets backend), from a temporary git worktree;
 * embree: this checkout with ``trace: {backend: embree}`` (the one-ray API);
 * float_exr: this checkout with ``output.exr: float``, the EXR colour of
-  today's files (the default became half: a sixth of the bytes, half the
+  today's files (the default became half: under a fifth of the bytes, half the
   write time; see the bench's exr chart);
 * packets: this checkout as it is (the default backend).
 
@@ -90,7 +90,8 @@ def main():
     print(f"today {best['today']:.1f} s, embree backend {best['embree']:.1f} s, float EXRs {best['float_exr']:.1f} s, "
           f"packets {best['packets']:.1f} s: {result['speedup_over_today']:.2f}x over today "
           f"({result['speedup_over_today_float_exr']:.2f}x writing float EXRs as today), "
-          f"{result['speedup_over_embree_backend']:.2f}x over the embree backend (goal >= {GOAL_SPEEDUP:g}x over today)")
+          f"{result['speedup_over_embree_backend']:.2f}x over the embree backend "
+          f"(goal >= {GOAL_SPEEDUP:g}x over today)")
 
 
 if __name__ == "__main__":

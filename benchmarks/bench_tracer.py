@@ -2,9 +2,11 @@
 
 The W scene (projrender.bench.w_scene): an icosphere of 20,480 triangles over
 a ground quad; one ray per pixel, every pixel's ray built and traced, two
-threads, in the renderer's bands, each band's t and ids copied into frame
-buffers reused from round to round (as a sweep reuses memory; keeping every
-band's outputs alive instead cost 13,000 page faults and a third of the time). Three tracers in interleaved rounds (this machine's speed drifts by
+threads, in the renderer's bands; each band's t and ids are copied into the
+frame's arrays (allocated per frame, as render_view allocates its buffers)
+and dropped. An earlier harness kept every band's outputs alive until a final
+concatenation: 13,000 page faults a frame, a third of the time it measured.
+Three tracers in interleaved rounds (this machine's speed drifts by
 2-3x over seconds, so ratios are taken within a round):
 
 * packets: projrender's default backend (rays built per lane in numba, Embree's
@@ -82,18 +84,16 @@ def main():
     tracers = {"packets": PacketTracer(meshes, threads=THREADS)}
     tracers["embree"] = EmbreeTracer(meshes, threads=THREADS, origin=tracers["packets"].origin)
     rays = WIDTH * HEIGHT
-    hits, frames = {}, {}
-    for name, tracer in tracers.items():  # warm-up: compile, commit, first-touch the frame's buffers
-        frames[name] = bench.trace_camera(tracer, camera)
-        hits[name] = int((frames[name][1] >= 0).sum())
+    hits = {}
+    for name, tracer in tracers.items():  # warm-up: compile, commit
+        hits[name] = int((bench.trace_camera(tracer, camera)[1] >= 0).sum())
     assert hits["packets"] == hits["embree"]
     mrays = {name: [] for name in (*tracers, "native")}
     with tempfile.TemporaryDirectory() as tmp:
         native = build_native(Path(tmp), tracers["packets"], camera)
         for _ in range(args.rounds):
             for name, tracer in tracers.items():
-                mrays[name].append(rays / best_seconds(lambda: bench.trace_camera(tracer, camera, out=frames[name]))
-                                   / 1e6)
+                mrays[name].append(rays / best_seconds(lambda: bench.trace_camera(tracer, camera)) / 1e6)
             if native is not None:
                 seconds, native_hits = subprocess.run(native, check=True, capture_output=True,
                                                       text=True).stdout.split()

@@ -651,8 +651,10 @@ def _salvage(job: Job, records: dict[int, dict], selection: list[int], shard, ma
 
 
 def _animation_settings(job: Job) -> dict:
+    """What the animations depend on besides the frames: a change encodes them again."""
     out = job.config.output
-    return {"digest": job.digest, "fps": out.fps, "gif_width": out.gif_width}
+    return {"digest": job.digest, "fps": out.fps, "gif_width": out.gif_width,
+            "mp4": {"crf": io.MP4_CRF, "preset": io.MP4_PRESET}}
 
 
 def _animations(job: Job, entries: list[dict], manifest_path: Path, changed: bool) -> dict:

@@ -461,15 +461,14 @@ def w_camera(width: int, height: int) -> Camera:
 def trace_camera(tracer: Tracer, camera: Camera, rows: tuple[int, int] | None = None, out=None):
     """Every pixel of rows [r0, r1) (default all) built and traced in bands on
     the tracer's threads, as render_view does: each band's hits go into the
-    frame-sized (t, geom, prim) arrays ``out`` ((n,) float32, int32, int32;
-    allocated here if None: pass the same ones again to measure a sweep,
-    where a renderer's buffers are reused) and are dropped, so the next band
-    reuses their memory. Returns ``out``."""
+    frame's (t, geom, prim) arrays ``out`` ((n,) float64, int32, int32:
+    float64 holds every backend's t exactly; allocated here if None) and are
+    dropped, so the next band reuses their memory. Returns ``out``."""
     r0, r1 = rows or (0, camera.height)
     w = camera.width
     if out is None:
         n = (r1 - r0) * w
-        out = (np.empty(n, np.float32), np.empty(n, np.int32), np.empty(n, np.int32))
+        out = (np.empty(n, np.float64), np.empty(n, np.int32), np.empty(n, np.int32))
 
     def band(b):
         hits, _ = tracer.trace_pixels(camera, b, None, 1.0)
@@ -494,8 +493,7 @@ def tracers(quick: bool) -> list[Point]:
     for backend, tracer in built.items():
         rows = truth_rows if backend == "reference" else None
         trace_camera(tracer, cam, (0, 1))  # compile and commit outside the clock
-        out = trace_camera(tracer, cam, rows)  # the frame's buffers, reused in the timed runs
-        seconds, traced = best_time(lambda: trace_camera(tracer, cam, rows, out), 1 if backend == "reference" else 5)
+        seconds, traced = best_time(lambda: trace_camera(tracer, cam, rows), 1 if backend == "reference" else 5)
         n = (rows[1] - rows[0]) * w if rows else w * h
         t, geom, prim = traced if rows else (a[strip] for a in traced)
         if truth is None:
@@ -575,7 +573,6 @@ def mp4_presets(quick: bool, out: Path) -> list[Point]:
     w, h, n = (320, 180, 12) if quick else (960, 540, 48)
     job = bench_job(w, h, out, sweep={"frames": n, "vary": {"cameras.primary.O": {"from": 0.0, "to": 1.0}}})
     frames = [io.encode_srgb8(pipeline.render_frame(job, k).image)[..., :3] for k in range(n)]
-    truth = np.stack(frames).astype(np.float64)
     path = Path(out) / "sweep.mp4"
     points = []
     for preset in io.MP4_PRESETS:
@@ -587,8 +584,14 @@ def mp4_presets(quick: bool, out: Path) -> list[Point]:
         t, cpu = best_time(encode, 1 if quick else 2)
         reader = imageio_ffmpeg.read_frames(str(path))
         size = next(reader)["size"]
-        decoded = np.stack([np.frombuffer(b, np.uint8).reshape(size[1], size[0], 3) for b in reader])
-        rms = float(np.sqrt(np.mean((decoded[:, :h, :w].astype(np.float64) - truth) ** 2)))
+        squares, count = 0, 0  # frame by frame, in integers: the whole sweep in float64 would be gigabytes
+        for frame, data in zip(frames, reader):
+            decoded = np.frombuffer(data, np.uint8).reshape(size[1], size[0], 3)[:h, :w]
+            squares += int(((decoded.astype(np.int32) - frame) ** 2).sum())
+            count += 1
+        if count != n:
+            raise RuntimeError(f"the {preset} MP4 decodes to {count} frames, not {n}")
+        rms = math.sqrt(squares / (n * h * w * 3))
         points.append(Point("mp4", f"{preset} (RMS {rms:.2f})", t, path.stat().st_size / 1024,
                             "s per animation (encode)", "KiB per animation", default=preset == io.MP4_PRESET,
                             extra={"preset": preset, "rms_8bit": rms, "cpu_s": cpu, "frames": n,

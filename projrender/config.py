@@ -513,7 +513,7 @@ VectorFormats = Annotated[list[Literal[VECTOR_FORMATS]], BeforeValidator(_one_or
 class OutputConfig(Strict):
     dir: Annotated[str | None, AfterValidator(_no_parent)] = None  # defaults to outputs/<name>
     aovs: list[Literal[AOVS]] = []  # any: one EXR per panel camera per frame (coverage is its A)
-    exr: Literal["float", "half"] = "half"  # colour and normals (bench: exr); Z and id stay float
+    exr: Literal["float", "half"] = "half"  # colour, A and normals (bench: exr); Z and id stay float
     bit_depth: Literal[8, 16] = 8  # PNG frames
     panels: Literal["combined", "separate"] = "combined"  # separate: each panel also on its own
     animation: list[Literal[ANIMATIONS]] = []

@@ -174,16 +174,17 @@ def _alive(pid: int) -> bool:
     return True
 
 
-#: Threads OpenEXR's compression may use (use_threads).
-_exr_threads = 1
-
-
 def use_threads(n: int) -> None:
-    """Threads OpenImageIO and OpenEXR's compression may use in this process."""
-    global _exr_threads
-    oiio.attribute("threads", int(n))
-    oiio.attribute("exr_threads", int(n))
-    _exr_threads = int(n)
+    """Threads OpenImageIO and OpenEXR (its process-wide pool, which
+    compresses an EXR's blocks) may use in this process. The EXR bytes do
+    not depend on the count: blocks are compressed independently and written
+    in order."""
+    n = int(n)
+    oiio.attribute("threads", n)
+    oiio.attribute("exr_threads", n)
+    pool = n if n > 1 else 0  # 0: no pool, the calling thread compresses
+    if OpenEXR.global_thread_count() != pool:  # called every frame: the pool is rebuilt only on a change
+        OpenEXR.set_global_thread_count(pool)
 
 
 #: The last 12 bytes of every complete PNG: the empty IEND chunk and its CRC.
@@ -251,17 +252,31 @@ def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | No
     Written with OpenEXR's own binding, each channel from its own array:
     OpenImageIO converts an interleaved buffer to mixed per-channel formats
     one strided channel at a time (70 ms for a 960x540 RGBA half + Z float
-    file, against 30 ms here; the compressed bytes are the same size).
+    file, against 35 ms here; the compressed bytes are the same size).
     """
     data = {name: np.ascontiguousarray(values, np.float16 if name in half else np.float32)
-            for name, values in channels.items()}
-    header = {"compression": EXR_COMPRESSIONS[compression], "type": OpenEXR.scanlineimage, **(attributes or {})}
+            for name, values in channels.items()}  # a new dict: the binding replaces its values
+    header = {**_exr_attributes(path, attributes or {}), "compression": EXR_COMPRESSIONS[compression],
+              "type": OpenEXR.scanlineimage}
     with atomic_path(path) as tmp:
         try:
-            with OpenEXR.File(header, data, num_threads=_exr_threads) as exr:
+            with OpenEXR.File(header, data) as exr:
                 exr.write(str(tmp))
-        except (RuntimeError, ValueError, TypeError) as exc:  # the binding's errors carry no errno
-            raise _write_error(path, reason=str(exc) or "write failed") from None
+        except RuntimeError as exc:  # the binding's write errors carry no errno
+            raise _write_error(path, reason=str(exc) or "write failed") from exc
+
+
+def _exr_attributes(path: Path, attributes: dict) -> dict:
+    """The header entries as the binding stores them: str, int and float
+    (numpy scalars as Python numbers); anything else is a TypeError naming
+    the key (the binding would drop or refuse it while writing)."""
+    out = {}
+    for key, value in attributes.items():
+        value = value.item() if isinstance(value, np.generic) else value
+        if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+            raise TypeError(f"{path}: EXR attribute {key!r}: {type(value).__name__} is not str, int or float")
+        out[key] = value
+    return out
 
 
 #: How non-finite numbers are written in JSON, which has none: as strings
@@ -418,10 +433,12 @@ def _ffmpeg(path: Path, args: list[str], frames, size: tuple[int, int], fps: flo
 #: Frames each encoder of encode_together may have queued (each about one
 #: frame's bytes): enough to ride out one encoder's stalls, little memory.
 ENCODER_QUEUE_FRAMES = 4
+#: How often (s) a waiting encoder looks whether encode_together was stopped.
+ENCODER_POLL_SECONDS = 0.05
 
 
 class _Stop(Exception):
-    """The frames' source failed: an encoder must not finish its file."""
+    """encode_together was stopped: an encoder must not finish its file."""
 
 
 def encode_together(writers: dict, frames) -> dict:
@@ -430,51 +447,70 @@ def encode_together(writers: dict, frames) -> dict:
     ENCODER_QUEUE_FRAMES, so the frames are read (decoded) once and the
     encoders (ffmpeg processes) run side by side. Returns {name: result}.
 
-    If reading a frame fails, every writer is stopped before it finishes
-    its file (nothing is left; atomic writes) and the error is raised; a
-    writer's own error is raised after the others end."""
-    end, stop = object(), object()
+    If reading a frame fails, or the caller is interrupted (Ctrl-C) while
+    the encoders run, every encoder still reading frames stops before it
+    finishes its file (atomic writes: nothing is left) and the error is
+    raised once they have ended; a file whose frames were all read may be
+    completed. A writer's own error stalls neither the reader nor the other
+    writers and is raised after they end; when every writer has failed the
+    frames are no longer read."""
+    end = object()
+    stopped = threading.Event()
     queues = {name: queue.Queue(ENCODER_QUEUE_FRAMES) for name in writers}
     results, errors = {}, {}
 
+    def take(q):
+        while True:
+            if stopped.is_set():
+                raise _Stop
+            try:
+                return q.get(timeout=ENCODER_POLL_SECONDS)
+            except queue.Empty:
+                pass
+
     def run(name):
-        q, last = queues[name], [None]
+        q, seen_end = queues[name], [False]
 
         def feed():
-            while (item := q.get()) is not end:
-                if item is stop:
-                    last[0] = stop
-                    raise _Stop
+            while (item := take(q)) is not end:
                 yield item
-            last[0] = end
+            seen_end[0] = True
 
         try:
             results[name] = writers[name](feed())
         except BaseException as exc:  # noqa: BLE001 - raised again in the caller's thread
             errors[name] = exc
-        while last[0] is None:  # drain: the reader must never wait on a writer that stopped early
-            item = q.get()
-            last[0] = item if item is end or item is stop else None
+        try:  # drain: the reader never waits on a writer that ended early
+            while not seen_end[0] and take(q) is not end:
+                pass
+        except _Stop:
+            pass
+        finally:
+            done[name].set()
 
-    threads = [threading.Thread(target=run, args=(name,), daemon=True) for name in writers]
-    for t in threads:
-        t.start()
-    failure = None
+    def wait_all():  # Event.wait, not Thread.join: a join cut short by Ctrl-C may not wait again
+        for event in done.values():
+            event.wait()
+
+    done = {name: threading.Event() for name in writers}
+    for name in writers:
+        threading.Thread(target=run, args=(name,), daemon=True).start()
     try:
         for frame in frames:
+            if len(errors) == len(writers):
+                break
             for q in queues.values():
                 q.put(frame)
+        for q in queues.values():
+            q.put(end)
+        wait_all()
     except BaseException as exc:
-        failure = exc
-    for q in queues.values():
-        q.put(stop if failure is not None else end)
-    for t in threads:
-        t.join()
-    if failure is not None:
-        raise failure
+        stopped.set()
+        wait_all()
+        own = next((e for e in errors.values() if not isinstance(e, _Stop)), None)
+        raise exc from own
     for exc in errors.values():
-        if not isinstance(exc, _Stop):
-            raise exc
+        raise exc
     return results
 
 

@@ -5,10 +5,13 @@ import os
 import signal
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 
 import imageio.v3 as iio
 import imageio_ffmpeg
+import OpenEXR
 import numpy as np
 import pytest
 import yaml
@@ -319,6 +322,24 @@ def test_encoders_read_the_frames_once_and_write_what_each_writes_alone(tmp_path
     assert (tmp_path / "a.gif").read_bytes() == (tmp_path / "b.gif").read_bytes()
 
 
+def _within(seconds, fn):
+    """fn() on a thread, which must end within ``seconds`` (a deadlock fails
+    the test instead of hanging it); returns its exception, or None."""
+    raised = []
+
+    def run():
+        try:
+            fn()
+        except BaseException as exc:  # noqa: BLE001 - handed to the test
+            raised.append(exc)
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(seconds)
+    assert not t.is_alive(), "encode_together did not return"
+    return raised[0] if raised else None
+
+
 def test_a_frame_that_cannot_be_read_leaves_no_animation(tmp_path):
     def frames():
         for k in range(io.ENCODER_QUEUE_FRAMES * 2):
@@ -326,9 +347,9 @@ def test_a_frame_that_cannot_be_read_leaves_no_animation(tmp_path):
                 raise OSError(f"frame {k}: cannot decode")
             yield np.full((16, 16, 3), 10 * k, np.uint8)
 
-    with pytest.raises(OSError, match="cannot decode"):
-        io.encode_together({"mp4": lambda f: io.write_mp4(tmp_path / "a.mp4", f, 10),
-                            "gif": lambda f: io.write_gif(tmp_path / "a.gif", f, 10)}, frames())
+    exc = _within(60, lambda: io.encode_together({"mp4": lambda f: io.write_mp4(tmp_path / "a.mp4", f, 10),
+                                                  "gif": lambda f: io.write_gif(tmp_path / "a.gif", f, 10)}, frames()))
+    assert isinstance(exc, OSError) and "cannot decode" in str(exc)
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # neither file, nor a temporary
 
 
@@ -338,9 +359,46 @@ def test_an_encoder_that_fails_stalls_neither_the_read_nor_the_other(tmp_path):
         raise io.WriteError(28, "No space left on device", str(tmp_path / "a.mp4"))
 
     frames = [np.full((16, 16, 3), 10 * k, np.uint8) for k in range(io.ENCODER_QUEUE_FRAMES * 4)]
-    with pytest.raises(io.WriteError, match="no space left"):
-        io.encode_together({"mp4": broken, "gif": lambda f: io.write_gif(tmp_path / "a.gif", f, 10)}, iter(frames))
+    exc = _within(60, lambda: io.encode_together({"mp4": broken, "gif": lambda f: io.write_gif(tmp_path / "a.gif",
+                                                                                             f, 10)}, iter(frames)))
+    assert isinstance(exc, io.WriteError) and "no space left" in str(exc)
     assert len(iio.imread(tmp_path / "a.gif", index=None)) == len(frames)
+
+
+def test_when_every_encoder_has_failed_the_frames_are_no_longer_read(tmp_path):
+    reads = []
+
+    def broken(frames):
+        next(frames)
+        raise io.WriteError(28, "No space left on device", str(tmp_path / "a.mp4"))
+
+    frames = (np.zeros((16, 16, 3), np.uint8) for _ in range(1000))
+    exc = _within(60, lambda: io.encode_together({"a": broken, "b": broken}, _counted(frames, reads)))
+    assert isinstance(exc, io.WriteError) and len(reads) < 100
+
+
+def test_ctrl_c_while_the_encoders_run_leaves_no_partial_animation(tmp_path):
+    frames = [np.full((16, 16, 3), 10 * k, np.uint8) for k in range(io.ENCODER_QUEUE_FRAMES * 2)]
+    ended = threading.Event()
+
+    def slow_gif(feed):  # still encoding when the reader has handed over every frame
+        def paced():
+            for f in feed:
+                time.sleep(0.1)
+                yield f
+        try:
+            return io.write_gif(tmp_path / "a.gif", paced(), 10)
+        finally:
+            ended.set()
+
+    def source():
+        yield from frames  # then Ctrl-C, while encode_together waits for the encoder
+        threading.Timer(0.1, signal.pthread_kill, (threading.main_thread().ident, signal.SIGINT)).start()
+
+    with pytest.raises(KeyboardInterrupt):
+        io.encode_together({"gif": slow_gif}, source())
+    assert ended.is_set()  # the encoder had ended when the interrupt was raised ...
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # ... without its file
 
 
 def _x264_options(path: Path) -> bytes:
@@ -357,3 +415,39 @@ def test_the_mp4_uses_the_chosen_x264_preset(tmp_path):
     default = _x264_options(tmp_path / "default.mp4")
     assert default == _x264_options(tmp_path / "chosen.mp4") != _x264_options(tmp_path / "medium.mp4")
     assert b"crf=18.0" in default
+
+
+def test_exr_bytes_do_not_depend_on_the_thread_count(tmp_path):
+    channels = {c: np.random.default_rng(3).random((64, 96), np.float32) for c in "RGBAZ"}
+    try:
+        for n in (1, 2, 3):
+            io.use_threads(n)
+            assert OpenEXR.global_thread_count() == (n if n > 1 else 0)
+            io.write_exr(tmp_path / f"{n}.exr", channels, {"projrender:frame": 3}, half=tuple("RGBA"))
+    finally:
+        io.use_threads(1)
+    assert (tmp_path / "1.exr").read_bytes() == (tmp_path / "2.exr").read_bytes() == (tmp_path / "3.exr").read_bytes()
+
+
+def test_an_exr_attribute_of_another_type_is_refused_by_name(tmp_path):
+    channels = {"Y": np.zeros((4, 4), np.float32)}
+    io.write_exr(tmp_path / "a.exr", channels, {"n": np.int64(3), "x": np.float32(0.5)})  # numpy scalars: numbers
+    assert io.read_attributes(tmp_path / "a.exr")["n"] == 3
+    with pytest.raises(TypeError, match="'bad': list"):
+        io.write_exr(tmp_path / "b.exr", channels, {"bad": [1, 2]})
+    assert not (tmp_path / "b.exr").exists()
+
+
+def test_animations_are_kept_until_their_encoder_settings_change(tmp_path, monkeypatch):
+    raw = batch_config(frames=3)
+    raw["output"].update(animation=["mp4"])
+    batch.render_sweep(pipeline.job_from_dict(raw, tmp_path))
+    mp4 = tmp_path / "test.mp4"
+    made, options = mp4.stat().st_mtime_ns, _x264_options(mp4)
+    batch.render_sweep(pipeline.job_from_dict(raw, tmp_path))  # nothing changed: kept
+    assert mp4.stat().st_mtime_ns == made
+    monkeypatch.setattr(io, "MP4_PRESET", "medium")  # a new default encoder setting: encoded again
+    batch.render_sweep(pipeline.job_from_dict(raw, tmp_path))
+    assert mp4.stat().st_mtime_ns != made and _x264_options(mp4) != options
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["animations"]["mp4"]["settings"]["mp4"] == {"crf": io.MP4_CRF, "preset": "medium"}

@@ -49,7 +49,7 @@ def test_quick_bench_writes_every_category(tmp_path):
     assert len(png) == 10 and sum(p["default"] for p in png.values()) == 1
     assert png["level 0"]["error"] > 5 * max(p["error"] for k, p in png.items() if k != "level 0")
     assert png["level 9"]["error"] <= png["level 1"]["error"]
-    # exr: half colour zip, the default, is both smaller and faster to write than float colour zip
+    # exr: half colour zip, the default, is much smaller than float colour zip (its time is in the chart)
     exr = {p["label"]: p for p in result["categories"]["exr"]}
     assert [k for k, p in exr.items() if p["default"]] == ["half zip"]
     assert exr["half zip"]["error"] < exr["float zip"]["error"] / 3 < exr["float none"]["error"]
