@@ -378,26 +378,41 @@ def test_when_every_encoder_has_failed_the_frames_are_no_longer_read(tmp_path):
 
 
 def test_ctrl_c_while_the_encoders_run_leaves_no_partial_animation(tmp_path):
+    """Ctrl-C after every frame was handed over, while the encoder still reads
+    them: it must stop without its file. The steps wait on each other (no
+    timing): the encoder sends the SIGINT once the reader is done, and reads
+    on only after the main thread has taken it."""
     frames = [np.full((16, 16, 3), 10 * k, np.uint8) for k in range(io.ENCODER_QUEUE_FRAMES * 2)]
-    ended = threading.Event()
+    read_all, interrupted, ended = threading.Event(), threading.Event(), threading.Event()
 
-    def slow_gif(feed):  # still encoding when the reader has handed over every frame
+    def on_sigint(signum, frame):
+        interrupted.set()
+        raise KeyboardInterrupt
+
+    def gif(feed):
         def paced():
             for f in feed:
-                time.sleep(0.1)
                 yield f
+                if read_all.is_set() and not interrupted.is_set():
+                    signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+                    assert interrupted.wait(30)
+                    time.sleep(0.5)  # encode_together's handler runs in these microseconds
         try:
             return io.write_gif(tmp_path / "a.gif", paced(), 10)
         finally:
             ended.set()
 
     def source():
-        yield from frames  # then Ctrl-C, while encode_together waits for the encoder
-        threading.Timer(0.1, signal.pthread_kill, (threading.main_thread().ident, signal.SIGINT)).start()
+        yield from frames
+        read_all.set()
 
-    with pytest.raises(KeyboardInterrupt):
-        io.encode_together({"gif": slow_gif}, source())
-    assert ended.is_set()  # the encoder had ended when the interrupt was raised ...
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            io.encode_together({"gif": gif}, source())
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert interrupted.is_set() and ended.is_set()  # the encoder had ended when the interrupt was raised ...
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # ... without its file
 
 

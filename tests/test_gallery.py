@@ -34,6 +34,18 @@ def test_the_checked_in_gallery_is_current_with_the_configs():
     assert gallery.check(ROOT / "docs", CONFIGS) == []
 
 
+def test_the_checked_in_gallery_images_are_what_the_code_renders(tmp_path):
+    """The gallery's check compares config hashes; a change to the renderer
+    needs the images made again too (renders are deterministic: pixels equal)."""
+    out = tmp_path / "docs"
+    assert gallery.main(["--out", str(out), "--threads", "2"]) == 0
+    made = sorted(p.name for p in (out / "gallery").glob("*.png"))
+    assert made == sorted(p.name for p in (ROOT / "docs" / "gallery").glob("*.png"))
+    stale = [name for name in made if not np.array_equal(gallery.read_png(out / "gallery" / name),
+                                                        gallery.read_png(ROOT / "docs" / "gallery" / name))]
+    assert stale == [], f"{stale}: the renderer changed since; run `python3 docs/make_gallery.py`"
+
+
 def test_the_checked_in_gallery_shows_every_config_in_both_themes():
     text = (ROOT / "docs" / "gallery.md").read_text()
     links = set(re.findall(r"\]\((gallery/[^)]+\.png)\)", text))
