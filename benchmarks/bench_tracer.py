@@ -30,7 +30,6 @@ import platform
 import shutil
 import subprocess
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -43,15 +42,6 @@ ROOT = Path(__file__).resolve().parents[1]
 GOAL_MRAYS = 45.0
 WIDTH, HEIGHT, THREADS = 1920, 1080, 2
 REPEATS = 5  # per round, best taken
-
-
-def best_seconds(fn, repeats=REPEATS) -> float:
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def build_native(tmp: Path, tracer: PacketTracer, camera) -> list[str] | None:
@@ -72,7 +62,7 @@ def build_native(tmp: Path, tracer: PacketTracer, camera) -> list[str] | None:
         fh.write(camera.ray_bases(tracer.origin, np.float32).tobytes())
         xs, ys = camera.sample_ndc(None, None, np.float32)
         fh.write(np.ascontiguousarray(xs.ravel()).tobytes() + np.ascontiguousarray(ys.ravel()).tobytes())
-    return [str(exe), str(lib), str(tmp / "scene.bin"), str(WIDTH), str(HEIGHT), str(THREADS), str(REPEATS)]
+    return [str(exe), str(tmp / "scene.bin"), str(WIDTH), str(HEIGHT), str(THREADS), str(REPEATS)]
 
 
 def main():
@@ -93,7 +83,8 @@ def main():
         native = build_native(Path(tmp), tracers["packets"], camera)
         for _ in range(args.rounds):
             for name, tracer in tracers.items():
-                mrays[name].append(rays / best_seconds(lambda: bench.trace_camera(tracer, camera)) / 1e6)
+                seconds, _ = bench.best_time(lambda: bench.trace_camera(tracer, camera), REPEATS)
+                mrays[name].append(rays / seconds / 1e6)
             if native is not None:
                 seconds, native_hits = subprocess.run(native, check=True, capture_output=True,
                                                       text=True).stdout.split()

@@ -443,12 +443,12 @@ def growth_fit(points: list[Point], category: str, key: str, backend: str):
 # ------------------------------------------------------------------ tracers
 
 
-def w_scene() -> list[tuple[np.ndarray, np.ndarray]]:
-    """The W scene: a unit icosphere of 20,480 triangles (5 subdivisions) on
-    an 8 x 8 ground quad at y = -1."""
+def w_scene(subdivisions: int = 5) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The W scene: a unit icosphere of 20,480 triangles (5 subdivisions; 20 x
+    4^subdivisions) on an 8 x 8 ground quad at y = -1."""
     import trimesh
 
-    sphere = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
+    sphere = trimesh.creation.icosphere(subdivisions=subdivisions, radius=1.0)
     ground = np.array([[-4, -1, -4], [4, -1, -4], [4, -1, 4], [-4, -1, 4]], float)
     return [(np.asarray(sphere.vertices), np.asarray(sphere.faces)), (ground, np.array([[0, 2, 1], [0, 3, 2]]))]
 
@@ -458,17 +458,17 @@ def w_camera(width: int, height: int) -> Camera:
     return Camera.look_at([0, 0.6, 4.0], [0, 0, 0], width=width, height=height, fov_y=40, near=0.5, far=20)
 
 
-def trace_camera(tracer: Tracer, camera: Camera, rows: tuple[int, int] | None = None, out=None):
+def trace_camera(tracer: Tracer, camera: Camera, rows: tuple[int, int] | None = None):
     """Every pixel of rows [r0, r1) (default all) built and traced in bands on
     the tracer's threads, as render_view does: each band's hits go into the
-    frame's (t, geom, prim) arrays ``out`` ((n,) float64, int32, int32:
-    float64 holds every backend's t exactly; allocated here if None) and are
-    dropped, so the next band reuses their memory. Returns ``out``."""
+    frame's (t, geom, prim) arrays ((n,) float64, int32, int32: float64 holds
+    every backend's t exactly), allocated here as render_view allocates its
+    buffers, and are dropped, so the next band reuses their memory. Returns
+    the three arrays."""
     r0, r1 = rows or (0, camera.height)
     w = camera.width
-    if out is None:
-        n = (r1 - r0) * w
-        out = (np.empty(n, np.float64), np.empty(n, np.int32), np.empty(n, np.int32))
+    n = (r1 - r0) * w
+    out = (np.empty(n, np.float64), np.empty(n, np.int32), np.empty(n, np.int32))
 
     def band(b):
         hits, _ = tracer.trace_pixels(camera, b, None, 1.0)

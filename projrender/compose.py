@@ -27,7 +27,6 @@ MONO = "DroidSansMono"
 TEXT_SCALE = 1 / 30
 MIN_TEXT_PX = 11
 
-TEXT = np.array([0.92, 0.92, 0.92])  # linear; the figure sheet's captions (themes colour the panels)
 #: In the ndc panel the near face shows the primary image over the warped
 #: scene it is made of: half transparent, so both are seen.
 NDC_IMAGE_PLANE_OPACITY = 0.5
@@ -59,7 +58,7 @@ def measure(text: str, size: int, font: str = FONT) -> tuple[int, int, int]:
     return roi.xend, -roi.ybegin, roi.yend
 
 
-def draw_text(image: np.ndarray, x: float, y: float, text: str, color=TEXT, size: int = 14, font: str = FONT,
+def draw_text(image: np.ndarray, x: float, y: float, text: str, color, size: int = 14, font: str = FONT,
               align: str = "left", shadow: bool = True, backdrop: float = 0.0,
               inside: bool = False) -> tuple[int, int, int, int]:
     """Composite ``text`` with its baseline starting at (x, y) (align: left,
@@ -197,7 +196,7 @@ def _headline(target, name: str, cam: Camera, labels, size: int, matrix, colours
         block = lay.block("title", " / ".join(line[0] for line in lines), lines, lay.pad_for(size), 0.0)
         block.candidates = lay.corners(w, h, block.width, block.height, max(2, size // 4))
         out.append(block)
-    if matrix is not None and labels.matrix:
+    if _shows_matrix(matrix, labels):
         m, previous = matrix
         box = lay.matrix_box(m, previous, size, colours)
         box.candidates = lay.corners(w, h, box.width, box.height, max(2, size // 4), "lb rb rt lt")
@@ -214,11 +213,16 @@ OVERLAY_PIXEL_DELTA = 1e-3
 COST_STRIDE = 2
 
 
+def _shows_matrix(matrix, labels) -> bool:
+    """Whether a panel with ``matrix`` (None if it has none) draws it."""
+    return matrix is not None and labels.show and labels.matrix
+
+
 def _before_overlays(image: np.ndarray, matrix, opts) -> np.ndarray | None:
     """A copy of the panel before its overlays, when its matrix will be
     placed where it hides the fewest overlay pixels (``_place_and_draw``);
     None when the panel shows no matrix."""
-    return image.copy() if matrix is not None and opts.labels.show and opts.labels.matrix else None
+    return image.copy() if _shows_matrix(matrix, opts.labels) else None
 
 
 def _place_and_draw(target, clean, texts: list[lay.Label], obstacles, colours: lay.Colours) -> lay.PanelLayout:
@@ -235,7 +239,7 @@ def _place_and_draw(target, clean, texts: list[lay.Label], obstacles, colours: l
         return int(drawn.sum()) * COST_STRIDE * COST_STRIDE
 
     layout = lay.solve(texts, target.width, target.height, obstacles,
-                       cost if clean is not None and any(t.by_cost for t in texts) else None)
+                       cost if clean is not None else None)  # clean: the matrix, placed by cost, is shown
     lay.draw_labels(target, layout, colours)
     return layout
 

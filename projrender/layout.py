@@ -53,7 +53,6 @@ def layout(panels: list[np.ndarray], mode: str = "row") -> np.ndarray:
 FIGURE_GAP = 0.75
 FIGURE_MARGIN = 0.75
 CAPTION_HEIGHT = 2.2
-FIGURE_BACKGROUND = labels.theme_colours().figure_background.astype(np.float32)  # the dark theme's (linear)
 #: The smallest text on a figure sheet, as a share of the sheet's height. A
 #: sheet fills the screen, and the back row of a lecture hall sits about six
 #: screen heights away: 1/40 of the height is then 14 arcminutes, about three
@@ -165,12 +164,11 @@ def figure_cell_origin(i: int, layout: SheetLayout) -> tuple[int, int]:
 
 
 def figure_sheet(cells: list[np.ndarray], captions: list[str], layout: SheetLayout,
-                 colours: "labels.Colours | None" = None) -> np.ndarray:
+                 colours: labels.Colours) -> np.ndarray:
     """Equally sized frames (H, W, 3) placed by ``layout``, each with its
     caption centred in a strip below it, on the theme's figure background
-    in its text colour (``colours``, default the dark theme's). Returns the
-    sheet, linear, (layout.height, layout.width, 3)."""
-    colours = colours or labels.theme_colours()
+    in its text colour (``colours``). Returns the sheet, linear,
+    (layout.height, layout.width, 3)."""
     h, w = layout.cell
     sheet = np.empty((layout.height, layout.width, 3), np.float32)
     sheet[:] = colours.figure_background

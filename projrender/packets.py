@@ -40,6 +40,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from .tolerances import EDGE_TIE_BARYCENTRIC
 from .trace import MISS, UNBOUNDED_T, Hits, Meshes, RebasedTracer, affine_ray
 
 #: Set to a path to load that Embree library instead of the one embreex ships.
@@ -78,15 +79,6 @@ ONE_RAY_WORDS = 64
 PACKET_WORDS = 1024
 #: Embree reads packets with aligned SIMD loads.
 PACKET_ALIGN = 64
-#: A hit this close to an edge of its triangle (smallest barycentric
-#: coordinate) may be a tie: a ray through a shared edge or vertex meets the
-#: neighbouring triangles at the same t, and which one is reported depends on
-#: the traversal order, which differs between packets and single rays. Such
-#: lanes (a handful per frame) are traced again with rtcIntersect1, so they
-#: report what the embree backend reports. Ties exactly on an edge have a
-#: barycentric of 0 (Embree's watertight test); 1e-6 covers the rounding of
-#: 1 - u - v.
-EDGE_TIE_BARYCENTRIC = 1e-6
 #: Packet side in pixels: 4 x 4 = 16 lanes.
 TILE = 4
 LANES = TILE * TILE
@@ -219,9 +211,10 @@ def _start_lane(ray, word, k, ox, oy, oz, dx, dy, dz, t_far):
 
 
 @numba.njit(inline="always")
-def _settle_ties(intersect1, scene, ray, word, one, valid, t_far):
+def _settle_ties(intersect1, scene, ray, word, one, valid, t_far, tie):
     """Trace again, one ray at a time, the hit lanes that may be edge ties
-    (EDGE_TIE_BARYCENTRIC), writing rtcIntersect1's answer into the packet.
+    (smallest barycentric <= ``tie``, EDGE_TIE_BARYCENTRIC), writing
+    rtcIntersect1's answer into the packet.
     one : (ONE_RAY_WORDS,) float32 scratch, 16-byte aligned."""
     one_word = one.view(np.uint32)
     for k in range(LANES):
@@ -229,7 +222,7 @@ def _settle_ties(intersect1, scene, ray, word, one, valid, t_far):
             continue
         u = ray[_U + k]
         v = ray[_V + k]
-        if min(u, v, 1.0 - u - v) > EDGE_TIE_BARYCENTRIC:
+        if min(u, v, 1.0 - u - v) > tie:
             continue
         for a in range(3):
             one[_ONE_ORG + a] = ray[_ORG_X + 16 * a + k]
@@ -250,10 +243,10 @@ def _settle_ties(intersect1, scene, ray, word, one, valid, t_far):
 
 
 @numba.njit(inline="always")
-def _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far):
+def _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far, tie):
     """rtcIntersect16 on the packet's valid lanes, then the possible edge ties one ray at a time."""
     intersect16(valid.ctypes.data, scene, ray.ctypes.data, arguments)
-    _settle_ties(intersect1, scene, ray, word, one, valid, t_far)
+    _settle_ties(intersect1, scene, ray, word, one, valid, t_far, tie)
 
 
 @numba.njit(inline="always")
@@ -276,10 +269,11 @@ def _finish_lane(ray, word, k, i, t_out, geom_out, prim_out, normal_out):
 
 
 @numba.njit(nogil=True, cache=True)
-def _cast(intersect16, intersect1, scene, arguments, origins, directions, t_far, ray, one, valid,
+def _cast(intersect16, intersect1, scene, arguments, origins, directions, t_far, tie, ray, one, valid,
           t_out, geom_out, prim_out, normal_out):
     """Trace n rays ((n, 3) float32 each), 16 consecutive rays a packet.
-    ray : (PACKET_WORDS,) float32, PACKET_ALIGN-aligned scratch; one :
+    tie : EDGE_TIE_BARYCENTRIC (passed in: a cached kernel keeps an imported
+    constant's old value); ray : (PACKET_WORDS,) float32, PACKET_ALIGN-aligned scratch; one :
     (ONE_RAY_WORDS,) the same for single rays; valid : (16,) int32 scratch;
     outputs (n,) float32, (n,) int32, (n,) int32, (n, 3) float32."""
     word = ray.view(np.uint32)
@@ -294,13 +288,13 @@ def _cast(intersect16, intersect1, scene, arguments, origins, directions, t_far,
                 valid[k] = -1
             else:
                 valid[k] = 0
-        _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far)
+        _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far, tie)
         for k in range(lanes):
             _finish_lane(ray, word, k, first + k, t_out, geom_out, prim_out, normal_out)
 
 
 @numba.njit(nogil=True, cache=True)
-def _trace_pixels(intersect16, intersect1, scene, arguments, bases, x_n, y_n, t_far, ray, one, valid,
+def _trace_pixels(intersect16, intersect1, scene, arguments, bases, x_n, y_n, t_far, tie, ray, one, valid,
                   t_out, geom_out, prim_out, normal_out, direction_out):
     """Build and trace the rays of an (h, w) block of pixels in 4 x 4 tiles.
 
@@ -327,7 +321,7 @@ def _trace_pixels(intersect16, intersect1, scene, arguments, bases, x_n, y_n, t_
                     valid[k] = -1
                 else:
                     valid[k] = 0
-            _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far)
+            _trace_packet(intersect16, intersect1, scene, arguments, ray, word, one, valid, t_far, tie)
             for k in range(LANES):
                 row = tile_row + k // TILE
                 col = tile_col + k % TILE
@@ -408,7 +402,7 @@ class PacketTracer(RebasedTracer):
         out = self._outputs(n)
         _cast(*self._handles(), np.ascontiguousarray(origins, dtype=np.float32),
               np.ascontiguousarray(directions, dtype=np.float32), np.float32(min(t_max, UNBOUNDED_T)),
-              *self._scratch(), *out)
+              float(EDGE_TIE_BARYCENTRIC), *self._scratch(), *out)
         return Hits(*out)
 
     def trace_pixels(self, camera, rows, offsets, t_max: float = 1.0):
@@ -424,5 +418,6 @@ class PacketTracer(RebasedTracer):
         direction = np.empty((n, 3), np.float32)
         out = self._outputs(n)
         _trace_pixels(*self._handles(), camera.ray_bases(self.origin, np.float32), x_n, y_n,
-                      np.float32(min(t_max, UNBOUNDED_T)), *self._scratch(), *out, direction)
+                      np.float32(min(t_max, UNBOUNDED_T)), float(EDGE_TIE_BARYCENTRIC), *self._scratch(), *out,
+                      direction)
         return Hits(*out), direction

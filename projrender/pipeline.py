@@ -441,12 +441,10 @@ class NonFiniteColour(RuntimeError):
 
 
 def check_finite(frame: Frame) -> None:
-    """Raise NonFiniteColour, naming the frame and panel, if any colour
-    buffer of ``frame`` (its panels, then the composed image) has a NaN or inf."""
-    buffers = list(frame.panels.items())
-    if not any(frame.image is panel for panel in frame.panels.values()):  # a one-panel frame's layout is its panel
-        buffers.append(("layout", frame.image))
-    for name, pixels in buffers:
+    """Raise NonFiniteColour, naming the frame and panel, if any panel of
+    ``frame`` has a NaN or inf (the composed image is copies of the panels
+    on black: it holds nothing they do not)."""
+    for name, pixels in frame.panels.items():
         bad = pixelops.nonfinite_pixels(pixels)
         if bad:
             raise NonFiniteColour(f"frame {frame.index}, panel {name}: {bad} non-finite pixels (NaN or inf) "

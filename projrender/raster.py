@@ -528,18 +528,21 @@ ROW_BANDS = 8
 
 
 @numba.njit(cache=True, error_model="numpy", parallel=True)
-def _segments_kernel(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test):
+def _segments_kernel(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test, min_length):
     h, w = visible_to.shape
     band_rows = (h + ROW_BANDS - 1) // ROW_BANDS
     for band in numba.prange(ROW_BANDS):
         row0, row1 = band * band_rows, min(h, (band + 1) * band_rows)
         for k in range(screen.shape[0]):
-            _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test, k, row0, row1, w)
+            _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test, k, row0, row1, w,
+                     min_length)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test, k, row0, row1, w):
-    """Segment k, restricted to image rows [row0, row1)."""
+def _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test, k, row0, row1, w, min_length):
+    """Segment k, restricted to image rows [row0, row1); none shorter than
+    ``min_length`` px (MIN_SEGMENT_PX, passed in: a cached kernel would keep
+    an imported constant's old value)."""
     ax, ay, bx, by = screen[k, 0], screen[k, 1], screen[k, 2], screen[k, 3]
     hw = 0.5 * width[k]
     reach = hw + 0.5  # pixel centres farther than this from the line get no coverage
@@ -547,7 +550,7 @@ def _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, te
         return
     dx, dy = bx - ax, by - ay
     length = math.sqrt(dx * dx + dy * dy)
-    if length < MIN_SEGMENT_PX:
+    if length < min_length:
         return
     ux, uy = dx / length, dy / length
     on, period = dash[k, 0], dash[k, 0] + dash[k, 1]
@@ -625,7 +628,7 @@ def _edge(ax, ay, bx, by, px, py):
 
 
 @numba.njit(cache=True, error_model="numpy", parallel=True)
-def _triangles_kernel(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, textured, test):
+def _triangles_kernel(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, textured, test, min_area):
     """Triangles with perspective-correct depth (z_w = eye depth / w) and, when
     ``textured``, texture coordinates (uv_w = uv / w) sampled bilinearly.
     Row bands on threads, as for segments: each pixel sees the triangles in order."""
@@ -633,17 +636,18 @@ def _triangles_kernel(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, 
     band_rows = (h + ROW_BANDS - 1) // ROW_BANDS
     for band in numba.prange(ROW_BANDS):
         _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, textured, test,
-                        band * band_rows, min(h, (band + 1) * band_rows))
+                        band * band_rows, min(h, (band + 1) * band_rows), min_area)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, textured, test, row0, row1):
+def _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, textured, test, row0, row1,
+                    min_area):
     h, w = visible_to.shape
     th, tw = texture.shape[0], texture.shape[1]
     for k in range(xy.shape[0]):
         x0, y0, x1, y1, x2, y2 = xy[k, 0, 0], xy[k, 0, 1], xy[k, 1, 0], xy[k, 1, 1], xy[k, 2, 0], xy[k, 2, 1]
         area = _edge(x0, y0, x1, y1, x2, y2)
-        if abs(area) < MIN_TRIANGLE_AREA_PX2:
+        if abs(area) < min_area:  # MIN_TRIANGLE_AREA_PX2
             continue
         if area < 0:  # make the winding counter-clockwise in raster terms
             x1, y1, x2, y2 = x2, y2, x1, y1
@@ -751,7 +755,7 @@ def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(
                 rec.add(Line(*(a + s0 * (b - a)), *(a + s1 * (b - a)), rgba, float(width[idx[k]]),
                              tuple(float(v) for v in dash[idx[k]]), s0 * float(np.hypot(*(b - a)))))
         _segments_kernel(target.image, target.visible_to, screen, inv_w, t, eye_z, c0, c1,
-                         np.ascontiguousarray(width[idx]), np.ascontiguousarray(dash[idx]), depth_test)
+                         np.ascontiguousarray(width[idx]), np.ascontiguousarray(dash[idx]), depth_test, MIN_SEGMENT_PX)
     return len(idx)
 
 
@@ -776,7 +780,7 @@ def draw_screen_segments(target: Target, a, b, color, width=2.0) -> None:
                 rec.add(Line(*a2[k], *b2[k], c[k], float(widths[k])))
         _segments_kernel(target.image, target.visible_to, np.column_stack([a2, b2]), np.ones((m, 2)),
                          np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c, widths.copy(), np.zeros((m, 2)),
-                         False)
+                         False, MIN_SEGMENT_PX)
 
 
 def project_points(target: Target, points):
@@ -789,14 +793,6 @@ def project_points(target: Target, points):
     xy = np.full((len(p), 2), np.nan)
     xy[ok] = target.to_raster(c[ok])
     return ok, xy, target.eye_depth(np.where(ok[:, None], p, 0.0))
-
-
-def visible_points(target: Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Which world points (n, 3) of ``mask`` (n,) are on the panel and pass the
-    depth test at their centre pixel (``Target.centre_test``). Returns (n,) bool."""
-    ok, xy, z = project_points(target, np.where(mask[:, None], points, 0.0))
-    inside, visible = target.centre_test(xy, z)
-    return ok & mask & inside & visible
 
 
 @_serialised
@@ -855,7 +851,7 @@ def draw_polygon(target: Target, points, color, texture=None, uv=None, depth_tes
     with drawing(target.image, True, _region(xy)):  # textured or depth-tested: no vector form, a Patch
         _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]),
                           np.ascontiguousarray(inv_w[fan]), np.ascontiguousarray(z_w[fan]),
-                          np.ascontiguousarray(uv_w), colour, tex, texture is not None, depth_test)
+                          np.ascontiguousarray(uv_w), colour, tex, texture is not None, depth_test, MIN_TRIANGLE_AREA_PX2)
 
 
 @_serialised
@@ -870,7 +866,7 @@ def draw_screen_polygon(target: Target, xy, color) -> None:
             rec.add(Polygon(xy.copy(), rgba))
         _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]), np.ones((n, 3)),
                           np.zeros((n, 3)), np.zeros((n, 3, 2)), np.repeat(rgba[None], n, axis=0),
-                          _NO_TEXTURE, False, False)
+                          _NO_TEXTURE, False, False, MIN_TRIANGLE_AREA_PX2)
 
 
 def prefilter(texture: np.ndarray, screen_extent: float) -> np.ndarray:

@@ -110,8 +110,10 @@ def _box_entry(o, inv_d, d, lo, hi, t_max):
 
 
 @numba.njit(cache=True, parallel=True)
-def _trace(origins, directions, t_max, tri, node_lo, node_hi, left, right, start, count, order):
-    """Nearest hit of every ray: (t (n,) float64, inf where missed; triangle (n,) int64, -1)."""
+def _trace(origins, directions, t_max, edge, tri, node_lo, node_hi, left, right, start, count, order):
+    """Nearest hit of every ray: (t (n,) float64, inf where missed; triangle (n,) int64, -1).
+    edge : the barycentric slack (EDGE_TOLERANCE, passed in: a cached kernel
+    would keep an imported constant's old value)."""
     n = origins.shape[0]
     t_out = np.full(n, np.inf)
     tri_out = np.full(n, -1, np.int64)
@@ -159,11 +161,11 @@ def _trace(origins, directions, t_max, tri, node_lo, node_hi, left, right, start
                 inv = 1.0 / det
                 sx, sy, sz = o[0] - v0[0], o[1] - v0[1], o[2] - v0[2]
                 u = (sx * px + sy * py + sz * pz) * inv
-                if u < -EDGE_TOLERANCE or u > 1.0 + EDGE_TOLERANCE:
+                if u < -edge or u > 1.0 + edge:
                     continue
                 qx, qy, qz = sy * e1z - sz * e1y, sz * e1x - sx * e1z, sx * e1y - sy * e1x
                 v = (d[0] * qx + d[1] * qy + d[2] * qz) * inv
-                if v < -EDGE_TOLERANCE or u + v > 1.0 + EDGE_TOLERANCE:
+                if v < -edge or u + v > 1.0 + edge:
                     continue
                 t = (e2x * qx + e2y * qy + e2z * qz) * inv
                 if t >= 0.0 and (t < best_t or (t == best_t and (best < 0 or k < best))):
@@ -204,7 +206,7 @@ class ReferenceTracer(RebasedTracer):
             return Hits(np.full(n, np.inf), np.full(n, MISS, np.int32), np.full(n, MISS, np.int32),
                         np.zeros((n, 3), np.float32))
         t, k = _trace(np.ascontiguousarray(origins, np.float64), np.ascontiguousarray(directions, np.float64),
-                      float(t_max), self._tri, *self._bvh)
+                      float(t_max), EDGE_TOLERANCE, self._tri, *self._bvh)
         hit = k >= 0
         geom = np.where(hit, np.searchsorted(self._first_face, k, side="right") - 1, MISS).astype(np.int32)
         prim = np.where(hit, k - self._first_face[np.maximum(geom, 0)], MISS).astype(np.int32)

@@ -17,23 +17,33 @@ from .trace import Hits
 DEFAULT_AMBIENT = 0.2
 
 
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise dot product of (n, 3) arrays, by columns (faster than einsum here)."""
-    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
+@numba.njit(inline="always")
+def _facing(n0, n1, n2, d0, d1, d2):
+    """The unit normal turned to face the ray (n . d <= 0), zero for a zero
+    normal: an inverted mesh would shade black without the turn."""
+    length = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    flip = np.float32(-1.0) if n0 * d0 + n1 * d1 + n2 * d2 > 0 else np.float32(1.0)
+    scale = flip / length if length > 0 else np.float32(0.0)
+    return n0 * scale, n1 * scale, n2 * scale
+
+
+@numba.njit(nogil=True, cache=True)
+def _facing_normals(normal, directions, out):
+    for i in range(normal.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = _facing(normal[i, 0], normal[i, 1], normal[i, 2],
+                                                  directions[i, 0], directions[i, 1], directions[i, 2])
 
 
 def facing_normals(normal: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Unit normals turned to face the incoming ray (n . d <= 0).
+    """Unit normals turned to face the incoming ray (``_facing``).
 
     normal : (n, 3) geometric normals, unnormalised, following the winding
-    (Embree's Ng; zero for misses); directions : (n, 3). An inverted mesh
-    would shade black without the turn. Returns (n, 3) float32, zero where
-    the normal is zero.
+    (Embree's Ng; zero for misses); directions : (n, 3). Returns (n, 3)
+    float32, zero where the normal is zero.
     """
-    length = np.sqrt(_dot(normal, normal))
-    flip = np.where(_dot(normal, directions) > 0, np.float32(-1.0), np.float32(1.0))
-    scale = np.where(length > 0, flip / np.where(length > 0, length, 1), np.float32(0.0))
-    return (normal * scale[:, None]).astype(np.float32, copy=False)
+    out = np.empty((len(normal), 3), np.float32)
+    _facing_normals(np.ascontiguousarray(normal, np.float32), np.ascontiguousarray(directions, np.float32), out)
+    return out
 
 
 def shade(hits: Hits, directions: np.ndarray, colors: np.ndarray, ambient: float,
@@ -41,8 +51,8 @@ def shade(hits: Hits, directions: np.ndarray, colors: np.ndarray, ambient: float
     """Premultiplied linear colour and coverage of each ray, added into
     ``rgb`` (n, 3) and ``alpha`` (n,) float32 (views of the frame's buffers),
     in one pass: coverage 1 where hit, colour (ambient + (1 - ambient) cos)
-    times the object's, with cos = -f . d / |d| for the facing normal f of
-    ``facing_normals`` (the same float32 operations, in the same order).
+    times the object's, with cos = -f . d / |d| for the facing normal f
+    (``_facing``).
     directions : (n, 3) float32 rays; colors : (k, 3) float32 linear RGB per
     geometry id."""
     colors = np.ascontiguousarray(colors, np.float32).reshape(-1, 3)
@@ -61,12 +71,8 @@ def _shade(geom, normal, directions, colors, ambient, diffuse, rgb, alpha):
         alpha[i] += np.float32(1.0)
         if not coloured:
             continue
-        n0, n1, n2 = normal[i, 0], normal[i, 1], normal[i, 2]
         d0, d1, d2 = directions[i, 0], directions[i, 1], directions[i, 2]
-        length = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-        flip = np.float32(-1.0) if n0 * d0 + n1 * d1 + n2 * d2 > 0 else np.float32(1.0)
-        scale = flip / length if length > 0 else np.float32(0.0)
-        f0, f1, f2 = n0 * scale, n1 * scale, n2 * scale
+        f0, f1, f2 = _facing(normal[i, 0], normal[i, 1], normal[i, 2], d0, d1, d2)
         dd = d0 * d0 + d1 * d1 + d2 * d2
         cos = -(f0 * d0 + f1 * d1 + f2 * d2) / np.sqrt(dd) if dd > 0 else np.float32(0.0)
         light = ambient + diffuse * cos

@@ -47,6 +47,15 @@ GRAZING_TOLERANCE = 1e-12
 #: each neighbour, and with exact bounds (0, 1) both may reject it; 1e-12
 #: (about 1e4 ulps of 1) closes that gap and moves no hit measurably.
 EDGE_TOLERANCE = 1e-12
+#: A packet hit this close to an edge of its triangle (smallest barycentric
+#: coordinate) may be a tie: a ray through a shared edge or vertex meets the
+#: neighbouring triangles at the same t, and which one is reported depends on
+#: the traversal order, which differs between packets and single rays. Such
+#: lanes (a handful per frame) are traced again with rtcIntersect1, so they
+#: report what the embree backend reports. Ties exactly on an edge have a
+#: barycentric of 0 (Embree's watertight test); 1e-6 covers the rounding of
+#: 1 - u - v.
+EDGE_TIE_BARYCENTRIC = 1e-6
 #: The reference tracer's boxes are inflated by this share of the scene's size
 #: (and slab tests are inclusive), so a ray grazing a box face at a vertex is
 #: not culled by rounding.

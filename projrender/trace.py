@@ -166,30 +166,13 @@ def triangle_planes(local_meshes: Meshes) -> np.ndarray:
     return np.concatenate(planes) if planes else np.zeros((0, 4))
 
 
-def refine_with_planes(plane: np.ndarray, origins: np.ndarray, directions: np.ndarray,
-                       t: np.ndarray) -> np.ndarray:
-    """t = (n . v0 - n . o) / (n . d) in float64 for m rays against their
-    triangles' planes ((m, 4)); where the ray grazes the plane (|cos| below
-    GRAZING_TOLERANCE) the given t is kept. Returns (m,) float64."""
-    o = np.asarray(origins, dtype=np.float64)
-    d = np.asarray(directions, dtype=np.float64)
-    nd = np.einsum("ij,ij->i", plane[:, :3], d)
-    no = np.einsum("ij,ij->i", plane[:, :3], o)
-    scale = np.sqrt(np.einsum("ij,ij->i", plane[:, :3], plane[:, :3]) * np.einsum("ij,ij->i", d, d))
-    ok = np.abs(nd) > GRAZING_TOLERANCE * scale
-    t64 = np.asarray(t, dtype=np.float64).copy()
-    t64[ok] = (plane[ok, 3] - no[ok]) / nd[ok]
-    return t64
-
-
 def refine_pixels(tracer: Tracer, camera, rows: tuple[int, int], offsets, hits: Hits,
                   index: np.ndarray) -> np.ndarray:
     """float64 t of the hit pixels ``index`` (flat positions within rows
     [r0, r1)) against the triangles they hit: what ``tracer.refine`` gives
     for ``camera.pixel_rays(tracer.origin, offsets, rows, np.float64,
-    index)`` (to a few float64 ulps), with each float64 ray built, its
-    triangle's plane looked up and intersected in one numba pass instead of
-    a dozen numpy passes. Returns (m,) float64."""
+    index)``, with each float64 ray built in the same pass (``affine_ray``)
+    instead of by numpy first. Returns (m,) float64."""
     x_n, y_n = camera.sample_grid(rows, offsets, np.float64)
     planes, first_face = tracer.plane_table()
     return _refine_rays(camera.ray_bases(tracer.origin, np.float64), x_n, y_n, planes, first_face,
@@ -200,7 +183,9 @@ def refine_pixels(tracer: Tracer, camera, rows: tuple[int, int], offsets, hits: 
 def affine_ray(bases, x, y):
     """The ray through ndc (x, y): o = (c0 + x a_x) + y a_y, d = (dc + x da_x)
     + y da_y, in the dtype of ``bases`` ((6, 3), Camera.ray_bases) and the
-    order numpy evaluates Camera.rays_ndc. Returns (o0, o1, o2, d0, d1, d2)."""
+    order numpy evaluates Camera.rays_ndc. Returns (o0, o1, o2, d0, d1, d2).
+    Inlined into packets.py's cached kernels: numba checks only a kernel's
+    own file, so after editing this clear projrender/__pycache__."""
     return (bases[0, 0] + x * bases[1, 0] + y * bases[2, 0],
             bases[0, 1] + x * bases[1, 1] + y * bases[2, 1],
             bases[0, 2] + x * bases[1, 2] + y * bases[2, 2],
@@ -209,24 +194,41 @@ def affine_ray(bases, x, y):
             bases[3, 2] + x * bases[4, 2] + y * bases[5, 2])
 
 
+@numba.njit(inline="always")
+def _plane_t(planes, f, o0, o1, o2, d0, d1, d2, t, grazing):
+    """The float64 refinement of one ray: t = (n . v0 - n . o) / (n . d)
+    against triangle f's plane (planes (total, 4), triangle_planes); where
+    the ray grazes it (|cos| below ``grazing``) the tracer's t is kept."""
+    p0, p1, p2 = planes[f, 0], planes[f, 1], planes[f, 2]
+    nd = p0 * d0 + p1 * d1 + p2 * d2
+    no = p0 * o0 + p1 * o1 + p2 * o2
+    scale = np.sqrt((p0 * p0 + p1 * p1 + p2 * p2) * (d0 * d0 + d1 * d1 + d2 * d2))
+    return (planes[f, 3] - no) / nd if abs(nd) > grazing * scale else np.float64(t)
+
+
+@numba.njit(nogil=True, cache=True)
+def _refine_given(planes, faces, origins, directions, t, grazing):
+    """``_plane_t`` for m given rays ((m, 3) float64 each) against the planes
+    ``faces`` (m,), with the tracer's t (m,). Returns (m,) float64."""
+    out = np.empty(faces.shape[0])
+    for i in range(faces.shape[0]):
+        out[i] = _plane_t(planes, faces[i], origins[i, 0], origins[i, 1], origins[i, 2],
+                          directions[i, 0], directions[i, 1], directions[i, 2], t[i], grazing)
+    return out
+
+
 @numba.njit(nogil=True, cache=True)
 def _refine_rays(bases, x_n, y_n, planes, first_face, geom, prim, t, index, grazing):
-    """``refine_with_planes`` for the rays of pixels ``index`` of an (h, w)
-    block (``affine_ray``; bases (6, 3) float64, x_n, y_n (h, w) float64),
-    each against plane planes[first_face[geom] + prim]: numpy's operations
-    in numpy's order but for the dot products (einsum may sum in another
-    order: equal to a few float64 ulps)."""
+    """``_plane_t`` for the rays of pixels ``index`` of an (h, w) block,
+    each built by ``affine_ray`` (bases (6, 3) float64, x_n, y_n (h, w)
+    float64: Camera.pixel_rays's float64 rays, bit for bit) and intersected
+    with plane planes[first_face[geom] + prim]. Returns (m,) float64."""
     w = x_n.shape[1]
     out = np.empty(index.shape[0])
     for i in range(index.shape[0]):
         k = index[i]
         o0, o1, o2, d0, d1, d2 = affine_ray(bases, x_n[k // w, k % w], y_n[k // w, k % w])
-        f = first_face[geom[k]] + prim[k]
-        p0, p1, p2 = planes[f, 0], planes[f, 1], planes[f, 2]
-        nd = p0 * d0 + p1 * d1 + p2 * d2
-        no = p0 * o0 + p1 * o1 + p2 * o2
-        scale = np.sqrt((p0 * p0 + p1 * p1 + p2 * p2) * (d0 * d0 + d1 * d1 + d2 * d2))
-        out[i] = (planes[f, 3] - no) / nd if abs(nd) > grazing * scale else np.float64(t[k])
+        out[i] = _plane_t(planes, first_face[geom[k]] + prim[k], o0, o1, o2, d0, d1, d2, t[k], grazing)
     return out
 
 
@@ -308,13 +310,15 @@ class RebasedTracer:
 
         origins, directions : (m, 3) float64 rays (rebased frame) for the hits
         in ``index`` (int array into ``hits``). Embree has already found the
-        triangle, so only its plane is needed (``refine_with_planes``), with
-        the planes precomputed in float64 when the scene was built. Exact to
+        triangle, so only its plane is needed (``_plane_t``), with the
+        planes precomputed in float64 when the scene was built. Exact to
         float64 where Embree's float32 t is good to about 1e-7 relative.
         Returns (m,) float64.
         """
-        plane = self._planes[self._first_face[hits.geom_id[index]] + hits.prim_id[index]]
-        return refine_with_planes(plane, origins, directions, hits.t[index])
+        index = np.asarray(index, np.int64)
+        faces = self._first_face[hits.geom_id[index]] + hits.prim_id[index]
+        return _refine_given(self._planes, faces.astype(np.int64), np.ascontiguousarray(origins, np.float64),
+                             np.ascontiguousarray(directions, np.float64), hits.t[index], GRAZING_TOLERANCE)
 
 
 class EmbreeTracer(RebasedTracer):

@@ -77,17 +77,16 @@ def frame_document(recorders: list[raster.Recorder], size: tuple[int, int], mode
 
 def figure_document(cells: list[list[raster.Recorder]], origins: list[tuple[int, int]], size: tuple[int, int],
                     mode: str, captions: raster.Recorder, sheet: tuple[int, int], digest: str,
-                    background=None) -> Document:
+                    background) -> Document:
     """A figure sheet: each cell's frame at its origin (x, y), then the
     captions (a recorder without a raster layer). ``sheet``: (height, width);
-    ``background``: linear RGB (default layout.FIGURE_BACKGROUND)."""
+    ``background``: linear RGB (the theme's figure background)."""
     panels = []
     for recorders, (x, y) in zip(cells, origins):
         frame = frame_document(recorders, size, mode, digest)
         panels += [Placed(p.x + x, p.y + y, p.width, p.height, p.rec) for p in frame.panels]
     panels.append(Placed(0, 0, sheet[1], sheet[0], captions))
-    fill = panel_layout.FIGURE_BACKGROUND if background is None else background
-    return Document(sheet[1], sheet[0], panels, digest, np.asarray(fill, np.float64))
+    return Document(sheet[1], sheet[0], panels, digest, np.asarray(background, np.float64))
 
 
 # ------------------------------------------------------------------ shared

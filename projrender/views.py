@@ -24,8 +24,9 @@ from .trace import CHUNK_RAYS, Tracer, refine_pixels
 class View:
     """What one camera sees. rgb : (H, W, 3) float32 linear, premultiplied by
     alpha (background excluded); alpha : (H, W) coverage; depth : (H, W) eye
-    depth -z_e of the nearest hit, 0 where nothing was hit; normal : (H, W, 3)
-    unit world normals facing the camera (mean over samples), 0 where empty;
+    depth -z_e of the nearest hit, inf where nothing was hit (0 in the EXR);
+    normal : (H, W, 3) unit world normals facing the camera (mean over
+    samples), 0 where empty;
     object_id : (H, W) the YAML index of the nearest hit's object, -1 where
     empty. Each AOV is None unless asked for."""
 

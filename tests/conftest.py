@@ -48,3 +48,19 @@ def make_job(tmp_path):
 def cli_env():
     """Run the CLI as a user would: a subprocess of this interpreter."""
     return [sys.executable, "-m", "projrender"]
+
+
+def edge_and_vertex_rays():
+    """A 24-segment unit sphere and rays from outside aimed exactly at each
+    of its vertices and edge midpoints (where traversal ties and leaks
+    happen). Returns (vertices, faces, start (n, 3), targets (n, 3)) float64."""
+    import numpy as np
+
+    from projrender import scene
+
+    mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=24)
+    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    edges = np.unique(np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])  # every vertex and edge midpoint
+    start = targets * 3.0 + np.random.default_rng(4).normal(0, 0.2, targets.shape)
+    return v, f, start, targets

@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from conftest import scene_dict
-from projrender import batch, io, pipeline
+from projrender import batch, io, labels, pipeline
 from projrender import layout as panel_layout
 from projrender.config import ConfigError
 
@@ -240,7 +240,7 @@ def test_figure_sheet_has_the_right_grid(tmp_path):
         assert caption.max() > 150  # the caption's text
     # the last row's one cell is centred; the rest of the sheet is background
     assert panel_layout.figure_cell_origin(3, layout)[0] == panel_layout.figure_cell_origin(1, layout)[0]
-    background = io.encode_srgb8(panel_layout.FIGURE_BACKGROUND)
+    background = io.encode_srgb8(labels.theme_colours(job.config.theme).figure_background.astype(np.float32))
     for corner in (sheet[0, 0], sheet[-1, -1], sheet[-1, 0], sheet[0, -1]):
         np.testing.assert_array_equal(corner, background)
 

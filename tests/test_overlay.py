@@ -123,6 +123,14 @@ def test_sidecar_rays_check_out_against_the_manifest(make_job, sampling):
             assert cam["center_of_projection"] is None
 
 
+def visible_points(target: raster.Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Which world points (n, 3) of ``mask`` (n,) are on the panel and pass the
+    depth test at their centre pixel (as the markers are drawn). Returns (n,) bool."""
+    ok, xy, z = raster.project_points(target, np.where(mask[:, None], points, 0.0))
+    inside, visible = target.centre_test(xy, z)
+    return ok & mask & inside & visible
+
+
 def test_observer_panel_shows_markers_on_the_visible_hits(make_job):
     off = {"view_volume": False, "image_plane": False, "virtual_eye": False, "labels": False}
     rays = {"grid": [7, 4], "extend": False, "color": [0.0, 1.0, 0.0], "marker_radius": 3.0}
@@ -131,7 +139,7 @@ def test_observer_panel_shows_markers_on_the_visible_hits(make_job):
     observer = frame.cameras["observer"]
     target = raster.Target(frame.panels["observer"], frame.views["observer"].depth,
                            observer.clip_from_eye, observer.eye_from_world)
-    visible = raster.visible_points(target, frame.samples.hit, frame.samples.mask)
+    visible = visible_points(target, frame.samples.hit, frame.samples.mask)
     assert visible.sum() > 5
     xy = observer.project(frame.samples.hit[visible])
     green = frame.panels["observer"][xy[:, 1].astype(int), xy[:, 0].astype(int)]

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import scene_dict
-from projrender import packets, pipeline, scene
+from conftest import edge_and_vertex_rays, scene_dict
+from projrender import bench, packets, pipeline
 from projrender.camera import Camera, stratified_offsets
 from projrender.config import read_yaml
 from projrender.packets import PacketsUnavailable, PacketTracer
@@ -55,14 +55,6 @@ def assert_same_hits(a, b, where=""):
     np.testing.assert_array_equal(a["normal"], b["normal"], err_msg=where)
 
 
-def sphere_and_ground(subdivisions=3):
-    import trimesh
-
-    s = trimesh.creation.icosphere(subdivisions=subdivisions)
-    ground = (np.array([[-4, -1, -4], [4, -1, -4], [4, -1, 4], [-4, -1, 4]], float), np.array([[0, 2, 1], [0, 3, 2]]))
-    return [(np.asarray(s.vertices), np.asarray(s.faces)), ground]
-
-
 # ---------------------------------------------------------------- the library
 
 
@@ -91,12 +83,12 @@ def test_without_the_library_the_packets_backend_falls_back_to_embree_with_one_w
     packets.library.cache_clear()
     try:
         with pytest.warns(TracerFallback, match="packet tracing unavailable .*missing.so.*embree backend"):
-            tracer = make_tracer("packets", sphere_and_ground(1), threads=1)
+            tracer = make_tracer("packets", bench.w_scene(1), threads=1)
         assert isinstance(tracer, EmbreeTracer)
     finally:
         monkeypatch.delenv(packets.LIBRARY_ENV)
         packets.library.cache_clear()
-    assert isinstance(make_tracer("packets", sphere_and_ground(1), threads=1), PacketTracer)
+    assert isinstance(make_tracer("packets", bench.w_scene(1), threads=1), PacketTracer)
 
 
 def test_the_cli_falls_back_with_a_one_line_warning_and_renders(tmp_path):
@@ -115,7 +107,7 @@ def test_the_cli_falls_back_with_a_one_line_warning_and_renders(tmp_path):
 
 
 def test_a_packet_tracer_is_not_pickled():
-    tracer = PacketTracer(sphere_and_ground(1), threads=1)
+    tracer = PacketTracer(bench.w_scene(1), threads=1)
     with pytest.raises(TypeError, match="build one per process"):
         pickle.dumps(tracer)
     tracer.close()
@@ -151,7 +143,7 @@ def test_every_golden_config_hits_the_same_triangles_and_renders_the_same_frame(
 
 @pytest.mark.parametrize("width,height", [(37, 23), (4, 4), (1, 9), (130, 1)])
 def test_partial_tiles_jitter_and_an_infinite_far_plane_trace_as_the_one_ray_api(width, height):
-    p, e = both(sphere_and_ground(3))
+    p, e = both(bench.w_scene(3))
     for far in (12.0, np.inf):
         cam = Camera.look_at([0.3, 0.7, 3.5], [0, 0, 0], width=width, height=height, near=0.5, far=far, O=0.3)
         t_max = np.inf if far == np.inf else 1.0
@@ -169,11 +161,7 @@ def test_partial_tiles_jitter_and_an_infinite_far_plane_trace_as_the_one_ray_api
 
 def test_rays_through_every_vertex_and_edge_hit_the_same_triangle_as_the_one_ray_api():
     """Ties at shared edges are where traversal order could pick another triangle."""
-    mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=24)
-    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    edges = np.unique(np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
-    targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])
-    start = targets * 3.0 + np.random.default_rng(4).normal(0, 0.2, targets.shape)
+    v, f, start, targets = edge_and_vertex_rays()
     p, e = both([(v, f)])
     o = (start - p.origin).astype(np.float32)
     d = ((targets - start) * 2.0).astype(np.float32)
@@ -185,7 +173,7 @@ def test_rays_through_every_vertex_and_edge_hit_the_same_triangle_as_the_one_ray
 @pytest.mark.parametrize("offset", [0.0, 1e4, 1e6])
 def test_far_from_the_origin_both_backends_agree_on_every_pixel(offset):
     shift = np.array([offset, -0.5 * offset, 0.7 * offset])
-    meshes = [(v + shift, f) for v, f in sphere_and_ground(4)]
+    meshes = [(v + shift, f) for v, f in bench.w_scene(4)]
     cam = Camera.look_at(shift + [0.6, 0.8, 4], shift, width=96, height=72, near=0.5, far=30)
     p, e = both(meshes, origin=shift)
     assert_same_hits(trace_image(p, cam)[0], trace_image(e, cam)[0], f"offset {offset}")
@@ -210,7 +198,7 @@ def test_the_frame_does_not_depend_on_the_thread_count(tmp_path):
 def test_the_fused_refinement_equals_refining_the_cameras_float64_rays(jitter):
     from projrender.trace import refine_pixels
 
-    p = PacketTracer(sphere_and_ground(3), threads=1)
+    p = PacketTracer(bench.w_scene(3), threads=1)
     cam = Camera.look_at([0.3, 0.7, 3.5], [0, 0, 0], width=67, height=45, near=0.5, far=12, O=0.4)
     offsets = stratified_offsets(2, 4, 3, cam.width, cam.height) if jitter else None
     rows = (5, 40)

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import scene_dict
-from projrender import batch, compose, config, io, overlay, pipeline, spaces
+from projrender import batch, compose, config, io, labels, overlay, pipeline, spaces
 from projrender import layout as panel_layout
 
 OBJECTS = [{"shape": "sphere", "radius": 1.0, "center": [0, 0.3, 0], "color": [0.9, 0.5, 0.3]},
@@ -142,8 +142,9 @@ def test_caption_text_height_is_points_times_dpi_over_72(tmp_path):
     x, y = panel_layout.figure_cell_origin(0, plan.layout)
     h, w = plan.layout.cell
     strip = spaces.srgb_to_linear(sheet[y + h:y + h + plan.layout.strip, x:x + w, 1] / 255.0)
-    bg, text = float(panel_layout.FIGURE_BACKGROUND[1]), float(compose.TEXT[1])
-    coverage = (strip - bg) / (text - bg)  # the caption is TEXT over the background in linear light
+    colours = labels.theme_colours(job.config.theme)
+    bg, text = float(colours.figure_background[1]), float(colours.text[1])
+    coverage = (strip - bg) / (text - bg)  # the caption is the theme's text over its background in linear light
     measured = ink_rows(coverage)
     mask, _, _ = compose.text_mask("O = 0.00", 40)
     assert abs(measured - ink_rows(mask)) <= 1

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import scene_dict
+from conftest import edge_and_vertex_rays, scene_dict
 from projrender import batch, compare, config, io, pipeline, raster, scene, spaces
 from projrender.camera import Camera
 from projrender.reference import ReferenceTracer
@@ -114,12 +114,7 @@ def test_S04_an_infinite_far_plane_uses_the_limit_matrix(make_job, O):
 
 @EMBREE_TRACERS
 def test_S05_rays_through_shared_edges_and_vertices_of_a_closed_mesh_do_not_leak(embree_tracer):
-    mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=24)
-    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    edges = np.unique(np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
-    targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])  # every vertex and edge midpoint
-    rng = np.random.default_rng(4)
-    start = targets * 3.0 + rng.normal(0, 0.2, targets.shape)  # from outside, aimed exactly at them
+    v, f, start, targets = edge_and_vertex_rays()  # from outside, aimed exactly at them
     tracer = embree_tracer([(v, f)])  # both are robust
     o = (start - tracer.origin).astype(np.float32)
     d = (targets - start).astype(np.float32) * 2.0

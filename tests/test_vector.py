@@ -236,7 +236,7 @@ def test_marks_are_recorded_in_one_list_in_drawing_order():
         raster.draw_screen_segments(target, [[5.0, 5.0]], [[50.0, 30.0]], (1, 0, 0, 1))
         raster.draw_screen_polygon(target, [[10, 10], [20, 10], [15, 20]], (0, 1, 0, 1))  # over the line
         raster.draw_screen_discs(target, [[30.0, 20.0]], (0, 0, 1, 1), 4.0)
-        compose.draw_text(image, 2, 30, "ab", size=11, shadow=False)
+        compose.draw_text(image, 2, 30, "ab", (1, 1, 1), size=11, shadow=False)
     assert [type(m).__name__ for m in rec.marks] == ["Line", "Polygon", "Disc", "Text"]
     root = ElementTree.fromstring(vector.svg(vector.frame_document([rec], (40, 60), "row", "d")))
     drawn = [c.tag.split("}")[1] for c in root.find("s:g", SVG_NS)]

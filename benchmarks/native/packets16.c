@@ -5,7 +5,7 @@
  * embreex wheel ships; the few declarations needed are written out here
  * (Embree 4's include/embree4/rtcore*.h layouts), so no headers are needed.
  *
- * usage: packets16 LIB_IGNORED SCENE.bin WIDTH HEIGHT THREADS REPEATS
+ * usage: packets16 SCENE.bin WIDTH HEIGHT THREADS REPEATS
  * SCENE.bin: int32 mesh count; per mesh int32 nv, nf, float32 v[nv*3], uint32 f[nf*3];
  *            then float32 bases[18] (c0, ax, ay, dc, dax, day), float32 xs[W], ys[H].
  * prints: best seconds for all W*H rays, and the hit count. */
@@ -29,7 +29,7 @@ void rtcReleaseGeometry(RTCGeometry);
 void rtcIntersect16(const int *, RTCScene, void *, void *);
 
 typedef struct { uint32_t flags, feature_mask; void *context, *filter, *intersect; float pad[4]; } Args;
-typedef struct { RTCScene scene; Args *args; const float *b, *xs, *ys; int w, h, r0, r1; long hits; } Job;
+typedef struct { RTCScene scene; Args *args; const float *b, *xs, *ys; int w, r0, r1; long hits; } Job;
 
 static void *run(void *p) {
     Job *j = p;
@@ -62,9 +62,9 @@ static void *run(void *p) {
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 
 int main(int argc, char **argv) {
-    if (argc != 7) { fprintf(stderr, "usage: packets16 LIB SCENE.bin W H THREADS REPEATS\n"); return 2; }
-    FILE *f = fopen(argv[2], "rb");
-    int w = atoi(argv[3]), h = atoi(argv[4]), threads = atoi(argv[5]), repeats = atoi(argv[6]), meshes;
+    if (argc != 6) { fprintf(stderr, "usage: packets16 SCENE.bin W H THREADS REPEATS\n"); return 2; }
+    FILE *f = fopen(argv[1], "rb");
+    int w = atoi(argv[2]), h = atoi(argv[3]), threads = atoi(argv[4]), repeats = atoi(argv[5]), meshes;
     RTCDevice dev = rtcNewDevice(NULL);
     RTCScene scene = rtcNewScene(dev);
     rtcSetSceneFlags(scene, 1 << 2);  /* robust, as projrender */
@@ -91,7 +91,7 @@ int main(int argc, char **argv) {
         int per = ((h + threads - 1) / threads + 3) / 4 * 4;  /* whole tiles per thread */
         for (int i = 0; i < threads; i++) {
             int r0 = i * per, r1 = (i + 1) * per < h ? (i + 1) * per : h;
-            jobs[i] = (Job){scene, &args, b, xs, ys, w, h, r0 < h ? r0 : h, r1, 0};
+            jobs[i] = (Job){scene, &args, b, xs, ys, w, r0 < h ? r0 : h, r1, 0};
             pthread_create(&tid[i], NULL, run, &jobs[i]);
         }
         hits = 0;
