@@ -617,7 +617,7 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
 
             summary.explorer = job.out_dir / explorer.EXPLORER_DIR / "index.html"
             if todo or not summary.explorer.is_file():
-                explorer.write_explorer(job.out_dir, threads)
+                explorer.write_explorer(job.out_dir, threads, scene_of=job)
     except BaseException as exc:
         if isinstance(exc, ConfigError):
             raise  # bad input (say, no Dask): nothing to salvage, nothing written

@@ -30,17 +30,18 @@ ASSETS = Path(__file__).with_name("explorer_assets")
 #: The page's static files, copied as they are.
 STATIC_FILES = ("explorer.js", "explorer.css")
 
-#: Layer name -> (the overlay settings that switch it off, the setting that must be on for it to exist).
-#: Each setting is a path into config_data.
+#: Layer name -> the overlay setting (a path into config_data) that draws it;
+#: the layer's patch is the frame rendered with it off. The title block
+#: ("labels") carries O too.
 LAYERS = {
-    "rays": ([("overlay", "rays", "show")], ("overlay", "rays", "show")),
-    "markers": ([("overlay", "rays", "markers")], ("overlay", "rays", "markers")),
-    "probes": ([("overlay", "rays", "probes")], ("overlay", "rays", "probes")),
-    "view_volume": ([("overlay", "view_volume", "show")], ("overlay", "view_volume", "show")),
-    "image_plane": ([("overlay", "image_plane", "show")], ("overlay", "image_plane", "show")),
-    "virtual_eye": ([("overlay", "virtual_eye", "show")], ("overlay", "virtual_eye", "show")),
-    "labels": ([("overlay", "labels", "titles"), ("overlay", "labels", "O")], ("overlay", "labels", "show")),
-    "matrix": ([("overlay", "labels", "matrix")], ("overlay", "labels", "matrix")),
+    "rays": ("overlay", "rays", "show"),
+    "markers": ("overlay", "rays", "markers"),
+    "probes": ("overlay", "rays", "probes"),
+    "view_volume": ("overlay", "view_volume", "show"),
+    "image_plane": ("overlay", "image_plane", "show"),
+    "virtual_eye": ("overlay", "virtual_eye", "show"),
+    "labels": ("overlay", "labels", "titles"),
+    "matrix": ("overlay", "labels", "matrix"),
 }
 #: Ray record keys the page shows (the sidecar's, see README "Outputs").
 RAY_KEYS = ("pixel", "ndc", "hit", "distance", "depth", "object")
@@ -55,27 +56,29 @@ def _get(data: dict, path: tuple) -> object:
 
 
 def present_layers(config_data: dict) -> list[str]:
-    """The layers a render has: each overlay that was drawn (probes only with far-plane sampling)."""
+    """The layers a render has: each overlay that was drawn (markers and
+    probes only with the rays, probes only with far-plane sampling, titles
+    and matrix only with labels shown)."""
+    rays = _get(config_data, ("overlay", "rays")) or {}
+    labels_shown = _get(config_data, ("overlay", "labels", "show"))
     found = []
-    for name, (_, needs) in LAYERS.items():
-        if not _get(config_data, needs):
+    for name, path in LAYERS.items():
+        if not _get(config_data, path):
             continue
-        rays = _get(config_data, ("overlay", "rays")) or {}
         if name in ("markers", "probes") and not rays.get("show"):
             continue
         if name == "probes" and rays.get("sampling") != "far-plane":
             continue
-        if name == "labels" and not any(_get(config_data, p) for p in LAYERS[name][0]):
+        if name in ("labels", "matrix") and not labels_shown:
             continue
         found.append(name)
     return found
 
 
 def config_without(config_data: dict, layer: str) -> dict:
-    """config_data with ``layer``'s overlay settings off (a deep copy)."""
+    """config_data with ``layer``'s overlay setting off (a deep copy)."""
     data = copy.deepcopy(config_data)
-    for path in LAYERS[layer][0]:
-        sweep.set_path(data, ".".join(path), False)
+    sweep.set_path(data, ".".join(LAYERS[layer]), False)
     return data
 
 
@@ -140,8 +143,11 @@ def _panel_cells(cfg: Config) -> dict:
     return {n: [x, y, w, h] for n, (x, y) in zip(cfg.panels, origins)}
 
 
-def explorer_data(out_dir: Path, manifest: dict, cfg: Config, threads: int | None = None) -> dict:
-    """Write the frames and the layer patches under out_dir/explorer; return what data.js holds."""
+def explorer_data(out_dir: Path, manifest: dict, cfg: Config, threads: int | None = None,
+                  scene_of: pipeline.Job | None = None) -> dict:
+    """Write the frames and the layer patches under out_dir/explorer; return
+    what data.js holds. ``scene_of``: the render's job, whose scene (the same
+    geometry) the layers reuse instead of building their own."""
     root = out_dir / EXPLORER_DIR
     data = manifest["config_data"]
     layers = present_layers(data)
@@ -149,7 +155,7 @@ def explorer_data(out_dir: Path, manifest: dict, cfg: Config, threads: int | Non
     jobs = {}
     for name in layers:  # the geometry is the same whatever is drawn over it: one scene, built once
         jobs[name] = pipeline.job_from_dict(config_without(data, name), None, base, manifest.get("config", ""),
-                                            threads, scene_of=next(iter(jobs.values()), None))
+                                            threads, scene_of=next(iter(jobs.values()), scene_of))
     first = next(iter(jobs.values()), None)
     count = int(manifest.get("frame_count") or len(manifest["frames"]))
     frames, previous = [], None
@@ -201,8 +207,9 @@ def _css_colour(rgb) -> str:
     return "rgb(" + ",".join(str(int(round(255 * float(c)))) for c in rgb) + ")"
 
 
-def write_explorer(out_dir: str | Path, threads: int | None = None) -> Path:
+def write_explorer(out_dir: str | Path, threads: int | None = None, scene_of: pipeline.Job | None = None) -> Path:
     """Build out_dir/explorer/ for the complete render in ``out_dir``; return index.html's path.
+    ``scene_of``: the job that rendered it, if at hand (its scene is reused).
     ConfigError if out_dir holds no complete render."""
     out_dir = Path(out_dir)
     manifest = _read_manifest(out_dir)
@@ -211,7 +218,7 @@ def write_explorer(out_dir: str | Path, threads: int | None = None) -> Path:
         shutil.rmtree(root)  # patches of layers or frames that are gone must not stay
     root.mkdir(parents=True)
     cfg = Config.model_validate(manifest["config_data"])
-    data = explorer_data(out_dir, manifest, cfg, threads)
+    data = explorer_data(out_dir, manifest, cfg, threads, scene_of)
     io.write_text(root / "data.js", "window.PROJRENDER_EXPLORER = " + json.dumps(data, separators=(",", ":")) + ";\n")
     for name in STATIC_FILES:
         shutil.copyfile(ASSETS / name, root / name)

@@ -1,5 +1,7 @@
 import copy
 import os
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -64,3 +66,16 @@ def edge_and_vertex_rays():
     targets = np.vstack([v, 0.5 * (v[edges[:, 0]] + v[edges[:, 1]])])  # every vertex and edge midpoint
     start = targets * 3.0 + np.random.default_rng(4).normal(0, 0.2, targets.shape)
     return v, f, start, targets
+
+
+#: Debian's Chromium, which .ci/run installs (no browser is downloaded).
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+
+
+def chromium(args: list, profile: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+    """Run headless Chromium with ``args`` after the flags every test uses (no
+    sandbox, GPU, network or first-run work; its own profile folder)."""
+    return subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                           "--disable-quic", "--no-first-run", "--disable-background-networking",
+                           "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}", *args],
+                          check=True, capture_output=True, text=True, timeout=timeout)

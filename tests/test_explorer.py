@@ -5,9 +5,9 @@ takes screenshots of its page at deep links and runs the page's ?selftest,
 which presses keys and moves the slider and reports the state it reached.
 """
 
+import html
 import json
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import chromium
+
 import projrender
 from projrender import explorer, io
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 #: The page stacks the PNGs at 1:1 in sRGB; decoded screenshot pixels may differ by this much (8-bit levels).
 SCREENSHOT_TOLERANCE = 0
 #: Headless Chromium's window is larger than its page area: screenshot this and crop the frame.
@@ -48,13 +49,10 @@ def site(tmp_path_factory):
     return out
 
 
-def chromium(args: list[str], tmp: Path, log: list | None = None) -> str:
-    """Chromium's stdout; with ``log``, its console messages (one per line) are appended to it."""
-    run = subprocess.run([CHROMIUM, "--enable-logging=stderr", "--v=0", "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                           "--disable-quic", "--no-first-run", "--disable-background-networking",
-                           "--disable-component-update", "--disable-sync", "--force-color-profile=srgb",
-                           "--hide-scrollbars", "--virtual-time-budget=5000", f"--user-data-dir={tmp / 'profile'}",
-                           *args], check=True, capture_output=True, text=True, timeout=120)
+def run_page(args: list[str], tmp: Path, log: list | None = None) -> str:
+    """Chromium's stdout for a page; with ``log``, its console messages (one per line) are appended to it."""
+    run = chromium(["--enable-logging=stderr", "--v=0", "--force-color-profile=srgb", "--hide-scrollbars",
+                    "--virtual-time-budget=5000", *args], tmp / "profile")
     if log is not None:
         log.extend(line for line in run.stderr.splitlines() if ":CONSOLE" in line)
     return run.stdout
@@ -62,7 +60,7 @@ def chromium(args: list[str], tmp: Path, log: list | None = None) -> str:
 
 def screenshot(site: Path, fragment: str, tmp: Path) -> np.ndarray:
     shot = tmp / "shot.png"
-    chromium([f"--screenshot={shot}", f"--window-size={WINDOW[0]},{WINDOW[1]}",
+    run_page([f"--screenshot={shot}", f"--window-size={WINDOW[0]},{WINDOW[1]}",
               (site / "explorer" / "index.html").as_uri() + fragment], tmp)
     pixels, _ = io.read_image(shot)
     return pixels[..., :3].astype(int)
@@ -144,7 +142,7 @@ def test_each_layer_off_is_the_render_without_it(site):
 
 
 def dom(site: Path, url_tail: str, tmp: Path, log: list | None = None) -> str:
-    return chromium(["--dump-dom", (site / "explorer" / "index.html").as_uri() + url_tail], tmp, log)
+    return run_page(["--dump-dom", (site / "explorer" / "index.html").as_uri() + url_tail], tmp, log)
 
 
 def test_deep_links_restore_the_state(site, tmp_path):
@@ -182,7 +180,7 @@ def test_keys_and_slider_change_the_frame(site, tmp_path):
     assert console == []  # no errors, no failed loads, nothing logged
     found = re.search(r'<pre id="selftest">(.*?)</pre>', page, re.S)
     assert found, "the page's self-test did not run"
-    steps = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    steps = json.loads(html.unescape(found.group(1)))
     frames = [s[1] for s in steps[:8]]
     assert frames == [0, 1, 2, 1, 2, 2, 0, 0]  # Home, →, →, ←, End, → (at the end), Home, ← (at 0)
     assert steps[1][2] == "#frame=1"  # the address follows

@@ -7,21 +7,19 @@ every <text> (getBoundingClientRect, after its own font shaping); within a
 panel no two boxes may overlap by more than BROWSER_SLACK_PX.
 """
 
+import html
 import json
 import re
-import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
 import yaml
 
+from conftest import ROOT, chromium
 from projrender import pipeline
 
-ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 SIZES = [(320, 180), (640, 360), (1920, 1080)]
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 #: Chromium's text boxes are the font's line boxes (ascent to descent of the
 #: whole font), which reach past the glyphs the renderer measures; boxes may
 #: touch or overlap by this much (px) without a visible collision.
@@ -42,15 +40,10 @@ def browser_boxes(svg: Path, tmp: Path) -> list:
     page = tmp / "layout.html"
     page.write_text("<!DOCTYPE html><html><head><style>html,body{margin:0}</style></head><body>"
                     + re.sub(r"^<\?xml[^>]*>", "", svg.read_text()) + SCRIPT + "</body></html>")
-    dom = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                          "--disable-quic", "--no-first-run", "--disable-background-networking",
-                          "--disable-component-update", "--disable-sync", f"--user-data-dir={tmp / 'profile'}",
-                          "--dump-dom", page.as_uri()], check=True, capture_output=True, text=True,
-                         timeout=120).stdout
+    dom = chromium(["--dump-dom", page.as_uri()], tmp / "profile").stdout
     found = re.search(r'<pre id="boxes">(.*?)</pre>', dom, re.S)
     assert found, "the page's script did not run"
-    return json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&").replace("&lt;", "<")
-                      .replace("&gt;", ">"))
+    return json.loads(html.unescape(found.group(1)))
 
 
 def overlap(a, b) -> float:

@@ -2,7 +2,6 @@
 and by poppler, compared on decoded pixels; structure, fonts, text, resume."""
 
 import re
-import shutil
 import subprocess
 from xml.etree import ElementTree
 
@@ -10,10 +9,9 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from conftest import scene_dict
+from conftest import chromium, scene_dict
 from projrender import batch, compose, config, pipeline, raster, spaces, vector
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 SVG_NS = {"s": "http://www.w3.org/2000/svg"}
 
 #: A pixel "differs" when a channel is off by more than this (of 255).
@@ -79,13 +77,9 @@ def chromium_pixels(svg_path, width: int, height: int, tmp) -> np.ndarray:
                     f'background:#fff}}</style></head><body><img src="{svg_path.as_uri()}" '
                     'style="display:block"></body></html>')
     shot = tmp / f"{svg_path.stem}.chromium.png"
-    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                    "--disable-quic", "--no-first-run",
-                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                    f"--user-data-dir={tmp / 'chromium-profile'}", "--hide-scrollbars",
-                    "--force-device-scale-factor=1", "--force-color-profile=srgb", f"--screenshot={shot}",
-                    f"--window-size={width},{height + WINDOW_SLACK_PX}", page.as_uri()],
-                   check=True, capture_output=True, timeout=120)
+    chromium(["--hide-scrollbars", "--force-device-scale-factor=1", "--force-color-profile=srgb",
+              f"--screenshot={shot}", f"--window-size={width},{height + WINDOW_SLACK_PX}", page.as_uri()],
+             tmp / "chromium-profile")
     pixels = iio.imread(shot)[..., :3].astype(int)
     assert pixels.shape[1] == width and pixels.shape[0] >= height
     assert (pixels[height:] == 255).all()  # below the image only the page: no offset, no scrollbar

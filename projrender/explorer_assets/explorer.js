@@ -64,14 +64,13 @@
     const nodes = [image(f.file)];
     for (const name of [...D.layers].reverse()) {  // the first layers on top: rays over markers (see docs)
       const p = f.patches[name];
-      if (!p) continue;
+      if (!p || !state.hidden.has(name)) continue;  // a patch shows the frame without its layer
       const img = image(p[0]);
       img.style.left = p[1] + "px"; img.style.top = p[2] + "px";
-      img.className = state.hidden.has(name) ? "" : "off";
       img.dataset.layer = name;
       nodes.push(img);
     }
-    nodes[0].style.left = "0px"; nodes[0].style.top = "0px"; nodes[0].className = "";
+    nodes[0].style.left = "0px"; nodes[0].style.top = "0px";
     stack.replaceChildren(...nodes);
     const cell = state.view === "all" ? [0, 0, D.width, D.height] : D.panels[state.view];
     viewport.style.width = cell[2] + "px"; viewport.style.height = cell[3] + "px";
