@@ -203,9 +203,9 @@ def render_frame(job: Job, k: int, timings: dict | None = None, views: dict[str,
 
 
 def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -> dict[str, View]:
-    """What every camera of ``cfg`` that renders a panel sees: the primary's
-    View with ``aovs`` (default the config's), each observer's with depth too
-    (the overlays' depth test)."""
+    """What every panel of ``cfg`` traces: the primary's View with ``aovs``
+    (default the config's), each observer's with depth too (the overlays'
+    depth test), and each panel kind's own (``PanelKind.trace``)."""
     geometry, tracer = job.scene()
     cameras = frame_cameras(cfg)
     aovs = set(cfg.output.aovs if aovs is None else aovs)
@@ -217,6 +217,10 @@ def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -
     for name in cfg.panels:
         if name in cfg.cameras and name != "primary":
             views[name] = render_view(tracer, cameras[name], palette, aovs=aovs | {"depth"}, **options)
+        elif name != "primary":
+            own = panels.kind_of(cfg, name).trace(job, cfg, cameras, options)
+            if own is not None:
+                views[name] = own
     return views
 
 

@@ -12,6 +12,10 @@ Each kind declares, in one ``PanelKind`` subclass registered here:
 - ``uses_samples``, ``files``, ``writes_sidecar`` and ``sidecar``: whether it
   shows the primary camera's sampled rays, the extra files of a frame it
   writes (besides its PNG), and whether and what it adds to the rays sidecar;
+- ``trace(job, cfg, cameras, options) -> View | None``: what the panel traces
+  of its own (the ndc panel's warped scene), or None; ``pipeline.trace_views``
+  calls it with the camera panels, so a frame drawn again with other
+  overlays (the explorer's layers) does not trace again;
 - ``draw(ctx, name) -> (image (H, W, 3) float32 linear, labels.PanelLayout)``,
   taking the frame's ``FrameContext``.
 """
@@ -34,7 +38,7 @@ class FrameContext:
 
     job : pipeline.Job; cfg : the frame's Config; cameras : every camera of
     the frame, by name; views : views.View per camera panel (depth: inf where
-    nothing was hit); samples : the primary camera's sampled rays, or None;
+    nothing was hit) and per panel kind that traces (``PanelKind.trace``); samples : the primary camera's sampled rays, or None;
     primary_image : (H, W, 3) float32 linear, the primary camera's picture
     over the background (never drawn on); background : (3,) linear; size :
     label text size (px); bounds : the scene's bounding sphere (centre (3,),
@@ -84,6 +88,12 @@ class PanelKind:
     def sidecar(self, job, cfg: config.Config, primary: Camera, samples: RaySamples | None) -> dict:
         """Extra keys of the frame's sidecar (the numbers the panel shows)."""
         return {}
+
+    def trace(self, job, cfg: config.Config, cameras: dict[str, Camera], options: dict):
+        """The View of what this panel traces itself, or None (most panels
+        draw over the cameras' views). ``options``: render_view's keywords
+        for the frame (samples, seed, ambient, refine, object_index, timings)."""
+        return None
 
     def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
         raise NotImplementedError(f"panel kind {self.name!r} does not say how it draws")

@@ -27,23 +27,28 @@ class NdcPanel(PanelKind):
     config_key = "ndc_panel"
     matrix_priority = 1  # when no observer shows it
 
-    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+    def trace(self, job, cfg: config.Config, cameras: dict[str, Camera], options: dict):
         """The scene warped by P(O) (``ndc.warp_meshes``) into display space,
         traced by the ndc viewer (a fresh scene of the job's backend per
-        frame: P(O) changes), with the primary camera's overlays mapped the same way."""
-        job, cfg, primary = ctx.job, ctx.cfg, ctx.primary
+        frame: P(O) changes), with depth for the overlays' depth test."""
         geometry, world = job.scene()
-        divide = cfg.ndc_panel.divide
-        warped = ndc.warp_meshes([(o.vertices, o.faces) for o in geometry.objects], primary.clip_from_world, divide)
+        warped = ndc.warp_meshes([(o.vertices, o.faces) for o in geometry.objects],
+                                 cameras["primary"].clip_from_world, cfg.ndc_panel.divide)
         keep = [i for i, (_, f) in enumerate(warped) if len(f)]
         tracer = make_tracer(cfg.trace.backend, [warped[i] for i in keep], threads=world.threads)
-        viewer = ndc_viewer(cfg)
-        view = render_view(tracer, viewer, job.palette()[keep], samples=cfg.image.samples, seed=cfg.image.seed,
-                           ambient=cfg.scene.ambient, aovs={"depth"}, refine=False)
-        tracer.close()
+        try:
+            return render_view(tracer, ndc_viewer(cfg), job.palette()[keep], aovs={"depth"},
+                               **{**options, "refine": False, "object_index": None})
+        finally:
+            tracer.close()
+
+    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+        """The warped scene (``trace``'s view) with the primary camera's overlays mapped the same way."""
+        cfg, view = ctx.cfg, ctx.views[name]
         img = view.over(ctx.background)
-        layout = compose.ndc_panel(img, view.depth, viewer, primary, ctx.primary_image, ctx.samples, cfg.overlay,
-                                   ctx.bounds, ctx.size, divide, ctx.matrix_in(name), cfg.theme)
+        layout = compose.ndc_panel(img, view.depth, ndc_viewer(cfg), ctx.primary, ctx.primary_image, ctx.samples,
+                                   cfg.overlay, ctx.bounds, ctx.size, cfg.ndc_panel.divide, ctx.matrix_in(name),
+                                   cfg.theme)
         return img, layout
 
 
