@@ -299,7 +299,9 @@ SHAPES: dict[str, type] = {}
 
 def register_shape(model: type) -> type:
     """Add an analytic shape model to SHAPES (its name: its ``shape`` literal).
-    A model without ``tessellate`` or ``bounding_radius`` is an error."""
+    A model without ``tessellate`` or ``bounding_radius`` is an error. Only
+    at import, from the tuple below: the schema's union of shapes
+    (SceneObject) is built from SHAPES once, after it."""
     name = model.model_fields["shape"].annotation.__args__[0]
     for method in ("tessellate", "bounding_radius"):
         if getattr(model, method, None) is None:  # its own, or a shape base's (Placement has neither)
