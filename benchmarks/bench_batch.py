@@ -25,24 +25,25 @@ from pathlib import Path
 
 import numpy as np
 
-from projrender import batch, pipeline
-from projrender.config import read_yaml
+from projrender.batch import processes
+from projrender.pipeline import jobs
+from projrender.schema.yamlfile import read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_SCALING, GOAL_RSS = 1.7, 1 << 30
 
 
-def job(out: Path, width: int = 960, height: int = 540) -> pipeline.Job:
+def job(out: Path, width: int = 960, height: int = 540) -> jobs.Job:
     raw = copy.deepcopy(read_yaml(ROOT / "configs" / "transition.yaml"))
     raw["image"] = dict(raw["image"], width=width, height=height)
     raw["output"] = dict(raw["output"], animation=[])
     raw.pop("figure", None)
-    return pipeline.job_from_dict(raw, out, base_dir=ROOT / "configs")
+    return jobs.job_from_dict(raw, out, base_dir=ROOT / "configs")
 
 
 def run(pool, spec, frames) -> tuple[float, int]:
     t0 = time.perf_counter()
-    results = [f.result() for f in [pool.submit(batch.render_task, spec, k) for k in frames]]
+    results = [f.result() for f in [pool.submit(processes.render_task, spec, k) for k in frames]]
     return len(frames) / (time.perf_counter() - t0), max(rss for _, rss in results)
 
 
@@ -59,7 +60,7 @@ def main():
         frames = list(np.linspace(0, len(main_job.frames) - 1, args.frames).astype(int))
         configs = {"1 worker x 1 thread": (1, 1), "2 workers x 1 thread": (2, 1), "1 worker x 2 threads": (1, 2)}
         pools = {name: ProcessPoolExecutor(w, mp_context=ctx) for name, (w, _) in configs.items()}
-        specs = {name: batch.JobSpec.of(main_job, t) for name, (_, t) in configs.items()}
+        specs = {name: processes.JobSpec.of(main_job, t) for name, (_, t) in configs.items()}
         for name, pool in pools.items():  # every worker builds its scene before the clock runs
             run(pool, specs[name], frames[:2 * configs[name][0]])
         fps = {name: [] for name in pools}
@@ -70,7 +71,7 @@ def main():
             pool.shutdown()
         big = job(tmp / "big", 1920, 1080)
         with ProcessPoolExecutor(2, mp_context=ctx) as pool:
-            futures = [pool.submit(batch.render_task, batch.JobSpec.of(big, 1), k) for k in frames[:4]]
+            futures = [pool.submit(processes.render_task, processes.JobSpec.of(big, 1), k) for k in frames[:4]]
             rss = [f.result()[1] for f in futures]
     scaling = [a / b for a, b in zip(fps["2 workers x 1 thread"], fps["1 worker x 1 thread"])]
     result = {

@@ -23,9 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
-from projrender import pipeline, raster
-from projrender.camera import Camera
-from projrender.config import read_yaml
+from projrender.drawing import raster
+from projrender.drawing import target as target_mod
+from projrender.pipeline import jobs
+from projrender.pipeline import renderer
+from projrender.pipeline import write as frame_write
+from projrender.maths.camera import Camera
+from projrender.schema.yamlfile import read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SEGMENTS, SEGMENT_PX, WIDTH_PX = 10_000, 60.0, 2.0
@@ -52,16 +56,16 @@ def bench_raster(runs: int) -> dict:
     depth = np.full((1080, 1920), 5.0, np.float32)
     depth[:, :960] = 4.9  # half the segments pass behind a surface just in front
     image = np.zeros((1080, 1920, 3), np.float32)
-    target = raster.Target(image, depth, cam.clip_from_eye, cam.eye_from_world)
+    target = target_mod.Target(image, depth, cam.clip_from_eye, cam.eye_from_world)
     raster.draw_segments(target, p0[:10], p1[:10], (1, 0.8, 0.3, 1), width=WIDTH_PX)  # compile / load the kernel
     draw = best_of(lambda: raster.draw_segments(target, p0, p1, (1, 0.8, 0.3, 1), width=WIDTH_PX), runs)
-    build = best_of(lambda: raster.Target(image, depth, cam.clip_from_eye, cam.eye_from_world), runs)
+    build = best_of(lambda: target_mod.Target(image, depth, cam.clip_from_eye, cam.eye_from_world), runs)
     return {"segments": SEGMENTS, "segment_px": SEGMENT_PX, "width_px": WIDTH_PX, "resolution": [1920, 1080],
             "draw_s_best": draw[0], "draw_s_median": draw[1], "target_bias_s_best": build[0],
             "goal_s": GOAL_RASTER_S}
 
 
-def main_job(out: Path, overlays: bool) -> pipeline.Job:
+def main_job(out: Path, overlays: bool) -> jobs.Job:
     raw = copy.deepcopy(read_yaml(ROOT / "configs" / "transition.yaml"))
     raw["output"] = {"aovs": []}
     raw["sweep"] = {"frames": 4, "vary": raw["sweep"]["vary"]}
@@ -69,13 +73,13 @@ def main_job(out: Path, overlays: bool) -> pipeline.Job:
         raw["overlay"] = {"rays": {"grid": [25, 20]}}  # 500 rays
     else:
         raw["overlay"] = {k: False for k in ("view_volume", "image_plane", "rays", "virtual_eye", "labels")}
-    return pipeline.job_from_dict(raw, out, base_dir=ROOT / "configs")
+    return jobs.job_from_dict(raw, out, base_dir=ROOT / "configs")
 
 
 def bench_frame(rounds: int, out: Path) -> dict:
     jobs = {"with": main_job(out / "with", True), "without": main_job(out / "without", False)}
     for job in jobs.values():
-        pipeline.write_frame(job, pipeline.render_frame(job, 0))  # warm-up
+        frame_write.write_frame(job, renderer.render_frame(job, 0))  # warm-up
     times = {"with": [], "without": []}
     overlay_s = []
     for _ in range(rounds):
@@ -83,7 +87,7 @@ def bench_frame(rounds: int, out: Path) -> dict:
             t0 = time.perf_counter()
             timings = {}
             for k in range(len(job.frames)):
-                pipeline.write_frame(job, pipeline.render_frame(job, k, timings))
+                frame_write.write_frame(job, renderer.render_frame(job, k, timings))
             times[name].append((time.perf_counter() - t0) / len(job.frames))
             if name == "with":
                 overlay_s.append(timings["overlay"] / len(job.frames))

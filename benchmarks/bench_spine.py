@@ -37,15 +37,19 @@ from pathlib import Path
 import numpy as np
 from embreex import mesh_construction, rtcore_scene
 
-from projrender import batch, io, pipeline
-from projrender.config import read_yaml
+from projrender.batch import sweep as batch_sweep
+from projrender.pipeline import jobs
+from projrender.pipeline import records as frame_records
+from projrender.pipeline import renderer
+from projrender.output import images
+from projrender.schema.yamlfile import read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_RATIO = 0.5
 GOAL_FRAME_S = 0.120
 
 
-def job_at_1080p(frames: int, out: Path) -> pipeline.Job:
+def job_at_1080p(frames: int, out: Path) -> jobs.Job:
     raw = read_yaml(ROOT / "configs" / "transition.yaml")
     raw = copy.deepcopy(raw)
     raw["image"] = {"width": 1920, "height": 1080, "samples": 1}
@@ -54,13 +58,13 @@ def job_at_1080p(frames: int, out: Path) -> pipeline.Job:
     raw["workers"] = 1  # one process, its two tracing threads: the baseline's setting
     raw.pop("figure", None)
     raw["sweep"] = {"frames": frames, "vary": {"cameras.primary.O": {"from": 0.0, "to": 1.0}}}
-    return pipeline.job_from_dict(raw, out, base_dir=ROOT / "configs")
+    return jobs.job_from_dict(raw, out, base_dir=ROOT / "configs")
 
 
 class Baseline:
     """The minimal loop: its own Embree scene over the same rebased vertices."""
 
-    def __init__(self, job: pipeline.Job, out: Path):
+    def __init__(self, job: jobs.Job, out: Path):
         geometry, tracer = job.scene()
         self.scene = rtcore_scene.EmbreeScene(robust=True)
         for o in geometry.objects:
@@ -91,7 +95,7 @@ class Baseline:
         rgb[hit] = self.colors[geom[hit]] * (0.2 + 0.8 * lam)[:, None]
         w, h = self.size
         png = (np.clip(rgb, 0, 1) * 255 + 0.5).astype(np.uint8).reshape(h, w, 3)  # no transfer curve: minimal
-        io.write_png(self.out / f"base_{k:04d}.png", png)
+        images.write_png(self.out / f"base_{k:04d}.png", png)
 
 
 def main():
@@ -106,14 +110,14 @@ def main():
         t_build = time.perf_counter()
         geometry, tracer = job.scene()
         build_s = time.perf_counter() - t_build
-        rays = [pipeline.frame_cameras(cfg)["primary"].pixel_rays(tracer.origin) for cfg in job.frames]
+        rays = [frame_records.frame_cameras(cfg)["primary"].pixel_rays(tracer.origin) for cfg in job.frames]
         base = Baseline(job, tmp)
         for _ in range(2):  # warm-up both: BVH commit, first-touch page faults
-            pipeline.render_frame(job, 0)
+            renderer.render_frame(job, 0)
             base.frame(0, *rays[0])
         ours, theirs, splits = [], [], []
         for _ in range(args.rounds):  # interleaved rounds: both see the same machine noise
-            summary = batch.render_sweep(job, force=True)
+            summary = batch_sweep.render_sweep(job, force=True)
             ours.append(summary.seconds / summary.frames)
             splits.append({k: v / summary.frames for k, v in summary.timings.items()})
             t0 = time.perf_counter()

@@ -1,6 +1,6 @@
 """Trace alone on the W scene at 1920x1080: packets, embreex's one-ray API and the native limit.
 
-The W scene (projrender.bench.w_scene): an icosphere of 20,480 triangles over
+The W scene (benchmarks.harness.w_scene): an icosphere of 20,480 triangles over
 a ground quad; one ray per pixel, every pixel's ray built and traced, two
 threads, in the renderer's bands; each band's t and ids are copied into the
 frame's arrays (allocated per frame, as render_view allocates its buffers)
@@ -34,9 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
-from projrender import bench, packets
-from projrender.packets import PacketTracer
-from projrender.trace import EmbreeTracer
+from benchmarks import harness
+from projrender.tracing import packets
+from projrender.tracing.packets import PacketTracer
+from projrender.tracing.embree import EmbreeTracer
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_MRAYS = 45.0
@@ -70,20 +71,20 @@ def main():
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "tracer.json")
     args = ap.parse_args()
-    meshes, camera = bench.w_scene(), bench.w_camera(WIDTH, HEIGHT)
+    meshes, camera = harness.w_scene(), harness.w_camera(WIDTH, HEIGHT)
     tracers = {"packets": PacketTracer(meshes, threads=THREADS)}
     tracers["embree"] = EmbreeTracer(meshes, threads=THREADS, origin=tracers["packets"].origin)
     rays = WIDTH * HEIGHT
     hits = {}
     for name, tracer in tracers.items():  # warm-up: compile, commit
-        hits[name] = int((bench.trace_camera(tracer, camera)[1] >= 0).sum())
+        hits[name] = int((harness.trace_camera(tracer, camera)[1] >= 0).sum())
     assert hits["packets"] == hits["embree"]
     mrays = {name: [] for name in (*tracers, "native")}
     with tempfile.TemporaryDirectory() as tmp:
         native = build_native(Path(tmp), tracers["packets"], camera)
         for _ in range(args.rounds):
             for name, tracer in tracers.items():
-                seconds, _ = bench.best_time(lambda: bench.trace_camera(tracer, camera), REPEATS)
+                seconds, _ = harness.best_time(lambda: harness.trace_camera(tracer, camera), REPEATS)
                 mrays[name].append(rays / seconds / 1e6)
             if native is not None:
                 seconds, native_hits = subprocess.run(native, check=True, capture_output=True,

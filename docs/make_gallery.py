@@ -39,7 +39,7 @@ import OpenImageIO as oiio
 import yaml
 
 import projrender
-from projrender.config import ConfigError
+from projrender.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"

@@ -1,23 +1,28 @@
 """projrender: headless batch renderer of figures and animations about camera projection.
 
 The Python API (``projrender.render``, ``projrender.frame``, ``projrender.load``)
-lives in projrender.api and is imported on first use, so that ``import
-projrender`` (and the pytest plugin) stays light. The design, the module
-map and the layering rule are in docs/design.md.
+and the exceptions it raises are imported on first use, so that ``import
+projrender`` (and the pytest plugin) stays light. The package's layers and
+the rule that imports only point down them: docs/design.md, "Module map".
 """
 
-__version__ = "0.1.0"
+from .version import __version__
 
-_API = ("render", "frame", "load", "Rendered", "FrameImage")
+#: Public name -> the module that defines it (imported when first asked for).
+_PUBLIC = {"render": "projrender.apps.api", "frame": "projrender.apps.api", "load": "projrender.apps.api",
+           "Rendered": "projrender.apps.api", "FrameImage": "projrender.apps.api",
+           "ConfigError": "projrender.errors", "WriteError": "projrender.errors",
+           "NonFiniteColour": "projrender.errors", "WorkerDied": "projrender.errors",
+           "Interrupted": "projrender.errors"}
 
 
 def __getattr__(name):
-    if name in _API:
-        from . import api
+    if name in _PUBLIC:
+        import importlib
 
-        return getattr(api, name)
+        return getattr(importlib.import_module(_PUBLIC[name]), name)
     raise AttributeError(f"module 'projrender' has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(list(globals()) + list(_API))
+    return sorted(list(globals()) + list(_PUBLIC))

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, settings
 
-from projrender import pipeline
+from projrender.pipeline.jobs import job_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -42,7 +42,7 @@ def scene_dict(objects=None, camera=None, width=64, height=48, frames=1, vary=No
 def make_job(tmp_path):
     def make(raw=None, base_dir=ROOT, **kw):
         raw = raw if raw is not None else scene_dict(**kw)
-        return pipeline.job_from_dict(raw, tmp_path / "out", base_dir=base_dir)
+        return job_from_dict(raw, tmp_path / "out", base_dir=base_dir)
     return make
 
 
@@ -58,7 +58,7 @@ def edge_and_vertex_rays():
     happen). Returns (vertices, faces, start (n, 3), targets (n, 3)) float64."""
     import numpy as np
 
-    from projrender import scene
+    from projrender.geometry import scene
 
     mesh, _ = scene.shape_mesh("sphere", {"radius": 1.0}, 0.0, segments=24)
     v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)

@@ -8,8 +8,9 @@ import yaml
 from click.testing import CliRunner
 
 import projrender
-from projrender import cli, io
-from projrender.config import ConfigError
+from projrender.apps import cli
+from projrender.output import images
+from projrender.errors import ConfigError
 
 from test_batch import batch_config, snapshot
 
@@ -45,9 +46,9 @@ def test_frame_equals_the_decoded_png_and_writes_nothing(tmp_path, monkeypatch):
     panel = projrender.frame(raw, 2, panel="observer")
     assert list(tmp_path.iterdir()) == []  # nothing written
     projrender.render(raw, tmp_path / "out", frames="2")
-    png, _ = io.read_image(tmp_path / "out" / "frames" / "frame_0002.png")
+    png, _ = images.read_image(tmp_path / "out" / "frames" / "frame_0002.png")
     assert image.dtype == np.uint8 and image.shape == png.shape and np.array_equal(image, png)
-    panel_png, _ = io.read_image(tmp_path / "out" / "panels" / "observer" / "frame_0002.png")
+    panel_png, _ = images.read_image(tmp_path / "out" / "panels" / "observer" / "frame_0002.png")
     assert np.array_equal(panel, panel_png)
     with pytest.raises(ConfigError, match="no panel named 'side'"):
         projrender.frame(raw, 0, panel="side")
@@ -59,7 +60,7 @@ def test_results_display_themselves_in_a_notebook(tmp_path):
     image = projrender.frame(raw, 1)
     png = tmp_path / "shown.png"
     png.write_bytes(image._repr_png_())
-    assert np.array_equal(io.read_image(png)[0], np.asarray(image))
+    assert np.array_equal(images.read_image(png)[0], np.asarray(image))
     html = projrender.render(raw, tmp_path / "out")._repr_html_()
     assert html.startswith("<video") and "data:video/mp4;base64," in html
 

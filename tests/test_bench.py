@@ -1,20 +1,22 @@
-"""projrender bench --quick, and the tessellation rule's accuracy claim."""
+"""The benchmark harness (python3 -m benchmarks.bench --quick), and the tessellation rule's accuracy claim."""
 
 import csv
 import json
 import math
 
-from click.testing import CliRunner
+import pytest
 
-from projrender import bench, cli, io
+from benchmarks import bench, harness
+from projrender.output.formats import mp4 as mp4_format
 
 CATEGORIES = ("tessellation", "samples", "hit precision", "antialiasing", "cost growth: rays",
               "cost growth: triangles", "tracer", "png", "exr", "mp4")
 
 
-def test_quick_bench_writes_every_category(tmp_path):
-    r = CliRunner().invoke(cli.main, ["bench", "--quick", "--out", str(tmp_path)])
-    assert r.exit_code == 0, r.output
+@pytest.mark.slow
+def test_quick_bench_writes_every_category(tmp_path, capsys):
+    bench.main(["--quick", "--out", str(tmp_path)])
+    assert "results in" in capsys.readouterr().out
     result = json.loads((tmp_path / "bench.json").read_text())
     for cat in CATEGORIES:
         points = result["categories"][cat]
@@ -55,21 +57,21 @@ def test_quick_bench_writes_every_category(tmp_path):
     assert exr["half zip"]["error"] < exr["float zip"]["error"] / 3 < exr["float none"]["error"]
     # mp4: every preset decodes close to the frames; the default is the chosen one
     mp4 = {p["extra"]["preset"]: p for p in result["categories"]["mp4"]}
-    assert [k for k, p in mp4.items() if p["default"]] == [io.MP4_PRESET] and len(mp4) == len(io.MP4_PRESETS)
+    assert [k for k, p in mp4.items() if p["default"]] == [mp4_format.PRESET] and len(mp4) == len(mp4_format.PRESETS)
     assert all(p["extra"]["rms_8bit"] < 8 for p in mp4.values())
 
 
 def test_automatic_tessellation_keeps_the_silhouette_within_a_quarter_pixel():
     triangles = {}
     for w, h in ((320, 240), (1920, 1080)):
-        cam = bench.sphere_camera(w, h)
-        tracer, segments, tris = bench.sphere_tracer(None, cam)
-        error = bench.silhouette_error_px(tracer, cam, 1.0)
+        cam = harness.sphere_camera(w, h)
+        tracer, segments, tris = harness.sphere_tracer(None, cam)
+        error = harness.silhouette_error_px(tracer, cam, 1.0)
         assert error < 0.25, (w, h, segments, error)
         assert error > 0.02  # and not far finer than needed
         triangles[w] = tris
     assert triangles[320] < triangles[1920]
     # the measure can fail: a coarse sphere is well over a quarter pixel off
-    cam = bench.sphere_camera(1920, 1080)
-    tracer, _, _ = bench.sphere_tracer(32, cam)
-    assert bench.silhouette_error_px(tracer, cam, 1.0) > 1.0
+    cam = harness.sphere_camera(1920, 1080)
+    tracer, _, _ = harness.sphere_tracer(32, cam)
+    assert harness.silhouette_error_px(tracer, cam, 1.0) > 1.0

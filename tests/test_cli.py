@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from projrender import api, cli, projection
+from projrender.apps import api
+from projrender.apps import cli
+from projrender.maths import projection
 
 CAMERA = "cameras:\n  primary: {eye: [0, 0, 5], fov_y: 40, near: 0.5, far: 30}\n"
 SPHERE = "scene: {objects: [{shape: sphere, radius: 1}]}\n"
@@ -232,13 +234,14 @@ def matrix_render(tmp_path_factory):
     """The config on disk and the manifest of its render."""
     import yaml
 
-    from projrender import batch, pipeline
+    from projrender.batch import sweep as batch_sweep
+    from projrender.pipeline import jobs
 
     tmp = tmp_path_factory.mktemp("matrix")
     path = tmp / "matrices.yaml"
     path.write_text(yaml.safe_dump(MATRIX_CONFIG))
-    job = pipeline.load_job(path, tmp / "out")
-    summary = batch.render_sweep(job)
+    job = jobs.load_job(path, tmp / "out")
+    summary = batch_sweep.render_sweep(job)
     return path, json.loads(summary.manifest.read_text())
 
 

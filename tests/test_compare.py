@@ -10,8 +10,11 @@ from click.testing import CliRunner
 
 from conftest import scene_dict
 
-from projrender import cli, io
-from projrender import compare as cmp
+from projrender.apps import cli
+from projrender.batch import local
+from projrender.apps import comparison as cmp
+from projrender.output import atomic
+from projrender.output import images
 
 H, W = 48, 64
 
@@ -25,7 +28,7 @@ def scene_like(seed=0) -> np.ndarray:
 
 
 def png(path: Path, pixels) -> Path:
-    io.write_png(path, np.asarray(pixels))
+    images.write_png(path, np.asarray(pixels))
     return path
 
 
@@ -66,7 +69,7 @@ def test_a_one_pixel_line_moved_by_one_pixel_fails(tmp_path):
     assert code == 1 and "FAIL b.png: 110 pixels" in out
     diff = tmp_path / "report" / "diff"
     assert (diff / "b.diff.png").is_file() and (diff / "b.mask.png").is_file()
-    mask, _ = io.read_image(diff / "b.mask.png")
+    mask, _ = images.read_image(diff / "b.mask.png")
     assert (mask[..., 0] == 255).sum() == 110
 
 
@@ -74,13 +77,13 @@ def test_a_single_nan_pixel_fails_even_with_loose_thresholds(tmp_path):
     ref = np.random.default_rng(2).random((H, W, 3)).astype(np.float32)
     res = ref.copy()
     res[7, 9, 1] = np.nan
-    io.write_exr(tmp_path / "a.exr", {"R": ref[..., 0], "G": ref[..., 1], "B": ref[..., 2]})
-    io.write_exr(tmp_path / "b.exr", {"R": res[..., 0], "G": res[..., 1], "B": res[..., 2]})
+    images.write_exr(tmp_path / "a.exr", {"R": ref[..., 0], "G": ref[..., 1], "B": ref[..., 2]})
+    images.write_exr(tmp_path / "b.exr", {"R": res[..., 0], "G": res[..., 1], "B": res[..., 2]})
     code, out = run(tmp_path / "a.exr", tmp_path / "b.exr", "--fail", "1e9", "--failpercent", "100",
                     "--allow", "100000", "--warn", "1e9")
     assert code == 1 and "1 non-finite (NaN or infinite) pixels, the first in the result at (9, 7)" in out
     res[7, 9, 1] = np.inf
-    io.write_exr(tmp_path / "c.exr", {"R": res[..., 0], "G": res[..., 1], "B": res[..., 2]})
+    images.write_exr(tmp_path / "c.exr", {"R": res[..., 0], "G": res[..., 1], "B": res[..., 2]})
     assert run(tmp_path / "c.exr", tmp_path / "a.exr", "--fail", "1e9", "--failpercent", "100")[0] == 1
 
 
@@ -208,7 +211,7 @@ def test_report_inside_a_compared_folder_is_refused(tmp_path, inside):
 
 
 def exr(path: Path, rgb: np.ndarray, **more) -> Path:
-    io.write_exr(path, {"R": rgb[..., 0], "G": rgb[..., 1], "B": rgb[..., 2], **more})
+    images.write_exr(path, {"R": rgb[..., 0], "G": rgb[..., 1], "B": rgb[..., 2], **more})
     return path
 
 
@@ -258,7 +261,7 @@ def test_reference_update_is_atomic(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="simulated"):
         cmp.compare_paths(ref, res, update=True)
     assert (ref / "frames" / "moved.png").read_bytes() == before  # the old reference, whole
-    assert not [f for f in files(ref) if io.TMP_MARKER in f]
+    assert not [f for f in files(ref) if atomic.TMP_MARKER in f]
 
 
 def test_report_files_are_written_atomically(tmp_path, monkeypatch):
@@ -273,7 +276,7 @@ def test_report_files_are_written_atomically(tmp_path, monkeypatch):
         cmp.write_report(report, folder, cmp.Thresholds())
     assert (folder / "index.html").read_text() == "the previous report"
     assert (folder / "summary.json").read_text() == "the previous report"
-    assert not [f for f in files(folder) if io.TMP_MARKER in f]
+    assert not [f for f in files(folder) if atomic.TMP_MARKER in f]
 
 
 # ------------------------------------------------ sizes from the headers
@@ -303,7 +306,7 @@ def test_a_huge_image_is_rejected_from_its_header(tmp_path):
     small = png(tmp_path / "small.png", np.zeros((18, 32, 1), np.uint8))
     script = (
         "import resource, sys\n"
-        "from projrender import compare\n"
+        "from projrender.apps import comparison as compare\n"
         "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
         "r = compare.compare_images(sys.argv[1], sys.argv[2])\n"
         "after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
@@ -351,13 +354,13 @@ def test_depth_is_previewed_in_false_colour_with_its_range(tmp_path):
     assert "reference Z: 1 to 12 (magma)" in page and "result Z: 1 to 12 (magma)" in page
     depth = sorted((tmp_path / "report" / "img").glob("*.reference-depth.png"))
     assert len(depth) == 1
-    pixels, _ = io.read_image(depth[0])
+    pixels, _ = images.read_image(depth[0])
     assert not (pixels[..., 0] == pixels[..., 1]).all()  # a colour map, not grey
     assert pixels[0, 0].sum() < pixels[-1, -1].sum()  # near (1) dark, far (9 of 12) bright
     # a single float channel is shown the same way, in place of a grey picture
     z = np.linspace(0.0, 2.0, H * W, dtype=np.float32).reshape(H, W)
-    io.write_exr(tmp_path / "z1.exr", {"Y": z})
-    io.write_exr(tmp_path / "z2.exr", {"Y": z + 0.5})
+    images.write_exr(tmp_path / "z1.exr", {"Y": z})
+    images.write_exr(tmp_path / "z2.exr", {"Y": z + 0.5})
     run(tmp_path / "z1.exr", tmp_path / "z2.exr", "--report", tmp_path / "report1")
     page = (tmp_path / "report1" / "index.html").read_text()
     assert "reference Y: 0 to 2.5 (magma)" in page and "alt='reference'" not in page
@@ -414,18 +417,20 @@ def test_an_unwritable_report_folder_is_refused_before_comparing(tmp_path, where
 
 
 def test_a_nan_in_a_panel_stops_the_frame_before_any_file(make_job, tmp_path, monkeypatch):
-    from projrender import pipeline
+    from projrender import errors
+    from projrender.pipeline import renderer
+    from projrender.pipeline import write as frame_write
 
     job = make_job()
-    frame = pipeline.render_frame(job, 0)
+    frame = renderer.render_frame(job, 0)
     frame.panels["primary"][3, 4, 1] = np.nan
     frame.panels["primary"][5, 6] = np.inf
-    with pytest.raises(pipeline.NonFiniteColour,
+    with pytest.raises(errors.NonFiniteColour,
                        match=r"^frame 0, panel primary: 2 non-finite pixels \(NaN or inf\) in the colour buffer$"):
-        pipeline.write_frame(job, frame)
+        frame_write.write_frame(job, frame)
     assert not job.out_dir.exists() or files(job.out_dir) == []
     # the command says so in one line, status 1
-    monkeypatch.setattr(pipeline, "render_frame", lambda job, k, timings=None: frame)
+    monkeypatch.setattr(local, "render_frame", lambda job, k, timings=None: frame)  # what the render loop calls
     (tmp_path / "c.yaml").write_text(json.dumps(scene_dict()))
     r = CliRunner().invoke(cli.main, ["render", str(tmp_path / "c.yaml"), "--out", str(tmp_path / "o"), "-q"])
     assert r.exit_code == 1 and r.output.strip().splitlines()[-1] == (

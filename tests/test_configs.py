@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from projrender import pipeline
-from projrender.config import read_yaml
+from projrender.pipeline import jobs
+from projrender.pipeline import renderer
+from projrender.schema.yamlfile import read_yaml
 
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 
@@ -16,9 +17,9 @@ CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 def test_example_config_renders(path, tmp_path):
     raw = copy.deepcopy(read_yaml(path))
     raw["image"] = dict(raw.get("image", {}), width=160, height=90)  # small and quick
-    job = pipeline.job_from_dict(raw, tmp_path, base_dir=path.parent, source=str(path))
+    job = jobs.job_from_dict(raw, tmp_path, base_dir=path.parent, source=str(path))
     for k in (0, len(job.frames) - 1):
-        frame = pipeline.render_frame(job, k)
+        frame = renderer.render_frame(job, k)
         assert np.isfinite(frame.image).all() and frame.image.max() > 0.1
         for name, panel in frame.panels.items():
             assert panel.shape == (90, 160, 3), name

@@ -18,7 +18,8 @@ import pytest
 from conftest import chromium
 
 import projrender
-from projrender import explorer, io
+from projrender.output import images
+from projrender.products import explorer
 
 #: The page stacks the PNGs at 1:1 in sRGB; decoded screenshot pixels may differ by this much (8-bit levels).
 SCREENSHOT_TOLERANCE = 0
@@ -62,12 +63,12 @@ def screenshot(site: Path, fragment: str, tmp: Path) -> np.ndarray:
     shot = tmp / "shot.png"
     run_page([f"--screenshot={shot}", f"--window-size={WINDOW[0]},{WINDOW[1]}",
               (site / "explorer" / "index.html").as_uri() + fragment], tmp)
-    pixels, _ = io.read_image(shot)
+    pixels, _ = images.read_image(shot)
     return pixels[..., :3].astype(int)
 
 
 def test_every_layer_on_is_the_frame(site, tmp_path):
-    frame, _ = io.read_image(site / "frames" / "frame_0001.png")
+    frame, _ = images.read_image(site / "frames" / "frame_0001.png")
     shot = screenshot(site, "#frame=1&chrome=0", tmp_path)
     h, w = frame.shape[:2]
     assert np.abs(shot[:h, :w] - frame).max() <= SCREENSHOT_TOLERANCE
@@ -78,7 +79,7 @@ def test_rays_off_is_the_render_without_rays(site, tmp_path):
     no_rays = json.loads(json.dumps(CONFIG))
     no_rays["overlay"]["rays"]["show"] = False
     expected = np.asarray(projrender.frame(no_rays, 1)).astype(int)
-    frame, _ = io.read_image(site / "frames" / "frame_0001.png")
+    frame, _ = images.read_image(site / "frames" / "frame_0001.png")
     assert (expected != frame).any()  # the rays are there to be switched off
     shot = screenshot(site, "#frame=1&hide=rays&chrome=0", tmp_path)
     h, w = expected.shape[:2]
@@ -87,7 +88,7 @@ def test_rays_off_is_the_render_without_rays(site, tmp_path):
 
 def test_each_toggle_changes_exactly_its_layer(site, tmp_path):
     """In the browser, each layer off (and rays with markers off) is the render without that overlay."""
-    frame, _ = io.read_image(site / "frames" / "frame_0002.png")
+    frame, _ = images.read_image(site / "frames" / "frame_0002.png")
     h, w = frame.shape[:2]
     cases = [[layer] for layer in explorer.present_layers(config_data(site))] + [["rays", "markers"]]
     for hidden in cases:
@@ -123,7 +124,7 @@ def test_each_layer_off_is_the_render_without_it(site):
     covers only the pixels that differ."""
     data = json.loads((site / "explorer" / "data.js").read_text().split("=", 1)[1].rstrip(";\n"))
     assert {"rays", "markers", "view_volume", "image_plane", "virtual_eye", "labels", "matrix"} == set(data["layers"])
-    frame, _ = io.read_image(site / "frames" / "frame_0002.png")
+    frame, _ = images.read_image(site / "frames" / "frame_0002.png")
     for layer in data["layers"]:
         expected = np.asarray(projrender.frame(explorer.config_without(CONFIG, layer), 2)).astype(int)
         composed = frame.astype(int).copy()
@@ -132,7 +133,7 @@ def test_each_layer_off_is_the_render_without_it(site):
             assert (composed == expected).all(), layer
             continue
         file, x, y, w, h = patch
-        rgba, _ = io.read_image(site / "explorer" / file)
+        rgba, _ = images.read_image(site / "explorer" / file)
         assert set(np.unique(rgba[..., 3])) == {0, 255}, layer
         on = rgba[..., 3] == 255
         region = composed[y:y + h, x:x + w]
@@ -156,7 +157,7 @@ def test_deep_links_restore_the_state(site, tmp_path):
 
 
 def test_view_shows_one_panel(site, tmp_path):
-    frame, _ = io.read_image(site / "frames" / "frame_0000.png")
+    frame, _ = images.read_image(site / "frames" / "frame_0000.png")
     shot = screenshot(site, "#frame=0&view=observer&chrome=0", tmp_path)
     w, h = CONFIG["image"]["width"], CONFIG["image"]["height"]
     assert np.abs(shot[:h, :w] - frame[:, w:2 * w]).max() <= SCREENSHOT_TOLERANCE
@@ -215,8 +216,8 @@ def test_far_plane_sampling_has_a_probes_layer(tmp_path):
     data = json.loads((tmp_path / "out" / "explorer" / "data.js").read_text().split("=", 1)[1].rstrip(";\n"))
     assert "probes" in data["layers"]
     file, x, y, w, h = data["frames"][0]["patches"]["probes"]
-    frame, _ = io.read_image(tmp_path / "out" / "frames" / "frame_0000.png")
-    rgba, _ = io.read_image(tmp_path / "out" / "explorer" / file)
+    frame, _ = images.read_image(tmp_path / "out" / "frames" / "frame_0000.png")
+    rgba, _ = images.read_image(tmp_path / "out" / "explorer" / file)
     on = rgba[..., 3] == 255
     composed = frame.astype(int).copy()
     composed[y:y + h, x:x + w][on] = rgba[..., :3][on]

@@ -20,8 +20,18 @@ import trimesh
 import yaml
 
 from conftest import scene_dict
-from projrender import batch, io, pipeline
-from projrender.config import ConfigError
+from projrender.batch import local
+from projrender.batch import resume
+from projrender.batch import sweep as batch_sweep
+from projrender.pipeline import jobs
+from projrender.pipeline import records as frame_records
+from projrender.output import atomic
+from projrender.output import folder
+from projrender.output.formats import gif as gif_format
+from projrender.output.formats import mp4 as mp4_format
+from projrender.output import images
+from projrender.output import jsonfile
+from projrender.errors import ConfigError
 
 #: The fault-injection hook's variable (batch.FAULT_ENV, spelled out as the README documents it).
 FAULT_ENV = "PROJRENDER_FAULT"
@@ -60,13 +70,13 @@ def snapshot(out: Path) -> dict:
 
 
 def done_frames(out: Path, raw: dict) -> list[int]:
-    job = pipeline.job_from_dict(raw, out)
+    job = jobs.job_from_dict(raw, out)
     return [k for k in range(len(job.frames))
-            if batch.verify_frame(out, pipeline.frame_files(job, k), job.digest) is not None]
+            if resume.verify_frame(out, frame_records.frame_files(job.config, len(job.frames), k), job.digest) is not None]
 
 
 def temporaries(out: Path) -> list[Path]:
-    return list(out.rglob(f"*{io.TMP_MARKER}"))
+    return list(out.rglob(f"*{atomic.TMP_MARKER}"))
 
 
 def cli(*args, fault=None, **kw):
@@ -90,7 +100,7 @@ def _default_sigint() -> None:
 def clean(tmp_path_factory):
     """An uninterrupted render of small_config: its frame files."""
     out = tmp_path_factory.mktemp("clean")
-    batch.render_sweep(pipeline.job_from_dict(small_config(), out))
+    batch_sweep.render_sweep(jobs.job_from_dict(small_config(), out))
     return snapshot(out)
 
 
@@ -126,7 +136,7 @@ def test_ctrl_c_stops_cleanly_and_a_rerun_finishes(tmp_path, clean, workers):
     done = done_frames(out, small_config())
     # 2 reported, and what was in flight written before stopping: one frame per
     # worker process; in one process, the frames queued for the writer
-    in_flight = batch.WRITE_AHEAD + 1 if workers == 1 else workers
+    in_flight = local.WRITE_AHEAD + 1 if workers == 1 else workers
     assert int(m.group(1)) == len(done) and 2 <= len(done) <= 2 + in_flight
     if workers == 1:
         assert done == list(range(len(done)))  # the writer goes in frame order: nothing rendered is lost
@@ -186,14 +196,14 @@ def test_workers_exit_when_the_main_process_is_killed(tmp_path):
 def test_a_second_render_of_a_locked_folder_fails_or_waits(tmp_path):
     cfg, out = write_config(tmp_path, small_config(frames=1)), tmp_path / "out"
     out.mkdir()
-    with batch.output_lock(out):
+    with folder.output_lock(out):
         for args in (("render", cfg, "--out", out), ("assemble", out)):
             r = cli(*args)
             assert r.returncode == 2, r.stderr
             assert re.fullmatch(rf"error: {re.escape(str(out))}: locked by process {os.getpid()} on "
                                 rf"{re.escape(socket.gethostname())} \(started [^)]+\); wait for it or use --wait\n",
                                 r.stderr), r.stderr
-        assert sorted(p.name for p in out.iterdir()) == [batch.LOCK_FILE]  # nothing written
+        assert sorted(p.name for p in out.iterdir()) == [folder.LOCK_FILE]  # nothing written
         waiting = subprocess.Popen([sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(out),
                                     "--wait", "--quiet"], stderr=subprocess.PIPE, text=True)
         with pytest.raises(subprocess.TimeoutExpired):
@@ -201,14 +211,14 @@ def test_a_second_render_of_a_locked_folder_fails_or_waits(tmp_path):
         assert not (out / "frames").exists()
     assert waiting.wait(timeout=START_SECONDS) == 0, waiting.stderr.read()
     assert done_frames(out, small_config(frames=1)) == [0]
-    with batch.output_lock(out):  # released; the lock file is no output
+    with folder.output_lock(out):  # released; the lock file is no output
         m = json.loads((out / "manifest.json").read_text())
-        assert batch.LOCK_FILE not in json.dumps(m["frames"])
+        assert folder.LOCK_FILE not in json.dumps(m["frames"])
 
 
 def test_threads_option_sets_the_tracers_threads(tmp_path):
     cfg = write_config(tmp_path, small_config(frames=1))
-    assert pipeline.load_job(cfg, tmp_path / "o", threads=1).scene()[1].threads == 1
+    assert jobs.load_job(cfg, tmp_path / "o", threads=1).scene()[1].threads == 1
     r = cli("render", cfg, "--out", tmp_path / "o", "--threads", "1")
     assert r.returncode == 0, r.stderr
     assert "with 1 tracing thread per process" in r.stdout
@@ -253,12 +263,12 @@ def _fill(folder: Path) -> None:
 
 FRAME_PIXELS = np.random.default_rng(1).integers(0, 255, (64, 64, 3), dtype=np.uint8)
 WRITERS = {
-    "png": lambda p: io.write_png(p / "a.png", FRAME_PIXELS),
-    "exr": lambda p: io.write_exr(p / "a.exr", {"R": FRAME_PIXELS[..., 0].astype(np.float32)}),
-    "json": lambda p: io.write_json(p / "a.json", {"x": list(range(5000))}),
-    "text": lambda p: io.write_text(p / "a.svg", "<svg/>" * 5000),
-    "mp4": lambda p: io.write_mp4(p / "a.mp4", [FRAME_PIXELS] * 3, 10),
-    "gif": lambda p: io.write_gif(p / "a.gif", [FRAME_PIXELS] * 3, 10),
+    "png": lambda p: images.write_png(p / "a.png", FRAME_PIXELS),
+    "exr": lambda p: images.write_exr(p / "a.exr", {"R": FRAME_PIXELS[..., 0].astype(np.float32)}),
+    "json": lambda p: jsonfile.write_json(p / "a.json", {"x": list(range(5000))}),
+    "text": lambda p: atomic.write_text(p / "a.svg", "<svg/>" * 5000),
+    "mp4": lambda p: mp4_format.encode(p / "a.mp4", [FRAME_PIXELS] * 3, 10),
+    "gif": lambda p: gif_format.encode(p / "a.gif", [FRAME_PIXELS] * 3, 10),
 }
 
 
@@ -286,7 +296,7 @@ def test_a_render_onto_a_full_disk_stops_and_resumes_once_space_is_freed(tmp_pat
         done = done_frames(out, small_config())
         assert len(done) < FRAMES and not temporaries(out)
         for png in out.rglob("*.png"):  # nothing cut short under a final name
-            assert png.read_bytes().endswith(IEND) and io.decodes(png), png
+            assert png.read_bytes().endswith(IEND) and images.decodes(png), png
         subprocess.run(["mount", "-o", "remount,size=8m", str(disk)], check=True)
         r = cli("render", cfg, "--out", out, "--quiet")
         assert r.returncode == 0, r.stderr
@@ -310,16 +320,16 @@ def test_outputs_the_config_no_longer_makes_are_removed(tmp_path, caplog):
     raw["name"] = "old"
     raw["output"].update(panels="separate", vector="svg", animation=["gif"], gif_width=48)
     out = tmp_path / "out"
-    batch.render_sweep(pipeline.job_from_dict(raw, out))
+    batch_sweep.render_sweep(jobs.job_from_dict(raw, out))
     assert (out / "old.gif").is_file() and list((out / "panels").rglob("*.png"))
     plain = small_config(frames=2)
     plain["name"] = "new"
     plain["output"] = {"animation": ["gif"], "gif_width": 48}
     with caplog.at_level("WARNING", logger="projrender"):
-        batch.render_sweep(pipeline.job_from_dict(plain, out))
-    job = pipeline.job_from_dict(plain, out)
-    made = {rel for k in range(2) for rel in pipeline.frame_files(job, k).values()}
-    left = {p.relative_to(out).as_posix() for d in batch.FRAME_FOLDERS for p in (out / d).rglob("*") if p.is_file()}
+        batch_sweep.render_sweep(jobs.job_from_dict(plain, out))
+    job = jobs.job_from_dict(plain, out)
+    made = {rel for k in range(2) for rel in frame_records.frame_files(job.config, len(job.frames), k).values()}
+    left = {p.relative_to(out).as_posix() for d in folder.FRAME_FOLDERS for p in (out / d).rglob("*") if p.is_file()}
     assert left == made
     assert not (out / "old.gif").exists() and (out / "new.gif").is_file()
     # 2 frames x (2 EXRs + 2 panels + 1 SVG) + old.gif
@@ -330,23 +340,23 @@ def test_changed_or_cut_files_are_not_done(tmp_path):
     raw = small_config(frames=4)
     raw["output"].update(panels="separate")
     out = tmp_path / "out"
-    batch.render_sweep(pipeline.job_from_dict(raw, out))
+    batch_sweep.render_sweep(jobs.job_from_dict(raw, out))
     before = snapshot(out)
     exr = out / "aov" / "primary_0000.exr"  # new pixels under the old header
-    pixels, spec = io.read_image(exr)
+    pixels, spec = images.read_image(exr)
     attrs = {a.name: a.value for a in spec.extra_attribs if a.name.startswith("projrender:")}
-    io.write_exr(exr, {n: pixels[..., i] * 0.5 for i, n in enumerate(spec.channelnames)}, attrs)
+    images.write_exr(exr, {n: pixels[..., i] * 0.5 for i, n in enumerate(spec.channelnames)}, attrs)
     panel = out / "panels" / "primary" / "frame_0001.png"
-    pixels, spec = io.read_image(panel)
-    io.write_png(panel, 255 - pixels, {a.name: a.value for a in spec.extra_attribs if a.name.startswith("projrender:")})
+    pixels, spec = images.read_image(panel)
+    images.write_png(panel, 255 - pixels, {a.name: a.value for a in spec.extra_attribs if a.name.startswith("projrender:")})
     frame = out / "frames" / "frame_0002.png"
     frame.write_bytes(frame.read_bytes()[:-len(IEND)])  # no IEND: decoders still accept it
-    assert io.decodes(frame)
-    summary = batch.render_sweep(pipeline.job_from_dict(raw, out))
+    assert images.decodes(frame)
+    summary = batch_sweep.render_sweep(jobs.job_from_dict(raw, out))
     assert (summary.rendered, summary.skipped) == (3, 1)
     assert snapshot(out) == before
-    record = json.loads(io.read_attributes(out / "frames" / "frame_0003.png")[pipeline.RECORD_KEY])
-    assert record["sha256"]["aov_primary"] == io.sha256_file(out / "aov" / "primary_0003.exr")
+    record = json.loads(images.read_attributes(out / "frames" / "frame_0003.png")[frame_records.RECORD_KEY])
+    assert record["sha256"]["aov_primary"] == atomic.sha256_file(out / "aov" / "primary_0003.exr")
 
 
 def test_an_edited_gltf_buffer_renders_the_frames_again(tmp_path):
@@ -355,17 +365,17 @@ def test_an_edited_gltf_buffer_renders_the_frames_again(tmp_path):
         (tmp_path / name).write_bytes(data)
     raw = scene_dict([{"mesh": "model.gltf", "color": [0.9, 0.4, 0.2]}], width=32, height=24, frames=2)
     out = tmp_path / "out"
-    job = pipeline.job_from_dict(raw, out, base_dir=tmp_path)
-    assert batch.render_sweep(job).rendered == 2
+    job = jobs.job_from_dict(raw, out, base_dir=tmp_path)
+    assert batch_sweep.render_sweep(job).rendered == 2
     bigger = trimesh.creation.box(extents=(2, 2, 2)).export(file_type="gltf")
     buffers = sorted(n for n in files if n.endswith(".bin"))
     changed = [n for n in buffers if bigger[n] != files[n]]
     assert changed
     for n in changed:  # same gltf, new vertex data in its external buffer
         (tmp_path / n).write_bytes(bigger[n])
-    again = pipeline.job_from_dict(raw, out, base_dir=tmp_path)
+    again = jobs.job_from_dict(raw, out, base_dir=tmp_path)
     assert again.digest != job.digest
-    assert batch.render_sweep(again).rendered == 2
+    assert batch_sweep.render_sweep(again).rendered == 2
 
 
 @pytest.mark.parametrize("text", ["not json", "[1, 2]", '{"config_digest": 3}'])
@@ -387,9 +397,9 @@ def test_a_frame_with_an_unreadable_record_is_rendered_again(tmp_path):
     cfg, out = write_config(tmp_path, raw), tmp_path / "out"
     assert cli("render", cfg, "--out", out, "--quiet").returncode == 0
     frame = out / "frames" / "frame_0001.png"
-    pixels, spec = io.read_image(frame)
-    io.write_png(frame, pixels, {pipeline.DIGEST_KEY: spec.getattribute(pipeline.DIGEST_KEY),
-                                 pipeline.RECORD_KEY: "{not json"})
+    pixels, spec = images.read_image(frame)
+    images.write_png(frame, pixels, {frame_records.DIGEST_KEY: spec.getattribute(frame_records.DIGEST_KEY),
+                                 frame_records.RECORD_KEY: "{not json"})
     r = cli("assemble", out)
     assert r.returncode == 2, r.stderr
     assert re.fullmatch(r"error: \S+: 1 of 2 frames are missing or damaged \(1\); render them [^\n]*\n", r.stderr), \
@@ -427,10 +437,10 @@ def test_names_and_folders_cannot_climb_out(key, value):
     else:
         raw["output"]["dir"] = value
     with pytest.raises(ConfigError, match=re.escape(key)):
-        pipeline.job_from_dict(raw)
+        jobs.job_from_dict(raw)
 
 
 def test_a_plain_name_with_spaces_is_fine(tmp_path):
     raw = small_config(frames=1)
     raw["name"] = "lecture 3 figure-a.v2"
-    assert pipeline.job_from_dict(raw, tmp_path).config.name == "lecture 3 figure-a.v2"
+    assert jobs.job_from_dict(raw, tmp_path).config.name == "lecture 3 figure-a.v2"

@@ -23,7 +23,7 @@ from click.testing import CliRunner
 from hypothesis import event, given
 from hypothesis import strategies as st
 
-from projrender import cli
+from projrender.apps import cli
 
 #: A case that takes longer than this (validate plus two tiny frames) hangs.
 CASE_SECONDS = 60.0

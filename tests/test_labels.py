@@ -9,7 +9,16 @@ import pytest
 import yaml
 
 from conftest import ROOT, scene_dict
-from projrender import batch, compose, config, io, labels, pipeline, spaces
+from projrender.batch import sweep as batch_sweep
+from projrender.drawing import labels
+from projrender.drawing import text
+from projrender import errors
+from projrender.pipeline import jobs
+from projrender.pipeline import renderer
+from projrender.maths import spaces
+from projrender.output import images
+from projrender.schema import config as schema
+from projrender.schema import theme
 
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 SIZES = [(320, 180), (640, 360), (1920, 1080)]
@@ -20,10 +29,10 @@ def example_job(path: Path, width: int, height: int, tmp_path, frames: int = 2):
     raw["image"] = {**raw.get("image", {}), "width": width, "height": height, "samples": 1}
     raw.setdefault("sweep", {})["frames"] = frames
     raw.pop("figure", None)
-    return pipeline.job_from_dict(raw, tmp_path / "out", base_dir=ROOT, source=path.name)
+    return jobs.job_from_dict(raw, tmp_path / "out", base_dir=ROOT, source=path.name)
 
 
-def check_layout(frame: pipeline.Frame, width: int, height: int) -> int:
+def check_layout(frame: renderer.Frame, width: int, height: int) -> int:
     """Assert the layout records of every panel of ``frame``: boxes inside the
     panel, no two overlapping, none on an obstacle (the virtual-eye marker or
     arrow) or on the marker a placed label names, every glyph inside its
@@ -47,7 +56,7 @@ def check_layout(frame: pipeline.Frame, width: int, height: int) -> int:
             for i, a in enumerate(backdrops):  # texts on their own backdrops (legend ticks) keep apart too
                 assert all(not labels.overlaps(a, b) for b in backdrops[i + 1:]), (name, r["kind"], backdrops)
             for t in r["texts"]:
-                x0, y0, x1, y1 = labels.text_extent(t["text"], t["size"], t["font"])
+                x0, y0, x1, y1 = text.text_extent(t["text"], t["size"], t["font"])
                 ox, oy = t["origin"]
                 box = r["box"]
                 assert box[0] <= ox + x0 and ox + x1 <= box[2] and box[1] <= oy + y0 and oy + y1 <= box[3]
@@ -63,7 +72,7 @@ def test_no_two_text_boxes_overlap_in_any_example_config(path, size, tmp_path):
     w, h = size
     job = example_job(path, w, h, tmp_path)
     frames = (1,) if w >= 1920 else (0, 1)
-    checked = sum(check_layout(pipeline.render_frame(job, k), w, h) for k in frames)
+    checked = sum(check_layout(renderer.render_frame(job, k), w, h) for k in frames)
     if job.config.overlay.labels.titles:
         assert checked >= len(frames)  # at least the titles were placed
 
@@ -93,14 +102,14 @@ def labelled_raw(background=None, theme=None, width=320, height=180, frames=1, *
 
 def final_linear(panel: np.ndarray) -> np.ndarray:
     """A panel as written (8-bit sRGB, per pixel as in the frame), decoded back to linear light."""
-    return spaces.srgb_to_linear(io.encode_srgb(panel, 8) / 255.0)
+    return spaces.srgb_to_linear(images.encode_srgb(panel, 8) / 255.0)
 
 
 #: Glyph pixels within this coverage of the peak count as the text's own colour.
 CORE_COVERAGE = 0.02
 
 
-def measured_contrasts(frame: pipeline.Frame):
+def measured_contrasts(frame: renderer.Frame):
     """(text, ratio, required) for every text of every panel.
 
     Measured on the final 8-bit pixels: the text's luminance is the median
@@ -123,7 +132,7 @@ def measured_contrasts(frame: pipeline.Frame):
                 group = [t for t in record["texts"] if tuple(t["backdrop"]) == bx]
                 cores = []
                 for t in group:
-                    mask, dx, dy = compose.text_mask(t["text"], t["size"], t["font"])
+                    mask, dx, dy = text.text_mask(t["text"], t["size"], t["font"])
                     gx, gy = t["origin"][0] + dx, t["origin"][1] + dy
                     ys, xs = np.nonzero(mask > 0)
                     for oy in (-1, 0, 1):
@@ -142,7 +151,7 @@ def measured_contrasts(frame: pipeline.Frame):
 @pytest.mark.parametrize("background", [[1.0, 1.0, 1.0], [0.55, 0.55, 0.55], [0.02, 0.02, 0.03], None],
                          ids=["white", "grey", "black", "theme"])
 def test_every_text_meets_the_wcag_ratio_on_the_final_pixels(make_job, background, theme):
-    frame = pipeline.render_frame(make_job(raw=labelled_raw(background, theme, width=480, height=270)), 0)
+    frame = renderer.render_frame(make_job(raw=labelled_raw(background, theme, width=480, height=270)), 0)
     found = measured_contrasts(frame)
     kinds = {r["kind"] for layout in frame.layout.values() for r in layout.records}
     assert {"title", "matrix", "legend", "virtual_eye", "ray"} <= kinds
@@ -159,7 +168,7 @@ def test_every_text_meets_the_wcag_ratio_in_the_examples(path, theme, tmp_path):
     raw.setdefault("sweep", {})["frames"] = 2
     raw["scene"].pop("background", None)
     raw["theme"] = theme
-    frame = pipeline.render_frame(pipeline.job_from_dict(raw, tmp_path / "out", base_dir=ROOT), 1)
+    frame = renderer.render_frame(jobs.job_from_dict(raw, tmp_path / "out", base_dir=ROOT), 1)
     found = measured_contrasts(frame)
     assert found
     bad = [(text, round(ratio, 2), need) for text, ratio, need in found if ratio < need]
@@ -170,12 +179,12 @@ def test_the_matrix_backdrop_is_dark_on_a_white_scene(make_job):
     """The dark theme's matrix box over white: 0.55 opacity blended in linear
     light used to leave it light grey (sRGB 0.70); now at least the theme's
     matrix opacity, and whatever the contrast needs beyond it."""
-    frame = pipeline.render_frame(make_job(raw=labelled_raw([1.0, 1.0, 1.0], "dark")), 0)
+    frame = renderer.render_frame(make_job(raw=labelled_raw([1.0, 1.0, 1.0], "dark")), 0)
     record = next(r for r in frame.layout["observer"].records if r["kind"] == "matrix")
     x0, y0, x1, y1 = record["box"]
-    corner = io.encode_srgb(frame.panels["observer"], 8)[y0 + 1, x0 + 1]  # padding: no glyph there
+    corner = images.encode_srgb(frame.panels["observer"], 8)[y0 + 1, x0 + 1]  # padding: no glyph there
     assert corner.max() < 0.45 * 255
-    assert record["texts"][0]["opacity"] >= config.THEMES["dark"]["matrix_opacity"]
+    assert record["texts"][0]["opacity"] >= theme.THEMES["dark"]["matrix_opacity"]
 
 
 def test_the_matrix_takes_the_corner_that_hides_the_least():
@@ -229,7 +238,7 @@ def test_dropped_labels_are_reported_in_the_sidecar_and_the_manifest(make_job):
     """A dense grid of ray labels at 320x180 cannot all be placed: each hit
     ray's label is placed or listed as dropped, with a reason, never lost."""
     job = make_job(raw=labelled_raw(width=320, height=180, frames=2, grid=[12, 8]))
-    summary = batch.render_sweep(job)
+    summary = batch_sweep.render_sweep(job)
     manifest = json.loads(summary.manifest.read_text())
     for entry in manifest["frames"]:
         dropped = entry["dropped_labels"]
@@ -237,7 +246,7 @@ def test_dropped_labels_are_reported_in_the_sidecar_and_the_manifest(make_job):
         assert side["dropped_labels"] == dropped
         rays = [d for d in dropped.get("observer", []) if d["kind"] == "ray"]
         assert rays and all(d["reason"] and d["text"] for d in rays)
-        frame = pipeline.render_frame(job, entry["index"])
+        frame = renderer.render_frame(job, entry["index"])
         placed = [r for r in frame.layout["observer"].records if r["kind"] == "ray"]
         hits = sum(r["hit"] is not None for r in side["rays"])
         assert len(placed) + len(rays) == hits
@@ -265,7 +274,7 @@ def test_nice_ticks(lo, hi, expected):
 @pytest.mark.parametrize("color_by,unit", [("distance", "distance (scene units)"), ("ndc-depth", "z_n (no unit)")])
 def test_the_legend_shows_ticks_and_the_unit(make_job, color_by, unit):
     raw = labelled_raw(None, None, width=640, height=360, color_by=color_by, labels=False)
-    frame = pipeline.render_frame(make_job(raw=raw), 0)
+    frame = renderer.render_frame(make_job(raw=raw), 0)
     legend = next(r for r in frame.layout["observer"].records if r["kind"] == "legend")
     texts = [t["text"] for t in legend["texts"]]
     assert texts[-1] == unit
@@ -295,28 +304,28 @@ def test_backdrop_opacity_is_the_least_that_reaches_the_ratio():
 
 def test_themes_set_the_defaults_and_every_colour_stays_settable():
     base = {"cameras": {"primary": {"eye": [0, 0, 5], "target": [0, 0, 0]}}}
-    light = config.validate(base | {"theme": "light"})
-    assert light.scene.background == config.THEMES["light"]["background"]
-    assert light.overlay.rays.color == config.THEMES["light"]["rays"]
-    assert light.overlay.view_volume.color == config.THEMES["light"]["view_volume"]
-    dark = config.validate(base)
-    assert dark.theme.name == "dark" and dark.scene.background == config.THEMES["dark"]["background"]
-    own = config.validate(base | {"theme": {"name": "light", "text": [0.2, 0.0, 0.0]},
+    light = schema.validate(base | {"theme": "light"})
+    assert light.scene.background == theme.THEMES["light"]["background"]
+    assert light.overlay.rays.color == theme.THEMES["light"]["rays"]
+    assert light.overlay.view_volume.color == theme.THEMES["light"]["view_volume"]
+    dark = schema.validate(base)
+    assert dark.theme.name == "dark" and dark.scene.background == theme.THEMES["dark"]["background"]
+    own = schema.validate(base | {"theme": {"name": "light", "text": [0.2, 0.0, 0.0]},
                                   "scene": {"background": [0.1, 0.1, 0.1]},
                                   "overlay": {"rays": {"color": [0, 1, 0]}}})
-    assert own.theme.text == (0.2, 0.0, 0.0) and own.theme.backdrop == config.THEMES["light"]["backdrop"]
+    assert own.theme.text == (0.2, 0.0, 0.0) and own.theme.backdrop == theme.THEMES["light"]["backdrop"]
     assert own.scene.background == (0.1, 0.1, 0.1) and own.overlay.rays.color == (0, 1, 0)
-    with pytest.raises(config.ConfigError, match=r"^theme\.name: .*'pink'$"):
-        config.validate(base | {"theme": "pink"})
-    with pytest.raises(config.ConfigError, match=r"^theme: unknown key 'txt'; did you mean 'text'\?$"):
-        config.validate(base | {"theme": {"txt": [1, 1, 1]}})
+    with pytest.raises(errors.ConfigError, match=r"^theme\.name: .*'pink'$"):
+        schema.validate(base | {"theme": "pink"})
+    with pytest.raises(errors.ConfigError, match=r"^theme: unknown key 'txt'; did you mean 'text'\?$"):
+        schema.validate(base | {"theme": {"txt": [1, 1, 1]}})
 
 
 def test_the_light_theme_draws_dark_text(make_job):
-    frame = pipeline.render_frame(make_job(raw=labelled_raw(None, "light")), 0)
+    frame = renderer.render_frame(make_job(raw=labelled_raw(None, "light")), 0)
     title = next(r for r in frame.layout["primary"].records if r["kind"] == "title")
     assert labels.luminance(title["texts"][0]["color"]) < 0.05
-    assert np.allclose(frame.panels["primary"][0, 0], spaces.srgb_to_linear(config.THEMES["light"]["background"]),
+    assert np.allclose(frame.panels["primary"][0, 0], spaces.srgb_to_linear(theme.THEMES["light"]["background"]),
                        atol=1e-6)
 
 
@@ -328,7 +337,7 @@ def test_the_virtual_eye_label_and_the_matrix_both_find_a_place(name, size, tmp_
     oblique lesson at O = 1, its last frame). Both are placed, apart, and
     neither on the arrow."""
     job = example_job(ROOT / "configs" / f"{name}.yaml", *size, tmp_path)
-    frame = pipeline.render_frame(job, 1)
+    frame = renderer.render_frame(job, 1)
     layout = frame.layout["observer"]
     kinds = [r["kind"] for r in layout.records]
     assert "virtual_eye" in kinds and "matrix" in kinds, layout.dropped

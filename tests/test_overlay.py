@@ -6,8 +6,21 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import batch, compose, labels, overlay, pipeline, projection, raster, spaces
-from projrender.camera import Camera
+from projrender.batch import sweep as batch_sweep
+from projrender.drawing import labelboxes
+from projrender.drawing import labels
+from projrender.drawing import raster
+from projrender.drawing import target as target_mod
+from projrender.pipeline import records as frame_records
+from projrender.pipeline import renderer
+from projrender.pipeline import write as frame_write
+from projrender.maths import projection
+from projrender.maths import spaces
+from projrender.overlay import colours as colours_mod
+from projrender.overlay import draw as overlay_draw
+from projrender.overlay import rays as rays_mod
+from projrender.overlay import volume
+from projrender.maths.camera import Camera
 
 OBJECTS = [
     {"shape": "sphere", "radius": 1.0, "center": [0, 0.5, 0], "color": [0.9, 0.4, 0.2]},
@@ -32,11 +45,11 @@ def observer_job(make_job, O=0.0, sampling="image", **top):
 @pytest.mark.parametrize("O", [0.0, 0.5, 1.0])
 def test_view_volume_corners_are_the_unprojected_ndc_corners(O):
     cam = Camera.look_at([1, 2, 5], [0, 0, 0], width=160, height=90, near=0.5, far=12, O=O, focus=4.0)
-    corners = overlay.view_volume(cam)
-    np.testing.assert_allclose(corners, projection.unproject(cam.world_from_clip, overlay.VOLUME_CORNERS_NDC),
+    corners = volume.view_volume(cam)
+    np.testing.assert_allclose(corners, projection.unproject(cam.world_from_clip, volume.VOLUME_CORNERS_NDC),
                                atol=1e-9)
     ndc = spaces.transform_points(cam.clip_from_world, corners)
-    np.testing.assert_allclose(ndc, overlay.VOLUME_CORNERS_NDC, atol=1e-9)
+    np.testing.assert_allclose(ndc, volume.VOLUME_CORNERS_NDC, atol=1e-9)
     near, far = corners[:4], corners[4:]
     side = far - near
     if O == 1.0:  # a box: the far face is the near face moved along the view axis
@@ -48,19 +61,19 @@ def test_view_volume_corners_are_the_unprojected_ndc_corners(O):
 
 def test_infinite_view_volume_is_cut_at_the_given_depth():
     cam = Camera.look_at([0, 0, 5], [0, 0, 0], width=160, height=90, near=0.5, far=np.inf, O=0.3)
-    corners = overlay.view_volume(cam, far_depth=30.0)
+    corners = volume.view_volume(cam, far_depth=30.0)
     depth = -spaces.transform_points(cam.eye_from_world, corners)[:, 2]
     np.testing.assert_allclose(depth, [0.5] * 4 + [30.0] * 4, rtol=1e-12)
     ndc = spaces.transform_points(cam.clip_from_world, corners)
-    np.testing.assert_allclose(ndc[:, :2], overlay.VOLUME_CORNERS_NDC[:, :2], atol=1e-9)
+    np.testing.assert_allclose(ndc[:, :2], volume.VOLUME_CORNERS_NDC[:, :2], atol=1e-9)
 
 
 @pytest.mark.parametrize("O", [0.0, 1.0])
 def test_projection_rays_converge_at_O0_and_are_parallel_at_O1(make_job, O):
     job = observer_job(make_job, O)
     geometry, tracer = job.scene()
-    primary = pipeline.frame_cameras(job.frames[0])["primary"]
-    s = overlay.trace_pixels(tracer, primary, overlay.grid_pixels(160, 90, (7, 4)))
+    primary = frame_records.frame_cameras(job.frames[0])["primary"]
+    s = rays_mod.trace_pixels(tracer, primary, rays_mod.grid_pixels(160, 90, (7, 4)))
     m = s.mask
     assert m.sum() > 20
     ray = s.near[m] - s.hit[m]
@@ -76,11 +89,11 @@ def test_projection_rays_converge_at_O0_and_are_parallel_at_O1(make_job, O):
 def test_both_sampling_methods_find_the_same_visible_points(make_job):
     job = observer_job(make_job, 0.4)
     _, tracer = job.scene()
-    primary = pipeline.frame_cameras(job.frames[0])["primary"]
-    far = overlay.trace_far_plane(tracer, primary, (16, 9))
+    primary = frame_records.frame_cameras(job.frames[0])["primary"]
+    far = rays_mod.trace_far_plane(tracer, primary, (16, 9))
     m = far.mask
     assert m.sum() > 15
-    image = overlay.trace_pixels(tracer, primary, far.pixel[m])
+    image = rays_mod.trace_pixels(tracer, primary, far.pixel[m])
     np.testing.assert_allclose(image.hit, far.hit[m], atol=1e-9)
     # each second ray passes through its probe's hit, and finds a visible point no farther
     back = far.probe_hit[m]
@@ -95,7 +108,7 @@ def test_both_sampling_methods_find_the_same_visible_points(make_job):
 @pytest.mark.parametrize("sampling", ["image", "far-plane"])
 def test_sidecar_rays_check_out_against_the_manifest(make_job, sampling):
     job = observer_job(make_job, 0.6, sampling, sweep={"frames": 2, "vary": {"cameras.primary.O": [0.6, 1.0]}})
-    summary = batch.render_sweep(job)
+    summary = batch_sweep.render_sweep(job)
     manifest = json.loads(summary.manifest.read_text())
     for entry in manifest["frames"]:
         cam = entry["cameras"]["primary"]
@@ -123,7 +136,7 @@ def test_sidecar_rays_check_out_against_the_manifest(make_job, sampling):
             assert cam["center_of_projection"] is None
 
 
-def visible_points(target: raster.Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
+def visible_points(target: target_mod.Target, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """Which world points (n, 3) of ``mask`` (n,) are on the panel and pass the
     depth test at their centre pixel (as the markers are drawn). Returns (n,) bool."""
     ok, xy, z = raster.project_points(target, np.where(mask[:, None], points, 0.0))
@@ -135,9 +148,9 @@ def test_observer_panel_shows_markers_on_the_visible_hits(make_job):
     off = {"view_volume": False, "image_plane": False, "virtual_eye": False, "labels": False}
     rays = {"grid": [7, 4], "extend": False, "color": [0.0, 1.0, 0.0], "marker_radius": 3.0}
     job = observer_job(make_job, 0.0, overlay=off | {"rays": rays})
-    frame = pipeline.render_frame(job, 0)
+    frame = renderer.render_frame(job, 0)
     observer = frame.cameras["observer"]
-    target = raster.Target(frame.panels["observer"], frame.views["observer"].depth,
+    target = target_mod.Target(frame.panels["observer"], frame.views["observer"].depth,
                            observer.clip_from_eye, observer.eye_from_world)
     visible = visible_points(target, frame.samples.hit, frame.samples.mask)
     assert visible.sum() > 5
@@ -149,12 +162,12 @@ def test_observer_panel_shows_markers_on_the_visible_hits(make_job):
 def test_every_overlay_element_can_be_switched_off(make_job):
     off = {"view_volume": False, "image_plane": False, "rays": False, "virtual_eye": False, "labels": False}
     job = observer_job(make_job, 0.3, overlay=off)
-    frame = pipeline.render_frame(job, 0)
+    frame = renderer.render_frame(job, 0)
     bg = spaces.srgb_to_linear(job.config.scene.background)
     for name in ("primary", "observer"):
         np.testing.assert_array_equal(frame.panels[name], frame.views[name].over(bg))
     assert frame.samples is None
-    on = pipeline.render_frame(observer_job(make_job, 0.3), 0)
+    on = renderer.render_frame(observer_job(make_job, 0.3), 0)
     assert np.abs(on.panels["observer"] - frame.panels["observer"]).max() > 0.3
 
 
@@ -165,8 +178,8 @@ def test_near_plane_shows_the_primary_image(make_job):
     raw["cameras"] = {"primary": PRIMARY, "behind": PRIMARY | {"eye": [0, 1.0 + 0.5 / 12, 6.5], "near": 0.1}}
     raw["overlay"] = {"view_volume": False, "rays": False, "virtual_eye": False, "labels": False,
                       "image_plane": {"opacity": 1.0}}
-    frame = pipeline.render_frame(make_job(raw=raw), 0)
-    quad, _ = overlay.near_plane_quad(frame.cameras["primary"])
+    frame = renderer.render_frame(make_job(raw=raw), 0)
+    quad, _ = volume.near_plane_quad(frame.cameras["primary"])
     xy = frame.cameras["behind"].project(quad)
     x0, x1 = int(np.ceil(xy[:, 0].min())) + 1, int(xy[:, 0].max()) - 1
     y0, y1 = int(np.ceil(xy[:, 1].min())) + 1, int(xy[:, 1].max()) - 1
@@ -184,10 +197,10 @@ def test_matrix_label_highlights_what_changed():
 
     def drawn(previous):
         img = np.zeros((200, 400, 3), np.float32)
-        box = labels.matrix_box(b, previous, 13)
+        box = labelboxes.matrix_box(b, previous, 13, colours_mod.theme_colours())
         box.candidates = [(10, 10)]
         layout = labels.solve([box], 400, 200)
-        labels.draw_labels(raster.Target.blank(img, np.eye(4), np.eye(4)), layout, labels.theme_colours())
+        labelboxes.draw_labels(target_mod.Target.blank(img, np.eye(4), np.eye(4)), layout, colours_mod.theme_colours())
         return img
 
     orange = lambda img: (img[..., 0] > 0.8) & (img[..., 2] < 0.2)  # noqa: E731
@@ -199,12 +212,12 @@ def test_edge_arrow_points_where_the_virtual_eye_went():
     cam = Camera.look_at([0, 0, 0], [0, 0, -1], width=200, height=100, near=0.5, far=50)
     for point, side in (([-3.0, 0.0, 2.0], "left"), ([3.0, 0.0, 2.0], "right"), ([-50.0, 0.0, -5.0], "left"),
                         ([0.0, 40.0, -5.0], "top")):
-        clip = overlay.virtual_eye_direction(cam.clip_from_world, np.array(point), None)
-        tip, d = compose.arrow_tip(np.array([100, 50]) + 1e6 * np.array([clip[0], -clip[1]]), 200, 100, 10)
+        clip = volume.virtual_eye_direction(cam.clip_from_world, np.array(point), None)
+        tip, d = overlay_draw.arrow_tip(np.array([100, 50]) + 1e6 * np.array([clip[0], -clip[1]]), 200, 100, 10)
         expected = {"left": tip[0] == pytest.approx(10), "right": tip[0] == pytest.approx(190),
                     "top": tip[1] == pytest.approx(10)}[side]
         assert expected, (point, tip)
-    clip = overlay.virtual_eye_direction(cam.clip_from_world, None, np.array([1.0, 0, 0]))
+    clip = volume.virtual_eye_direction(cam.clip_from_world, None, np.array([1.0, 0, 0]))
     assert clip[3] == 0 and clip[0] > 0  # at infinity, off to the right
 
 
@@ -214,8 +227,8 @@ def test_layouts_and_separate_panels(make_job, mode, shape):
                      output={"panels": "separate"})
     raw["cameras"] = {"primary": PRIMARY, "observer": OBSERVER, "top": {"eye": [0, 12, 0.01], "fov_y": 60}}
     job = make_job(raw=raw)
-    frame = pipeline.render_frame(job, 0)
+    frame = renderer.render_frame(job, 0)
     assert frame.image.shape[:2] == shape
-    entry = pipeline.write_frame(job, frame)
+    entry = frame_write.write_frame(job, frame)
     for name in ("primary", "observer", "top"):
         assert (job.out_dir / entry["files"][f"panel_{name}"]).is_file()

@@ -16,13 +16,17 @@ import numpy as np
 import pytest
 import yaml
 
+from benchmarks import harness
 from conftest import edge_and_vertex_rays, scene_dict
-from projrender import bench, packets, pipeline
-from projrender.camera import Camera, stratified_offsets
-from projrender.config import read_yaml
-from projrender.packets import PacketsUnavailable, PacketTracer
-from projrender.trace import EmbreeTracer, TracerFallback, make_tracer
-from projrender.views import row_bands
+from projrender.pipeline import jobs
+from projrender.pipeline import renderer
+from projrender.tracing import packets
+from projrender.maths.camera import Camera, stratified_offsets
+from projrender.schema.yamlfile import read_yaml
+from projrender.tracing.packets import PacketTracer, PacketsUnavailable
+from projrender.tracing import TracerFallback, make_tracer
+from projrender.tracing.embree import EmbreeTracer
+from projrender.views.view import row_bands
 
 GOLDEN = Path(__file__).parent / "golden" / "configs"
 #: The issue's bound on t between the backends, before the float64 refinement.
@@ -82,13 +86,13 @@ def test_without_the_library_the_packets_backend_falls_back_to_embree_with_one_w
     monkeypatch.setenv(packets.LIBRARY_ENV, str(tmp_path / "missing.so"))
     packets.library.cache_clear()
     try:
-        with pytest.warns(TracerFallback, match="packet tracing unavailable .*missing.so.*embree backend"):
-            tracer = make_tracer("packets", bench.w_scene(1), threads=1)
+        with pytest.warns(TracerFallback, match="packets tracing unavailable .*missing.so.*embree backend"):
+            tracer = make_tracer("packets", harness.w_scene(1), threads=1)
         assert isinstance(tracer, EmbreeTracer)
     finally:
         monkeypatch.delenv(packets.LIBRARY_ENV)
         packets.library.cache_clear()
-    assert isinstance(make_tracer("packets", bench.w_scene(1), threads=1), PacketTracer)
+    assert isinstance(make_tracer("packets", harness.w_scene(1), threads=1), PacketTracer)
 
 
 def test_the_cli_falls_back_with_a_one_line_warning_and_renders(tmp_path):
@@ -100,14 +104,14 @@ def test_the_cli_falls_back_with_a_one_line_warning_and_renders(tmp_path):
     run = subprocess.run([sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(tmp_path / "o")],
                          capture_output=True, text=True, env=env)
     assert run.returncode == 0, run.stderr
-    lines = [line for line in run.stderr.splitlines() if "packet tracing unavailable" in line]
+    lines = [line for line in run.stderr.splitlines() if "packets tracing unavailable" in line]
     assert len(lines) == 1 and lines[0].startswith("warning: TracerFallback:"), run.stderr
     assert "Traceback" not in run.stderr
     assert list((tmp_path / "o").rglob("*.png"))
 
 
 def test_a_packet_tracer_is_not_pickled():
-    tracer = PacketTracer(bench.w_scene(1), threads=1)
+    tracer = PacketTracer(harness.w_scene(1), threads=1)
     with pytest.raises(TypeError, match="build one per process"):
         pickle.dumps(tracer)
     tracer.close()
@@ -123,8 +127,8 @@ def test_every_golden_config_hits_the_same_triangles_and_renders_the_same_frame(
     for backend in ("packets", "embree"):
         data = yaml.safe_load(yaml.safe_dump(raw))
         data.setdefault("trace", {})["backend"] = backend
-        job = pipeline.job_from_dict(data, tmp_path / backend, base_dir=config.parent)
-        frames[backend] = (job, pipeline.render_frame(job, 0))
+        job = jobs.job_from_dict(data, tmp_path / backend, base_dir=config.parent)
+        frames[backend] = (job, renderer.render_frame(job, 0))
     (job_p, frame_p), (job_e, frame_e) = frames["packets"], frames["embree"]
     assert isinstance(job_p.scene()[1], PacketTracer) and isinstance(job_e.scene()[1], EmbreeTracer)
     for name, cam in frame_p.cameras.items():  # every camera, whether or not it is drawn as a panel
@@ -143,7 +147,7 @@ def test_every_golden_config_hits_the_same_triangles_and_renders_the_same_frame(
 
 @pytest.mark.parametrize("width,height", [(37, 23), (4, 4), (1, 9), (130, 1)])
 def test_partial_tiles_jitter_and_an_infinite_far_plane_trace_as_the_one_ray_api(width, height):
-    p, e = both(bench.w_scene(3))
+    p, e = both(harness.w_scene(3))
     for far in (12.0, np.inf):
         cam = Camera.look_at([0.3, 0.7, 3.5], [0, 0, 0], width=width, height=height, near=0.5, far=far, O=0.3)
         t_max = np.inf if far == np.inf else 1.0
@@ -173,7 +177,7 @@ def test_rays_through_every_vertex_and_edge_hit_the_same_triangle_as_the_one_ray
 @pytest.mark.parametrize("offset", [0.0, 1e4, 1e6])
 def test_far_from_the_origin_both_backends_agree_on_every_pixel(offset):
     shift = np.array([offset, -0.5 * offset, 0.7 * offset])
-    meshes = [(v + shift, f) for v, f in bench.w_scene(4)]
+    meshes = [(v + shift, f) for v, f in harness.w_scene(4)]
     cam = Camera.look_at(shift + [0.6, 0.8, 4], shift, width=96, height=72, near=0.5, far=30)
     p, e = both(meshes, origin=shift)
     assert_same_hits(trace_image(p, cam)[0], trace_image(e, cam)[0], f"offset {offset}")
@@ -186,8 +190,8 @@ def test_the_frame_does_not_depend_on_the_thread_count(tmp_path):
     raw["image"]["samples"] = 2
     images = []
     for threads in (1, 2, 3):
-        job = pipeline.job_from_dict(raw, tmp_path / str(threads), threads=threads)
-        frame = pipeline.render_frame(job, 0)
+        job = jobs.job_from_dict(raw, tmp_path / str(threads), threads=threads)
+        frame = renderer.render_frame(job, 0)
         assert isinstance(job.scene()[1], PacketTracer) and job.scene()[1].threads == threads
         images.append(frame.image)
     for image in images[1:]:
@@ -196,9 +200,9 @@ def test_the_frame_does_not_depend_on_the_thread_count(tmp_path):
 
 @pytest.mark.parametrize("jitter", [False, True])
 def test_the_fused_refinement_equals_refining_the_cameras_float64_rays(jitter):
-    from projrender.trace import refine_pixels
+    from projrender.tracing.base import refine_pixels
 
-    p = PacketTracer(bench.w_scene(3), threads=1)
+    p = PacketTracer(harness.w_scene(3), threads=1)
     cam = Camera.look_at([0.3, 0.7, 3.5], [0, 0, 0], width=67, height=45, near=0.5, far=12, O=0.4)
     offsets = stratified_offsets(2, 4, 3, cam.width, cam.height) if jitter else None
     rows = (5, 40)

@@ -7,7 +7,16 @@ import pytest
 import trimesh
 
 from conftest import scene_dict
-from projrender import config, labels, panels, pipeline, scene
+from projrender.drawing import labels
+from projrender import errors
+from projrender.pipeline import records as frame_records
+from projrender.pipeline import renderer
+from projrender.geometry import scene
+from projrender import panels
+from projrender.panels import base as panel_base
+from projrender.schema import config as schema
+from projrender.schema import panels as schema_panels
+from projrender.schema import shapes
 
 OBSERVER = {"eye": [6, 3, 6], "target": [0, 0, 0], "fov_y": 50, "near": 0.1, "far": 50}
 #: The swatch panel's colour (linear): nothing the renderer draws is this colour by chance.
@@ -36,23 +45,24 @@ class Swatch(panels.PanelKind):
 @pytest.fixture
 def swatch(monkeypatch):
     """Register Swatch for one test (and forget it afterwards)."""
-    monkeypatch.setattr(panels, "PANELS", dict(panels.PANELS))
-    monkeypatch.setattr(config, "PANEL_KINDS", list(config.PANEL_KINDS))
-    return panels.register(Swatch())
+    monkeypatch.setattr(schema_panels, "PANEL_KINDS", list(schema_panels.PANEL_KINDS))
+    kind = panels.register(Swatch())
+    yield kind
+    panel_base.PANELS.unregister(kind.name)
 
 
 def test_a_registered_panel_kind_is_drawn_laid_out_and_listed(make_job, swatch):
     job = make_job(raw=scene_dict(panels=["primary", "swatch"]))
-    frame = pipeline.render_frame(job, 0)
+    frame = renderer.render_frame(job, 0)
     np.testing.assert_array_equal(frame.panels["swatch"], np.broadcast_to(np.float32(SWATCH), (48, 64, 3)))
     np.testing.assert_array_equal(frame.image[:, 64:], frame.panels["swatch"])  # second in the row
-    assert pipeline.frame_files(job, 0)["swatch"] == "swatch/0000.txt"
-    assert "sidecar" not in pipeline.frame_files(job, 0)  # it samples no rays
+    assert frame_records.frame_files(job.config, len(job.frames), 0)["swatch"] == "swatch/0000.txt"
+    assert "sidecar" not in frame_records.frame_files(job.config, len(job.frames), 0)  # it samples no rays
 
 
 def test_the_live_matrix_goes_by_priority_then_by_order(make_job, swatch):
     def shown(panel_list):
-        cfg = config.validate(scene_dict(panels=panel_list, cameras={"primary": scene_dict()["cameras"]["primary"],
+        cfg = schema.validate(scene_dict(panels=panel_list, cameras={"primary": scene_dict()["cameras"]["primary"],
                                                                     "side": OBSERVER, "top": OBSERVER}))
         return panels.matrix_panel(cfg)
 
@@ -62,7 +72,7 @@ def test_the_live_matrix_goes_by_priority_then_by_order(make_job, swatch):
     assert shown(["depth", "swatch"]) == "swatch"
     assert shown(["depth"]) is None
     job = make_job(raw=scene_dict(panels=["depth", "swatch"]))
-    assert pipeline.render_frame(job, 0).layout["swatch"].dropped[0]["text"] == "matrix shown"
+    assert renderer.render_frame(job, 0).layout["swatch"].dropped[0]["text"] == "matrix shown"
 
 
 def test_a_panel_kind_must_be_new_and_draw(swatch):
@@ -77,8 +87,8 @@ def test_a_panel_kind_must_be_new_and_draw(swatch):
 
 
 def test_unregistered_panel_names_are_still_config_errors():
-    with pytest.raises(config.ConfigError, match="no camera or panel kind named 'swatch'"):
-        config.validate(scene_dict(panels=["primary", "swatch"]))
+    with pytest.raises(errors.ConfigError, match="no camera or panel kind named 'swatch'"):
+        schema.validate(scene_dict(panels=["primary", "swatch"]))
 
 
 def test_the_frame_context_is_frozen(make_job):
@@ -89,9 +99,9 @@ def test_the_frame_context_is_frozen(make_job):
         ctx.size = 3
 
 
-@pytest.mark.parametrize("name", sorted(config.SHAPES))
+@pytest.mark.parametrize("name", sorted(shapes.SHAPES))
 def test_every_shape_encloses_its_mesh_in_its_bounding_radius(name):
-    params = config.SHAPES[name].model_validate({"shape": name}).model_dump()
+    params = shapes.SHAPES[name].model_validate({"shape": name}).model_dump()
     mesh, _ = scene.shape_mesh(name, params, 1e-2)
     radius = scene.bounding_radius(name, params)
     reach = np.linalg.norm(np.asarray(mesh.vertices), axis=1).max()
@@ -99,7 +109,7 @@ def test_every_shape_encloses_its_mesh_in_its_bounding_radius(name):
 
 
 def test_a_shape_without_bounds_is_refused_and_unknown_shapes_have_none():
-    class Wedge(config.Placement):
+    class Wedge(shapes.Placement):
         shape: Literal["wedge"]
 
         @staticmethod
@@ -107,8 +117,8 @@ def test_a_shape_without_bounds_is_refused_and_unknown_shapes_have_none():
             return trimesh.creation.box(), None
 
     with pytest.raises(TypeError, match="bounding_radius"):
-        config.register_shape(Wedge)
-    assert "wedge" not in config.SHAPES
+        shapes.register_shape(Wedge)
+    assert "wedge" not in shapes.SHAPES
     with pytest.raises(ValueError, match="unknown shape 'wedge'"):
         scene.bounding_radius("wedge", {"radius": 1.0, "height": 2.0})  # no silent hypot(radius, height / 2)
     with pytest.raises(ValueError, match="unknown shape 'wedge'"):

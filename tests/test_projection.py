@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from projrender import projection, spaces
-from projrender.projection import Frustum, blended, center_of_projection, orthographic, perspective
+from projrender.maths import projection
+from projrender.maths import spaces
+from projrender.maths.projection import Frustum, blended, center_of_projection, orthographic, perspective
 
 SYMMETRIC = Frustum.from_fov(40.0, 16 / 9, 0.5, 30.0)
 ASYMMETRIC = Frustum(-0.3, 0.5, -0.1, 0.35, 0.5, 30.0)
@@ -209,7 +210,7 @@ def test_the_documented_examples_hold():
     the documentation stay true (the same as ``pytest --doctest-modules``)."""
     import doctest
 
-    from projrender import projection as module
+    from projrender.maths import projection as module
 
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted >= 6 and result.failed == 0

@@ -6,8 +6,11 @@ import numba
 import numpy as np
 import pytest
 
-from projrender import overlay, raster
-from projrender.camera import Camera
+from projrender.drawing import clip
+from projrender.drawing import raster
+from projrender.drawing import target as target_mod
+from projrender.overlay import volume
+from projrender.maths.camera import Camera
 
 W, H = 320, 240
 WHITE = (1.0, 1.0, 1.0, 1.0)
@@ -20,8 +23,8 @@ def camera(O=0.0, eye=(0, 0, 0), target=(0, 0, -1)):
 def blank(cam, depth=None):
     img = np.zeros((H, W, 3), np.float32)
     if depth is None:
-        return raster.Target.blank(img, cam.clip_from_eye, cam.eye_from_world)
-    return raster.Target(img, depth.astype(np.float32), cam.clip_from_eye, cam.eye_from_world)
+        return target_mod.Target.blank(img, cam.clip_from_eye, cam.eye_from_world)
+    return target_mod.Target(img, depth.astype(np.float32), cam.clip_from_eye, cam.eye_from_world)
 
 
 def coverage(t):
@@ -94,7 +97,7 @@ def test_huge_segments_are_clipped_in_float_before_integers():
 
 def sphere_depth(cam, centre, radius):
     """Analytic eye depth of a sphere per pixel (inf where missed)."""
-    from projrender import spaces
+    from projrender.maths import spaces
     xs, ys = spaces.pixel_centres_ndc(W, H)
     o, d = cam.rays_ndc(xs[None, :], ys[:, None])
     oc = o - centre
@@ -163,7 +166,7 @@ def test_textured_quad_maps_the_texture_perspective_correctly():
     tex[:, :, 0] = (np.arange(W) + 0.5)[None, :] / W  # u ramp
     tex[:, :, 1] = (np.arange(H) + 0.5)[:, None] / H  # v ramp
     # the near-plane quad fills the view exactly: the image comes back
-    quad, uv = overlay.near_plane_quad(cam)
+    quad, uv = volume.near_plane_quad(cam)
     t = blank(cam)
     raster.draw_polygon(t, quad, (1, 1, 1, 1), texture=tex, uv=uv)
     np.testing.assert_allclose(t.image[..., :2], tex[..., :2], atol=2e-3)
@@ -199,13 +202,13 @@ def test_depth_bias_is_measured_in_pixels_not_raw_depth():
     cam = camera()
     near, far = blank(cam, np.full((H, W), 2.0)), blank(cam, np.full((H, W), 50.0))
     # a flat wall: the bias is DEPTH_BIAS_PX footprints, which grow with depth
-    fp2 = raster.footprint(2.0, cam.clip_from_eye, W, H)
-    assert near.bias[H // 2, W // 2] == pytest.approx(raster.DEPTH_BIAS_PX * fp2, rel=1e-5)
+    fp2 = target_mod.footprint(2.0, cam.clip_from_eye, W, H)
+    assert near.bias[H // 2, W // 2] == pytest.approx(target_mod.DEPTH_BIAS_PX * fp2, rel=1e-5)
     assert far.bias[H // 2, W // 2] == pytest.approx(25 * near.bias[H // 2, W // 2], rel=1e-4)
     # orthographic: the footprint does not change with depth
     ortho = camera(O=1.0)
-    assert raster.footprint(2.0, ortho.clip_from_eye, W, H) == pytest.approx(
-        raster.footprint(50.0, ortho.clip_from_eye, W, H))
+    assert target_mod.footprint(2.0, ortho.clip_from_eye, W, H) == pytest.approx(
+        target_mod.footprint(50.0, ortho.clip_from_eye, W, H))
 
 
 def test_output_does_not_depend_on_the_order_of_bands():
@@ -224,12 +227,12 @@ def test_output_does_not_depend_on_the_order_of_bands():
     images = []
     try:
         for threads in (1, numba.config.NUMBA_NUM_THREADS):
-            raster.use_threads(threads)
+            target_mod.use_threads(threads)
             t = blank(cam)
             raster.draw_segments(t, p0, p1, col, width=2.5)
             images.append(t.image)
     finally:
-        raster.use_threads(before)
+        target_mod.use_threads(before)
     assert images[0].max() > 0.5 and (images[0] > 0).mean() > 0.2  # many overlapping segments drawn
     np.testing.assert_array_equal(images[0], images[1])
     # screen segments well inside both images (nothing clipped): a taller image moves the band edges
@@ -237,8 +240,8 @@ def test_output_does_not_depend_on_the_order_of_bands():
     b = np.clip(a + rng.normal(0, 40, (n, 2)), 4, [W - 4, H - 4])
     tall = H + 37
     assert -(-H // raster.ROW_BANDS) != -(-tall // raster.ROW_BANDS)
-    short_t = raster.Target.blank(np.zeros((H, W, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
-    tall_t = raster.Target.blank(np.zeros((tall, W, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
+    short_t = target_mod.Target.blank(np.zeros((H, W, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
+    tall_t = target_mod.Target.blank(np.zeros((tall, W, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
     raster.draw_screen_segments(short_t, a, b, col, width=3.0)
     raster.draw_screen_segments(tall_t, a, b, col, width=3.0)
     assert short_t.image.max() > 0.5
@@ -250,7 +253,7 @@ def test_output_does_not_depend_on_the_order_of_bands():
 def test_the_footprint_is_one_pixel_at_its_depth(O):
     cam = camera(O=O, eye=(1, 2, 3), target=(0, 0, -4))
     for depth in (2.0, 7.0, 40.0):
-        fp = raster.footprint(depth, cam.clip_from_eye, W, H)
+        fp = target_mod.footprint(depth, cam.clip_from_eye, W, H)
         eye = np.array([[0, 0, -depth, 1], [fp, 0, -depth, 1], [0, fp, -depth, 1]])
         xy = cam.project((eye @ cam.world_from_eye.T)[:, :3])
         step = max(abs(xy[1, 0] - xy[0, 0]), abs(xy[2, 1] - xy[0, 1]))  # the finer axis
@@ -264,7 +267,7 @@ def test_the_perspective_parameter_finds_the_world_point_under_a_screen_point():
     a, b = np.array([-1.0, 0.5, -2.0]), np.array([2.0, -1.0, -30.0])  # 15 times deeper: far from linear
     w = np.array([cam.clip_from_world[3, :3] @ p + cam.clip_from_world[3, 3] for p in (a, b)])
     s = np.linspace(0.0, 1.0, 11)
-    u = raster.perspective_parameter(s, 1.0 / w[0], 1.0 / w[1])
+    u = clip.perspective_parameter(s, 1.0 / w[0], 1.0 / w[1])
     screen = cam.project(np.array([a, b]))
     np.testing.assert_allclose(cam.project(a + u[:, None] * (b - a)), screen[0] + s[:, None] * (screen[1] - screen[0]),
                                atol=1e-9)

@@ -7,9 +7,16 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import batch, io, pipeline, spaces
-from projrender.camera import Camera, stratified_offsets
-from projrender.trace import EmbreeTracer
+from projrender.batch import sweep as batch_sweep
+from projrender.pipeline import jobs
+from projrender.pipeline import renderer
+from projrender.maths import spaces
+from projrender.output import atomic
+from projrender.output import images
+from projrender.schema.scene import DEFAULT_AMBIENT
+from projrender.views import view as view_mod
+from projrender.maths.camera import Camera, stratified_offsets
+from projrender.tracing.embree import EmbreeTracer
 
 #: reprojection of a hit to its pixel centre (issue 2)
 REPROJECTION_TOLERANCE_PX = 1e-3
@@ -30,7 +37,7 @@ def cameras_under_test():
 
 @pytest.fixture(scope="module")
 def backdrop(tmp_path_factory):
-    job = pipeline.job_from_dict(scene_dict(BACKDROP), tmp_path_factory.mktemp("o"))
+    job = jobs.job_from_dict(scene_dict(BACKDROP), tmp_path_factory.mktemp("o"))
     return job.scene()
 
 
@@ -90,7 +97,7 @@ def test_depth_aov_of_a_sphere_matches_the_analytic_intersection(make_job, O):
     job = make_job(objects=[{"shape": "sphere", "radius": radius, "center": centre.tolist()}],
                    camera={"eye": [0, 0, 4], "fov_y": 40, "near": 0.5, "far": 20, "O": O},
                    width=160, height=120, output={"aovs": ["depth"]})
-    frame = pipeline.render_frame(job, 0)
+    frame = renderer.render_frame(job, 0)
     view, cam = frame.views["primary"], frame.cameras["primary"]
     expected, cos = analytic_sphere_depth(cam, centre, radius)
     analytic_hit = np.isfinite(expected)
@@ -134,7 +141,7 @@ def test_output_does_not_depend_on_the_thread_count(backdrop):
     images = []
     for threads in (1, 2, 3):
         tracer = EmbreeTracer(meshes, threads=threads)
-        view = pipeline.render_view(tracer, cam, palette, samples=4, seed=7, aovs={"depth", "normal", "object_id"},
+        view = view_mod.render_view(tracer, cam, palette, ambient=DEFAULT_AMBIENT, samples=4, seed=7, aovs={"depth", "normal", "object_id"},
                                     object_index=np.arange(len(meshes)))
         images.append((view.rgb, view.depth, view.normal, view.object_id))
         tracer.close()
@@ -144,9 +151,9 @@ def test_output_does_not_depend_on_the_thread_count(backdrop):
 
 
 def test_samples_antialias_the_silhouette(make_job):
-    one = pipeline.render_frame(make_job(width=80, height=60), 0).views["primary"]
+    one = renderer.render_frame(make_job(width=80, height=60), 0).views["primary"]
     many_job = make_job(raw=scene_dict(width=80, height=60, image={"width": 80, "height": 60, "samples": 16}))
-    many = pipeline.render_frame(many_job, 0).views["primary"]
+    many = renderer.render_frame(many_job, 0).views["primary"]
     assert set(np.unique(one.alpha)) <= {0.0, 1.0}
     partial = (many.alpha > 0) & (many.alpha < 1)
     assert partial.sum() > 50  # a rim of fractional coverage
@@ -155,7 +162,7 @@ def test_samples_antialias_the_silhouette(make_job):
     r_px = cam.pixels_per_unit(5.0) / cam.max_off_axis_secant * math.tan(math.asin(1 / 5)) * 5
     assert abs(many.alpha.sum() - math.pi * r_px ** 2) < 0.01 * math.pi * r_px ** 2
     # and the same config renders the same pixels again
-    again = pipeline.render_frame(many_job, 0).views["primary"]
+    again = renderer.render_frame(many_job, 0).views["primary"]
     assert np.array_equal(again.rgb, many.rgb)
 
 
@@ -163,7 +170,7 @@ def test_infinite_far_plane_sees_everything_ahead(make_job):
     far_away = [{"shape": "sphere", "radius": 300.0, "center": [0, 0, -5000]}]
     for far, hit in ((1000.0, False), (math.inf, True)):
         for O in (0.0, 0.6, 1.0):
-            view = pipeline.render_frame(make_job(objects=far_away, camera={
+            view = renderer.render_frame(make_job(objects=far_away, camera={
                 "eye": [0, 0, 5], "fov_y": 40, "near": 0.5, "far": far, "O": O, "focus": 5}), 0).views["primary"]
             assert bool(view.alpha[24, 32]) is hit, (far, O)
 
@@ -171,15 +178,15 @@ def test_infinite_far_plane_sees_everything_ahead(make_job):
 def test_sweep_writes_frames_aovs_and_manifest(make_job):
     vary = {"cameras.primary.O": {"from": 0.0, "to": 1.0, "ease": "linear"}}
     job = make_job(raw=scene_dict(frames=3, vary=vary, output={"aovs": ["depth"]}))
-    summary = batch.render_sweep(job)
+    summary = batch_sweep.render_sweep(job)
     m = json.loads(summary.manifest.read_text())
     assert [f["O"] for f in m["frames"]] == [0.0, 0.5, 1.0]
     for entry in m["frames"]:
         for rel in entry["files"].values():
             assert (summary.manifest.parent / rel).is_file()
-        png, _ = io.read_image(summary.manifest.parent / entry["files"]["frame"])
+        png, _ = images.read_image(summary.manifest.parent / entry["files"]["frame"])
         assert png.shape == (48, 64, 3) and png.dtype == np.uint8
-        exr, spec = io.read_image(summary.manifest.parent / entry["files"]["aov_primary"])
+        exr, spec = images.read_image(summary.manifest.parent / entry["files"]["aov_primary"])
         assert spec.channelnames == ("R", "G", "B", "A", "Z")
         assert np.all(exr[..., 4][exr[..., 3] == 0] == 0) and exr[..., 4].max() > 3.5
         cam = entry["cameras"]["primary"]
@@ -190,7 +197,7 @@ def test_sweep_writes_frames_aovs_and_manifest(make_job):
     np.testing.assert_allclose(m["frames"][1]["cameras"]["primary"]["center_of_projection"], eye + [0, 0, 5.0],
                                atol=1e-9)
     assert m["frames"][2]["cameras"]["primary"]["center_of_projection"] is None
-    assert not list(summary.out_dir.rglob(f"*{io.TMP_MARKER}"))
+    assert not list(summary.out_dir.rglob(f"*{atomic.TMP_MARKER}"))
 
 
 @pytest.mark.parametrize("jitter", [False, True])

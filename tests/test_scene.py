@@ -8,9 +8,14 @@ import numpy as np
 import pytest
 import trimesh
 
-from projrender import pipeline, scene
-from projrender.camera import Camera
-from projrender.config import SHAPES, ConfigError
+from projrender.pipeline import renderer
+from projrender.geometry import clean
+from projrender.geometry import meshfile
+from projrender.geometry import scene
+from projrender.schema.shapes import tessellate
+from projrender.maths.camera import Camera
+from projrender.errors import ConfigError
+from projrender.schema.shapes import SHAPES
 
 VIEW = Camera.look_at([0, 0, 10], [0, 0, 0], width=320, height=240, near=0.5, far=50)
 
@@ -57,11 +62,11 @@ def test_placement_order_is_scale_rotate_translate():
 
 def test_segments_rule_keeps_the_sagitta_under_the_tolerance():
     for radius, tol in [(1.0, 1e-3), (5.0, 0.01), (0.1, 1e-4)]:
-        n = scene.segments_for(radius, tol)
+        n = tessellate.segments_for(radius, tol)
         assert radius * (1 - math.cos(math.pi / n)) <= tol
-        assert radius * (1 - math.cos(math.pi / (n - 1))) > tol or n == scene.MIN_SEGMENTS
-    assert scene.segments_for(1.0, 1e-12) == scene.MAX_SEGMENTS
-    assert scene.segments_for(1.0, 10.0) == scene.MIN_SEGMENTS
+        assert radius * (1 - math.cos(math.pi / (n - 1))) > tol or n == tessellate.MIN_SEGMENTS
+    assert tessellate.segments_for(1.0, 1e-12) == tessellate.MAX_SEGMENTS
+    assert tessellate.segments_for(1.0, 10.0) == tessellate.MIN_SEGMENTS
 
 
 def test_bigger_images_and_closer_cameras_get_finer_tessellation():
@@ -77,7 +82,7 @@ def test_bigger_images_and_closer_cameras_get_finer_tessellation():
 
 def test_objects_behind_every_camera_get_the_coarsest_tessellation():
     o = build({"shape": "sphere", "radius": 1.0, "center": [0, 0, 30]}).objects[0]
-    assert o.segments == scene.MIN_SEGMENTS
+    assert o.segments == tessellate.MIN_SEGMENTS
 
 
 @pytest.mark.parametrize("ext", ["obj", "ply", "stl", "glb"])
@@ -111,7 +116,7 @@ def test_clean_triangles_drops_and_reports():
                   [0, 4, 5],      # collinear: zero area
                   [1, 1, 2],      # repeated index: zero area
                   [1, 4, 2]])     # fine
-    v2, f2, msgs = scene.clean_triangles(v, f, "m")
+    v2, f2, msgs = clean.clean_triangles(v, f, "m")
     assert len(f2) == 2 and np.isfinite(v2).all() and f2.max() < len(v2)
     text = " | ".join(msgs)
     assert "dropped 1 of 6 faces (vertex index out of range)" in text
@@ -122,9 +127,9 @@ def test_clean_triangles_drops_and_reports():
 def test_non_manifold_and_empty_meshes_are_reported():
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1.0]])
     fan = np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]])  # edge 0-1 shared by three faces
-    _, f, msgs = scene.clean_triangles(v, fan, "fan")
+    _, f, msgs = clean.clean_triangles(v, fan, "fan")
     assert len(f) == 3 and any("non-manifold (1 edges" in m for m in msgs)
-    _, f, msgs = scene.clean_triangles(np.zeros((0, 3)), np.zeros((0, 3), int), "nothing")
+    _, f, msgs = clean.clean_triangles(np.zeros((0, 3)), np.zeros((0, 3), int), "nothing")
     assert len(f) == 0 and "empty mesh" in msgs[0]
 
 
@@ -137,7 +142,7 @@ def test_bad_mesh_file_renders_with_warnings(make_job, tmp_path):
     assert len(geometry.objects) == 2
     text = " | ".join(geometry.warnings)
     assert "non-finite vertex" in text and "zero area" in text and "empty" in text
-    assert pipeline.render_frame(job, 0).image.max() > 0
+    assert renderer.render_frame(job, 0).image.max() > 0
 
 
 # ---------------------------------------------------------- center, translate
@@ -186,7 +191,7 @@ def test_an_obj_face_with_an_index_out_of_range_is_dropped_and_counted(make_job,
     geometry, _ = job.scene()
     assert [len(o.faces) for o in geometry.objects] == [1]
     assert any("dropped 1 of 2 faces (vertex index out of range)" in w for w in geometry.warnings)
-    assert pipeline.render_frame(job, 0).views["primary"].alpha.sum() > 10
+    assert renderer.render_frame(job, 0).views["primary"].alpha.sum() > 10
 
 
 def test_a_mesh_file_name_too_long_is_an_error_naming_the_key(make_job, tmp_path):
@@ -194,7 +199,7 @@ def test_a_mesh_file_name_too_long_is_an_error_naming_the_key(make_job, tmp_path
     with pytest.raises(ConfigError) as exc:
         make_job(objects=[{"mesh": name}], base_dir=tmp_path)
     assert "scene.objects[0].mesh: cannot read" in str(exc.value) and "File name too long" in str(exc.value)
-    with pytest.raises(scene.SceneError, match=r"scene.objects\[0\].mesh: cannot read .*File name too long"):
+    with pytest.raises(meshfile.SceneError, match=r"scene.objects\[0\].mesh: cannot read .*File name too long"):
         build({"mesh": name}, base_dir=tmp_path)
 
 
@@ -214,7 +219,7 @@ def test_huge_and_tiny_sizes_build_without_exceptions_or_numpy_warnings(obj, vie
     assert (geometry.triangle_count > 0) == kept
     assert all(np.isfinite(o.vertices).all() for o in geometry.objects)
     for o in geometry.objects:
-        assert o.segments is None or scene.MIN_SEGMENTS <= o.segments <= scene.MAX_SEGMENTS
+        assert o.segments is None or tessellate.MIN_SEGMENTS <= o.segments <= tessellate.MAX_SEGMENTS
 
 
 def test_an_eye_at_1e308_does_not_overflow_the_tessellation_rule():
@@ -226,7 +231,7 @@ def test_an_eye_at_1e308_does_not_overflow_the_tessellation_rule():
         m = scene.max_pixels_per_unit(np.array([0.0, 0.0, -1e308]), 1.0, [cam])
         o = build({"shape": "sphere", "radius": 1.0, "center": [0, 0, -1e308]}, [cam], validated=False).objects[0]
     assert m == math.inf or m >= 0
-    assert scene.MIN_SEGMENTS <= o.segments <= scene.MAX_SEGMENTS
+    assert tessellate.MIN_SEGMENTS <= o.segments <= tessellate.MAX_SEGMENTS
 
 
 @pytest.mark.parametrize("asked", [9, 10, 11, 12, 13])

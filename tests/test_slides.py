@@ -10,8 +10,22 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import scene_dict
-from projrender import batch, compose, config, io, labels, overlay, pipeline, spaces
-from projrender import layout as panel_layout
+from projrender.batch import sweep as batch_sweep
+from projrender.drawing import arrange
+from projrender.drawing import text
+from projrender import errors
+from projrender.pipeline import jobs
+from projrender.pipeline import records as frame_records
+from projrender.pipeline import renderer
+from projrender.pipeline import write as frame_write
+from projrender.maths import spaces
+from projrender.output import images
+from projrender.overlay import colours as colours_mod
+from projrender.overlay import rays as rays_mod
+from projrender.overlay import volume
+from projrender.products import figure as figure_mod
+from projrender.schema import config as schema
+from projrender.schema import figure as schema_figure
 
 OBJECTS = [{"shape": "sphere", "radius": 1.0, "center": [0, 0.3, 0], "color": [0.9, 0.5, 0.3]},
            {"shape": "plane", "size": [12, 12], "center": [0, -0.7, -1], "color": [0.5, 0.5, 0.5]}]
@@ -29,7 +43,7 @@ def figure_raw(figure, width=96, height=54, panels=("primary", "observer"), layo
 
 
 def plan_of(figure, **kw):
-    return panel_layout.figure_plan(config.validate(figure_raw(figure, **kw)))
+    return arrange.figure_plan(schema.validate(figure_raw(figure, **kw)))
 
 
 #: Frames of every shape the examples have: a 2-panel row (32:9), one 16:9
@@ -80,17 +94,17 @@ def test_any_sheet_is_sound(n, width, height, panels, layout, aspect, sheet, col
     raw = figure_raw({"O": [i / max(n - 1, 1) for i in range(n)], "width": sheet, "aspect": aspect,
                       "columns": columns}, width=width, height=height,
                      panels=("primary", "observer", "ndc", "depth")[:panels], layout=layout)
-    cfg = config.validate(raw)
+    cfg = schema.validate(raw)
     try:
-        plan = panel_layout.figure_plan(cfg)
-    except panel_layout.FigureTooSmall:
+        plan = arrange.figure_plan(cfg)
+    except arrange.FigureTooSmall:
         assert sheet is not None
         return
     assert_sound(plan.layout, cfg.figure.aspect_ratio)
     # unreachable (e.g. 14 rows in a column): the strips alone outgrow 40 captions
     assert plan.layout.caption_px >= plan.readable_px or not plan.reachable
     assert plan.reachable or sheet is None and (plan.layout.rows >= 14 or plan.layout.columns >= 4)
-    assert plan.text_px >= compose.MIN_TEXT_PX
+    assert plan.text_px >= text.MIN_TEXT_PX
 
 
 def test_a_row_of_wide_frames_is_not_a_thin_strip():
@@ -103,27 +117,27 @@ def test_a_row_of_wide_frames_is_not_a_thin_strip():
 @pytest.mark.parametrize("length,px", [("13.33in", 2000), ("33.87cm", 2000), ("338.7mm", 2000),
                                        ("960pt", 2000), ("2000px", 2000), (2000, 2000), ("6.5in", 975)])
 def test_physical_width_is_inches_times_dpi(length, px):
-    assert config.FigureConfig(O=[0], width=length, dpi=150).width_px == px
+    assert schema_figure.FigureConfig(O=[0], width=length, dpi=150).width_px == px
 
 
 @pytest.mark.parametrize("bad", ["13 furlongs", "-3in", "in", True, "0px", "20px"])
 def test_bad_widths_are_config_errors(bad):
-    with pytest.raises(config.ConfigError) as err:
-        config.validate(figure_raw({"O": [0], "width": bad}))
+    with pytest.raises(errors.ConfigError) as err:
+        schema.validate(figure_raw({"O": [0], "width": bad}))
     assert "figure.width: " in str(err.value)
 
 
 @pytest.mark.parametrize("figure", [{"O": [i / 39 for i in range(40)], "width": "100px"},
                                     {"O": [0, 1], "width": "2in", "dpi": 72, "caption_size": "60pt"}])
 def test_a_sheet_without_room_for_its_frames_is_a_config_error(figure, tmp_path):
-    with pytest.raises(config.ConfigError, match=r"figure\.width: .* px panels for \d+ frames; give a larger width"):
-        pipeline.job_from_dict(figure_raw(figure), tmp_path)
+    with pytest.raises(errors.ConfigError, match=r"figure\.width: .* px panels for \d+ frames; give a larger width"):
+        jobs.job_from_dict(figure_raw(figure), tmp_path)
 
 
 def test_rendered_sheet_has_the_width_and_dpi(tmp_path):
-    job = pipeline.job_from_dict(figure_raw({"O": [0, 1], "width": "4in", "dpi": 64, "caption_size": "9pt"}),
+    job = jobs.job_from_dict(figure_raw({"O": [0, 1], "width": "4in", "dpi": 64, "caption_size": "9pt"}),
                                  tmp_path)
-    sheet, spec = io.read_image(batch.render_figure(job))
+    sheet, spec = images.read_image(figure_mod.render_figure(job))
     assert sheet.shape[1] == 4 * 64 and sheet.shape[0] == 144
     assert spec.getattribute("XResolution") == 64 and spec.getattribute("ResolutionUnit") == "inch"
 
@@ -135,27 +149,27 @@ def ink_rows(coverage: np.ndarray) -> int:
 
 def test_caption_text_height_is_points_times_dpi_over_72(tmp_path):
     figure = {"O": [0, 1], "width": "8in", "dpi": 96, "caption_size": "30pt", "caption": "O = {O:.2f}"}
-    job = pipeline.job_from_dict(figure_raw(figure), tmp_path)
-    plan = panel_layout.figure_plan(job.config)
+    job = jobs.job_from_dict(figure_raw(figure), tmp_path)
+    plan = arrange.figure_plan(job.config)
     assert plan.layout.caption_px == 30 * 96 / 72 == 40
-    sheet, _ = io.read_image(batch.render_figure(job))
-    x, y = panel_layout.figure_cell_origin(0, plan.layout)
+    sheet, _ = images.read_image(figure_mod.render_figure(job))
+    x, y = arrange.figure_cell_origin(0, plan.layout)
     h, w = plan.layout.cell
     strip = spaces.srgb_to_linear(sheet[y + h:y + h + plan.layout.strip, x:x + w, 1] / 255.0)
-    colours = labels.theme_colours(job.config.theme)
-    bg, text = float(colours.figure_background[1]), float(colours.text[1])
-    coverage = (strip - bg) / (text - bg)  # the caption is the theme's text over its background in linear light
+    colours = colours_mod.theme_colours(job.config.theme)
+    bg, ink = float(colours.figure_background[1]), float(colours.text[1])
+    coverage = (strip - bg) / (ink - bg)  # the caption is the theme's text over its background in linear light
     measured = ink_rows(coverage)
-    mask, _, _ = compose.text_mask("O = 0.00", 40)
+    mask, _, _ = text.text_mask("O = 0.00", 40)
     assert abs(measured - ink_rows(mask)) <= 1
-    assert abs(measured - ink_rows(compose.text_mask("O = 0.00", 30)[0])) > 3  # points were converted
+    assert abs(measured - ink_rows(text.text_mask("O = 0.00", 30)[0])) > 3  # points were converted
     assert 0.6 * 40 <= measured <= 0.85 * 40  # the cap height of a 40 px font
 
 
 def test_text_defaults_to_the_readable_minimum():
     for n in (2, 5, 12):
         plan = plan_of({"O": [i / (n - 1) for i in range(n)], "width": "13.33in", "dpi": 150})
-        readable = math.ceil(plan.layout.height * panel_layout.MIN_TEXT_SHARE)
+        readable = math.ceil(plan.layout.height * arrange.MIN_TEXT_SHARE)
         assert plan.readable_px == readable == 29
         assert plan.layout.caption_px == readable
     plan = plan_of({"O": [0, 1], "width": "13.33in", "dpi": 150, "text_size": "20pt"})
@@ -163,11 +177,11 @@ def test_text_defaults_to_the_readable_minimum():
 
 
 def test_text_below_the_readable_minimum_is_a_warning(tmp_path, caplog):
-    job = pipeline.job_from_dict(figure_raw({"O": [0, 1], "width": "4in", "dpi": 72, "caption_size": "2pt"}),
+    job = jobs.job_from_dict(figure_raw({"O": [0, 1], "width": "4in", "dpi": 72, "caption_size": "2pt"}),
                                  tmp_path)
     with caplog.at_level(logging.WARNING, logger="projrender"):
         logging.getLogger("projrender").propagate = True
-        batch.render_figure(job)
+        figure_mod.render_figure(job)
     assert any("figure.caption_size: 2pt is" in r.getMessage() and "lecture hall" in r.getMessage()
                for r in caplog.records)
 
@@ -181,33 +195,33 @@ def coloured_job(tmp_path, frames=4, **rays):
     raw["cameras"]["observer"] = OBSERVER
     raw["overlay"] = {"rays": dict({"grid": [6, 4], "color_by": "distance", "colormap": "viridis",
                                     "marker_radius": 3}, **rays)}
-    return pipeline.job_from_dict(raw, tmp_path)
+    return jobs.job_from_dict(raw, tmp_path)
 
 
 def test_ray_colour_range_is_the_sweeps_robust_percentiles(tmp_path):
     job = coloured_job(tmp_path)
-    batch.render_sweep(job)
-    sidecars = [json.loads((tmp_path / pipeline.frame_files(job, k)["sidecar"]).read_text()) for k in range(4)]
+    batch_sweep.render_sweep(job)
+    sidecars = [json.loads((tmp_path / frame_records.frame_files(job.config, len(job.frames), k)["sidecar"]).read_text()) for k in range(4)]
     pooled = [r["distance"] for s in sidecars for r in s["rays"] if r["distance"] is not None]
-    expected = np.percentile(pooled, overlay.RANGE_PERCENTILES)
+    expected = np.percentile(pooled, colours_mod.RANGE_PERCENTILES)
     for s in sidecars:  # one scale for the whole sweep: no flicker
         assert s["color"]["by"] == "distance"
         np.testing.assert_allclose(s["color"]["range"], expected, rtol=1e-12)
     # narrower than the scene's bounds seen from the camera (what it was)
-    cam = pipeline.frame_cameras(job.frames[0])["primary"]
-    bounds_lo, bounds_hi = overlay.value_range(cam, *job.bounds, "distance")
+    cam = frame_records.frame_cameras(job.frames[0])["primary"]
+    bounds_lo, bounds_hi = colours_mod.value_range(cam, *job.bounds, "distance")
     assert expected[1] - expected[0] < 0.8 * (bounds_hi - bounds_lo)
     # the pixels use it: a sampled pixel on the primary panel shows the colormap at its ray's value
     # (where no text box of the panel covers it)
-    frame, _ = io.read_image(tmp_path / pipeline.frame_files(job, 2)["frame"])
-    boxes = [r["box"] for r in pipeline.render_frame(job, 2).layout["primary"].records]
+    frame, _ = images.read_image(tmp_path / frame_records.frame_files(job.config, len(job.frames), 2)["frame"])
+    boxes = [r["box"] for r in renderer.render_frame(job, 2).layout["primary"].records]
     shown = 0
     for r in sidecars[2]["rays"]:
         x, y = r["pixel"]
         if r["distance"] is None or any(b[0] <= x <= b[2] and b[1] <= y <= b[3] for b in boxes):
             continue
         shown += 1
-        want = overlay.colormap_rgba("viridis", np.array([r["distance"]]), *expected)[0, :3]
+        want = colours_mod.colormap_rgba("viridis", np.array([r["distance"]]), *expected)[0, :3]
         col, row = (int(v) for v in r["pixel"])
         got = spaces.srgb_to_linear(frame[row, col, :3] / 255.0)
         np.testing.assert_allclose(got, want, atol=0.02)
@@ -216,17 +230,17 @@ def test_ray_colour_range_is_the_sweeps_robust_percentiles(tmp_path):
 
 def test_a_given_range_is_kept(tmp_path):
     job = coloured_job(tmp_path, frames=2, range=[1.0, 9.0])
-    pipeline.write_frame(job, pipeline.render_frame(job, 1))
-    sidecar = json.loads((tmp_path / pipeline.frame_files(job, 1)["sidecar"]).read_text())
+    frame_write.write_frame(job, renderer.render_frame(job, 1))
+    sidecar = json.loads((tmp_path / frame_records.frame_files(job.config, len(job.frames), 1)["sidecar"]).read_text())
     assert sidecar["color"]["range"] == [1.0, 9.0] and sidecar["color"]["range_from"] == "overlay.rays.range"
 
 
 def test_sampled_range_edge_cases():
-    assert overlay.sampled_range(np.array([np.nan, np.inf]), (1.0, 2.0)) == (1.0, 2.0)
-    lo, hi = overlay.sampled_range(np.full(5, 3.0), (1.0, 2.0))
+    assert colours_mod.sampled_range(np.array([np.nan, np.inf]), (1.0, 2.0)) == (1.0, 2.0)
+    lo, hi = colours_mod.sampled_range(np.full(5, 3.0), (1.0, 2.0))
     assert lo < 3.0 < hi and hi - lo < 1e-4
     values = np.concatenate([np.linspace(2.5, 5.3, 98), [1.0, 7.7]])  # two outliers do not set the scale
-    lo, hi = overlay.sampled_range(values, (0.0, 1.0))
+    lo, hi = colours_mod.sampled_range(values, (0.0, 1.0))
     assert 2.5 <= lo < 2.6 and 5.2 < hi <= 5.3
 
 
@@ -243,14 +257,14 @@ def side_view(make_job, extend: bool):
                                     "far": 40, "O": 0.35}, width=480, height=270, panels=["observer"])
     raw["cameras"]["observer"] = {"eye": [18, 3, 6], "target": [0, 1.5, 6], "fov_y": 50, "near": 0.5, "far": 200}
     raw["overlay"] = {"rays": {"grid": [11, 6], "extend": extend}, "labels": False, "virtual_eye": False}
-    return pipeline.render_frame(make_job(raw=raw), 0)
+    return renderer.render_frame(make_job(raw=raw), 0)
 
 
 def test_dashed_extensions_stay_apart_where_they_converge(make_job):
     with_, without = side_view(make_job, True), side_view(make_job, False)
     ink = np.abs(with_.panels["observer"] - without.panels["observer"]).max(axis=-1)  # what the extensions add
     observer, primary = with_.cameras["observer"], with_.cameras["primary"]
-    near_centre = overlay.near_plane_quad(primary)[0].mean(axis=0)
+    near_centre = volume.near_plane_quad(primary)[0].mean(axis=0)
     cop, near = observer.project(np.array([primary.center_of_projection(), near_centre]))
     length = np.hypot(*(near - cop))
     rows, cols = np.mgrid[:ink.shape[0], :ink.shape[1]] + 0.5
@@ -267,7 +281,7 @@ def test_dashed_extensions_stay_apart_where_they_converge(make_job):
 @pytest.mark.parametrize("grid,count", [((11, 6), 15), ((16, 9), 15), ((3, 2), 6), ((1, 1), 1), ((40, 1), 5)])
 def test_extension_lattice(grid, count):
     nx, ny = grid
-    pick = overlay.extension_rays(grid).reshape(ny, nx)
+    pick = rays_mod.extension_rays(grid).reshape(ny, nx)
     assert pick.sum() == count
     assert pick[0, 0] and pick[0, -1] and pick[-1, 0] and pick[-1, -1]  # the corners frame the cone
 
@@ -289,17 +303,17 @@ def test_the_summary_says_the_gif_is_a_preview_and_its_text_size(tmp_path, cli_e
     r = subprocess.run([*cli_env, "render", str(path), "--out", str(tmp_path / "out")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     gif_line = next(line for line in r.stdout.splitlines() if line.startswith("gif:"))
-    text_px = compose.text_size_px(54) * 64 / (2 * 96)  # the frames' text, scaled with them
+    text_px = text.text_size_px(54) * 64 / (2 * 96)  # the frames' text, scaled with them
     assert "(64x" in gif_line and f"a preview: text {text_px:.0f} px high" in gif_line
 
 
 def test_a_light_theme_sheet_is_white_with_dark_captions(tmp_path):
     raw = figure_raw({"O": [0, 1], "width": "6in", "dpi": 96, "caption": "O = {O:.2f}"})
     raw["theme"] = "light"
-    job = pipeline.job_from_dict(raw, tmp_path)
-    sheet, _ = io.read_image(batch.render_figure(job))
-    plan = panel_layout.figure_plan(job.config)
-    x, y = panel_layout.figure_cell_origin(0, plan.layout)
+    job = jobs.job_from_dict(raw, tmp_path)
+    sheet, _ = images.read_image(figure_mod.render_figure(job))
+    plan = arrange.figure_plan(job.config)
+    x, y = arrange.figure_cell_origin(0, plan.layout)
     h, w = plan.layout.cell
     assert (sheet[0, 0, :3] >= 250).all()  # the light theme's figure background
     strip = sheet[y + h:y + h + plan.layout.strip, x:x + w, :3]

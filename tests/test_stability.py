@@ -11,11 +11,27 @@ import numpy as np
 import pytest
 
 from conftest import edge_and_vertex_rays, scene_dict
-from projrender import batch, compare, config, io, pipeline, raster, scene, spaces
-from projrender.camera import Camera
-from projrender.reference import ReferenceTracer
-from projrender.packets import PacketTracer
-from projrender.trace import EmbreeTracer, spawn_origins
+from projrender.apps import comparison as cmp
+from projrender.batch import resume
+from projrender.batch import sweep as batch_sweep
+from projrender.drawing import clip
+from projrender.drawing import raster
+from projrender.drawing import target as target_mod
+from projrender import errors
+from projrender.pipeline import jobs
+from projrender.pipeline import records as frame_records
+from projrender.pipeline import renderer
+from projrender.geometry import scene
+from projrender.maths import spaces
+from projrender.output import images
+from projrender.schema.scene import DEFAULT_AMBIENT
+from projrender.views import view as view_mod
+from projrender.schema import config as schema
+from projrender.maths.camera import Camera
+from projrender.tracing.reference import ReferenceTracer
+from projrender.tracing.packets import PacketTracer
+from projrender.tracing.base import spawn_origins
+from projrender.tracing.embree import EmbreeTracer
 
 #: The float32 Embree backends (one-ray and packets): the cases of float32 tracing run on both.
 EMBREE_TRACERS = pytest.mark.parametrize("embree_tracer", [EmbreeTracer, PacketTracer], ids=["embree", "packets"])
@@ -45,7 +61,7 @@ def moved(offset, k=1.0, **camera):
 
 
 def picture(make_job, raw):
-    return io.encode_srgb8(pipeline.render_frame(make_job(raw=raw), 0).views["primary"].over((0, 0, 0))).astype(int)
+    return images.encode_srgb8(renderer.render_frame(make_job(raw=raw), 0).views["primary"].over((0, 0, 0))).astype(int)
 
 
 @pytest.mark.parametrize("offset", [1e3, 1e4, 1e5, 1e6])
@@ -151,8 +167,8 @@ def test_S07_inverted_meshes_still_shade(make_job, embree_tracer):
     obj = geometry.objects[0]
     flipped = embree_tracer([(obj.vertices, obj.faces[:, ::-1])])  # every normal inwards
     cam, palette = job.views()[0], np.array([obj.color], np.float32)
-    outward = pipeline.render_view(tracer, cam, palette, aovs={"normal"})
-    inward = pipeline.render_view(flipped, cam, palette, aovs={"normal"})
+    outward = view_mod.render_view(tracer, cam, palette, ambient=DEFAULT_AMBIENT, aovs={"normal"})
+    inward = view_mod.render_view(flipped, cam, palette, ambient=DEFAULT_AMBIENT, aovs={"normal"})
     np.testing.assert_allclose(outward.rgb, inward.rgb, rtol=1e-6, atol=1e-7)
     assert outward.rgb.max() > 0.3
     np.testing.assert_allclose(outward.normal, inward.normal, atol=1e-6)  # faced towards the camera
@@ -169,21 +185,21 @@ def test_S07_inverted_meshes_still_shade(make_job, embree_tracer):
 ])
 def test_S08_bad_projections_are_errors_naming_the_key(camera, message):
     raw = scene_dict(camera=dict(CAMERA, **camera))
-    with pytest.raises(config.ConfigError) as exc:
-        config.validate(raw)
+    with pytest.raises(errors.ConfigError) as exc:
+        schema.validate(raw)
     assert message in str(exc.value)
 
 
 def test_S09_a_segment_crossing_the_eye_plane_is_clipped_before_the_divide():
     cam = Camera.look_at([0, 0, 0], [0, 0, -1], width=160, height=120, near=0.5, far=50)
-    target = raster.Target.blank(np.zeros((120, 160, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
-    keep, screen, inv_w, t = raster.clip_segments(target, np.array([[-1.0, 0, -5]]), np.array([[3.0, 0, 5]]))
+    target = target_mod.Target.blank(np.zeros((120, 160, 3), np.float32), cam.clip_from_eye, cam.eye_from_world)
+    keep, screen, inv_w, t = clip.clip_segments(target, np.array([[-1.0, 0, -5]]), np.array([[3.0, 0, 5]]))
     assert keep[0] and np.all(inv_w > 0)
     assert screen[0, 0] < screen[0, 2]  # still runs left to right: nothing wrapped round
     # a point behind the eye divided without clipping lands on the wrong side
     behind = cam.project(np.array([[3.0, 0, 5]]))[0]
     assert behind[0] < screen[0, 0]
-    assert raster.clip_segments(target, np.array([[np.nan, 0, -5]]), np.array([[1.0, 0, -5]]))[0].sum() == 0
+    assert clip.clip_segments(target, np.array([[np.nan, 0, -5]]), np.array([[1.0, 0, -5]]))[0].sum() == 0
 
 
 def test_S10_overlay_depth_test_uses_eye_depth_with_a_pixel_bias():
@@ -191,8 +207,8 @@ def test_S10_overlay_depth_test_uses_eye_depth_with_a_pixel_bias():
     # a wall at depth 10 and one at depth 40: the bias grows with the footprint
     for depth in (10.0, 40.0):
         wall = np.full((120, 160), depth, np.float32)
-        t = raster.Target(np.zeros((120, 160, 3), np.float32), wall, cam.clip_from_eye, cam.eye_from_world)
-        fp = raster.footprint(depth, cam.clip_from_eye, 160, 120)
+        t = target_mod.Target(np.zeros((120, 160, 3), np.float32), wall, cam.clip_from_eye, cam.eye_from_world)
+        fp = target_mod.footprint(depth, cam.clip_from_eye, 160, 120)
         on = np.array([[0.0, 0.0, -depth]])
         just_behind = np.array([[0.0, 0.0, -depth - 3 * fp]])  # three pixels' worth behind the wall
         assert raster.draw_discs(t, on, (1, 1, 1, 1)).all() and t.image.max() > 0.9
@@ -205,28 +221,28 @@ def test_S11_a_nan_pixel_fails_a_golden_comparison_whatever_the_thresholds(tmp_p
     ref = np.zeros((8, 8), np.float32)
     res = ref.copy()
     res[3, 4] = np.inf
-    io.write_exr(tmp_path / "a.exr", {"Y": ref})
-    io.write_exr(tmp_path / "b.exr", {"Y": res})
-    loose = compare.Thresholds(fail=1e30, failpercent=100, warn=1e30, allow=10 ** 9)
-    r = compare.compare_images(tmp_path / "a.exr", tmp_path / "b.exr", loose)
+    images.write_exr(tmp_path / "a.exr", {"Y": ref})
+    images.write_exr(tmp_path / "b.exr", {"Y": res})
+    loose = cmp.Thresholds(fail=1e30, failpercent=100, warn=1e30, allow=10 ** 9)
+    r = cmp.compare_images(tmp_path / "a.exr", tmp_path / "b.exr", loose)
     assert r.status == "fail" and "non-finite" in r.message
 
 
 def test_S12_an_empty_scene_renders_its_background_with_a_warning(make_job):
     job = make_job(objects=[])
     assert any("empty" in w for w in job.scene()[0].warnings)
-    view = pipeline.render_frame(job, 0).views["primary"]
+    view = renderer.render_frame(job, 0).views["primary"]
     assert not view.alpha.any()
 
 
 def test_S13_an_interrupted_batch_never_counts_a_truncated_frame(tmp_path):
-    job = pipeline.job_from_dict(scene_dict(output={"aovs": ["depth"]}), tmp_path)
-    batch.render_sweep(job)
-    files = pipeline.frame_files(job, 0)
-    assert batch.verify_frame(tmp_path, files, job.digest) is not None
+    job = jobs.job_from_dict(scene_dict(output={"aovs": ["depth"]}), tmp_path)
+    batch_sweep.render_sweep(job)
+    files = frame_records.frame_files(job.config, len(job.frames), 0)
+    assert resume.verify_frame(tmp_path, files, job.digest) is not None
     exr = tmp_path / files["aov_primary"]
     exr.write_bytes(exr.read_bytes()[: exr.stat().st_size // 2])
-    assert batch.verify_frame(tmp_path, files, job.digest) is None
+    assert resume.verify_frame(tmp_path, files, job.digest) is None
 
 
 def test_S14_degenerate_nan_bearing_and_empty_meshes_render_with_warnings(make_job, tmp_path):
@@ -239,7 +255,7 @@ def test_S14_degenerate_nan_bearing_and_empty_meshes_render_with_warnings(make_j
     text = " | ".join(geometry.warnings)
     assert "dropped 1 of 4 faces (non-finite vertex)" in text and "dropped 2 of 4 faces (zero area)" in text
     assert "empty mesh" in text
-    view = pipeline.render_frame(job, 0).views["primary"]
+    view = renderer.render_frame(job, 0).views["primary"]
     assert view.alpha.sum() > 10  # the one good triangle is there
     m = json.loads(json.dumps(geometry.warnings))  # warnings are plain strings, manifest-ready
     assert len(m) == len(geometry.warnings)
@@ -254,7 +270,7 @@ def test_S15_normals_from_embree_are_normalised_and_faced(embree_tracer):
     hits = tracer.intersect(o, d, 1.0)
     lengths = np.linalg.norm(hits.normal[hits.mask], axis=1)
     assert np.ptp(lengths) > 1e-3  # Embree's Ng is not unit length...
-    from projrender.shade import facing_normals
+    from projrender.views.shade import facing_normals
     n = facing_normals(hits.normal[hits.mask], d[hits.mask])
     np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1, atol=1e-6)  # ...ours is
     assert np.all((n * d[hits.mask]).sum(1) < 0)  # and faces the ray
@@ -277,8 +293,8 @@ def test_S16_small_scenes_keep_every_triangle_and_pixel(make_job, k):
     assert counts(scaled(k, 1920, 1080)) == (counts(scaled(1.0, 1920, 1080))[0], [])  # the tessellation alone
     metres, small = scaled(1.0, 240, 180), scaled(k, 240, 180)
     assert counts(small) == (counts(metres)[0], [])
-    np.testing.assert_array_equal(pipeline.render_frame(small, 0).views["primary"].alpha > 0,
-                                  pipeline.render_frame(metres, 0).views["primary"].alpha > 0)
+    np.testing.assert_array_equal(renderer.render_frame(small, 0).views["primary"].alpha > 0,
+                                  renderer.render_frame(metres, 0).views["primary"].alpha > 0)
 
 
 def _far_box_scene(far_box_center, camera):
@@ -294,8 +310,8 @@ def test_S17_an_object_no_camera_sees_does_not_cost_precision_where_the_cameras_
     camera = {"eye": [0, 0, 5], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 30}
     alone = make_job(raw=_far_box_scene(None, camera))
     with_box = make_job(raw=_far_box_scene([1e7, 0, 0], camera))
-    mask = pipeline.render_frame(alone, 0).views["primary"].alpha > 0
-    box_mask = pipeline.render_frame(with_box, 0).views["primary"].alpha > 0
+    mask = renderer.render_frame(alone, 0).views["primary"].alpha > 0
+    box_mask = renderer.render_frame(with_box, 0).views["primary"].alpha > 0
     assert mask.sum() > 500
     assert (mask != box_mask).sum() <= 4  # a handful of silhouette pixels at most
     assert not any("float32" in w for w in with_box.scene()[0].warnings)  # the box is seen by no camera

@@ -16,7 +16,9 @@ import pytest
 import yaml
 
 from conftest import ROOT, chromium
-from projrender import pipeline
+from projrender.pipeline import jobs
+from projrender.pipeline import renderer
+from projrender.pipeline import write as frame_write
 
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 SIZES = [(320, 180), (640, 360), (1920, 1080)]
@@ -60,8 +62,8 @@ def test_no_two_texts_overlap_in_the_browsers_layout_of_the_svg(path, size, tmp_
     raw.setdefault("sweep", {})["frames"] = 2
     raw.setdefault("output", {}).update(vector=["svg"], aovs=[], animation=[])
     raw.pop("figure", None)
-    job = pipeline.job_from_dict(raw, tmp_path / "out", base_dir=ROOT)
-    record = pipeline.write_frame(job, pipeline.render_frame(job, 1))
+    job = jobs.job_from_dict(raw, tmp_path / "out", base_dir=ROOT)
+    record = frame_write.write_frame(job, renderer.render_frame(job, 1))
     panels = browser_boxes(job.out_dir / record["files"]["vector"], tmp_path)
     assert len(panels) == len(job.config.panels) and any(panels)
     for boxes in panels:

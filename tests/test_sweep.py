@@ -4,12 +4,14 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender import config, sweep
+from projrender import errors
+from projrender.schema import config as schema
+from projrender.schema import schedule
 
 
 def frames_of(vary, frames=5, **kw):
     raw = scene_dict(frames=frames, vary=vary, **kw)
-    return sweep.frame_configs(raw, config.validate(raw))
+    return schedule.frame_configs(raw, schema.validate(raw))
 
 
 @pytest.mark.parametrize("ease,mid", [("linear", 0.5), ("smoothstep", 0.5), ("ease-in", 0.25), ("ease-out", 0.75)])
@@ -51,6 +53,6 @@ def test_without_vary_every_frame_is_the_base_config():
     ({"cameras.primary.O": {"from": 0, "to": 1, "ease": "bounce"}}, "sweep.vary.cameras.primary.O.ease"),
 ])
 def test_bad_vary_entries(vary, expected):
-    with pytest.raises(config.ConfigError) as exc:
+    with pytest.raises(errors.ConfigError) as exc:
         frames_of(vary)
     assert expected in str(exc.value)

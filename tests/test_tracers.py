@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 import yaml
 
-from projrender import pipeline, scene
-from projrender.config import read_yaml
-from projrender.reference import ReferenceTracer
-from projrender.trace import BACKENDS, EmbreeTracer, make_tracer
+from projrender.pipeline import jobs
+from projrender.pipeline import renderer
+from projrender.geometry import scene
+from projrender.schema.yamlfile import read_yaml
+from projrender.tracing.reference import ReferenceTracer
+from projrender.tracing import BACKENDS, make_tracer
+from projrender.tracing.embree import EmbreeTracer
 
 GOLDEN = Path(__file__).parent / "golden" / "configs"
 #: Share of pixels whose coverage (hit or miss) may differ between the
@@ -86,8 +89,8 @@ def test_every_golden_config_renders_alike_with_both_backends(tmp_path, config):
         data = yaml.safe_load(yaml.safe_dump(raw))
         data.setdefault("trace", {})["backend"] = backend
         data.setdefault("output", {})["aovs"] = ["depth"]
-        job = pipeline.job_from_dict(data, tmp_path / backend, base_dir=config.parent)
-        frame = pipeline.render_frame(job, 0)
+        job = jobs.job_from_dict(data, tmp_path / backend, base_dir=config.parent)
+        frame = renderer.render_frame(job, 0)
         views[backend] = frame.views
     for name, a in views["embree"].items():
         b = views["reference"][name]

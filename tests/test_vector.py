@@ -10,7 +10,24 @@ import numpy as np
 import pytest
 
 from conftest import chromium, scene_dict
-from projrender import batch, compose, config, pipeline, raster, spaces, vector
+from projrender.batch import resume
+from projrender.batch import sweep as batch_sweep
+from projrender.drawing import marks
+from projrender.drawing import raster
+from projrender.drawing import target as target_mod
+from projrender.drawing import text
+from projrender import errors
+from projrender.pipeline import jobs
+from projrender.pipeline import records as frame_records
+from projrender.pipeline import renderer
+from projrender.pipeline import write as frame_write
+from projrender.maths import spaces
+from projrender.output import document
+from projrender.output import images
+from projrender.output.formats import pdf as pdf_format
+from projrender.output.formats import svg as svg_format
+from projrender.products import figure as figure_mod
+from projrender.schema import config as schema
 
 SVG_NS = {"s": "http://www.w3.org/2000/svg"}
 
@@ -59,10 +76,10 @@ def grid_config():
 @pytest.fixture(scope="module")
 def grid(tmp_path_factory):
     """The grid frame written (PNG, SVG, PDF): (job, frame, record, document)."""
-    job = pipeline.job_from_dict(grid_config(), tmp_path_factory.mktemp("grid") / "out")
-    frame = pipeline.render_frame(job, 0)
-    record = pipeline.write_frame(job, frame)
-    doc = vector.frame_document(frame.vectors, (180, 320), job.config.layout, job.digest)
+    job = jobs.job_from_dict(grid_config(), tmp_path_factory.mktemp("grid") / "out")
+    frame = renderer.render_frame(job, 0)
+    record = frame_write.write_frame(job, frame)
+    doc = document.frame_document(frame.vectors, (180, 320), job.config.layout, job.digest)
     return job, frame, record, doc
 
 
@@ -90,7 +107,7 @@ def poppler_pixels(pdf_path, width: int, height: int, tmp) -> np.ndarray:
     """The PDF as poppler's pdftoppm draws it, at PDF_SUPERSAMPLE x and box-filtered
     to the page's pixel size in linear light, (height, width, 3) 8-bit sRGB."""
     out = tmp / f"{pdf_path.stem}.poppler"
-    subprocess.run(["pdftoppm", "-r", str(vector.PDF_DPI * PDF_SUPERSAMPLE), "-png", "-singlefile",
+    subprocess.run(["pdftoppm", "-r", str(pdf_format.PDF_DPI * PDF_SUPERSAMPLE), "-png", "-singlefile",
                     str(pdf_path), str(out)], check=True, capture_output=True, timeout=120)
     big = iio.imread(f"{out}.png")[..., :3] / 255.0
     k = PDF_SUPERSAMPLE
@@ -104,21 +121,21 @@ def text_boxes(svg_path, pad: int = TEXT_PAD) -> np.ndarray:
     font and size it names), grown by ``pad``."""
     root = ElementTree.parse(svg_path).getroot()
     inside = np.zeros((int(root.get("height")), int(root.get("width"))), bool)
-    fonts = {family: font for font, family in vector.FAMILIES.items()}
+    fonts = {family: font for font, family in document.FAMILIES.items()}
     for g in root.findall("s:g", SVG_NS):
         ox, oy = (float(v) for v in re.fullmatch(r"translate\((\S+) (\S+)\)", g.get("transform")).groups())
         for t in g.findall("s:text", SVG_NS):
             x, y = ox + float(t.get("x")), oy + float(t.get("y"))
-            w, ascent, descent = compose.measure(t.text, int(t.get("font-size")), fonts[t.get("font-family")])
+            w, ascent, descent = text.measure(t.text, int(t.get("font-size")), fonts[t.get("font-family")])
             inside[max(0, int(y) - ascent - pad):int(y) + descent + pad + 1,
                    max(0, int(x) - pad):int(x) + w + pad + 1] = True
     return inside
 
 
-def matrix_backdrop(doc: vector.Document) -> np.ndarray:
+def matrix_backdrop(doc: document.Document) -> np.ndarray:
     """(H, W) bool: the largest translucent fill of the document (a label's backdrop)."""
-    fills = [(p, m) for p in doc.panels for mark in p.rec.marks if isinstance(mark, raster.Patch)
-             for m in mark.marks if isinstance(m, raster.Polygon)]
+    fills = [(p, m) for p in doc.panels for mark in p.rec.marks if isinstance(mark, marks.Patch)
+             for m in mark.marks if isinstance(m, marks.Polygon)]
     p, m = max(fills, key=lambda f: np.prod(np.ptp(f[1].points, axis=0)))
     (x0, y0), (x1, y1) = m.points.min(0).astype(int), m.points.max(0).astype(int)
     inside = np.zeros((doc.height, doc.width), bool)
@@ -159,16 +176,16 @@ def test_svg_drawn_by_chromium_matches_the_png_and_srgb_blending_does_not(grid, 
     # controls: the same frame with translucency as SVG opacity (blended by the browser in sRGB), and with
     # the translucent layers drawn first and the vectors over them (the order the SVG had before)
     blended = tmp_path / "blended.svg"
-    blended.write_text(vector.svg(doc, translucency="vector"))
+    blended.write_text(svg_format.render(doc, translucency="vector"))
     control_pixels = chromium_pixels(blended, w, h, tmp_path)
     control = agreement(control_pixels, png, text)
     assert not within(control) and control["outside_mean"] > 3 * ours["outside_mean"], control
-    reordered = vector.Document(doc.width, doc.height, [
-        vector.Placed(p.x, p.y, p.width, p.height, raster.Recorder(
-            p.rec.base, [m for m in p.rec.marks if isinstance(m, raster.Patch)]
-            + [m for m in p.rec.marks if not isinstance(m, raster.Patch)])) for p in doc.panels], doc.digest)
+    reordered = document.Document(doc.width, doc.height, [
+        document.Placed(p.x, p.y, p.width, p.height, marks.Recorder(
+            p.rec.base, [m for m in p.rec.marks if isinstance(m, marks.Patch)]
+            + [m for m in p.rec.marks if not isinstance(m, marks.Patch)])) for p in doc.panels], doc.digest)
     wrong_order = tmp_path / "order.svg"
-    wrong_order.write_text(vector.svg(reordered))
+    wrong_order.write_text(svg_format.render(reordered))
     reordered_pixels = chromium_pixels(wrong_order, w, h, tmp_path)
     # where the order shows (the two drawings differ), ours is the PNG and the other is not
     matters = np.abs(reordered_pixels - drawn).max(axis=-1) > DIFF_LEVEL
@@ -194,15 +211,15 @@ def two_panels(clip: bool = True) -> tuple:
     recs = []
     for i in range(2):
         image = np.zeros((30, 40, 3), np.float32)
-        target = raster.Target.blank(image, np.eye(4), np.eye(4))
-        rec = raster.Recorder()
-        with raster.recording(rec):
-            raster.record_base(image)
+        target = target_mod.Target.blank(image, np.eye(4), np.eye(4))
+        rec = marks.Recorder()
+        with marks.recording(rec):
+            marks.record_base(image)
             if i == 1:
                 raster.draw_screen_segments(target, [[20.0, 15.0]], [[-20.0, 15.0]], (1, 1, 1, 1), width=3.0)
         recs.append(rec)
-    doc = vector.frame_document(recs, (30, 40), "row", "d")
-    return doc, vector.svg(doc) if clip else re.sub(r' clip-path="[^"]*"', "", vector.svg(doc))
+    doc = document.frame_document(recs, (30, 40), "row", "d")
+    return doc, svg_format.render(doc) if clip else re.sub(r' clip-path="[^"]*"', "", svg_format.render(doc))
 
 
 def test_each_panel_is_clipped_in_the_browser_and_the_pdf(tmp_path):
@@ -211,7 +228,7 @@ def test_each_panel_is_clipped_in_the_browser_and_the_pdf(tmp_path):
     svg, unclipped, pdf = tmp_path / "clip.svg", tmp_path / "noclip.svg", tmp_path / "clip.pdf"
     svg.write_text(text)
     unclipped.write_text(two_panels(clip=False)[1])
-    pdf.write_bytes(vector.pdf(doc))
+    pdf.write_bytes(pdf_format.render(doc))
     for drawn in (chromium_pixels(svg, 80, 30, tmp_path), poppler_pixels(pdf, 80, 30, tmp_path)):
         assert drawn[:, 41, :].max() == 255  # the line reaches the right panel's edge
         assert drawn[:, :40, :].max() == 0  # and not a trace of it past it
@@ -223,31 +240,31 @@ def test_each_panel_is_clipped_in_the_browser_and_the_pdf(tmp_path):
 
 def test_marks_are_recorded_in_one_list_in_drawing_order():
     image = np.zeros((40, 60, 3), np.float32)
-    target = raster.Target.blank(image, np.eye(4), np.eye(4))
-    rec = raster.Recorder()
-    with raster.recording(rec):
-        raster.record_base(image)
+    target = target_mod.Target.blank(image, np.eye(4), np.eye(4))
+    rec = marks.Recorder()
+    with marks.recording(rec):
+        marks.record_base(image)
         raster.draw_screen_segments(target, [[5.0, 5.0]], [[50.0, 30.0]], (1, 0, 0, 1))
         raster.draw_screen_polygon(target, [[10, 10], [20, 10], [15, 20]], (0, 1, 0, 1))  # over the line
         raster.draw_screen_discs(target, [[30.0, 20.0]], (0, 0, 1, 1), 4.0)
-        compose.draw_text(image, 2, 30, "ab", (1, 1, 1), size=11, shadow=False)
+        text.draw_text(image, 2, 30, "ab", (1, 1, 1), size=11, shadow=False)
     assert [type(m).__name__ for m in rec.marks] == ["Line", "Polygon", "Disc", "Text"]
-    root = ElementTree.fromstring(vector.svg(vector.frame_document([rec], (40, 60), "row", "d")))
+    root = ElementTree.fromstring(svg_format.render(document.frame_document([rec], (40, 60), "row", "d")))
     drawn = [c.tag.split("}")[1] for c in root.find("s:g", SVG_NS)]
     assert drawn == ["image", "line", "polygon", "circle", "text"]
 
 
 def test_translucent_marks_become_a_patch_of_the_rasterisers_linear_pixels():
     image = np.full((40, 60, 3), 0.2, np.float32)
-    target = raster.Target.blank(image, np.eye(4), np.eye(4))
-    rec = raster.Recorder()
-    with raster.recording(rec):
-        raster.record_base(image)
+    target = target_mod.Target.blank(image, np.eye(4), np.eye(4))
+    rec = marks.Recorder()
+    with marks.recording(rec):
+        marks.record_base(image)
         raster.draw_screen_segments(target, [[0.0, 20.0]], [[60.0, 20.0]], (1, 1, 1, 1))
-        compose.fill_rect(image, 10, 10, 30, 30, (0, 0, 0), 0.55)  # a label backdrop over the line
-        compose.fill_rect(image, 25, 5, 50, 15, (1, 0, 0), 0.3)  # and one just after it: the same patch
+        text.fill_rect(image, 10, 10, 30, 30, (0, 0, 0), 0.55)  # a label backdrop over the line
+        text.fill_rect(image, 25, 5, 50, 15, (1, 0, 0), 0.3)  # and one just after it: the same patch
     line, patch = rec.marks
-    assert isinstance(line, raster.Line) and isinstance(patch, raster.Patch)
+    assert isinstance(line, marks.Line) and isinstance(patch, marks.Patch)
     assert (patch.x, patch.y, patch.mask.shape) == (10, 5, (25, 40))
     assert patch.mask[5:25, 0:20].all() and patch.mask[0:10, 15:40].all() and not patch.mask[0:5, 0:15].any()
     np.testing.assert_array_equal(patch.pixels, image[5:30, 10:50])  # exactly what the PNG has there
@@ -276,8 +293,8 @@ def test_svg_structure_text_and_embedded_fonts(grid):
     assert {f for f, _ in faces} == {"projrender-DroidSans", "projrender-DroidSans-Bold", "projrender-DroidSansMono"}
     import base64
     for family, data in faces:
-        font = {v: k for k, v in vector.FAMILIES.items()}[family]
-        assert len(base64.b64decode(data)) < vector.font_file(font).stat().st_size / 2
+        font = {v: k for k, v in document.FAMILIES.items()}[family]
+        assert len(base64.b64decode(data)) < document.font_file(font).stat().st_size / 2
     assert re.findall(r'(?:href|url\()\s*"?([a-z]+):', source) and \
         set(re.findall(r'(?:href="|url\()([a-z]+):', source)) == {"data"}
     assert "http" not in source.replace('xmlns="http://www.w3.org/2000/svg"', "")
@@ -293,44 +310,44 @@ def test_pdf_fonts_are_embedded_and_its_text_is_extractable(grid):
     text = subprocess.run(["pdftotext", str(path), "-"], check=True, capture_output=True, text=True).stdout
     for words in ("primary", "P(O) = clip_from_eye", "virtual eye: 1.73 behind", "distance", "0.6816"):
         assert words in text, words
-    assert vector.pdf_digest(path) == job.digest
+    assert pdf_format.digest(path) == job.digest
 
 
 # ------------------------------------------------------------------ config, resume, figure
 
 
 def test_output_vector_takes_one_format_a_list_or_null():
-    assert config.validate(scene_dict(output={"vector": "svg"})).output.vector == ["svg"]
-    assert config.validate(scene_dict(output={"vector": ["pdf", "svg", "pdf"]})).output.vector == ["pdf", "svg"]
-    assert config.validate(scene_dict(output={"vector": None})).output.vector == []
-    with pytest.raises(config.ConfigError, match=r"output\.vector"):
-        config.validate(scene_dict(output={"vector": "eps"}))
+    assert schema.validate(scene_dict(output={"vector": "svg"})).output.vector == ["svg"]
+    assert schema.validate(scene_dict(output={"vector": ["pdf", "svg", "pdf"]})).output.vector == ["pdf", "svg"]
+    assert schema.validate(scene_dict(output={"vector": None})).output.vector == []
+    with pytest.raises(errors.ConfigError, match=r"output\.vector"):
+        schema.validate(scene_dict(output={"vector": "eps"}))
 
 
 def test_resume_checks_the_pdf(make_job):
     job = make_job(output={"vector": "pdf"})
-    record = pipeline.write_frame(job, pipeline.render_frame(job, 0))
-    files = pipeline.frame_files(job, 0)
+    record = frame_write.write_frame(job, renderer.render_frame(job, 0))
+    files = frame_records.frame_files(job.config, len(job.frames), 0)
     assert files["vector_pdf"] == "vector/frame_0000.pdf" and "vector" not in files
-    assert batch.verify_frame(job.out_dir, files, job.digest) == record
+    assert resume.verify_frame(job.out_dir, files, job.digest) == record
     pdf = job.out_dir / files["vector_pdf"]
     whole = pdf.read_bytes()
     pdf.write_bytes(whole[: len(whole) // 2])  # cut short
-    assert batch.verify_frame(job.out_dir, files, job.digest) is None
+    assert resume.verify_frame(job.out_dir, files, job.digest) is None
     pdf.write_bytes(whole.replace(job.digest.encode(), b"0" * len(job.digest)))  # another config's
-    assert batch.verify_frame(job.out_dir, files, job.digest) is None
+    assert resume.verify_frame(job.out_dir, files, job.digest) is None
 
 
 def test_figure_sheet_as_svg_and_pdf_matches_its_png(make_job, tmp_path):
     raw = scene_dict(width=120, height=68, figure={"O": [0.0, 1.0], "vector": ["svg", "pdf"]})
     job = make_job(raw=raw)
-    png_path = batch.render_figure(job)
+    png_path = figure_mod.render_figure(job)
     png = png_pixels(png_path)
     h, w = png.shape[:2]
     svg_path, pdf_path = png_path.with_suffix(".svg"), png_path.with_suffix(".pdf")
-    digest = batch.io.read_attributes(png_path)[batch.FIGURE_KEY]
+    digest = images.read_attributes(png_path)[figure_mod.FIGURE_KEY]
     assert ElementTree.parse(svg_path).getroot().get("data-projrender-digest") == digest
-    assert vector.pdf_digest(pdf_path) == digest
+    assert pdf_format.digest(pdf_path) == digest
     texts = [t.text for t in ElementTree.parse(svg_path).getroot().iter("{http://www.w3.org/2000/svg}text")]
     assert "O = 0.00" in texts and "O = 1.00" in texts  # the captions, as text
     text = text_boxes(svg_path)
@@ -342,11 +359,11 @@ def test_figure_sheet_as_svg_and_pdf_matches_its_png(make_job, tmp_path):
 
 def test_a_missing_or_stale_figure_pdf_is_made_again(make_job):
     job = make_job(raw=scene_dict(width=48, height=32, figure={"O": [0.0, 1.0], "vector": "pdf"}))
-    batch.render_sweep(job)
+    batch_sweep.render_sweep(job)
     pdf = job.out_dir / "figure.pdf"
     made = pdf.stat().st_mtime_ns
-    batch.render_sweep(job)  # current: left alone
+    batch_sweep.render_sweep(job)  # current: left alone
     assert pdf.stat().st_mtime_ns == made
     pdf.write_bytes(pdf.read_bytes()[:-20])  # cut short
-    batch.render_sweep(job)
-    assert vector.pdf_digest(pdf) == batch.io.read_attributes(job.out_dir / "figure.png")[batch.FIGURE_KEY]
+    batch_sweep.render_sweep(job)
+    assert pdf_format.digest(pdf) == images.read_attributes(job.out_dir / "figure.png")[figure_mod.FIGURE_KEY]

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import compose, labels
-from . import FrameContext, PanelKind
+from ..drawing.labels import PanelLayout
+from ..overlay import draw
+from .base import FrameContext, PanelKind, register_camera
 
 
 class CameraPanel(PanelKind):
@@ -24,10 +25,10 @@ class PrimaryPanel(CameraPanel):
     matrix_priority = 2  # only when no observer or ndc panel shows it
     uses_samples = False  # its sampled pixels are drawn only when another panel samples the rays
 
-    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, PanelLayout]:
         cfg = ctx.cfg
         img = ctx.primary_image.copy() if len(cfg.panels) > 1 else ctx.primary_image  # the texture stays clean
-        layout = compose.primary_panel(img, ctx.primary, ctx.samples, cfg.overlay, ctx.bounds, ctx.size,
+        layout = draw.primary_panel(img, ctx.primary, ctx.samples, cfg.overlay, ctx.bounds, ctx.size,
                                        ctx.matrix_in(name), cfg.theme)
         return img, layout
 
@@ -38,14 +39,14 @@ class ObserverPanel(CameraPanel):
     name = "observer"
     matrix_priority = 0  # the first observer listed shows the live matrix
 
-    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, PanelLayout]:
         cfg, view = ctx.cfg, ctx.views[name]
         img = view.over(ctx.background)
-        layout = compose.observer_panel(img, view.depth, ctx.cameras[name], name, ctx.primary, ctx.primary_image,
+        layout = draw.observer_panel(img, view.depth, ctx.cameras[name], name, ctx.primary, ctx.primary_image,
                                         ctx.samples, cfg.overlay, ctx.bounds, ctx.size, ctx.matrix_in(name),
                                         cfg.theme)
         return img, layout
 
 
-PRIMARY = PrimaryPanel()
-OBSERVER = ObserverPanel()
+PRIMARY = register_camera("primary", PrimaryPanel())
+OBSERVER = register_camera("observer", ObserverPanel())

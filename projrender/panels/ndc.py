@@ -5,17 +5,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import compose, config, labels, ndc
-from ..camera import Camera
-from ..trace import make_tracer
-from ..views import render_view
-from . import FrameContext, PanelKind
+from ..drawing.labels import PanelLayout
+from ..maths import clipspace
+from ..maths.camera import Camera
+from ..overlay import draw
+from ..views.view import render_view
+from ..schema.config import Config
+from ..tracing import make_tracer
+from .base import FrameContext, PanelKind, register
 
 #: The ndc viewer's depth range: display space is a few units across.
 NDC_VIEWER_NEAR, NDC_VIEWER_FAR = 0.01, 1000.0
 
 
-def ndc_viewer(cfg: config.Config) -> Camera:
+def ndc_viewer(cfg: Config) -> Camera:
     """The camera that looks at the ndc panel's display space."""
     o = cfg.ndc_panel
     return Camera.look_at(o.eye, o.target, o.up, width=cfg.image.width, height=cfg.image.height, fov_y=o.fov_y,
@@ -27,12 +30,12 @@ class NdcPanel(PanelKind):
     config_key = "ndc_panel"
     matrix_priority = 1  # when no observer shows it
 
-    def trace(self, job, cfg: config.Config, cameras: dict[str, Camera], options: dict):
-        """The scene warped by P(O) (``ndc.warp_meshes``) into display space,
+    def trace(self, job, cfg: Config, cameras: dict[str, Camera], options: dict):
+        """The scene warped by P(O) (``clipspace.warp_meshes``) into display space,
         traced by the ndc viewer (a fresh scene of the job's backend per
         frame: P(O) changes), with depth for the overlays' depth test."""
         geometry, world = job.scene()
-        warped = ndc.warp_meshes([(o.vertices, o.faces) for o in geometry.objects],
+        warped = clipspace.warp_meshes([(o.vertices, o.faces) for o in geometry.objects],
                                  cameras["primary"].clip_from_world, cfg.ndc_panel.divide)
         keep = [i for i, (_, f) in enumerate(warped) if len(f)]
         tracer = make_tracer(cfg.trace.backend, [warped[i] for i in keep], threads=world.threads)
@@ -42,14 +45,14 @@ class NdcPanel(PanelKind):
         finally:
             tracer.close()
 
-    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, labels.PanelLayout]:
+    def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, PanelLayout]:
         """The warped scene (``trace``'s view) with the primary camera's overlays mapped the same way."""
         cfg, view = ctx.cfg, ctx.views[name]
         img = view.over(ctx.background)
-        layout = compose.ndc_panel(img, view.depth, ndc_viewer(cfg), ctx.primary, ctx.primary_image, ctx.samples,
+        layout = draw.ndc_panel(img, view.depth, ndc_viewer(cfg), ctx.primary, ctx.primary_image, ctx.samples,
                                    cfg.overlay, ctx.bounds, ctx.size, cfg.ndc_panel.divide, ctx.matrix_in(name),
                                    cfg.theme)
         return img, layout
 
 
-NDC = NdcPanel()
+NDC = register(NdcPanel())

@@ -1,0 +1,2 @@
+"""Where users meet projrender: the Python API, the ``projrender`` command,
+golden-image comparison and the pytest plugin."""

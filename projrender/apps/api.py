@@ -1,0 +1,198 @@
+"""The Python API: what the CLI does, for notebooks and scripts.
+
+    import projrender
+    result = projrender.render("configs/transition.yaml", frames="0:12")
+    result.manifest["frames"][3]["cameras"]["primary"]["clip_from_eye"]
+    projrender.frame("configs/transition.yaml", 60)            # (H, W, 3) uint8, writes nothing
+    projrender.frame({"cameras": {"primary": {"eye": [0, 0, 5]}}, "scene": ...}, 0)
+
+A config is a path to a YAML file or a mapping holding what such a file
+holds (mesh paths then start at the working directory). ``render`` writes
+exactly what ``projrender render`` writes (the CLI is a thin layer over it);
+``frame`` renders one frame in memory, equal to the PNG ``render`` would
+write. In Jupyter both results display themselves: a frame as a PNG, a
+render as its animation (an HTML5 video) or its first frame.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from collections.abc import Callable, Mapping
+
+import numpy as np
+
+from ..batch.selection import parse_frames, parse_shard
+from ..batch.sweep import Summary, render_sweep
+from ..errors import ConfigError
+from ..pipeline.jobs import Job, job_from_dict, load_job
+from ..pipeline.renderer import check_finite, render_frame
+from ..output.folder import output_lock, prepare_output
+from ..output.images import encode_srgb, write_png
+from ..products.figure import render_figure
+from ..schema.config import Config
+
+#: Largest animation embedded in a notebook as a data URL (bigger ones are
+#: linked by path: a notebook should not carry tens of megabytes).
+MAX_EMBEDDED_VIDEO_BYTES = 20 << 20
+
+
+def load(config: str | Path | Mapping, out: str | Path | None = None, threads: int | None = None) -> Job:
+    """The validated sweep of ``config`` (a YAML path or a mapping); ConfigError if it is bad."""
+    if isinstance(config, Mapping):
+        return job_from_dict(dict(config), None if out is None else Path(out), Path("."), "<mapping>",
+                                      threads)
+    return load_job(Path(config), None if out is None else Path(out), threads)
+
+
+def _selection(frames, count: int) -> list[int] | None:
+    """None (all), 'A:B[:S]' or 'K' (as --frames), an int, or an iterable of ints."""
+    if frames is None:
+        return None
+    if isinstance(frames, str):
+        return parse_frames(frames, count)
+    chosen = [int(frames)] if isinstance(frames, (int, np.integer)) else [int(k) for k in frames]
+    bad = [k for k in chosen if not 0 <= k < count]
+    if bad or not chosen:
+        raise ConfigError(f"frames: {bad[0] if bad else 'nothing'} is not a frame of the sweep (0 to {count - 1})")
+    return chosen
+
+
+class Progress:
+    """A progress reporter for render(): one bar on a terminal (frames done,
+    rate, ETA), plain lines at most every LOG_SECONDS in a log, nothing if quiet."""
+
+    LOG_SECONDS = 10.0
+    WIDTH = 30
+
+    def __init__(self, label: str, quiet: bool = False, stream=None):
+        self.label, self.quiet = label, quiet
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty()
+        self.start = self.first = None
+        self.last_line = 0.0
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.quiet:
+            return
+        now = time.monotonic()
+        if self.start is None:
+            self.start, self.first = now, done  # frames already on disk do not count towards the rate
+        rate = (done - self.first) / (now - self.start) if now > self.start and done > self.first else 0.0
+        eta = (total - done) / rate if rate > 0 else None
+        text = f"{done}/{total} frames, {rate:.2f} frames/s, ETA {_clock(eta)}"
+        if self.tty:
+            filled = int(self.WIDTH * done / max(total, 1))
+            bar = "#" * filled + "." * (self.WIDTH - filled)
+            self.stream.write(f"\r{self.label} [{bar}] {text}" + ("\n" if done == total else ""))
+            self.stream.flush()
+        elif done == total or now - self.last_line >= self.LOG_SECONDS or done == self.first:
+            self.stream.write(f"{self.label}: {text}\n")
+            self.stream.flush()
+            self.last_line = now
+
+
+def _clock(seconds) -> str:
+    if seconds is None:
+        return "--:--"
+    m, s = divmod(int(round(seconds)), 60)
+    return f"{m // 60}:{m % 60:02d}:{s:02d}" if m >= 60 else f"{m}:{s:02d}"
+
+
+@dataclass
+class Rendered:
+    """What render() made: the output folder, the manifest (as a dict), the
+    frame PNGs on disk (in index order) and the run's summary (None for a
+    figure-only run)."""
+
+    out_dir: Path
+    manifest: dict
+    frames: list[Path]
+    config: Config | None = None  # the validated config
+    summary: Summary | None = None
+    figure: Path | None = None
+    animations: dict = field(default_factory=dict)
+
+    def _repr_html_(self) -> str:
+        mp4 = self.animations.get("mp4")
+        if mp4 is not None:
+            path = self.out_dir / mp4["file"]
+            if path.stat().st_size <= MAX_EMBEDDED_VIDEO_BYTES:
+                src = "data:video/mp4;base64," + base64.b64encode(path.read_bytes()).decode()
+            else:
+                src = path.as_posix()
+            return (f"<video controls loop width='{mp4['width']}' src='{src}'>"
+                    f"{len(self.frames)} frames in {self.out_dir}</video>")
+        shown = self.figure or (self.frames[0] if self.frames else None)
+        if shown is None:
+            return f"<p>nothing rendered in {self.out_dir}</p>"
+        data = base64.b64encode(shown.read_bytes()).decode()
+        return f"<img src='data:image/png;base64,{data}' alt='{shown.name}'>"
+
+
+def render(config: str | Path | Mapping, out: str | Path | None = None, frames=None, workers: int | None = None,
+           quiet: bool = True, *, shard: tuple[int, int] | str | None = None, threads: int | None = None,
+           executor: str | None = None, scheduler: str | None = None, force: bool = False, wait: bool = False,
+           figure_only: bool = False, progress: Callable[[int, int], None] | None = None) -> Rendered:
+    """Render the sweep of ``config`` into ``out`` (default: output.dir, or
+    outputs/<name>), resuming: frames already done are kept. ``frames``: None
+    (all), 'A:B[:S]', an int or an iterable of ints; ``shard``: (K, N) or
+    'K/N'. Writes exactly what ``projrender render`` writes and raises what
+    it reports (projrender.ConfigError for bad input; projrender.WorkerDied,
+    OSError (projrender.WriteError for a failed write), projrender.NonFiniteColour,
+    KeyboardInterrupt (projrender.Interrupted when a sweep stopped)). ``quiet=False`` shows
+    progress on stderr."""
+    job = load(config, out, threads)
+    label = "--out" if out is not None else ("output.dir" if job.config.output.dir else "output folder")
+    chosen = _selection(frames, len(job.frames))
+    part = parse_shard(shard) if isinstance(shard, str) else (tuple(shard) if shard else None)
+    if figure_only:
+        if job.config.figure is None:
+            raise ConfigError(f"{job.source}: --figure: the config has no figure section")
+        prepare_output(job.out_dir, label)
+        with output_lock(job.out_dir, wait=wait):
+            path = render_figure(job)
+        return Rendered(job.out_dir, {}, [], job.config, None, path)
+    summary = render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor,
+                                 scheduler=scheduler, threads=threads, force=force, wait=wait, out_label=label,
+                                 progress=progress or Progress(f"rendering {job.config.name}", quiet))
+    manifest = json.loads(summary.manifest.read_text()) if summary.manifest is not None else {}
+    paths = [job.out_dir / e["files"]["frame"] for e in manifest.get("frames", [])]
+    return Rendered(job.out_dir, manifest, paths, job.config, summary, summary.figure, summary.animations)
+
+
+class FrameImage(np.ndarray):
+    """An (H, W, 3) sRGB image (uint8, or uint16 for ``output.bit_depth: 16``)
+    that shows itself in Jupyter (``_repr_png_``); otherwise a plain array."""
+
+    def _repr_png_(self) -> bytes:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "frame.png"
+            write_png(path, np.asarray(self))
+            return path.read_bytes()
+
+
+def frame(config: str | Path | Mapping, k: int = 0, panel: str | None = None,
+          threads: int | None = None) -> FrameImage:
+    """Frame ``k`` of the sweep (or one ``panel`` of it, by its name in
+    ``panels``), rendered in memory and encoded as the PNG would be: equal
+    to the decoded ``frames/frame_K.png`` (or ``panels/NAME/frame_K.png``).
+    Writes nothing."""
+    job = load(config, None, threads)
+    (k,) = _selection(int(k), len(job.frames))
+    rendered = render_frame(job, k)
+    check_finite(rendered)
+    if panel is None:
+        pixels = rendered.image
+    elif panel in rendered.panels:
+        pixels = rendered.panels[panel]
+    else:
+        raise ConfigError(f"panel: no panel named {panel!r} (panels: {', '.join(rendered.panels)})")
+    return encode_srgb(pixels, job.config.output.bit_depth).view(FrameImage)
+

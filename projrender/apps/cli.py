@@ -1,0 +1,355 @@
+"""The ``projrender`` command: translates arguments, never computes.
+
+Bad input (config, files, options) prints one message naming the key or file
+and exits with status 2, without a traceback and without writing anything.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import warnings
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..batch.assemble import assemble as assemble_folder
+from ..errors import ConfigError, Interrupted, NonFiniteColour, WorkerDied
+from ..pipeline.jobs import Job, load_frames
+from ..pipeline.records import frame_matrices, projection_record
+from ..maths import projection
+from ..output.formats import ANIMATIONS
+from ..output.jsonfile import dumps
+from ..products.animation import gif_text_px
+from ..products.explorer import explore as explore_folder
+from ..products.figure import figure_description
+from ..version import __version__
+from . import api, comparison, matrixtext
+
+EXIT_BAD_INPUT = 2
+#: A render that stopped (a dead worker, a failed write): what is done stays.
+EXIT_FAILED = 1
+#: Stopped by SIGINT (Ctrl-C), as shells report it (128 + 2).
+EXIT_INTERRUPTED = 130
+
+
+class _Warnings(logging.Handler):
+    def emit(self, record):
+        click.echo(f"warning: {record.getMessage()}", err=True)
+
+
+def _setup_logging(quiet: bool = False) -> None:
+    log = logging.getLogger("projrender")
+    log.handlers[:] = [logging.NullHandler() if quiet else _Warnings()]  # none at all: logging's last resort prints
+    log.setLevel(logging.WARNING)
+    log.propagate = False
+
+
+def _fail(message: str, status: int = EXIT_BAD_INPUT) -> None:
+    """Each line of ``message`` as an ``error:`` line; exit with ``status``."""
+    for line in str(message).splitlines() or [""]:
+        click.echo(f"error: {line}", err=True)
+    sys.exit(status)
+
+
+def _load(config: Path, out: Path | None, threads: int | None = None) -> Job:
+    try:
+        return api.load(config, out, threads)
+    except ConfigError as exc:
+        _fail(str(exc))
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="projrender")
+def main():
+    """Render figures and animations that explain camera projection."""
+    warnings.showwarning = _one_line_warning
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    """A Python warning (a library's, or numpy's) as one ``warning:`` line
+    through the log, never the two-line form with a source excerpt."""
+    logging.getLogger("projrender").warning(f"{category.__name__}: {message}")
+
+
+@main.command()
+@click.argument("config", type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(path_type=Path), help="Output folder (default: output.dir, or outputs/<name>).")
+@click.option("--frames", "frames", metavar="A:B[:S]", help="Render only these frames (a Python slice, or one frame).")
+@click.option("--shard", metavar="K/N", help="Render every N-th frame starting at the K-th (K from 1), for job arrays.")
+@click.option("--workers", type=click.IntRange(min=1), help="Worker processes (default: the config's workers, 1).")
+@click.option("--threads", type=click.IntRange(min=1), help="Tracing threads per worker (default: cores / workers).")
+@click.option("--executor", type=click.Choice(["local", "dask"]), help="Where frames run (default: the config's).")
+@click.option("--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler (implies --executor dask).")
+@click.option("--force", is_flag=True, help="Render every selected frame again, done or not.")
+@click.option("--figure", "figure_only", is_flag=True, help="Render only the figure sheet of the config.")
+@click.option("--wait", is_flag=True, help="Wait for another render of the output folder to end.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress, no summary.")
+def render(config, out, frames, shard, workers, threads, executor, scheduler, force, figure_only, wait, quiet):
+    """Render the sweep described by CONFIG; frames already done are kept.
+
+    Exit status: 0 done, 1 stopped (a dead worker, a failed write: run again
+    to finish), 2 bad input, 130 interrupted."""
+    _setup_logging(quiet)
+    try:
+        result = api.render(config, out, frames, workers, quiet, shard=shard, threads=threads, executor=executor,
+                            scheduler=scheduler, force=force, wait=wait, figure_only=figure_only)
+    except KeyboardInterrupt as exc:
+        message = str(exc) if isinstance(exc, Interrupted) else "interrupted; run again to finish"
+        click.echo(("\n" if sys.stderr.isatty() else "") + message, err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except ConfigError as exc:
+        _fail(str(exc))
+    except (WorkerDied, NonFiniteColour, OSError) as exc:
+        _fail(str(exc), EXIT_FAILED)
+    summary = result.summary
+    if quiet:
+        return
+    if summary is None:
+        click.echo(f"figure -> {result.figure} ({figure_description(result.config)})")
+        return
+    plural = "s" if summary.threads != 1 else ""
+    threads = f"{summary.threads} tracing thread{plural} per process" if summary.threads else \
+        "each worker's own tracing threads"
+    click.echo(f"{summary.rendered} frames rendered, {summary.skipped} already done, in {summary.seconds:.1f} s "
+               f"with {threads} "
+               f"-> {summary.out_dir} (manifest: {summary.manifest})")
+    for fmt, a in summary.animations.items():
+        preview = ""
+        if fmt == "gif":
+            preview = (f"; a preview: text {gif_text_px(result.config, a['width']):.0f} px high, "
+                       f"use the MP4 or the frames for slides")
+        click.echo(f"{fmt}: {summary.out_dir / a['file']} ({a['width']}x{a['height']}, {a['frames']} frames, "
+                   f"{a['bytes'] / 1e6:.1f} MB{preview})")
+    if summary.figure is not None:
+        click.echo(f"figure: {summary.figure} ({figure_description(result.config)})")
+
+
+@main.command()
+@click.argument("folder", type=click.Path(path_type=Path))
+@click.option("--animation", help="Formats to build, e.g. mp4,gif (default: the config's output.animation).")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Frames per second (default: the config's).")
+@click.option("--wait", is_flag=True, help="Wait for a render of FOLDER to end.")
+@click.option("--quiet", "-q", is_flag=True)
+def assemble(folder, animation, fps, wait, quiet):
+    """Merge FOLDER's manifest parts (shards) and build its animations from the frames on disk."""
+    _setup_logging(quiet)
+    formats = None
+    if animation is not None:
+        formats = [f.strip() for f in animation.split(",") if f.strip()]
+        bad = [f for f in formats if f not in ANIMATIONS]
+        if bad:
+            _fail(f"--animation: {ANIMATIONS.unknown(bad[0])}")
+    try:
+        result = assemble_folder(folder, formats, fps, wait=wait)
+    except ConfigError as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        _fail(str(exc), EXIT_FAILED)
+    except KeyboardInterrupt:
+        click.echo("interrupted; run again to finish", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    if not quiet:
+        click.echo(f"{result.frames} frames -> {result.manifest}")
+        for fmt, a in result.animations.items():
+            click.echo(f"{fmt}: {folder / a['file']} ({a['width']}x{a['height']}, {a['bytes'] / 1e6:.1f} MB)")
+
+
+@main.command()
+@click.argument("folder", type=click.Path(path_type=Path))
+@click.option("--threads", type=click.IntRange(min=1), help="Tracing threads (default: all cores).")
+@click.option("--wait", is_flag=True, help="Wait for a render of FOLDER to end.")
+@click.option("--quiet", "-q", is_flag=True)
+def explore(folder, threads, wait, quiet):
+    """Build FOLDER/explorer/index.html for the complete render in FOLDER: scrub it, toggle its overlays."""
+    _setup_logging(quiet)
+    try:
+        index = explore_folder(folder, threads, wait)
+    except ConfigError as exc:
+        _fail(str(exc))
+    except (NonFiniteColour, OSError) as exc:
+        _fail(str(exc), EXIT_FAILED)
+    if not quiet:
+        click.echo(f"explorer: {index}")
+
+
+@main.command()
+@click.argument("reference", type=click.Path(path_type=Path))
+@click.argument("result", type=click.Path(path_type=Path))
+@click.option("--fail", "fail_", type=click.FloatRange(min=0), default=comparison.DEFAULT_FAIL, show_default=True,
+              help="A pixel fails where a channel differs by more than this.")
+@click.option("--failpercent", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+              help="Percent of failing pixels tolerated.")
+@click.option("--hardfail", type=click.FloatRange(min=0), default=float("inf"),
+              help="Any pixel differing by more than this fails the image.  [default: none]")
+@click.option("--warn", type=click.FloatRange(min=0), default=comparison.DEFAULT_WARN, show_default=True)
+@click.option("--warnpercent", type=click.FloatRange(0, 100), default=0.0, show_default=True)
+@click.option("--allow", type=click.IntRange(min=0), default=0, show_default=True, help="Failing pixels tolerated.")
+@click.option("--update", is_flag=True,
+              help="Make REFERENCE equal to RESULT: add, replace or delete each differing reference "
+                   "(never from a result with NaN or inf), printing each change.")
+@click.option("--report", type=click.Path(path_type=Path),
+              help="Write index.html, summary.json and difference images here (nothing is written without it).")
+@click.option("--quiet", "-q", is_flag=True,
+              help="Print only the failing images and, if any failed, the counts line; nothing on a pass.")
+def compare(reference, result, fail_, failpercent, hardfail, warn, warnpercent, allow, update, report, quiet):
+    """Compare RESULT with REFERENCE (two images, or two folders by relative path) on decoded pixels.
+
+    Exit status: 0 pass (warnings printed), 1 fail, 2 bad usage or unreadable input."""
+    t = comparison.Thresholds(fail_, failpercent, hardfail, warn, warnpercent, allow)
+    if report is not None:
+        try:
+            comparison.check_output_folder(report, reference, result)
+        except comparison.BadOutputFolder as exc:
+            _fail(f"--report {report}: {exc}")
+    try:
+        rep = comparison.compare_paths(reference, result, t, update=update,
+                                        diff_dir=report / "diff" if report else None)
+    except comparison.Unreadable as exc:
+        _fail(str(exc))
+    for r in rep.results:
+        if r.failed or not quiet:
+            click.echo(f"{r.status.upper():4s} {r.name}: {r.message}" + (f" (diff: {r.diff})" if r.diff else ""))
+    if not quiet:
+        for line in rep.updated:
+            click.echo(line)
+    if report:
+        try:
+            index, _ = comparison.write_report(rep, report, t)
+        except OSError as exc:
+            _fail(f"--report {report}: cannot write the report ({exc})")
+        if not quiet:
+            click.echo(f"report: {index}")
+    if rep.failed or not quiet:
+        counts = ", ".join(f"{n} {s}" for s, n in sorted(rep.counts.items()))
+        click.echo(f"{len(rep.results)} images: {counts}")
+    sys.exit(1 if rep.failed else 0)
+
+
+@main.command()
+@click.argument("config", type=click.Path(path_type=Path))
+def validate(config: Path):
+    """Check CONFIG (every frame, every mesh file) without rendering."""
+    _setup_logging()
+    job = _load(config, None)
+    geometry = job.geometry()
+    cfg = job.config
+    click.echo(f"{config}: ok ({len(job.frames)} frames, {len(cfg.cameras)} cameras, "
+               f"{len(geometry.objects)} objects, {geometry.triangle_count} triangles, "
+               f"{cfg.image.width}x{cfg.image.height} x {len(cfg.panels)} panels)")
+
+
+def _frustum_option(ctx, param, value):
+    if value is None:
+        return None
+    try:
+        parts = [float(x) for x in value.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) != 4:
+        raise click.BadParameter("expected four numbers l,r,b,t", ctx, param)
+    return parts
+
+
+#: What ``matrix`` says of the focus when no config gives it.
+FOCUS_NOTE_DEFAULT = ("focus d = 1, the report's blend (no --config, no --focus); render uses each camera's "
+                      "focus, eye to target by default: give --focus D, or --config FILE --frame K")
+
+
+@main.command()
+@click.option("--config", "config", type=click.Path(path_type=Path),
+              help="Print a frame's clip_from_eye as the manifest lists it (focus, near-scale, oblique, screen).")
+@click.option("--frame", "frame", type=int, default=0, show_default=True, help="With --config: the frame.")
+@click.option("--camera", "camera", default="primary", show_default=True, help="With --config: the camera.")
+@click.option("--O", "O", type=float, help="Orthography O in [0, 1].  [default: 0]")
+@click.option("--fov-y", type=float, help="Vertical field of view, degrees (symmetric frustum).")
+@click.option("--aspect", type=float, help="Width / height, with --fov-y.")
+@click.option("--frustum", callback=_frustum_option, help="l,r,b,t at the near plane (asymmetric allowed).")
+@click.option("--near", type=float)
+@click.option("--far", type=float, help="May be inf.")
+@click.option("--focus", type=float, help="Focus distance d.  [default: 1, the report's blend]")
+@click.option("--near-scale", type=click.Choice(projection.NEAR_SCALE_MODES), default="focus", show_default=True)
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "latex"]), default="text", show_default=True)
+@click.option("--digits", type=click.IntRange(0, 17),
+              help="Decimals of each entry (latex, default 4) or significant digits (text, default 6).")
+@click.option("--latex-env", type=click.Choice(matrixtext.LATEX_ENVS), default="display", show_default=True,
+              help="display \\[ \\], inline $ $, equation or align.")
+def matrix(config, frame, camera, O, fov_y, aspect, frustum, near, far, focus, near_scale, fmt, digits, latex_env):
+    """Print P(O) = (1 - O) P_p / d + O P_o (clip_from_eye): a config's frame, or from the options."""
+    if config is not None:
+        given = [name for name, v in (("--O", O), ("--fov-y", fov_y), ("--aspect", aspect), ("--frustum", frustum),
+                                      ("--near", near), ("--far", far), ("--focus", focus)) if v is not None]
+        if given:
+            _fail(f"--config gives the camera; do not give {', '.join(given)}")
+        _matrix_of_config(config, frame, camera, fmt, digits, latex_env)
+        return
+    if near is None or far is None:
+        _fail("give --near and --far (or --config FILE --frame K)")
+    if (fov_y is None) == (frustum is None):
+        _fail("give either --fov-y (with --aspect) or --frustum l,r,b,t (or --config FILE)")
+    if fov_y is not None and aspect is None:
+        _fail("--fov-y needs --aspect (width / height)")
+    O = 0.0 if O is None else O
+    note = FOCUS_NOTE_DEFAULT if focus is None else f"focus d = {focus:g} (--focus)"
+    focus = 1.0 if focus is None else focus
+    try:
+        if frustum is not None:
+            fr = projection.Frustum(*frustum, near, far)
+        else:
+            if not aspect > 0:
+                raise ValueError(f"--aspect must be > 0, got {aspect}")
+            fr = projection.Frustum.from_fov(fov_y, aspect, near, far)
+        m = projection.blended(fr, O, focus, near_scale)
+    except ValueError as exc:
+        _fail(str(exc))
+    record = {**projection_record(m, m, O, focus, near_scale), "focus_note": note,
+              "frustum": {"left": fr.left, "right": fr.right, "bottom": fr.bottom, "top": fr.top,
+                          "near": fr.near, "far": None if fr.infinite else fr.far}}
+    _print_matrix(fmt, record, f"{matrixtext.matrix_name(O)}, d = {focus:g}, near_scale = {near_scale}", "eye",
+                  digits, latex_env)
+
+
+def _digits(digits: int | None, default: int) -> int:
+    return default if digits is None else digits
+
+
+def _print_matrix(fmt: str, record: dict, header: str, space: str, digits: int | None, env: str,
+                  oblique=None) -> None:
+    """``matrix``'s output of a record (O, focus, focus_note, clip_from_eye,
+    center_of_projection in ``space``, ...): JSON, LaTeX, or text under ``header``."""
+    m, note = np.array(record["clip_from_eye"]), record["focus_note"]
+    if fmt == "json":
+        click.echo(dumps(record, indent=2))
+    elif fmt == "latex":
+        click.echo(matrixtext.latex(m, record["O"], record["focus"], digits=_digits(digits, matrixtext.DEFAULT_DIGITS),
+                                    env=env, oblique=oblique, comments=[note]))
+    else:
+        click.echo(header)
+        click.echo(note)
+        for line in matrixtext.text(m, _digits(digits, 6)):
+            click.echo(line)
+        cop = record["center_of_projection"]
+        click.echo(f"centre of projection ({space}): " + ("at infinity" if cop is None
+                                                         else "(" + ", ".join(f"{x:.6g}" for x in cop) + ")"))
+
+
+def _matrix_of_config(config: Path, frame: int, camera: str, fmt: str, digits: int | None, env: str) -> None:
+    """``matrix --config``: the manifest's record of one camera in one frame."""
+    try:
+        frames = load_frames(config)
+    except ConfigError as exc:
+        _fail(str(exc))
+    if not 0 <= frame < len(frames):
+        _fail(f"--frame: frame {frame} is not in the sweep of {config} (0 to {len(frames) - 1})")
+    cfg = frames[frame]
+    if camera not in cfg.cameras:
+        _fail(f"--camera: {config} has no camera {camera!r} (cameras: {', '.join(cfg.cameras)})")
+    rec = frame_matrices(cfg)[camera]
+    oblique, how = matrixtext.camera_extras(cfg.cameras[camera])
+    note = f"frame {frame} of {config}, camera {camera}: focus d = {rec['focus']:g} ({how})"
+    header = (f"clip_from_eye = {matrixtext.matrix_name(rec['O'], oblique)}, d = {rec['focus']:g}, "
+              f"near_scale = {rec['near_scale']}" + (f", oblique shear {oblique[0]:g} deg x {oblique[1]:g}"
+                                                     if oblique else ""))
+    _print_matrix(fmt, dict(rec, config=str(config), frame=frame, camera=camera, focus_note=note), header, "world",
+                  digits, env, oblique)

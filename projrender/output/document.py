@@ -1,0 +1,165 @@
+"""Vector documents: a frame's (or a figure sheet's) panels as recorded marks, for SVG and PDF (README "Vector output").
+
+A document is a set of placed panels, each a ``marks.Recorder``: its raster
+layer (the traced scene, translucent faces, the image plane) as an embedded
+image, then its marks in the order the rasteriser drew them, clipped to the
+panel. Opaque lines, markers, polygons and text are vectors; what the
+rasteriser composited translucently (label backdrops, text shadows,
+translucent lines) is a ``marks.Patch``: the rasteriser's own linear-light
+result, embedded as an image that is opaque where those marks changed a
+pixel, so a browser or PDF viewer, which would blend opacity in sRGB, has
+nothing to blend. Text uses the TTF the raster uses (OpenImageIO's Droid
+fonts), embedded as a subset, and stays selectable. Coordinates are raster
+pixels (y down). The formats that write a document are ``formats/svg.py``
+and ``formats/pdf.py``.
+"""
+
+from __future__ import annotations
+
+import io as _io
+import logging
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+
+from ..drawing import arrange
+from ..drawing.marks import Image, Patch, Recorder, Text
+from ..drawing.text import FONT, FONT_BOLD, MONO
+from .images import encode_srgb8
+
+#: Font family names in the documents: not a system font's name, so the
+#: embedded face is the one used.
+FAMILIES = {FONT: "projrender-DroidSans", FONT_BOLD: "projrender-DroidSans-Bold", MONO: "projrender-DroidSansMono"}
+#: How translucent marks are written: "raster" (the rasteriser's pixels, as
+#: images: right) or "vector" (their marks with opacity, blended by the
+#: viewer in sRGB: kept to measure against).
+TRANSLUCENCY = ("raster", "vector")
+
+
+@dataclass
+class Placed:
+    """A panel's recorder at (x, y) in the document, ``width`` x ``height`` px."""
+
+    x: int
+    y: int
+    width: int
+    height: int
+    rec: Recorder
+
+
+@dataclass
+class Document:
+    width: int
+    height: int
+    panels: list[Placed]
+    digest: str
+    background: np.ndarray | None = None  # (3,) linear, under everything (a figure sheet)
+
+
+def frame_document(recorders: list[Recorder], size: tuple[int, int], mode: str, digest: str) -> Document:
+    """A frame's panels laid out as ``panel_layout.layout`` lays them out; ``size``
+    is a panel's (height, width)."""
+    h, w = size
+    origins, (height, width) = arrange.panel_origins(len(recorders), mode, size)
+    panels = [Placed(x, y, w, h, rec) for (x, y), rec in zip(origins, recorders)]
+    return Document(width, height, panels, digest)
+
+
+def figure_document(cells: list[list[Recorder]], origins: list[tuple[int, int]], size: tuple[int, int],
+                    mode: str, captions: Recorder, sheet: tuple[int, int], digest: str,
+                    background) -> Document:
+    """A figure sheet: each cell's frame at its origin (x, y), then the
+    captions (a recorder without a raster layer). ``sheet``: (height, width);
+    ``background``: linear RGB (the theme's figure background)."""
+    panels = []
+    for recorders, (x, y) in zip(cells, origins):
+        frame = frame_document(recorders, size, mode, digest)
+        panels += [Placed(p.x + x, p.y + y, p.width, p.height, p.rec) for p in frame.panels]
+    panels.append(Placed(0, 0, sheet[1], sheet[0], captions))
+    return Document(sheet[1], sheet[0], panels, digest, np.asarray(background, np.float64))
+
+
+def srgb8(linear) -> np.ndarray:
+    """8-bit sRGB of linear colours, the PNG encoder's own rounding."""
+    return encode_srgb8(np.asarray(linear, np.float32))
+
+
+def hex_colour(rgba) -> str:
+    r, g, b = (int(v) for v in srgb8(np.asarray(rgba)[:3]))
+    return f"#{r:02x}{g:02x}{b:02x}"
+
+
+def rgba8(pixels: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    """(h, w, 3) linear -> (h, w, 3 or 4) uint8 sRGB, alpha 255 where ``mask``."""
+    srgb = srgb8(pixels)
+    if mask is None:
+        return srgb
+    return np.dstack([srgb, np.where(mask, 255, 0).astype(np.uint8)])
+
+
+def png_bytes(pixels: np.ndarray) -> bytes:
+    import imageio.v3 as iio
+
+    return iio.imwrite("<bytes>", pixels, extension=".png")
+
+
+def layers(rec: Recorder, translucency: str):
+    """The panel's layers in drawing order: ("image", x, y, uint8 pixels) or a
+    vector mark. ``translucency``: "raster" (Patches as images) or "vector"
+    (their marks with opacity, as a browser blends it: for comparison)."""
+    if rec.base is not None:
+        yield ("image", 0, 0, rgba8(rec.base))
+    for mark in rec.marks:
+        if isinstance(mark, Patch):
+            if translucency == "vector" and mark.marks:
+                yield from mark.marks
+            else:
+                yield ("image", mark.x, mark.y, rgba8(mark.pixels, mark.mask))
+        elif isinstance(mark, Image):
+            yield ("image", mark.x, mark.y, rgba8(mark.pixels))
+        else:
+            yield mark
+
+
+def font_file(font: str) -> Path:
+    """The TTF OpenImageIO renders ``font`` (compose.FONT, ...) with."""
+    path = Path(oiio.__file__).parent / "share" / "fonts" / "OpenImageIO" / f"{font}.ttf"
+    if not path.is_file():
+        raise RuntimeError(f"font {font!r} not found at {path}: reinstall OpenImageIO")
+    return path
+
+
+@lru_cache(maxsize=64)
+def font_subset(font: str, chars: str) -> bytes:
+    """The TTF of ``font`` with only the glyphs of ``chars`` (hinting kept)."""
+    from fontTools import subset
+    from fontTools.ttLib import TTFont
+
+    logging.getLogger("fontTools.subset").setLevel(logging.ERROR)  # "FFTM NOT subset": harmless, not news
+    options = subset.Options()
+    options.name_IDs = ["*"]
+    options.notdef_outline = True
+    tt = TTFont(font_file(font), recalcTimestamp=False)  # the font file's own date: the same bytes every run
+    sub = subset.Subsetter(options)
+    sub.populate(text=chars)
+    sub.subset(tt)
+    out = _io.BytesIO()
+    tt.save(out)
+    return out.getvalue()
+
+
+def texts_by_font(doc: Document, translucency: str = "raster") -> dict[str, str]:
+    """Font -> the characters the document sets in it (the Text marks drawn
+    as vectors: those in a Patch are in its image unless ``translucency``
+    is "vector")."""
+    used: dict[str, set] = {}
+    for p in doc.panels:
+        for mark in p.rec.marks:
+            inner = mark.marks if isinstance(mark, Patch) and translucency == "vector" else [mark]
+            for m in inner:
+                if isinstance(m, Text):
+                    used.setdefault(m.font, set()).update(m.text)
+    return {font: "".join(sorted(chars)) for font, chars in used.items()}

@@ -1,0 +1,107 @@
+"""``pdf``: a frame or figure sheet as a one-page PDF (fpdf2), the same layers
+as the SVG, fonts embedded as TrueType subsets, the config digest in its
+Keywords, a fixed creation date (the same frame gives the same bytes)."""
+
+from __future__ import annotations
+
+import datetime
+import logging
+import re
+from pathlib import Path
+
+import numpy as np
+
+from ...drawing.marks import Disc, Line, Polygon, Text
+from ..atomic import write_bytes
+from ..document import FAMILIES, Document, font_file, layers, srgb8, texts_by_font
+
+#: One pixel is a CSS pixel, 1/96 inch: the PDF's user unit, in points, so
+#: that a PDF page rendered at 96 dpi has the frame's size in pixels.
+PT_PER_PX = 0.75
+PDF_DPI = 96
+#: The PDF's Keywords entry carries the config digest after this prefix.
+PDF_DIGEST_PREFIX = "projrender:digest="
+#: A fixed creation date, so the same frame gives the same PDF bytes.
+PDF_DATE = datetime.datetime(2000, 1, 1, tzinfo=datetime.timezone.utc)
+_STARTXREF = re.compile(rb"startxref\s+(\d+)\s+%%EOF\s*$")
+
+
+def render(doc: Document) -> bytes:
+    """The document as a one-page PDF (fpdf2): the same layers as the SVG,
+    fonts embedded as TrueType subsets, the digest in its Keywords."""
+    from fpdf import FPDF
+    from PIL import Image
+
+    logging.getLogger("fontTools.subset").setLevel(logging.ERROR)
+    pdf = FPDF(unit=PT_PER_PX, format=(doc.width, doc.height))
+    pdf.set_auto_page_break(False)
+    pdf.set_margin(0)
+    pdf.set_creation_date(PDF_DATE)
+    pdf.set_creator("projrender")
+    pdf.set_keywords(PDF_DIGEST_PREFIX + doc.digest)
+    for font in texts_by_font(doc):
+        pdf.add_font(FAMILIES[font], "", str(font_file(font)))
+    pdf.add_page()
+    if doc.background is not None:
+        pdf.set_fill_color(*(int(v) for v in srgb8(doc.background)))
+        pdf.rect(0, 0, doc.width, doc.height, style="F")
+    for p in doc.panels:
+        # local_context keeps fpdf2's idea of the current font and colours true after the clip's "Q"
+        with pdf.local_context(), pdf.rect_clip(p.x, p.y, p.width, p.height):
+            for m in layers(p.rec, "raster"):
+                if isinstance(m, tuple):
+                    _, x, y, px = m
+                    pdf.image(Image.fromarray(px), p.x + x, p.y + y, px.shape[1], px.shape[0])
+                    continue
+                colour = [int(v) for v in srgb8(np.asarray(m.rgba)[:3])]
+                if isinstance(m, Line):
+                    pdf.set_draw_color(*colour)
+                    pdf.set_line_width(m.width)
+                    on, off = m.dash
+                    pdf.set_dash_pattern(on, off, m.phase) if on > 0 and off > 0 else pdf.set_dash_pattern()
+                    pdf.line(p.x + m.x0, p.y + m.y0, p.x + m.x1, p.y + m.y1)
+                elif isinstance(m, Disc):
+                    pdf.set_fill_color(*colour)
+                    pdf.circle(p.x + m.x, p.y + m.y, m.radius, style="F")
+                elif isinstance(m, Polygon):
+                    pdf.set_fill_color(*colour)
+                    pdf.polygon([(p.x + x, p.y + y) for x, y in m.points], style="F")
+                elif isinstance(m, Text):
+                    pdf.set_text_color(*colour)
+                    pdf.set_font(FAMILIES[m.font], size=m.size * PT_PER_PX)
+                    pdf.text(p.x + m.x, p.y + m.y, m.text)
+    return bytes(pdf.output())
+
+
+def digest(path: Path) -> str | None:
+    """The config digest a PDF written by ``render`` carries, or None when the
+    file is not a complete PDF (header, cross-reference table where
+    startxref says, end marker) or has none."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError:
+        return None
+    end = _STARTXREF.search(data[-64:])
+    if not data.startswith(b"%PDF-") or end is None:
+        return None
+    offset = int(end.group(1))
+    if data[offset:offset + 4] != b"xref":
+        return None
+    found = re.search(rb"/Keywords \(" + re.escape(PDF_DIGEST_PREFIX.encode()) + rb"([0-9a-f]+)\)", data)
+    return found.group(1).decode() if found else None
+
+
+class PDF:
+    """The PDF vector format (see ``formats``)."""
+
+    suffix = ".pdf"
+    record_key = "vector_pdf"
+
+    def write(self, path: Path, document: Document) -> None:
+        write_bytes(path, render(document))
+
+    def digest(self, path: Path) -> str | None:
+        return digest(path)
+
+
+FORMAT = PDF()

@@ -1,0 +1,347 @@
+"""The primary camera's overlays drawn into a panel (its own, an observer's,
+the ndc panel's), and the panel's text placed by one solver on top.
+
+World points go through a ``space`` into the target's 3-D space first (the
+identity for camera panels, the P(O) warp for the ndc panel), so one
+function draws the primary camera at work in every kind of panel. Text boxes
+are built by ``drawing.labelboxes`` and placed by ``drawing.labels.solve``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from ..drawing import labelboxes, labels, raster
+from ..drawing.labels import Box, Label, PanelLayout
+from ..drawing.marks import record_base
+from ..drawing.target import Target
+from ..drawing.text import FONT, FONT_BOLD, MIN_TEXT_PX
+from ..maths import clipspace
+from ..maths.camera import Camera
+from ..maths.tolerances import MIN_ARROW_DIRECTION_PX
+from . import colours as col
+from . import volume
+from .colours import Colours, linear, ray_colors
+from .rays import RaySamples, extension_rays
+
+#: In the ndc panel the near face shows the primary image over the warped
+#: scene it is made of: half transparent, so both are seen.
+NDC_IMAGE_PLANE_OPACITY = 0.5
+
+
+# ------------------------------------------------------------------ arrows
+
+
+def arrow_tip(toward, width: int, height: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where an edge arrow towards raster position ``toward`` goes: the point
+    where the line from the panel centre to it leaves the rectangle inset by
+    ``margin``, and the unit direction. Returns (tip (2,), direction (2,))."""
+    centre = np.array([width / 2.0, height / 2.0])
+    d = np.asarray(toward, np.float64) - centre
+    if not np.all(np.isfinite(d)) or np.hypot(*d) < MIN_ARROW_DIRECTION_PX:
+        d = np.array([0.0, -1.0])
+    d = d / np.hypot(*d)
+    sx = (width / 2.0 - margin) / abs(d[0]) if d[0] else math.inf
+    sy = (height / 2.0 - margin) / abs(d[1]) if d[1] else math.inf
+    return centre + min(sx, sy) * d, d
+
+
+def edge_arrow(target: Target, toward: np.ndarray, color, size: int) -> tuple[Box, np.ndarray]:
+    """An arrow at the panel's edge pointing at the off-panel raster position
+    ``toward``. Returns the box it covers (no label may go there) and its
+    unit direction (2,)."""
+    tip, d = arrow_tip(toward, target.width, target.height, 2.5 * size)
+    length = 2.2 * size
+    tail = tip - length * d
+    normal = np.array([-d[1], d[0]])
+    head = np.array([tip, tip - 0.45 * length * d + 0.3 * length * normal,
+                     tip - 0.45 * length * d - 0.3 * length * normal])
+    width = max(2.0, size / 6)
+    raster.draw_screen_segments(target, tail[None], (tip - 0.3 * length * d)[None], color, width=width)
+    raster.draw_screen_polygon(target, head, color)
+    pts = np.vstack([head, tail[None]])
+    lo, hi = np.floor(pts.min(0) - width), np.ceil(pts.max(0) + width)
+    return (int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])), d
+
+
+# ------------------------------------------------------------------ panels
+
+
+
+def primary_panel(image: np.ndarray, primary: Camera, samples: RaySamples | None, opts, bounds,
+                  size: int, matrix: tuple | None = None, theme=None) -> PanelLayout:
+    """Decorate the primary panel in place: sampled pixels, title, O, matrix.
+    Returns where its text went."""
+    record_base(image)
+    discs = samples is not None and opts.rays.show and opts.rays.pixels
+    clean = _before_overlays(image, matrix, opts) if discs else None  # without discs it hides nothing
+    target = Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
+    if discs:
+        colors, _ = ray_colors(samples, opts.rays, primary, bounds)
+        m = samples.mask
+        ring = max(2.0, opts.rays.marker_radius)
+        raster.draw_screen_discs(target, samples.pixel[m], np.column_stack([np.zeros((m.sum(), 3)), np.full(m.sum(), 0.8)]),
+                                 ring + 1.0)
+        raster.draw_screen_discs(target, samples.pixel[m], colors[m], ring)
+    colours = col.theme_colours(theme)
+    texts = _headline(target, "primary", primary, opts.labels, size, matrix, colours)
+    return _place_and_draw(target, clean, texts, [], colours)
+
+
+def _headline(target, name: str, cam: Camera, shown, size: int, matrix, colours: Colours) -> list[Label]:
+    """The title block (name, O) and the live matrix, as Labels to place."""
+    out = []
+    if not shown.show:
+        return out
+    w, h = target.width, target.height
+    if shown.titles:
+        lines = [(name, size, FONT_BOLD, colours.text)]
+        if shown.O and name == "primary":
+            lines.append((f"O = {cam.O:.3f}", size, FONT, colours.text))
+        block = labelboxes.block("title", " / ".join(line[0] for line in lines), lines, labelboxes.pad_for(size), 0.0)
+        block.candidates = labels.corners(w, h, block.width, block.height, max(2, size // 4))
+        out.append(block)
+    if _shows_matrix(matrix, shown):
+        m, previous = matrix
+        box = labelboxes.matrix_box(m, previous, size, colours)
+        box.candidates = labels.corners(w, h, box.width, box.height, max(2, size // 4), "lb rb rt lt")
+        box.by_cost = True
+        out.append(box)
+    return out
+
+
+#: A pixel belongs to the overlay (for where the matrix hides the least)
+#: when the overlays changed it by more than this (linear).
+OVERLAY_PIXEL_DELTA = 1e-3
+#: The matrix's corner is ranked on every second pixel in each direction:
+#: the ranking of a few large boxes does not need every pixel (4x cheaper at 1080p).
+COST_STRIDE = 2
+
+
+def _shows_matrix(matrix, shown) -> bool:
+    """Whether a panel with ``matrix`` (None if it has none) draws it."""
+    return matrix is not None and shown.show and shown.matrix
+
+
+def _before_overlays(image: np.ndarray, matrix, opts) -> np.ndarray | None:
+    """A copy of the panel before its overlays, when its matrix will be
+    placed where it hides the fewest overlay pixels (``_place_and_draw``);
+    None when the panel shows no matrix."""
+    return image.copy() if _shows_matrix(matrix, opts.labels) else None
+
+
+def _place_and_draw(target, clean, texts: list[Label], obstacles, colours: Colours) -> PanelLayout:
+    """Solve the panel's layout (cost: the overlay pixels, what differs from
+    ``clean``) and draw it."""
+    @functools.lru_cache(maxsize=None)  # the search asks again for the same few corners
+    def cost(box) -> int:  # overlay pixels under a candidate box (a few corners), on every COST_STRIDE-th pixel
+        h, w = clean.shape[:2]
+        x0, y0, x1, y1 = max(0, int(box[0])), max(0, int(box[1])), min(w, int(box[2])), min(h, int(box[3]))
+        if x0 >= x1 or y0 >= y1:
+            return 0
+        rows, cols = slice(y0, y1, COST_STRIDE), slice(x0, x1, COST_STRIDE)
+        drawn = np.abs(target.image[rows, cols] - clean[rows, cols]).max(-1) > OVERLAY_PIXEL_DELTA
+        return int(drawn.sum()) * COST_STRIDE * COST_STRIDE
+
+    layout = labels.solve(texts, target.width, target.height, obstacles,
+                       cost if clean is not None else None)  # clean: the matrix, placed by cost, is shown
+    labelboxes.draw_labels(target, layout, colours)
+    return layout
+
+
+def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name: str, primary: Camera,
+                   primary_image: np.ndarray, samples: RaySamples | None, opts, bounds, size: int,
+                   matrix: tuple | None = None, theme=None) -> PanelLayout:
+    """Draw the primary camera at work, seen from ``observer``, into ``image``
+    (in place). depth : (H, W) float32, the observer's traced eye depth (inf = nothing).
+    Returns where its text went."""
+    clean = _before_overlays(image, matrix, opts)
+    colours = col.theme_colours(theme)
+    target = Target(image, depth, observer.clip_from_eye, observer.eye_from_world)
+    scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours)
+    cop, _ = volume.virtual_eye(primary)
+    eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours) if opts.virtual_eye.show else None
+    return _panel_text(target, clean, name, observer, primary, samples, opts, size, matrix, scale, lambda p: p,
+                       colours, eye)
+
+
+def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Camera, primary_image: np.ndarray,
+              samples: RaySamples | None, opts, bounds, size: int, divide: float,
+              matrix: tuple | None = None, theme=None) -> PanelLayout:
+    """The same overlays in display space (x_n, y_n, -z_n) / w^divide: the view
+    volume is the cube at divide 1, every projection ray is parallel to z,
+    and the centre of projection has gone to infinity. Returns where its text went."""
+    clean = _before_overlays(image, matrix, opts)
+    colours = col.theme_colours(theme)
+    target = Target(image, depth, viewer.clip_from_eye, viewer.eye_from_world)
+
+    def space(p):
+        return clipspace.display_from_world(p, primary.clip_from_world, divide)
+
+    scale = _primary_at_work(target, space, primary, primary_image, samples, opts, bounds, size, colours,
+                             extend=False, image_opacity=NDC_IMAGE_PLANE_OPACITY)
+    name = "ndc" if divide == 1.0 else ("clip space" if divide == 0.0 else f"divide^{divide:.2f}")
+    return _panel_text(target, clean, name, viewer, primary, samples, opts, size, matrix, scale, space, colours)
+
+
+#: Dashed extensions to the centre of projection: opacity at the near plane
+#: and at the centre (they fade out where they converge), width relative to
+#: the rays' (with a floor in px: thinner lines alias into dots).
+EXTENSION_ALPHA = 0.6
+EXTENSION_END_ALPHA = 0.12
+EXTENSION_WIDTH = 0.5
+EXTENSION_MIN_WIDTH = 0.75
+
+
+def _primary_at_work(target: Target, space, primary: Camera, primary_image, samples, opts, bounds,
+                     size: int, colours: Colours, extend: bool = True, image_opacity: float = 1.0):
+    """Volume faces, image plane, volume edges, an off-axis screen, probes,
+    rays and their continuations to the centre of projection, markers; world
+    points go through ``space`` into the target's 3-D space first. Returns the
+    colour scale of the rays (or None)."""
+    far_depth = volume.far_depth(primary, opts.view_volume.far, bounds)
+    vv = opts.view_volume
+    corners = space(volume.view_volume(primary, far_depth))
+    vv_color = linear(vv.color)
+    if vv.show and vv.faces and vv.opacity > 0:
+        for face in volume.VOLUME_FACES:
+            raster.draw_polygon(target, corners[face], np.append(vv_color, vv.opacity))
+    if opts.image_plane.show:
+        quad, uv = volume.near_plane_quad(primary)
+        raster.draw_polygon(target, space(quad), (1.0, 1.0, 1.0, opts.image_plane.opacity * image_opacity),
+                            texture=primary_image, uv=uv)
+    record_base(target.image)  # areas stay raster; lines, markers and text can be vectors
+    if vv.show and vv.edges:
+        e = volume.VOLUME_EDGES
+        raster.draw_segments(target, corners[e[:, 0]], corners[e[:, 1]], np.append(vv_color, 0.9), width=vv.width)
+    if primary.screen is not None:  # an off-axis camera's physical screen
+        s = space(primary.screen)
+        raster.draw_segments(target, s, np.roll(s, -1, axis=0), np.append(colours.screen, 1.0),
+                              width=max(2.0, vv.width * 1.5))
+    cop, _ = volume.virtual_eye(primary)
+    rays = opts.rays
+    if samples is None or not rays.show:
+        return None
+    colors, scale = ray_colors(samples, rays, primary, bounds)
+    m = samples.mask
+    dash = (0.9 * size / 2, 0.6 * size / 2)
+    hit, near = space(samples.hit), space(samples.near)
+    if samples.probe_start is not None and rays.probes:
+        probe_end = np.where(np.isfinite(samples.probe_hit), samples.probe_hit, samples.near)
+        faint = np.column_stack([colors[:, :3] * 0.8, np.full(len(samples), 0.45)])
+        raster.draw_segments(target, space(samples.probe_start), space(probe_end), faint, width=1.0, dash=dash)
+    if rays.misses and (~m).any():
+        raster.draw_segments(target, near[~m], space(samples.far)[~m], (0.5, 0.5, 0.5, 0.35), width=1.0, dash=dash)
+    raster.draw_segments(target, hit[m], near[m], colors[m], width=rays.width)
+    if extend and rays.extend and cop is not None:
+        # many converging dashed lines merge into one striped band near the centre
+        # of projection: a lattice of them, thin, fading out as they converge, each
+        # dashed from the centre out, so lines that coincide on screen (a side view)
+        # have their dashes in the same places
+        e = m & extension_rays(rays.grid)
+        at_near = np.column_stack([colors[e, :3], np.full(e.sum(), EXTENSION_ALPHA)])
+        at_centre = np.column_stack([colors[e, :3], np.full(e.sum(), EXTENSION_END_ALPHA)])
+        raster.draw_segments(target, np.broadcast_to(space(cop[None])[0], (e.sum(), 3)), near[e], at_centre, at_near,
+                             width=max(EXTENSION_MIN_WIDTH, rays.width * EXTENSION_WIDTH), dash=dash)
+    if rays.markers:
+        raster.draw_discs(target, hit[m], colors[m], rays.marker_radius)
+    return scale
+
+
+def _panel_text(target: Target, clean, name: str, cam: Camera, primary: Camera, samples, opts, size: int,
+                matrix, scale, space, colours: Colours, eye=None) -> PanelLayout:
+    """Titles, matrix, legend, the virtual-eye, screen and per-ray labels,
+    placed together on top of the geometry. ``eye``: the virtual eye's
+    (Label, the marker's or arrow's box), drawn already."""
+    rays = opts.rays
+    texts = _headline(target, name, cam, opts.labels, size, matrix, colours)
+    obstacles = []
+    if eye is not None:  # tied to its marker or arrow, so placed before the matrix, which has four corners
+        texts.insert(1 if texts and texts[0].kind == "title" else 0, eye[0])
+        obstacles.append(eye[1])
+    w, h = target.width, target.height
+    if scale is not None and rays.legend:
+        ramp = col.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
+        box = labelboxes.legend_box(target, ramp, scale[0], scale[1], rays.color_by, size, colours)
+        if box is not None:
+            box.candidates = labels.corners(w, h, box.width, box.height, max(2, size // 4), "rb rt lb lt")
+            texts.append(box)
+    small = max(MIN_TEXT_PX, int(size * 0.8))
+    if primary.screen is not None and opts.labels.show:
+        _, xy, _ = raster.project_points(target, space(primary.screen[:1]))
+        if np.isfinite(xy).all() and 0 <= xy[0, 0] < w and 0 <= xy[0, 1] < h:
+            texts.append(_anchored("screen", "screen", xy[0], 3.0, small, colours.screen, colours))
+    ray_labels, dropped = [], []
+    if samples is not None and rays.show and rays.labels:
+        m = samples.mask
+        hit = space(np.where(m[:, None], samples.hit, np.nan))
+        ok, xy, z = raster.project_points(target, hit)
+        inside, visible = target.centre_test(xy, z)
+        hidden = m & ok & inside & ~visible  # on the panel, behind a surface: dropped, saying why
+        xy[~(ok & inside & visible)] = np.nan  # off the panel or hidden: no label
+        dropped = [{"text": f"{samples.distance[i]:.2f}", "kind": "ray", "reason": "its hit is hidden in this view"}
+                   for i in np.flatnonzero(hidden)]
+        for i in labels.spread_order(xy):
+            ray_labels.append(_anchored("ray", f"{samples.distance[i]:.2f}", xy[i], rays.marker_radius + 1, small,
+                                        colours.text, colours))
+    layout = _place_and_draw(target, clean, texts + ray_labels, obstacles, colours)
+    layout.dropped.extend(dropped)
+    return layout
+
+
+def _one_line(kind: str, text: str, size: int, colour, colours: Colours) -> Label:
+    """A one-line label block in the regular font on the theme's backdrop."""
+    return labelboxes.block(kind, text, [(text, size, FONT, colour)], labelboxes.pad_for(size), colours.backdrop_opacity)
+
+
+def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colours: Colours) -> Label:
+    """A one-line label naming the marker at raster ``xy`` (of ``radius``):
+    beside it first, then farther out with a leader line."""
+    label = _one_line(kind, text, size, colour, colours)
+    r = radius
+    keep = (int(np.floor(xy[0] - r)), int(np.floor(xy[1] - r)), int(np.ceil(xy[0] + r)), int(np.ceil(xy[1] + r)))
+    label.keep_out = [keep]
+    label.anchor = (float(xy[0]), float(xy[1]))
+    label.candidates = labels.around(keep, label.width, label.height, (1, 1.5 * size, 3 * size))
+    label.leader_from = 8
+    label.avoid_markers = True
+    return label
+
+
+def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
+                 colours: Colours) -> tuple[Label, Box]:
+    """A marker on the centre of projection, or an arrow at the edge towards
+    it (drawn now); returns its label to place and the box it covers."""
+    color = np.append(linear(opts.color), 1.0)
+    clip = volume.virtual_eye_direction(target.clip_from_world, cop, primary.world_from_eye[:3, 2])
+    w, h = target.width, target.height
+    if cop is not None and clip[3] > 0 and np.all(np.abs(clip[:3]) <= clip[3]):
+        xy = target.to_raster(clip[None])[0]
+        if 0 <= xy[0] < w and 0 <= xy[1] < h:
+            raster.draw_discs(target, cop[None], color, opts.radius, depth_test=False)
+            label = _anchored("virtual_eye", "virtual eye", xy, opts.radius + 1, size, color[:3], colours)
+            label.avoid_markers = False
+            return label, label.keep_out[0]
+    # off the panel: point from the centre towards it. (x_c, y_c) before the
+    # divide keep their sign for points behind the observer too (w_c < 0),
+    # so they say which way to turn.
+    text = (f"virtual eye: {np.linalg.norm(cop - primary.eye):.3g} behind" if cop is not None
+            else "virtual eye: at infinity")
+    direction = np.array([clip[0], -clip[1]])
+    centre = np.array([w / 2.0, h / 2.0])
+    toward = centre + direction * 1e6 / max(np.hypot(*direction), 1e-300)
+    arrow, d = edge_arrow(target, toward, color, size)
+    label = _one_line("virtual_eye", text, size, color[:3], colours)
+    mid = np.array([(arrow[0] + arrow[2]) / 2, (arrow[1] + arrow[3]) / 2])
+    rings = []
+    for gap in ((2,), (size,), (3 * size,)):  # inwards first, within each ring
+        ring = labels.around(arrow, label.width, label.height, gap)
+        inward = [-float(np.dot(np.array([x + label.width / 2, y + label.height / 2]) - mid, d)) for x, y in ring]
+        rings += [ring[i] for i in sorted(range(len(ring)), key=lambda i: (-inward[i], i))]
+    label.candidates = rings + labels.corners(w, h, label.width, label.height, 2)
+    label.anchor = (float(mid[0]), float(mid[1]))
+    label.leader_from = 16
+    return label, arrow

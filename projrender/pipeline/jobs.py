@@ -1,0 +1,193 @@
+"""A job: a validated sweep (one config per frame), where it goes, and its
+scene, built once per process: the geometry (tessellated for every camera
+of the sweep) and the tracer. Everything a frame is rendered from that does
+not change from frame to frame lives here."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from ..drawing import arrange
+from ..errors import ConfigError
+from ..geometry.frame32 import float32_frame
+from ..geometry.meshfile import SceneError, mesh_file_problem
+from ..geometry.scene import SceneGeometry, build_scene
+from ..maths.camera import Camera
+from ..overlay.colours import ray_values, sampled_range, value_range
+from ..overlay.rays import RaySamples, grid_pixels, trace_far_plane, trace_pixels
+from ..overlay.volume import far_depth
+from ..schema.config import Config, validate
+from ..schema.schedule import frame_configs
+from ..schema.messages import with_source
+from ..schema.yamlfile import read_yaml
+from ..tracing import make_tracer
+from ..tracing.base import Tracer
+from ..version import __version__
+from .records import frame_cameras
+
+#: Frames sampled (evenly spread) for the sweep's default ray colour scale.
+RANGE_FRAMES = 64
+
+
+@dataclass
+class Job:
+    """A validated sweep: the base config, one config per frame, where it goes."""
+
+    config: Config
+    frames: list[Config]
+    out_dir: Path
+    base_dir: Path = Path(".")
+    source: str = ""
+    raw: dict = field(default_factory=dict, repr=False)  # the YAML mapping it came from
+    threads: int | None = None  # tracing threads (default: every core)
+    _geometry: tuple[SceneGeometry, np.ndarray] | None = field(default=None, repr=False)  # and the float32 origin
+    _tracer: Tracer | None = field(default=None, repr=False)
+
+    @cached_property
+    def digest(self) -> str:
+        """Config digest plus what the loaders made of every object (vertices,
+        faces and colour after building the scene, so the files a mesh file
+        refers to, such as a glTF's external ``.bin``, count too): what the
+        pixels depend on."""
+        h = hashlib.sha256(self.config.digest().encode())
+        h.update(__version__.encode())
+        geometry = self.geometry()
+        for o in geometry.objects:
+            for array in (o.vertices, o.faces, o.color):
+                a = np.ascontiguousarray(array)
+                h.update(f"{a.dtype.str}{a.shape}".encode())
+                h.update(a.tobytes())
+        return h.hexdigest()
+
+    def views(self) -> list[Camera]:
+        """Every camera that renders a panel, in every frame (for tessellation)."""
+        return [cam for cfg in self.frames for name, cam in frame_cameras(cfg).items() if name in cfg.panels]
+
+    def geometry(self) -> SceneGeometry:
+        """The scene in world space and its warnings, built once per process
+        (with the float32 frame the tracer will use: its warnings too)."""
+        if self._geometry is None:
+            objects = [o.model_dump() for o in self.config.scene.objects]
+            views = self.views()
+            geometry = build_scene(objects, views, self.base_dir)
+            self._geometry = (geometry, float32_frame(geometry, views))
+        return self._geometry[0]
+
+    def tracer(self) -> Tracer:
+        """The scene's tracer (``trace.backend``), built once per process on first use."""
+        if self._tracer is None:
+            geometry = self.geometry()
+            self._tracer = make_tracer(self.config.trace.backend, [(o.vertices, o.faces) for o in geometry.objects],
+                                       threads=self.threads, origin=self._geometry[1])
+        return self._tracer
+
+    def scene(self) -> tuple[SceneGeometry, Tracer]:
+        """(geometry(), tracer())."""
+        return self.geometry(), self.tracer()
+
+    def share_scene(self, other: "Job") -> None:
+        """Use ``other``'s geometry and tracer (a job of the same objects and
+        cameras, differing only in what is drawn over them)."""
+        other.geometry()
+        self._geometry, self._tracer = other._geometry, other.tracer()
+
+    @cached_property
+    def bounds(self) -> tuple[np.ndarray, float]:
+        """Bounding sphere (centre (3,), radius) of the scene's geometry (once per process)."""
+        geometry = self.geometry()
+        if not geometry.objects:
+            return np.zeros(3), 1.0
+        v = np.concatenate([o.vertices for o in geometry.objects])
+        lo, hi = v.min(0), v.max(0)
+        return (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
+
+    @cached_property
+    def ray_range(self) -> tuple[float, float] | None:
+        """The default colour scale of the rays (``overlay.rays.range`` unset,
+        ``color_by`` set): the robust percentiles (``overlay.sampled_range``)
+        of the sampled values over the whole sweep, so the scale does not
+        flicker from frame to frame; up to RANGE_FRAMES frames, evenly spread,
+        are sampled. None when the rays are not coloured by a value."""
+        rays = self.config.overlay.rays
+        if rays.color_by == "none" or rays.range is not None or not rays.show:
+            return None
+        picks = np.unique(np.round(np.linspace(0, len(self.frames) - 1, min(RANGE_FRAMES, len(self.frames)))))
+        values = []
+        for k in picks.astype(int):
+            cfg = self.frames[k]
+            primary = frame_cameras(cfg)["primary"]
+            samples = sample_rays(self, cfg, primary)
+            values.append(ray_values(samples, rays.color_by, primary)[samples.mask])
+        first = frame_cameras(self.frames[0])["primary"]
+        return sampled_range(np.concatenate(values), value_range(first, *self.bounds, rays.color_by))
+
+    def palette(self) -> np.ndarray:
+        """Linear RGB per geometry id, (k, 3) float32."""
+        geometry = self.geometry()
+        return np.array([o.color for o in geometry.objects], dtype=np.float32).reshape(-1, 3)
+
+
+def load_job(path: Path, out_dir: Path | None = None, threads: int | None = None) -> Job:
+    """Validate a config file completely (every frame, every mesh file) before
+    anything is written; the scene's tracer uses ``threads`` (default: every
+    core). Raises ConfigError naming the file or key."""
+    path = Path(path)
+    return job_from_dict(read_yaml(path), out_dir, path.parent, str(path), threads)
+
+
+def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path("."),
+                  source: str = "", threads: int | None = None, scene_of: Job | None = None) -> Job:
+    """A Job from a config mapping (what the YAML file holds); mesh paths are
+    relative to ``base_dir``. Builds the scene's geometry, so every error comes
+    first (the tracer waits for the first trace), or takes ``scene_of``'s (another job of the same objects and cameras,
+    differing only in what is drawn over them: built once, not again)."""
+    raw = dict(raw)
+    raw.setdefault("name", "projrender")
+    base = validate(raw, source=source)
+    frames = frame_configs(raw, base, source=source)
+    if base.figure is not None:
+        try:
+            arrange.figure_plan(base)  # the sheet has room for its frames
+        except arrange.FigureTooSmall as exc:
+            raise ConfigError(with_source(source, str(exc))) from None
+    base_dir = Path(base_dir)
+    for i, obj in enumerate(base.scene.objects):
+        mesh = getattr(obj, "mesh", None)
+        problem = mesh and mesh_file_problem(base_dir / mesh)
+        if problem:
+            raise ConfigError(with_source(source, f"scene.objects[{i}].mesh: {problem}"))
+    out = Path(out_dir) if out_dir is not None else Path(base.output.dir or f"outputs/{base.name}")
+    job = Job(base, frames, out, base_dir, source, raw, threads)
+    if scene_of is not None:
+        job.share_scene(scene_of)
+    try:
+        job.geometry()
+    except SceneError as exc:
+        raise ConfigError(with_source(source, str(exc))) from None
+    return job
+
+
+def load_frames(path: Path) -> list[Config]:
+    """The validated config of every frame of the sweep in ``path``, without
+    building the scene (for the numbers alone). Raises ConfigError."""
+    path = Path(path)
+    raw = dict(read_yaml(path))
+    raw.setdefault("name", "projrender")
+    base = validate(raw, source=str(path))
+    return frame_configs(raw, base, source=str(path))
+
+
+def sample_rays(job: Job, cfg: Config, primary: Camera) -> RaySamples:
+    """The primary camera's projection rays for the overlays and the sidecar."""
+    tracer = job.tracer()
+    rays = cfg.overlay.rays
+    if rays.sampling == "image":
+        return trace_pixels(tracer, primary, grid_pixels(primary.width, primary.height, rays.grid))
+    far = primary.frustum.far if not primary.frustum.infinite else \
+        far_depth(primary, cfg.overlay.view_volume.far, job.bounds)
+    return trace_far_plane(tracer, primary, rays.grid, far)

@@ -1,0 +1,137 @@
+"""Rendering a frame: a pure function of (config, frame index).
+
+The frame's cameras are built from its config, rays are traced through the
+job's scene (built once per process), shaded, and every panel is drawn by
+its kind (``panels``) and laid out. Nothing carries over between frames but
+the scene. Writing the frame's files is ``write``; sweeps (resuming, shards,
+workers) are ``batch``.
+"""
+
+from __future__ import annotations
+
+from contextlib import nullcontext
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..drawing import arrange
+from ..drawing.marks import Recorder, recording
+from ..drawing.pixelops import nonfinite_pixels
+from ..drawing.target import use_threads as use_kernel_threads
+from ..drawing.text import text_size_px
+from ..errors import NonFiniteColour
+from ..maths import spaces
+from ..maths.camera import Camera
+from ..output.images import use_threads as use_writer_threads
+from ..overlay.rays import RaySamples
+from ..overlay.volume import far_depth
+from ..panels import FrameContext, kind_of, matrix_panel
+from ..views.view import Clock, View, render_view
+from ..schema.config import Config
+from .jobs import Job, sample_rays
+from .records import frame_cameras
+
+@dataclass
+class Frame:
+    """A rendered frame: the composed image (linear), the panels, what each camera saw."""
+
+    index: int
+    image: np.ndarray  # (rows * H, cols * W, 3) float32 linear, panels laid out
+    panels: dict[str, np.ndarray]  # name -> (H, W, 3) float32 linear
+    views: dict[str, View]
+    cameras: dict[str, Camera]  # every camera of the frame
+    samples: RaySamples | None = None  # the primary camera's sampled rays, if any panel shows them
+    vectors: list | None = None  # per panel, what was drawn (raster.Recorder), for output.vector
+    layout: dict = field(default_factory=dict)  # panel name -> labels.PanelLayout: where its text went
+
+    @property
+    def dropped_labels(self) -> dict[str, list[dict]]:
+        """Per panel, the labels that found no place: {text, kind, reason}."""
+        return {name: list(layout.dropped) for name, layout in self.layout.items() if layout.dropped}
+
+
+def render_frame(job: Job, k: int, timings: dict | None = None, views: dict[str, View] | None = None) -> Frame:
+    """Render frame k of the sweep (pure function of the config and k);
+    ``views``: frame k already traced (render_config)."""
+    k = int(k)
+    previous = job.frames[k - 1] if k > 0 else None
+    return render_config(job, job.frames[k], k, previous, timings, views=views)
+
+
+def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -> dict[str, View]:
+    """What every panel of ``cfg`` traces: the primary's View with ``aovs``
+    (default the config's), each observer's with depth too (the overlays'
+    depth test), and each panel kind's own (``PanelKind.trace``)."""
+    geometry, tracer = job.scene()
+    cameras = frame_cameras(cfg)
+    aovs = set(cfg.output.aovs if aovs is None else aovs)
+    object_index = np.array([o.index for o in geometry.objects], np.int32)
+    options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
+                   refine=cfg.trace.refine, object_index=object_index, timings=timings)
+    palette = job.palette()
+    views = {"primary": render_view(tracer, cameras["primary"], palette, aovs=aovs, **options)}
+    for name in cfg.panels:
+        if name in cfg.cameras and name != "primary":
+            views[name] = render_view(tracer, cameras[name], palette, aovs=aovs | {"depth"}, **options)
+        elif name != "primary":
+            own = kind_of(cfg, name).trace(job, cfg, cameras, options)
+            if own is not None:
+                views[name] = own
+    return views
+
+
+def render_config(job: Job, cfg: Config, index: int, previous: Config | None = None,
+                  timings: dict | None = None, record: bool = False,
+                  views: dict[str, View] | None = None) -> Frame:
+    """Render one frame's config with the job's scene. ``previous`` (the
+    config of the frame before, if any) decides which matrix entries are
+    highlighted as changed. The panels' marks are recorded for vector output
+    when the config asks for it or ``record``. ``views``: what trace_views
+    gives for a config with the same scene, cameras and image (one that
+    differs only in what is drawn over them), else traced here."""
+    tracer = job.tracer()
+    if job.ray_range is not None and cfg.overlay.rays.range is None:  # the sweep's colour scale
+        rays = cfg.overlay.rays.model_copy(update={"range": job.ray_range})
+        cfg = cfg.model_copy(update={"overlay": cfg.overlay.model_copy(update={"rays": rays})})
+    use_kernel_threads(tracer.threads)  # every stage keeps to the job's thread budget
+    use_writer_threads(tracer.threads)
+    cameras = frame_cameras(cfg)
+    primary = cameras["primary"]
+    background = spaces.srgb_to_linear(cfg.scene.background)
+    if views is None:
+        views = trace_views(job, cfg, timings)
+    clock = Clock(timings)
+    with clock("overlay"):
+        sampled = any(kind_of(cfg, p).uses_samples for p in cfg.panels) and cfg.overlay.rays.show
+        before = (previous.cameras["primary"].camera(cfg.image.width, cfg.image.height).clip_from_eye
+                  if previous is not None else None)
+        ctx = FrameContext(
+            job=job, cfg=cfg, cameras=cameras, views=views,
+            samples=sample_rays(job, cfg, primary) if sampled else None,
+            primary_image=views["primary"].over(background), background=background,
+            size=text_size_px(cfg.image.height, cfg.overlay.labels.size), bounds=job.bounds,
+            far_depth=far_depth(primary, cfg.overlay.view_volume.far, job.bounds),
+            matrix=(primary.clip_from_eye, before), matrix_panel=matrix_panel(cfg))
+        pictures, vectors, layouts = {}, [], {}
+        record = record or bool(cfg.output.vector)
+        for name in cfg.panels:
+            rec = Recorder() if record else None
+            with recording(rec) if rec is not None else nullcontext():
+                img, layouts[name] = kind_of(cfg, name).draw(ctx, name)
+            if rec is not None:
+                rec.finish(img)
+                vectors.append(rec)
+            pictures[name] = img
+        image = arrange.panel_grid([pictures[p] for p in cfg.panels], cfg.layout)
+    return Frame(index, image, pictures, views, cameras, ctx.samples, vectors if record else None, layouts)
+
+
+def check_finite(frame: Frame) -> None:
+    """Raise NonFiniteColour, naming the frame and panel, if any panel of
+    ``frame`` has a NaN or inf (the composed image is copies of the panels
+    on black: it holds nothing they do not)."""
+    for name, pixels in frame.panels.items():
+        bad = nonfinite_pixels(pixels)
+        if bad:
+            raise NonFiniteColour(f"frame {frame.index}, panel {name}: {bad} non-finite pixels (NaN or inf) "
+                                  f"in the colour buffer")

@@ -1,0 +1,120 @@
+"""Writing a frame: its files atomically, the frame PNG last, carrying the
+frame's record (files, sha256 of every other file, every camera's matrices)
+and the config digest, so that a frame on disk is done exactly when that
+PNG reads back (docs/design.md, "Frames, files and determinism")."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..output.atomic import sha256_file
+from ..output.document import frame_document
+from ..output.formats import VECTORS
+from ..output.images import encode_srgb, write_exr, write_png
+from ..output.jsonfile import dumps, write_json
+from ..overlay.colours import RANGE_PERCENTILES
+from ..panels import kind_of
+from ..views.view import Clock, View
+from ..schema.config import Config
+from .jobs import Job
+from .records import CAMERA_KEY, DIGEST_KEY, RECORD_KEY, camera_records, frame_files
+from .renderer import Frame, check_finite
+
+def frame_record(job: Job, frame: Frame) -> dict:
+    """The frame's manifest entry: index, O, files, every camera (the files'
+    sha256 are added by write_frame)."""
+    return {"index": frame.index, "O": frame.cameras["primary"].O, "files": frame_files(job.config, len(job.frames), frame.index),
+            "cameras": camera_records(frame.cameras),
+            "dropped_labels": frame.dropped_labels}
+
+
+def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
+    """Write the frame's files atomically, the frame PNG (which carries the
+    record and marks the frame done) last. Returns the manifest entry."""
+    check_finite(frame)
+    clock = Clock(timings)
+    record = frame_record(job, frame)
+    files = record["files"]
+    out = job.out_dir
+    cfg = job.config.output
+    digest = job.digest
+    with clock("write"):
+        for name, panel in frame.panels.items():
+            if f"panel_{name}" in files:
+                head = {DIGEST_KEY: digest}
+                if name in record["cameras"]:  # camera panels; ndc and depth panels have no camera of their own
+                    head[CAMERA_KEY] = _dumps(record["cameras"][name])
+                write_png(out / files[f"panel_{name}"], encode_srgb(panel, cfg.bit_depth), head)
+        for name, view in frame.views.items():
+            if f"aov_{name}" in files:
+                channels, half = aov_channels(view, cfg.exr == "half")
+                write_exr(out / files[f"aov_{name}"], channels,
+                             {DIGEST_KEY: digest, CAMERA_KEY: _dumps(record["cameras"][name]),
+                              "projrender:O": float(frame.cameras[name].O), "projrender:frame": frame.index},
+                             half=half)
+        if "sidecar" in files:
+            geometry = job.geometry()
+            frame_cfg = job.frames[frame.index]
+            extra = {}
+            for name in frame_cfg.panels:  # the numbers a panel shows (the depth chart's)
+                extra.update(kind_of(frame_cfg, name).sidecar(job, frame_cfg, frame.cameras["primary"],
+                                                                      frame.samples))
+            write_json(out / files["sidecar"], {
+                "digest": digest,
+                "frame": frame.index,
+                "camera": "primary",
+                "sampling": job.frames[frame.index].overlay.rays.sampling,
+                "O": frame.cameras["primary"].O,
+                "width": frame.cameras["primary"].width,
+                "height": frame.cameras["primary"].height,
+                "conventions": "pixel: raster (column, row), row 0 at the top, pixel centres at +0.5; "
+                               "hit, near: world; distance: |hit - eye|; depth: -z_eye",
+                "color": _color_record(job, frame_cfg),
+                "rays": [] if frame.samples is None else frame.samples.records([o.name for o in geometry.objects]),
+                "dropped_labels": frame.dropped_labels,
+                **extra,
+            })
+        if frame.vectors is not None and job.config.output.vector:
+            doc = frame_document(frame.vectors, (job.config.image.height, job.config.image.width),
+                                 job.config.layout, digest)
+            for fmt in job.config.output.vector:
+                vector = VECTORS.get(fmt)
+                vector.write(out / files[vector.record_key], doc)
+        # every file but the frame PNG, as written: a file changed later no longer matches
+        record["sha256"] = {key: sha256_file(out / rel) for key, rel in files.items() if key != "frame"}
+        write_png(out / files["frame"], encode_srgb(frame.image, cfg.bit_depth),
+                     {DIGEST_KEY: digest, RECORD_KEY: _dumps(record)})
+    return record
+
+
+def _color_record(job: Job, cfg: Config) -> dict:
+    """What the rays' colours mean: the value, the colormap and the scale."""
+    rays = cfg.overlay.rays
+    if rays.color_by == "none":
+        return {"by": "none"}
+    scale = rays.range if rays.range is not None else job.ray_range
+    if scale is None:  # the rays are not drawn
+        return {"by": rays.color_by, "colormap": rays.colormap, "range": None, "range_from": "rays not shown"}
+    rule = ("overlay.rays.range" if rays.range is not None else
+            f"percentiles {RANGE_PERCENTILES[0]:g} and {RANGE_PERCENTILES[1]:g} of the sampled "
+            f"values over the sweep")
+    return {"by": rays.color_by, "colormap": rays.colormap, "range": [float(scale[0]), float(scale[1])],
+            "range_from": rule}
+
+
+def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[str, ...]]:
+    """EXR channels of a view: R G B A always (A is the coverage AOV), Z, N.X N.Y N.Z
+    and id as computed (Z is 0 where nothing was hit); with ``half`` the colour and normals are 16-bit."""
+    r, g, b = np.moveaxis(view.rgb, -1, 0)
+    channels = {"R": r, "G": g, "B": b, "A": view.alpha}
+    if view.depth is not None:
+        channels["Z"] = np.where(np.isfinite(view.depth), view.depth, np.float32(0))  # 0: no hit, in the file
+    if view.normal is not None:
+        channels.update({"N.X": view.normal[..., 0], "N.Y": view.normal[..., 1], "N.Z": view.normal[..., 2]})
+    if view.object_id is not None:
+        channels["id"] = view.object_id.astype(np.float32)
+    return channels, (("R", "G", "B", "A", "N.X", "N.Y", "N.Z") if half else ())
+
+
+def _dumps(obj) -> str:
+    return dumps(obj, sort_keys=True)

@@ -1,0 +1,240 @@
+"""The explorer: a static page that scrubs a render on disk and toggles its overlays.
+
+``write_explorer(out_dir)`` reads ``out_dir/manifest.json`` and writes
+``out_dir/explorer/``: ``index.html``, ``explorer.js``, ``explorer.css``,
+``data.js`` (the numbers: O, u, P(O), the sampled rays, the layers), a copy
+of every frame and, per layer and frame, a patch: the pixels of the frame
+rendered with that overlay off that differ from the frame, as a cropped
+RGBA PNG (alpha 255 where they differ, 0 elsewhere) with its offset. The
+page draws the frame and, over it, the patch of each layer switched off:
+one layer off is exact; several off is the union of their patches (see
+docs/explorer.md). Everything is loaded by <script src> and <img src>, so
+the folder works from file:// and from any static server.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from ..drawing.arrange import panel_origins
+from ..drawing.labelboxes import changed_entries
+from ..errors import ConfigError
+from ..pipeline.jobs import Job, job_from_dict
+from ..pipeline.renderer import check_finite, render_frame, trace_views
+from ..output import manifest
+from ..output.atomic import write_text
+from ..output.folder import output_lock
+from ..output.images import encode_srgb, read_image, write_png
+from ..schema.config import Config
+from ..schema.schedule import frame_parameter, set_path
+
+EXPLORER_DIR = "explorer"
+ASSETS = Path(__file__).with_name("explorer_assets")
+#: The page's static files, copied as they are.
+STATIC_FILES = ("explorer.js", "explorer.css")
+
+#: Layer name -> the overlay setting (a path into config_data) that draws it;
+#: the layer's patch is the frame rendered with it off. The title block
+#: ("labels") carries O too.
+LAYERS = {
+    "rays": ("overlay", "rays", "show"),
+    "markers": ("overlay", "rays", "markers"),
+    "probes": ("overlay", "rays", "probes"),
+    "view_volume": ("overlay", "view_volume", "show"),
+    "image_plane": ("overlay", "image_plane", "show"),
+    "virtual_eye": ("overlay", "virtual_eye", "show"),
+    "labels": ("overlay", "labels", "titles"),
+    "matrix": ("overlay", "labels", "matrix"),
+}
+#: Ray record keys the page shows (the sidecar's, see README "Outputs").
+RAY_KEYS = ("pixel", "ndc", "hit", "distance", "depth", "object")
+
+
+def _get(data: dict, path: tuple) -> object:
+    for key in path:
+        if not isinstance(data, dict) or key not in data:
+            return None
+        data = data[key]
+    return data
+
+
+def present_layers(config_data: dict) -> list[str]:
+    """The layers a render has: each overlay that was drawn (markers and
+    probes only with the rays, probes only with far-plane sampling, titles
+    and matrix only with labels shown)."""
+    rays = _get(config_data, ("overlay", "rays")) or {}
+    labels_shown = _get(config_data, ("overlay", "labels", "show"))
+    found = []
+    for name, path in LAYERS.items():
+        if not _get(config_data, path):
+            continue
+        if name in ("markers", "probes") and not rays.get("show"):
+            continue
+        if name == "probes" and rays.get("sampling") != "far-plane":
+            continue
+        if name in ("labels", "matrix") and not labels_shown:
+            continue
+        found.append(name)
+    return found
+
+
+def config_without(config_data: dict, layer: str) -> dict:
+    """config_data with ``layer``'s overlay setting off (a deep copy)."""
+    data = copy.deepcopy(config_data)
+    set_path(data, ".".join(LAYERS[layer]), False)
+    return data
+
+
+def _read_manifest(out_dir: Path) -> dict:
+    """The manifest of the complete render in ``out_dir`` (complete, then
+    ``manifest.check``, and every frame listed on disk), else ConfigError."""
+    path = out_dir / manifest.MANIFEST
+    m = manifest.read(path)
+    if m is None:
+        raise ConfigError(f"{out_dir}: no readable {manifest.MANIFEST} (render the config first)")
+    if not m.get("complete") or not isinstance(m.get("frames"), list) or not m["frames"]:
+        raise ConfigError(f"{out_dir}: the render is not complete (render every frame, or assemble its shards)")
+    m = manifest.check(path)
+    for e in m["frames"]:
+        if not (isinstance(e, dict) and isinstance(e.get("index"), int) and isinstance(e.get("files"), dict)
+                and isinstance(e["files"].get("frame"), str)):
+            raise ConfigError(f"{path}: frames: an entry without index or files.frame; "
+                              f"render again")
+        if not (out_dir / e["files"]["frame"]).is_file():
+            raise ConfigError(f"{out_dir}: {e['files']['frame']} is missing (render the config again)")
+    return m
+
+
+def _base_dir(manifest: dict) -> Path:
+    """The folder mesh paths in config_data are relative to: the source config's."""
+    source = manifest.get("config") or ""
+    if source.startswith("<") or not source:
+        return Path(".")
+    return Path(source).parent
+
+
+def patch(full: np.ndarray, off: np.ndarray) -> tuple[np.ndarray, tuple[int, int]] | None:
+    """The pixels of ``off`` (H, W, 3) that differ from ``full`` (H, W, 3), cropped to their
+    bounding box, as (h, w, 4) RGBA (alpha max where they differ, 0 and RGB 0 elsewhere),
+    with the box's (x, y); None if the two are equal."""
+    differ = np.any(off != full, axis=2)
+    if not differ.any():
+        return None
+    rows, cols = np.flatnonzero(differ.any(axis=1)), np.flatnonzero(differ.any(axis=0))
+    y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    mask = differ[y0:y1, x0:x1]
+    top = np.iinfo(off.dtype).max
+    rgba = np.zeros((y1 - y0, x1 - x0, 4), off.dtype)
+    rgba[..., :3] = np.where(mask[..., None], off[y0:y1, x0:x1], 0)
+    rgba[..., 3] = np.where(mask, top, 0)
+    return rgba, (int(x0), int(y0))
+
+
+def _copy(src: Path, dst: Path) -> None:
+    """``src`` at ``dst`` (a new name in a fresh folder): a hard link, else a copy."""
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.link(src, dst)  # the same bytes, no second copy on disk
+    except OSError:
+        shutil.copyfile(src, dst)
+
+
+def _panel_cells(cfg: Config) -> dict:
+    """Panel name -> [x, y, w, h] of its cell in the frame (the row/column/grid layout)."""
+    w, h = cfg.image.width, cfg.image.height
+    origins, _ = panel_origins(len(cfg.panels), cfg.layout, (h, w))
+    return {n: [x, y, w, h] for n, (x, y) in zip(cfg.panels, origins)}
+
+
+def explorer_data(out_dir: Path, manifest: dict, cfg: Config, threads: int | None = None,
+                  scene_of: Job | None = None) -> dict:
+    """Write the frames and the layer patches under out_dir/explorer; return
+    what data.js holds. ``scene_of``: the render's job, whose scene (the same
+    geometry) the layers reuse instead of building their own."""
+    root = out_dir / EXPLORER_DIR
+    data = manifest["config_data"]
+    layers = present_layers(data)
+    base = _base_dir(manifest)
+    jobs = {}
+    for name in layers:  # the geometry is the same whatever is drawn over it: one scene, built once
+        jobs[name] = job_from_dict(config_without(data, name), None, base, manifest.get("config", ""),
+                                            threads, scene_of=next(iter(jobs.values()), scene_of))
+    first = next(iter(jobs.values()), None)
+    count = int(manifest.get("frame_count") or len(manifest["frames"]))
+    frames, previous = [], None
+    for e in sorted(manifest["frames"], key=lambda e: e["index"]):
+        k = e["index"]
+        src = out_dir / e["files"]["frame"]
+        frame_file = f"frames/{src.name}"
+        _copy(src, root / frame_file)
+        full, _ = read_image(src)
+        patches = {}
+        # the layers differ only in what is drawn over the views: trace them once (no AOVs are written here)
+        views = trace_views(first, first.frames[k], aovs=()) if first is not None else None
+        for name, job in jobs.items():
+            rendered = render_frame(job, k, views=views)
+            check_finite(rendered)
+            off = encode_srgb(rendered.image, job.config.output.bit_depth)
+            found = patch(full, off)
+            if found is not None:
+                rgba, (x, y) = found
+                rel = f"layers/{name}/{src.name}"
+                write_png(root / rel, rgba, {"oiio:UnassociatedAlpha": 1})
+                patches[name] = [rel, x, y, int(rgba.shape[1]), int(rgba.shape[0])]
+        primary = (e.get("cameras") or {}).get("primary") or {}
+        m = np.array(primary.get("clip_from_eye", np.eye(4)), float)
+        changed = changed_entries(m, previous)
+        previous = m
+        rays = []
+        if "sidecar" in e["files"] and (out_dir / e["files"]["sidecar"]).is_file():
+            side = json.loads((out_dir / e["files"]["sidecar"]).read_text())
+            rays = [{key: r.get(key) for key in RAY_KEYS} for r in side.get("rays", [])]
+        frames.append({"index": k, "O": e.get("O", primary.get("O")), "u": frame_parameter(k, count),
+                       "file": frame_file, "matrix": m.tolist(), "changed": changed.tolist(),
+                       "rays": rays, "patches": patches})
+    return {"name": manifest.get("name", ""), "width": int(full.shape[1]), "height": int(full.shape[0]),
+            "fps": float(cfg.output.fps), "layers": layers, "panels": _panel_cells(cfg), "theme": cfg.theme.name,
+            "frames": frames}
+
+
+def explore(out_dir: str | Path, threads: int | None = None, wait: bool = False) -> Path:
+    """``projrender explore``: write_explorer holding the folder's lock (``wait``: for another holder)."""
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise ConfigError(f"{out_dir}: not a folder; give a render's output folder")
+    with output_lock(out_dir, wait=wait):
+        return write_explorer(out_dir, threads)
+
+
+def _css_colour(rgb) -> str:
+    return "rgb(" + ",".join(str(int(round(255 * float(c)))) for c in rgb) + ")"
+
+
+def write_explorer(out_dir: str | Path, threads: int | None = None, scene_of: Job | None = None) -> Path:
+    """Build out_dir/explorer/ for the complete render in ``out_dir``; return index.html's path.
+    ``scene_of``: the job that rendered it, if at hand (its scene is reused).
+    ConfigError if out_dir holds no complete render."""
+    out_dir = Path(out_dir)
+    manifest = _read_manifest(out_dir)
+    root = out_dir / EXPLORER_DIR
+    if root.exists():
+        shutil.rmtree(root)  # patches of layers or frames that are gone must not stay
+    root.mkdir(parents=True)
+    cfg = Config.model_validate(manifest["config_data"])
+    data = explorer_data(out_dir, manifest, cfg, threads, scene_of)
+    write_text(root / "data.js", "window.PROJRENDER_EXPLORER = " + json.dumps(data, separators=(",", ":")) + ";\n")
+    for name in STATIC_FILES:
+        shutil.copyfile(ASSETS / name, root / name)
+    theme = cfg.theme
+    colours = {"bg": theme.figure_background, "fg": theme.text, "dim": theme.dim, "hi": theme.highlight}
+    style = ";".join(f"--{k}:{_css_colour(v)}" for k, v in colours.items())
+    html = (ASSETS / "index.html").read_text().replace("@TITLE@", data["name"]).replace("@STYLE@", style) \
+        .replace("@THEME@", data["theme"])
+    write_text(root / "index.html", html)
+    return root / "index.html"

@@ -1,0 +1,116 @@
+"""``figure``: a sheet of frames at chosen values of O, for a slide or a page:
+its aspect, a width in physical units at a dpi, text sizes in points."""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Any
+
+from pydantic import AfterValidator, Field, model_validator
+from pydantic_core import PydanticCustomError
+
+from .output import VectorFormats
+from .types import MAX_MAGNITUDE, PositiveInt, Strict, Unit, excerpt
+
+#: Inches per unit of a physical length (px lengths need no dpi).
+LENGTH_UNITS = {"in": 1.0, "cm": 1.0 / 2.54, "mm": 1.0 / 25.4, "pt": 1.0 / 72.0}
+LENGTH_RULE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(in|cm|mm|pt|px)\s*$")
+
+
+def check_length(v: Any) -> Any:
+    """A length: a number of pixels, or a string with a unit (13.33in, 33.9cm, 339mm, 24pt, 2000px)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+        raise ValueError(f"must be a length such as 13.33in, 24pt or 2000px, got {excerpt(v)}")
+    if isinstance(v, str):
+        m = LENGTH_RULE.match(v)
+        if not m:
+            raise ValueError(f"must be a number with a unit (in, cm, mm, pt, px), e.g. 13.33in, got {excerpt(v)}")
+        number = float(m.group(1))
+    else:
+        number = float(v)
+    if not (math.isfinite(number) and number > 0):
+        raise ValueError(f"must be a positive length, got {excerpt(v)}")
+    if number > MAX_MAGNITUDE:
+        raise ValueError(f"must be within {MAX_MAGNITUDE:.0e}, got {number:.6g}")
+    return v
+
+
+def length_px(v, dpi: float) -> float:
+    """A validated length in pixels at ``dpi`` (pixels per inch)."""
+    if isinstance(v, str):
+        m = LENGTH_RULE.match(v)
+        number, unit = float(m.group(1)), m.group(2)
+        return number if unit == "px" else number * LENGTH_UNITS[unit] * dpi
+    return float(v)
+
+
+def check_aspect(v: Any) -> Any:
+    """W:H (16:9) or a positive number (1.7778)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+        raise ValueError(f"must be W:H (e.g. 16:9) or a number, got {excerpt(v)}")
+    try:
+        ratio = aspect_ratio(v)
+    except (ValueError, ZeroDivisionError):
+        raise ValueError(f"must be W:H (e.g. 16:9, 4:3) or a number, got {excerpt(v)}") from None
+    if not (math.isfinite(ratio) and MIN_ASPECT <= ratio <= 1.0 / MIN_ASPECT):
+        raise ValueError(f"must be between 1:{1 / MIN_ASPECT:g} and {1 / MIN_ASPECT:g}:1, got {excerpt(v)}")
+    return v
+
+
+def aspect_ratio(v) -> float:
+    """Width / height of a validated aspect."""
+    if isinstance(v, str):
+        w, h = v.split(":")
+        return float(w) / float(h)
+    return float(v)
+
+
+Length = Annotated[Any, AfterValidator(check_length)]
+#: Sheets narrower or taller than 1:10 are not slides or pages.
+MIN_ASPECT = 0.1
+#: A figure width below this many pixels has no room for frames and captions.
+MIN_FIGURE_WIDTH_PX = 100
+
+
+class FigureConfig(Strict):
+    """A sheet of frames at chosen values of the primary camera's O, for a
+    slide or a page: a target aspect, a width in physical units at ``dpi``,
+    text sizes in points."""
+
+    O: Annotated[list[Unit], Field(min_length=1)]
+    columns: PositiveInt | None = None  # default: the count that fills the aspect best
+    caption: str = "O = {O:.2f}"
+    aspect: Annotated[Any, AfterValidator(check_aspect)] = "16:9"  # W:H or a number
+    width: Length | None = None  # e.g. 13.33in (at dpi), 2000px; default: frames at the panels' size
+    dpi: PositiveInt = 300
+    vector: VectorFormats = []  # svg, pdf or both: the sheet also as figure.svg / figure.pdf
+    caption_size: Length | None = None  # e.g. 24pt; default the readable minimum
+    text_size: Length | None = None  # panel text in the frames, e.g. 14pt; default the readable minimum
+
+    @model_validator(mode="after")
+    def _caption_formats(self):
+        try:
+            self.caption.format(O=0.5, u=0.5, frame=0)
+        except Exception as exc:  # str.format can raise almost anything (AttributeError for {O.x})
+            raise ValueError(f"caption: cannot format {self.caption!r} ({exc}); use {{O}}, {{u}} or {{frame}}") from None
+        if self.width is not None and self.width_px < MIN_FIGURE_WIDTH_PX:
+            raise PydanticCustomError("subkey", "width: {width} is {px} px at {dpi} dpi; give at least {least} px "
+                                                "(or a higher dpi)",
+                                      {"width": self.width, "px": self.width_px, "dpi": self.dpi,
+                                       "least": MIN_FIGURE_WIDTH_PX})
+        return self
+
+    @property
+    def aspect_ratio(self) -> float:
+        return aspect_ratio(self.aspect)
+
+    @property
+    def width_px(self) -> int | None:
+        """The sheet's width in pixels (inches times dpi), or None."""
+        return None if self.width is None else int(math.floor(length_px(self.width, self.dpi) + 0.5))
+
+    def size_px(self, key: str) -> int | None:
+        """caption_size or text_size in pixels (points times dpi / 72), or None."""
+        v = getattr(self, key)
+        return None if v is None else max(1, int(math.floor(length_px(v, self.dpi) + 0.5)))

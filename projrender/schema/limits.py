@@ -1,0 +1,58 @@
+"""``limits``: resource ceilings, estimated from the config and checked before
+anything is allocated or written (``check``), with the key to lower or raise."""
+
+from __future__ import annotations
+
+from .types import Positive, PositiveInt, Strict
+
+#: Peak bytes per panel pixel of rendering and writing one frame: measured
+#: 49-83 (primary alone to two panels with every AOV), with a margin.
+BYTES_PER_PANEL_PIXEL = 96
+#: Bytes per pixel of a figure sheet (float32 RGB) and per sampled ray
+#: (its record, segments and label), for the same estimate.
+BYTES_PER_SHEET_PIXEL = 12
+BYTES_PER_SAMPLED_RAY = 1024
+GIB = 1 << 30
+
+
+class LimitsConfig(Strict):
+    """Resource ceilings, checked before anything is allocated or written.
+    They keep a typo (``width: 100000``) from taking the machine down; raise
+    them for a job that really needs more."""
+
+    frames: PositiveInt = 10_000  # frames in a sweep (each is validated up front)
+    memory_gib: Positive = 8.0  # estimated peak memory of one frame (or the figure sheet) per process
+    rays: PositiveInt = 100_000  # sampled projection rays per frame (overlay.rays.grid)
+    samples: PositiveInt = 1024  # image.samples
+
+
+def check_limits(cfg) -> None:
+    """Raise ValueError, naming the key to lower or to raise, when the config
+    (a validated ``Config``) needs more than its ``limits``: frames, samples,
+    sampled rays, or the estimated peak memory of one frame (or the figure
+    sheet)."""
+    lim, img = cfg.limits, cfg.image
+    if cfg.sweep.frames > lim.frames:
+        raise ValueError(f"sweep.frames: {cfg.sweep.frames} frames exceed limits.frames ({lim.frames}); "
+                         f"raise limits.frames to render more")
+    if img.samples > lim.samples:
+        raise ValueError(f"image.samples: {img.samples} exceeds limits.samples ({lim.samples}); "
+                         f"raise limits.samples if you mean it")
+    rays = cfg.overlay.rays.grid[0] * cfg.overlay.rays.grid[1]
+    if cfg.overlay.rays.show and rays > lim.rays:
+        raise ValueError(f"overlay.rays.grid: {rays} sampled rays exceed limits.rays ({lim.rays}); "
+                         f"use a smaller grid or raise limits.rays")
+    pixels = img.width * img.height
+    need = len(cfg.panels) * pixels * BYTES_PER_PANEL_PIXEL + rays * BYTES_PER_SAMPLED_RAY
+    what = f"a frame of {len(cfg.panels)} panel(s) of {img.width}x{img.height} pixels"
+    if cfg.figure is not None:
+        sheet = len(cfg.figure.O) * len(cfg.panels) * pixels * BYTES_PER_SHEET_PIXEL
+        if cfg.figure.width is not None:  # the sheet at its own size, and its cells
+            w = cfg.figure.width_px
+            sheet = max(sheet, 2 * int(w * w / cfg.figure.aspect_ratio) * BYTES_PER_SHEET_PIXEL)
+        if sheet > need:
+            need, what = need + sheet, f"the figure sheet of {len(cfg.figure.O)} frames"
+    if need > lim.memory_gib * GIB:
+        raise ValueError(f"image: {what} needs about {need / GIB:.3g} GiB (limits.memory_gib: "
+                         f"{lim.memory_gib:g}); lower image.width and image.height (or the panels, "
+                         f"or figure.O), or raise limits.memory_gib")

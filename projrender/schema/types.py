@@ -1,0 +1,143 @@
+"""The value types of the config and the strict mapping every section is.
+
+Numbers are finite and within MAX_MAGNITUDE (``far`` may be +inf), lengths
+positive, colours sRGB in [0, 1]; a mapping rejects unknown keys with the
+closest known one as a hint. Error messages quote at most MAX_EXCERPT
+characters of a bad value.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+import reprlib
+from pathlib import Path
+from typing import Annotated, Any, Union
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+from pydantic_core import PydanticCustomError
+
+#: Longest quotation of a bad value in an error message: a message names the
+#: value, it does not reproduce it (a YAML alias bomb expands to megabytes).
+MAX_EXCERPT = 60
+_SHORT_REPR = reprlib.Repr()
+for _attr, _n in dict(maxlevel=2, maxdict=3, maxlist=4, maxtuple=4, maxset=3, maxstring=MAX_EXCERPT, maxlong=24,
+                      maxother=MAX_EXCERPT).items():
+    setattr(_SHORT_REPR, _attr, _n)
+
+
+def excerpt(value) -> str:
+    """A short, bounded repr of any value, for error messages."""
+    text = _SHORT_REPR.repr(value)
+    return text if len(text) <= MAX_EXCERPT else text[:MAX_EXCERPT - 3] + "..."
+
+
+def quoted(value) -> str:
+    return "'" + str(value)[:MAX_EXCERPT] + ("...'" if len(str(value)) > MAX_EXCERPT else "'")
+
+
+#: Largest magnitude of any number in a config (coordinates, lengths, angles):
+#: squares and products of two such numbers stay far inside float64, and
+#: float64 still resolves 1/8 of a unit at 1e15. Beyond it the maths overflows.
+MAX_MAGNITUDE = 1e15
+
+
+def check_finite(v: float) -> float:
+    if not math.isfinite(v):
+        raise ValueError(f"must be a finite number, got {v}")
+    if abs(v) > MAX_MAGNITUDE:
+        raise ValueError(f"must be within ±{MAX_MAGNITUDE:.0e}, got {v:.6g}")
+    return v
+
+
+def check_far(v: float) -> float:
+    """A far plane: a number within the magnitude limit, or +inf (unbounded)."""
+    return v if v == math.inf else check_finite(v)
+
+
+def check_positive(v: float) -> float:
+    if not v > 0:
+        raise ValueError(f"must be > 0, got {v}")
+    return v
+
+
+def check_unit(v: float) -> float:
+    if not 0.0 <= v <= 1.0:
+        raise ValueError(f"must be in [0, 1], got {v}")
+    return v
+
+
+def check_fov(v: float) -> float:
+    if not 0.0 < v < 180.0:
+        raise ValueError(f"must be in (0, 180) degrees, got {v}")
+    return v
+
+
+def scalar_or_list(scalar, sequence):
+    """A number or a list, told apart by the YAML type (one error, not two)."""
+    return Annotated[
+        Union[Annotated[scalar, Tag("number")], Annotated[sequence, Tag("list")]],
+        Discriminator(lambda v: "list" if isinstance(v, (list, tuple)) else "number"),
+    ]
+
+
+#: A job name is a plain file stem (outputs/<name>, <name>.mp4): letters,
+#: digits, _ first, then also . + - and spaces; no path separator, no "..".
+NAME_RULE = re.compile(r"\w[\w.+ -]*")
+
+
+def check_file_stem(v: str) -> str:
+    if not NAME_RULE.fullmatch(v) or ".." in v:
+        raise ValueError(f"must be a plain file name (letters, digits, _ . + - and spaces; no / or ..), got {v!r}")
+    return v
+
+
+def check_no_parent(v: str | None) -> str | None:
+    if v is not None and ".." in Path(v).parts:
+        raise ValueError(f"must not climb out with '..', got {v!r}")
+    return v
+
+
+Finite = Annotated[float, AfterValidator(check_finite)]
+Positive = Annotated[float, AfterValidator(check_finite), AfterValidator(check_positive)]
+Unit = Annotated[float, AfterValidator(check_unit)]
+PositiveInt = Annotated[int, Field(ge=1)]
+Vec3 = tuple[Finite, Finite, Finite]
+PositiveVec3 = tuple[Positive, Positive, Positive]
+Color = tuple[Unit, Unit, Unit]
+
+
+class Strict(BaseModel):
+    """A mapping that rejects unknown keys, suggesting the closest known one."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _unknown_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            known = sorted(f.alias or name for name, f in cls.model_fields.items())
+            for key in data:
+                if key not in known:
+                    close = difflib.get_close_matches(str(key)[:MAX_EXCERPT], known, n=1, cutoff=0.6)
+                    hint = f"; did you mean '{close[0]}'?" if close else f"; known keys: {', '.join(known)}"
+                    raise PydanticCustomError("unknown_key", "unknown key {key}{hint}", {"key": quoted(key), "hint": hint})
+        return data
+
+
+def check_non_negative(v: float) -> float:
+    if not v >= 0:
+        raise ValueError(f"must be >= 0, got {v}")
+    return v
+
+
+def named_in(registry) -> AfterValidator:
+    """A validator of a name that ``registry`` (a ``projrender.registry.Registry``)
+    knows when the value is validated: a name registered later (a plug-in, a
+    test's toy) is accepted too. The message lists the known names."""
+    def check(v: str) -> str:
+        if v not in registry:
+            raise ValueError(registry.unknown(v))
+        return v
+    return AfterValidator(check)
