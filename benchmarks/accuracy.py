@@ -12,17 +12,16 @@ import numpy as np
 from benchmarks.harness import (Point, bench_job, best_time, silhouette_error_px, sphere_camera, sphere_depth_error,
                                 sphere_tracer)
 
-from projrender.drawing import raster
-from projrender.drawing import target as target_mod
+from projrender.drawing import raster, target as target_mod
 from projrender.geometry import scene
 from projrender.maths import spaces
-from projrender.schema.scene import DEFAULT_AMBIENT
-from projrender.views import view as view_mod
 from projrender.maths.camera import Camera
-from projrender.tracing.reference import ReferenceTracer
+from projrender.schema.scene import DEFAULT_AMBIENT
 from projrender.tracing import make_tracer
 from projrender.tracing.base import CHUNK_RAYS
 from projrender.tracing.embree import EmbreeTracer
+from projrender.tracing.reference import ReferenceTracer
+from projrender.views import view as view_mod
 def tessellation(quick: bool) -> list[Point]:
     cam = sphere_camera(320, 240) if quick else sphere_camera(640, 480)
     levels = [8, 16, 32, 64, 128] if quick else [8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384]

@@ -53,9 +53,9 @@ from dataclasses import asdict
 from pathlib import Path
 
 
-from benchmarks.accuracy import cost_growth, growth_chart, hit_precision, line_antialiasing, samples_per_pixel, tessellation
+from benchmarks.accuracy import (cost_growth, growth_chart, hit_precision, line_antialiasing, samples_per_pixel, tessellation)
 from benchmarks.choices import exr_formats, mp4_presets, png_levels, throughput, tracers
-from benchmarks.harness import CHARTS, chart, pareto
+from benchmarks.harness import chart, CHARTS, pareto
 
 from projrender.version import __version__
 def run(quick: bool, out: Path) -> dict:

@@ -9,7 +9,7 @@
 * Memory: peak resident memory of each of 2 workers rendering the main job at
   1920x1080 per panel. Goal: under 1 GiB.
 
-    python benchmarks/bench_batch.py [--frames N] [--rounds R] [--out benchmarks/results/batch.json]
+    python3 -m benchmarks.bench_batch [--frames N] [--rounds R] [--out benchmarks/results/batch.json]
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ the page cache). Rounds interleave the three (this machine drifts).
 
 Goal (issue 14): packets at least 2x faster than today.
 
-    python benchmarks/bench_main.py [--today REV] [--rounds R] [--out benchmarks/results/main_job.json]
+    python3 -m benchmarks.bench_main [--today REV] [--rounds R] [--out benchmarks/results/main_job.json]
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@
    off, both rendered and written; interleaved rounds, median ratio. Goal:
    at most 1.3x.
 
-    python benchmarks/bench_overlay.py [--rounds R] [--out benchmarks/results/overlay.json]
+    python3 -m benchmarks.bench_overlay [--rounds R] [--out benchmarks/results/overlay.json]
 """
 
 from __future__ import annotations
@@ -23,12 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from projrender.drawing import raster
-from projrender.drawing import target as target_mod
-from projrender.pipeline import jobs
-from projrender.pipeline import renderer
-from projrender.pipeline import write as frame_write
+from projrender.drawing import raster, target as target_mod
 from projrender.maths.camera import Camera
+from projrender.pipeline import jobs, renderer, write as frame_write
 from projrender.schema.yamlfile import read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -20,7 +20,7 @@ was 1.5x in issue 2), and a 1080p frame at most 120 ms (median of rounds).
 The machine's speed drifts by 2-3x over seconds (a shared VM), so the two
 run in interleaved rounds and the ratio is the median of the per-round ratios.
 
-    python benchmarks/bench_spine.py [--frames N] [--rounds R] [--out benchmarks/results/spine.json]
+    python3 -m benchmarks.bench_spine [--frames N] [--rounds R] [--out benchmarks/results/spine.json]
 """
 
 from __future__ import annotations
@@ -38,10 +38,8 @@ import numpy as np
 from embreex import mesh_construction, rtcore_scene
 
 from projrender.batch import sweep as batch_sweep
-from projrender.pipeline import jobs
-from projrender.pipeline import records as frame_records
-from projrender.pipeline import renderer
 from projrender.output import images
+from projrender.pipeline import jobs, records as frame_records, renderer
 from projrender.schema.yamlfile import read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]

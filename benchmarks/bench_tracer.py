@@ -18,7 +18,7 @@ Three tracers in interleaved rounds (this machine's speed drifts by
 
 Goal (issue 14): packets >= 45 Mrays/s.
 
-    python benchmarks/bench_tracer.py [--rounds R] [--out benchmarks/results/tracer.json]
+    python3 -m benchmarks.bench_tracer [--rounds R] [--out benchmarks/results/tracer.json]
 """
 
 from __future__ import annotations
@@ -36,8 +36,8 @@ import numpy as np
 
 from benchmarks import harness
 from projrender.tracing import packets
-from projrender.tracing.packets import PacketTracer
 from projrender.tracing.embree import EmbreeTracer
+from projrender.tracing.packets import PacketTracer
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_MRAYS = 45.0

@@ -9,13 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.harness import Point, bench_job, best_time, sphere_camera, trace_camera, w_camera, w_scene
+from benchmarks.harness import bench_job, best_time, Point, sphere_camera, trace_camera, w_camera, w_scene
 
-from projrender.pipeline import renderer
-from projrender.pipeline import write as frame_write
 from projrender.geometry import scene
-from projrender.output.formats import mp4 as mp4_format
 from projrender.output import images
+from projrender.output.formats import mp4 as mp4_format
+from projrender.pipeline import renderer, write as frame_write
 from projrender.tracing import make_tracer
 def tracers(quick: bool) -> list[Point]:
     """The backends on the W scene (see the module docstring): s per Mray against max relative t error."""

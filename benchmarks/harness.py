@@ -12,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from projrender.pipeline import jobs
 from projrender.geometry import scene
 from projrender.maths import spaces
-from projrender.views import view as view_mod
 from projrender.maths.camera import Camera
+from projrender.pipeline import jobs
 from projrender.tracing import make_tracer
 from projrender.tracing.base import Tracer
+from projrender.views import view as view_mod
 #: Radial lines along which a silhouette is bisected, and the bisection depth.
 SILHOUETTE_ANGLES = 90
 BISECTION_STEPS = 40

@@ -9,8 +9,8 @@ from click.testing import CliRunner
 
 import projrender
 from projrender.apps import cli
-from projrender.output import images
 from projrender.errors import ConfigError
+from projrender.output import images
 
 from test_batch import batch_config, snapshot
 

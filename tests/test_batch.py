@@ -17,23 +17,15 @@ import pytest
 import yaml
 
 from conftest import scene_dict
-from projrender.batch import assemble
-from projrender.batch import resume
-from projrender.batch import selection
-from projrender.batch import sweep as batch_sweep
-from projrender.drawing import arrange
 from projrender import errors
-from projrender.pipeline import jobs
-from projrender.pipeline import records as frame_records
-from projrender.pipeline import renderer
-from projrender.output import atomic
-from projrender.output import ffmpeg
-from projrender.output.formats import gif as gif_format
-from projrender.output.formats import mp4 as mp4_format
-from projrender.output import images
-from projrender.overlay import colours as colours_mod
-from projrender.products import figure as figure_mod
+from projrender.batch import assemble, resume, selection, sweep as batch_sweep
+from projrender.drawing import arrange
 from projrender.errors import ConfigError
+from projrender.output import atomic, ffmpeg, images
+from projrender.output.formats import gif as gif_format, mp4 as mp4_format
+from projrender.overlay import colours as colours_mod
+from projrender.pipeline import jobs, records as frame_records, renderer
+from projrender.products import figure as figure_mod
 
 OBJECTS = [
     {"shape": "sphere", "radius": 1.0, "center": [0, 0.5, 0], "color": [0.9, 0.4, 0.2]},

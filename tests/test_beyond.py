@@ -9,21 +9,14 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
-from projrender.drawing import clip
-from projrender.drawing import target as target_mod
 from projrender import errors
-from projrender.pipeline import jobs
-from projrender.pipeline import records as frame_records
-from projrender.pipeline import renderer
-from projrender.pipeline import write as frame_write
-from projrender.maths import clipspace
-from projrender.maths import depthbuffer
-from projrender.maths import projection
-from projrender.maths import spaces
+from projrender.drawing import clip, target as target_mod
+from projrender.maths import clipspace, depthbuffer, projection, spaces
+from projrender.maths.camera import Camera
 from projrender.overlay import volume
 from projrender.panels import depth as depth_panel
+from projrender.pipeline import jobs, records as frame_records, renderer, write as frame_write
 from projrender.schema import config as schema
-from projrender.maths.camera import Camera
 from projrender.tracing.embree import EmbreeTracer
 
 OBJECTS = [

@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from projrender.apps import api
-from projrender.apps import cli
+from projrender.apps import api, cli
 from projrender.maths import projection
 
 CAMERA = "cameras:\n  primary: {eye: [0, 0, 5], fov_y: 40, near: 0.5, far: 30}\n"

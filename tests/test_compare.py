@@ -10,11 +10,9 @@ from click.testing import CliRunner
 
 from conftest import scene_dict
 
-from projrender.apps import cli
+from projrender.apps import cli, comparison as cmp
 from projrender.batch import local
-from projrender.apps import comparison as cmp
-from projrender.output import atomic
-from projrender.output import images
+from projrender.output import atomic, images
 
 H, W = 48, 64
 

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from projrender.pipeline import jobs
-from projrender.pipeline import renderer
+from projrender.pipeline import jobs, renderer
 from projrender.schema.yamlfile import read_yaml
 
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))

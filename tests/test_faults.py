@@ -20,18 +20,11 @@ import trimesh
 import yaml
 
 from conftest import scene_dict
-from projrender.batch import local
-from projrender.batch import resume
-from projrender.batch import sweep as batch_sweep
-from projrender.pipeline import jobs
-from projrender.pipeline import records as frame_records
-from projrender.output import atomic
-from projrender.output import folder
-from projrender.output.formats import gif as gif_format
-from projrender.output.formats import mp4 as mp4_format
-from projrender.output import images
-from projrender.output import jsonfile
+from projrender.batch import local, resume, sweep as batch_sweep
 from projrender.errors import ConfigError
+from projrender.output import atomic, folder, images, jsonfile
+from projrender.output.formats import gif as gif_format, mp4 as mp4_format
+from projrender.pipeline import jobs, records as frame_records
 
 #: The fault-injection hook's variable (batch.FAULT_ENV, spelled out as the README documents it).
 FAULT_ENV = "PROJRENDER_FAULT"

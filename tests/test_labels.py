@@ -9,16 +9,13 @@ import pytest
 import yaml
 
 from conftest import ROOT, scene_dict
-from projrender.batch import sweep as batch_sweep
-from projrender.drawing import labels
-from projrender.drawing import text
 from projrender import errors
-from projrender.pipeline import jobs
-from projrender.pipeline import renderer
+from projrender.batch import sweep as batch_sweep
+from projrender.drawing import labels, text
 from projrender.maths import spaces
 from projrender.output import images
-from projrender.schema import config as schema
-from projrender.schema import theme
+from projrender.pipeline import jobs, renderer
+from projrender.schema import config as schema, theme
 
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 SIZES = [(320, 180), (640, 360), (1920, 1080)]

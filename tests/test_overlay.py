@@ -7,20 +7,11 @@ import pytest
 
 from conftest import scene_dict
 from projrender.batch import sweep as batch_sweep
-from projrender.drawing import labelboxes
-from projrender.drawing import labels
-from projrender.drawing import raster
-from projrender.drawing import target as target_mod
-from projrender.pipeline import records as frame_records
-from projrender.pipeline import renderer
-from projrender.pipeline import write as frame_write
-from projrender.maths import projection
-from projrender.maths import spaces
-from projrender.overlay import colours as colours_mod
-from projrender.overlay import draw as overlay_draw
-from projrender.overlay import rays as rays_mod
-from projrender.overlay import volume
+from projrender.drawing import labelboxes, labels, raster, target as target_mod
+from projrender.maths import projection, spaces
 from projrender.maths.camera import Camera
+from projrender.overlay import colours as colours_mod, draw as overlay_draw, rays as rays_mod, volume
+from projrender.pipeline import records as frame_records, renderer, write as frame_write
 
 OBJECTS = [
     {"shape": "sphere", "radius": 1.0, "center": [0, 0.5, 0], "color": [0.9, 0.4, 0.2]},

@@ -18,14 +18,12 @@ import yaml
 
 from benchmarks import harness
 from conftest import edge_and_vertex_rays, scene_dict
-from projrender.pipeline import jobs
-from projrender.pipeline import renderer
-from projrender.tracing import packets
 from projrender.maths.camera import Camera, stratified_offsets
+from projrender.pipeline import jobs, renderer
 from projrender.schema.yamlfile import read_yaml
-from projrender.tracing.packets import PacketTracer, PacketsUnavailable
-from projrender.tracing import TracerFallback, make_tracer
+from projrender.tracing import make_tracer, packets, TracerFallback
 from projrender.tracing.embree import EmbreeTracer
+from projrender.tracing.packets import PacketsUnavailable, PacketTracer
 from projrender.views.view import row_bands
 
 GOLDEN = Path(__file__).parent / "golden" / "configs"

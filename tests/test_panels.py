@@ -7,16 +7,12 @@ import pytest
 import trimesh
 
 from conftest import scene_dict
+from projrender import errors, panels
 from projrender.drawing import labels
-from projrender import errors
-from projrender.pipeline import records as frame_records
-from projrender.pipeline import renderer
 from projrender.geometry import scene
-from projrender import panels
 from projrender.panels import base as panel_base
-from projrender.schema import config as schema
-from projrender.schema import panels as schema_panels
-from projrender.schema import shapes
+from projrender.pipeline import records as frame_records, renderer
+from projrender.schema import config as schema, panels as schema_panels, shapes
 
 OBSERVER = {"eye": [6, 3, 6], "target": [0, 0, 0], "fov_y": 50, "near": 0.1, "far": 50}
 #: The swatch panel's colour (linear): nothing the renderer draws is this colour by chance.

@@ -5,9 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from projrender.maths import projection
-from projrender.maths import spaces
-from projrender.maths.projection import Frustum, blended, center_of_projection, orthographic, perspective
+from projrender.maths import projection, spaces
+from projrender.maths.projection import blended, center_of_projection, Frustum, orthographic, perspective
 
 SYMMETRIC = Frustum.from_fov(40.0, 16 / 9, 0.5, 30.0)
 ASYMMETRIC = Frustum(-0.3, 0.5, -0.1, 0.35, 0.5, 30.0)

@@ -6,11 +6,9 @@ import numba
 import numpy as np
 import pytest
 
-from projrender.drawing import clip
-from projrender.drawing import raster
-from projrender.drawing import target as target_mod
-from projrender.overlay import volume
+from projrender.drawing import clip, raster, target as target_mod
 from projrender.maths.camera import Camera
+from projrender.overlay import volume
 
 W, H = 320, 240
 WHITE = (1.0, 1.0, 1.0, 1.0)

@@ -8,15 +8,13 @@ import pytest
 
 from conftest import scene_dict
 from projrender.batch import sweep as batch_sweep
-from projrender.pipeline import jobs
-from projrender.pipeline import renderer
 from projrender.maths import spaces
-from projrender.output import atomic
-from projrender.output import images
-from projrender.schema.scene import DEFAULT_AMBIENT
-from projrender.views import view as view_mod
 from projrender.maths.camera import Camera, stratified_offsets
+from projrender.output import atomic, images
+from projrender.pipeline import jobs, renderer
+from projrender.schema.scene import DEFAULT_AMBIENT
 from projrender.tracing.embree import EmbreeTracer
+from projrender.views import view as view_mod
 
 #: reprojection of a hit to its pixel centre (issue 2)
 REPROJECTION_TOLERANCE_PX = 1e-3

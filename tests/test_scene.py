@@ -8,14 +8,11 @@ import numpy as np
 import pytest
 import trimesh
 
-from projrender.pipeline import renderer
-from projrender.geometry import clean
-from projrender.geometry import meshfile
-from projrender.geometry import scene
-from projrender.schema.shapes import tessellate
-from projrender.maths.camera import Camera
 from projrender.errors import ConfigError
-from projrender.schema.shapes import SHAPES
+from projrender.geometry import clean, meshfile, scene
+from projrender.maths.camera import Camera
+from projrender.pipeline import renderer
+from projrender.schema.shapes import SHAPES, tessellate
 
 VIEW = Camera.look_at([0, 0, 10], [0, 0, 0], width=320, height=240, near=0.5, far=50)
 

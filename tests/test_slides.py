@@ -10,22 +10,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import scene_dict
-from projrender.batch import sweep as batch_sweep
-from projrender.drawing import arrange
-from projrender.drawing import text
 from projrender import errors
-from projrender.pipeline import jobs
-from projrender.pipeline import records as frame_records
-from projrender.pipeline import renderer
-from projrender.pipeline import write as frame_write
+from projrender.batch import sweep as batch_sweep
+from projrender.drawing import arrange, text
 from projrender.maths import spaces
 from projrender.output import images
-from projrender.overlay import colours as colours_mod
-from projrender.overlay import rays as rays_mod
-from projrender.overlay import volume
+from projrender.overlay import colours as colours_mod, rays as rays_mod, volume
+from projrender.pipeline import jobs, records as frame_records, renderer, write as frame_write
 from projrender.products import figure as figure_mod
-from projrender.schema import config as schema
-from projrender.schema import figure as schema_figure
+from projrender.schema import config as schema, figure as schema_figure
 
 OBJECTS = [{"shape": "sphere", "radius": 1.0, "center": [0, 0.3, 0], "color": [0.9, 0.5, 0.3]},
            {"shape": "plane", "size": [12, 12], "center": [0, -0.7, -1], "color": [0.5, 0.5, 0.5]}]

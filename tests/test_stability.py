@@ -11,27 +11,22 @@ import numpy as np
 import pytest
 
 from conftest import edge_and_vertex_rays, scene_dict
-from projrender.apps import comparison as cmp
-from projrender.batch import resume
-from projrender.batch import sweep as batch_sweep
-from projrender.drawing import clip
-from projrender.drawing import raster
-from projrender.drawing import target as target_mod
 from projrender import errors
-from projrender.pipeline import jobs
-from projrender.pipeline import records as frame_records
-from projrender.pipeline import renderer
+from projrender.apps import comparison as cmp
+from projrender.batch import resume, sweep as batch_sweep
+from projrender.drawing import clip, raster, target as target_mod
 from projrender.geometry import scene
 from projrender.maths import spaces
-from projrender.output import images
-from projrender.schema.scene import DEFAULT_AMBIENT
-from projrender.views import view as view_mod
-from projrender.schema import config as schema
 from projrender.maths.camera import Camera
-from projrender.tracing.reference import ReferenceTracer
-from projrender.tracing.packets import PacketTracer
+from projrender.output import images
+from projrender.pipeline import jobs, records as frame_records, renderer
+from projrender.schema import config as schema
+from projrender.schema.scene import DEFAULT_AMBIENT
 from projrender.tracing.base import spawn_origins
 from projrender.tracing.embree import EmbreeTracer
+from projrender.tracing.packets import PacketTracer
+from projrender.tracing.reference import ReferenceTracer
+from projrender.views import view as view_mod
 
 #: The float32 Embree backends (one-ray and packets): the cases of float32 tracing run on both.
 EMBREE_TRACERS = pytest.mark.parametrize("embree_tracer", [EmbreeTracer, PacketTracer], ids=["embree", "packets"])

@@ -16,9 +16,7 @@ import pytest
 import yaml
 
 from conftest import ROOT, chromium
-from projrender.pipeline import jobs
-from projrender.pipeline import renderer
-from projrender.pipeline import write as frame_write
+from projrender.pipeline import jobs, renderer, write as frame_write
 
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 SIZES = [(320, 180), (640, 360), (1920, 1080)]

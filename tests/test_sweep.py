@@ -5,8 +5,7 @@ import pytest
 
 from conftest import scene_dict
 from projrender import errors
-from projrender.schema import config as schema
-from projrender.schema import schedule
+from projrender.schema import config as schema, schedule
 
 
 def frames_of(vary, frames=5, **kw):

@@ -6,13 +6,12 @@ import numpy as np
 import pytest
 import yaml
 
-from projrender.pipeline import jobs
-from projrender.pipeline import renderer
 from projrender.geometry import scene
+from projrender.pipeline import jobs, renderer
 from projrender.schema.yamlfile import read_yaml
-from projrender.tracing.reference import ReferenceTracer
 from projrender.tracing import BACKENDS, make_tracer
 from projrender.tracing.embree import EmbreeTracer
+from projrender.tracing.reference import ReferenceTracer
 
 GOLDEN = Path(__file__).parent / "golden" / "configs"
 #: Share of pixels whose coverage (hit or miss) may differ between the

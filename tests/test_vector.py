@@ -10,22 +10,13 @@ import numpy as np
 import pytest
 
 from conftest import chromium, scene_dict
-from projrender.batch import resume
-from projrender.batch import sweep as batch_sweep
-from projrender.drawing import marks
-from projrender.drawing import raster
-from projrender.drawing import target as target_mod
-from projrender.drawing import text
 from projrender import errors
-from projrender.pipeline import jobs
-from projrender.pipeline import records as frame_records
-from projrender.pipeline import renderer
-from projrender.pipeline import write as frame_write
+from projrender.batch import resume, sweep as batch_sweep
+from projrender.drawing import marks, raster, target as target_mod, text
 from projrender.maths import spaces
-from projrender.output import document
-from projrender.output import images
-from projrender.output.formats import pdf as pdf_format
-from projrender.output.formats import svg as svg_format
+from projrender.output import document, images
+from projrender.output.formats import pdf as pdf_format, svg as svg_format
+from projrender.pipeline import jobs, records as frame_records, renderer, write as frame_write
 from projrender.products import figure as figure_mod
 from projrender.schema import config as schema
 

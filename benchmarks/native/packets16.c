@@ -1,6 +1,6 @@
 /* The native limit of the packets backend: the same scene, the same rays
  * (built per lane from the camera's affine unprojection, 4x4 pixel tiles)
- * and the same rtcIntersect16 calls as projrender/packets.py, from C.
+ * and the same rtcIntersect16 calls as projrender/tracing/packets.py, from C.
  * Built and run by benchmarks/bench_tracer.py against the Embree library the
  * embreex wheel ships; the few declarations needed are written out here
  * (Embree 4's include/embree4/rtcore*.h layouts), so no headers are needed.

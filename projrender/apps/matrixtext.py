@@ -1,6 +1,6 @@
 """P(O) for slides and notes: the matrix as aligned text or paste-ready LaTeX.
 
-The numbers come from the caller (``pipeline.frame_matrices`` for a config's
+The numbers come from the caller (``pipeline.records.frame_matrices`` for a config's
 frame, ``projection.blended`` otherwise); this module only formats them.
 """
 

@@ -58,7 +58,7 @@ class Image:
 @dataclass
 class Text:
     """Text with its baseline starting at (x, y), ``size`` px em, one of the
-    bundled fonts (compose.FONT, FONT_BOLD, MONO)."""
+    bundled fonts (drawing.text.FONT, FONT_BOLD, MONO)."""
 
     x: float
     y: float

@@ -125,7 +125,7 @@ def layers(rec: Recorder, translucency: str):
 
 
 def font_file(font: str) -> Path:
-    """The TTF OpenImageIO renders ``font`` (compose.FONT, ...) with."""
+    """The TTF OpenImageIO renders ``font`` (drawing.text.FONT, ...) with."""
     path = Path(oiio.__file__).parent / "share" / "fonts" / "OpenImageIO" / f"{font}.ttf"
     if not path.is_file():
         raise RuntimeError(f"font {font!r} not found at {path}: reinstall OpenImageIO")

@@ -109,7 +109,7 @@ class Job:
     @cached_property
     def ray_range(self) -> tuple[float, float] | None:
         """The default colour scale of the rays (``overlay.rays.range`` unset,
-        ``color_by`` set): the robust percentiles (``overlay.sampled_range``)
+        ``color_by`` set): the robust percentiles (``overlay.colours.sampled_range``)
         of the sampled values over the whole sweep, so the scale does not
         flicker from frame to frame; up to RANGE_FRAMES frames, evenly spread,
         are sampled. None when the rays are not coloured by a value."""

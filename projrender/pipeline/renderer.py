@@ -41,7 +41,7 @@ class Frame:
     views: dict[str, View]
     cameras: dict[str, Camera]  # every camera of the frame
     samples: RaySamples | None = None  # the primary camera's sampled rays, if any panel shows them
-    vectors: list | None = None  # per panel, what was drawn (raster.Recorder), for output.vector
+    vectors: list | None = None  # per panel, what was drawn (marks.Recorder), for output.vector
     layout: dict = field(default_factory=dict)  # panel name -> labels.PanelLayout: where its text went
 
     @property

@@ -216,7 +216,7 @@ class RebasedTracer:
         self.local_meshes = []
         for v, f in meshes:
             # beyond float32's range (1e300 units away) vertices become inf and
-            # Embree skips their triangles; scene.float32_frame warns if a camera sees them
+            # Embree skips their triangles; geometry.frame32 warns if a camera sees them
             with np.errstate(over="ignore", invalid="ignore"):
                 rebased = np.asarray(v, np.float64) - self.origin
             self.local_meshes.append((rebased, np.ascontiguousarray(f, dtype=np.int32)))
