@@ -97,6 +97,7 @@ def test_two_shards_merged_give_identical_frames(tmp_path, reference):
     assert snapshot(tmp_path) == reference
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_identical_frames(tmp_path, reference):
     job = jobs.job_from_dict(batch_config(), tmp_path)
     summary = batch_sweep.render_sweep(job, executor="dask", workers=2, threads=1)
@@ -127,6 +128,7 @@ def test_truncated_or_missing_files_are_detected_and_rendered_again(tmp_path, re
     assert snapshot(tmp_path) == reference
 
 
+@pytest.mark.slow
 def test_killed_render_resumes_to_the_same_frames(tmp_path, reference):
     """A real render SIGKILLs itself right after writing frame 2 (the fault
     hook): exactly frames 0 to 2 are done, no temporary is left, and the

@@ -352,6 +352,7 @@ def test_warnings_go_to_stderr_and_do_not_fail(tmp_path, cli_env):
     assert "warning: " in r.stderr and "dropped 1 of 2 faces (non-finite vertex)" in r.stderr
 
 
+@pytest.mark.slow
 def test_progress_lines_summary_and_quiet(tmp_path, cli_env):
     cfg = tmp_path / "p.yaml"
     cfg.write_text(CAMERA + SPHERE + "image: {width: 16, height: 16}\n"

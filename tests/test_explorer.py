@@ -67,6 +67,7 @@ def screenshot(site: Path, fragment: str, tmp: Path) -> np.ndarray:
     return pixels[..., :3].astype(int)
 
 
+@pytest.mark.browser
 def test_every_layer_on_is_the_frame(site, tmp_path):
     frame, _ = images.read_image(site / "frames" / "frame_0001.png")
     shot = screenshot(site, "#frame=1&chrome=0", tmp_path)
@@ -75,6 +76,7 @@ def test_every_layer_on_is_the_frame(site, tmp_path):
     assert (shot[h:, :] == shot[h, 0]).all() and (shot[:, w:] == shot[0, w]).all()  # nothing but the frame
 
 
+@pytest.mark.browser
 def test_rays_off_is_the_render_without_rays(site, tmp_path):
     no_rays = json.loads(json.dumps(CONFIG))
     no_rays["overlay"]["rays"]["show"] = False
@@ -86,6 +88,7 @@ def test_rays_off_is_the_render_without_rays(site, tmp_path):
     assert np.abs(shot[:h, :w] - expected).max() <= SCREENSHOT_TOLERANCE
 
 
+@pytest.mark.browser
 def test_each_toggle_changes_exactly_its_layer(site, tmp_path):
     """In the browser, each layer off (and rays with markers off) is the render without that overlay."""
     frame, _ = images.read_image(site / "frames" / "frame_0002.png")
@@ -146,6 +149,7 @@ def dom(site: Path, url_tail: str, tmp: Path, log: list | None = None) -> str:
     return run_page(["--dump-dom", (site / "explorer" / "index.html").as_uri() + url_tail], tmp, log)
 
 
+@pytest.mark.browser
 def test_deep_links_restore_the_state(site, tmp_path):
     page = dom(site, "#frame=2&hide=rays,matrix,nonsense&chrome=0", tmp_path)
     body = re.search(r"<body[^>]*>", page).group(0)
@@ -156,6 +160,7 @@ def test_deep_links_restore_the_state(site, tmp_path):
     assert "theme-dark" in body and "--bg:rgb(26,26,28)" in body  # the dark theme's figure_background
 
 
+@pytest.mark.browser
 def test_view_shows_one_panel(site, tmp_path):
     frame, _ = images.read_image(site / "frames" / "frame_0000.png")
     shot = screenshot(site, "#frame=0&view=observer&chrome=0", tmp_path)
@@ -175,6 +180,7 @@ def test_light_theme(tmp_path):
     assert "theme-light" in body and "--bg:rgb(255,255,255)" in body
 
 
+@pytest.mark.browser
 def test_keys_and_slider_change_the_frame(site, tmp_path):
     console = []
     page = dom(site, "?selftest#frame=1", tmp_path, console)

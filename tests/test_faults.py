@@ -100,6 +100,7 @@ def clean(tmp_path_factory):
 # ------------------------------------------------------------------ process faults
 
 
+@pytest.mark.slow
 def test_a_dead_worker_is_named_and_a_rerun_finishes(tmp_path, clean):
     cfg, out = write_config(tmp_path, small_config()), tmp_path / "out"
     r = cli("render", cfg, "--out", out, "--workers", "2", "--threads", "1", "--quiet", fault="kill-at:2")
@@ -117,6 +118,7 @@ def test_a_dead_worker_is_named_and_a_rerun_finishes(tmp_path, clean):
     assert snapshot(out) == clean
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
 def test_ctrl_c_stops_cleanly_and_a_rerun_finishes(tmp_path, clean, workers):
     """SIGINT to the render's process group (what Ctrl-C does) once 2 frames are done."""
@@ -159,6 +161,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+@pytest.mark.slow
 def test_workers_exit_when_the_main_process_is_killed(tmp_path):
     cfg = write_config(tmp_path, small_config(frames=400))
     proc = subprocess.Popen([sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(tmp_path / "o"),
@@ -186,6 +189,7 @@ def test_workers_exit_when_the_main_process_is_killed(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
 
 
+@pytest.mark.slow
 def test_a_second_render_of_a_locked_folder_fails_or_waits(tmp_path):
     cfg, out = write_config(tmp_path, small_config(frames=1)), tmp_path / "out"
     out.mkdir()
@@ -217,6 +221,7 @@ def test_threads_option_sets_the_tracers_threads(tmp_path):
     assert "with 1 tracing thread per process" in r.stdout
 
 
+@pytest.mark.slow
 def test_kill_at_leaves_exactly_the_frames_written(tmp_path, clean):
     cfg, out = write_config(tmp_path, small_config()), tmp_path / "out"
     r = cli("render", cfg, "--out", out, "--quiet", fault="kill-at:2")
@@ -276,6 +281,7 @@ def test_every_writer_reports_a_full_disk_and_leaves_nothing(tmp_path, fmt):
         assert sorted(p.name for p in disk.iterdir()) == ["filler"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_render_onto_a_full_disk_stops_and_resumes_once_space_is_freed(tmp_path, clean, workers):
     cfg = write_config(tmp_path, small_config())
@@ -371,6 +377,7 @@ def test_an_edited_gltf_buffer_renders_the_frames_again(tmp_path):
     assert batch_sweep.render_sweep(again).rendered == 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text", ["not json", "[1, 2]", '{"config_digest": 3}'])
 def test_a_malformed_manifest_neither_breaks_a_resume_nor_assemble(tmp_path, text):
     cfg, out = write_config(tmp_path, small_config(frames=2)), tmp_path / "out"
@@ -385,6 +392,7 @@ def test_a_malformed_manifest_neither_breaks_a_resume_nor_assemble(tmp_path, tex
     assert json.loads((out / "manifest.json").read_text())["complete"]
 
 
+@pytest.mark.slow
 def test_a_frame_with_an_unreadable_record_is_rendered_again(tmp_path):
     raw = small_config(frames=2)
     cfg, out = write_config(tmp_path, raw), tmp_path / "out"
@@ -403,6 +411,7 @@ def test_a_frame_with_an_unreadable_record_is_rendered_again(tmp_path):
     assert "1 frames rendered, 1 already done" in r.stdout
 
 
+@pytest.mark.slow
 def test_bad_output_folders_are_refused_before_rendering(tmp_path):
     cfg = write_config(tmp_path, small_config(frames=1))
     a_file = tmp_path / "file"

@@ -196,6 +196,7 @@ def _check_clean(result, out_dir, notes, what):
         assert not out_dir.exists(), f"{what} wrote {out_dir} although it failed: {context}"
 
 
+@pytest.mark.slow
 @given(case=mutated_configs())
 def test_mutated_configs_validate_and_render_or_fail_cleanly(tmp_path_factory, case):
     text, notes = case

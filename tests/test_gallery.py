@@ -7,6 +7,8 @@ import shutil
 
 import numpy as np
 
+import pytest
+
 from conftest import ROOT
 
 
@@ -34,6 +36,7 @@ def test_the_checked_in_gallery_is_current_with_the_configs():
     assert gallery.check(ROOT / "docs", CONFIGS) == []
 
 
+@pytest.mark.slow
 def test_the_checked_in_gallery_images_are_what_the_code_renders(tmp_path):
     """The gallery's check compares config hashes; a change to the renderer
     needs the images made again too (renders are deterministic: pixels equal)."""
@@ -57,6 +60,7 @@ def test_the_checked_in_gallery_shows_every_config_in_both_themes():
             assert (f"gallery/{config.stem}-{theme}-figure.png" in links) == has_figure, config.name
 
 
+@pytest.mark.slow
 def test_the_script_renders_a_config_in_both_themes(tmp_path):
     config = tmp_path / "configs" / "transition.yaml"
     config.parent.mkdir()

@@ -6,6 +6,8 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 from conftest import ROOT
 
 
@@ -27,6 +29,7 @@ def test_ci_runs_the_readme_test_command():
     assert install_and_test in (ROOT / ".ci" / "run").read_text().splitlines()
 
 
+@pytest.mark.slow
 def test_the_render_command_renders_the_main_job(tmp_path):
     """The render half of the first command, as written, from a copy of the
     repository's configs (the install half is what this environment did)."""

@@ -51,6 +51,7 @@ def overlap(a, b) -> float:
     return min(min(a[3], b[3]) - max(a[1], b[1]), min(a[4], b[4]) - max(a[2], b[2]))
 
 
+@pytest.mark.browser
 @pytest.mark.parametrize("size", SIZES, ids=[f"{w}x{h}" for w, h in SIZES])
 @pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
 def test_no_two_texts_overlap_in_the_browsers_layout_of_the_svg(path, size, tmp_path):
@@ -70,6 +71,7 @@ def test_no_two_texts_overlap_in_the_browsers_layout_of_the_svg(path, size, tmp_
                 assert overlap(a, b) <= BROWSER_SLACK_PX, f"{path.stem} at {w}x{h}: {a[0]!r} and {b[0]!r} overlap"
 
 
+@pytest.mark.browser
 def test_the_browser_measure_sees_an_overlap(tmp_path):
     """Control: two texts drawn 4 px apart in one panel are caught."""
     svg = tmp_path / "two.svg"

@@ -151,6 +151,7 @@ def within(a: dict) -> bool:
 # ------------------------------------------------------------------ against the PNG
 
 
+@pytest.mark.browser
 def test_svg_drawn_by_chromium_matches_the_png_and_srgb_blending_does_not(grid, tmp_path):
     job, frame, record, doc = grid
     png = png_pixels(job.out_dir / record["files"]["frame"])
@@ -186,6 +187,7 @@ def test_svg_drawn_by_chromium_matches_the_png_and_srgb_blending_does_not(grid, 
     assert ours_err < DIFF_LEVEL < theirs_err and theirs_err > 3 * ours_err, (ours_err, theirs_err)
 
 
+@pytest.mark.browser
 def test_pdf_drawn_by_poppler_matches_the_png(grid, tmp_path):
     job, frame, record, doc = grid
     png = png_pixels(job.out_dir / record["files"]["frame"])
@@ -213,6 +215,7 @@ def two_panels(clip: bool = True) -> tuple:
     return doc, svg_format.render(doc) if clip else re.sub(r' clip-path="[^"]*"', "", svg_format.render(doc))
 
 
+@pytest.mark.browser
 def test_each_panel_is_clipped_in_the_browser_and_the_pdf(tmp_path):
     doc, text = two_panels()
     assert doc.panels[1].rec.marks[0].x1 == pytest.approx(-2.0)  # the mark itself does spill
@@ -329,6 +332,7 @@ def test_resume_checks_the_pdf(make_job):
     assert resume.verify_frame(job.out_dir, files, job.digest) is None
 
 
+@pytest.mark.browser
 def test_figure_sheet_as_svg_and_pdf_matches_its_png(make_job, tmp_path):
     raw = scene_dict(width=120, height=68, figure={"O": [0.0, 1.0], "vector": ["svg", "pdf"]})
     job = make_job(raw=raw)

@@ -8,7 +8,7 @@ import math
 from typing import Annotated, Literal, Union
 
 import numpy as np
-from pydantic import AfterValidator, Discriminator, Tag, model_validator
+from pydantic import AfterValidator, Discriminator, Field, Tag, model_validator
 
 from ..maths import spaces
 from ..maths.camera import Camera
@@ -18,16 +18,27 @@ from .types import Finite, Positive, Strict, Unit, Vec3, check_finite, check_far
 
 
 class ObliqueConfig(Strict):
-    angle: Finite = 45.0  # degrees from +x of the receding axis on the screen
-    factor: Annotated[float, AfterValidator(check_finite), AfterValidator(check_non_negative)] = 0.5  # 1 cavalier, 1/2 cabinet
+    """An oblique projection given by its numbers: a shear of eye space about
+    the focus plane, which stays where it is. A point a distance s behind that
+    plane moves ``factor`` · s across the screen in the direction ``angle``, so
+    at O = 1 a cube seen face-on shows its receding edges at ``angle``,
+    ``factor`` times their length."""
+
+    angle: Finite = Field(45.0, description="Direction of the receding axis on the screen, in degrees from +x "
+                                            "towards +y.")
+    factor: Annotated[float, AfterValidator(check_finite), AfterValidator(check_non_negative)] = Field(
+        0.5, description="Share of a receding length that shows on the screen, ≥ 0: 1 is cavalier, 0.5 cabinet.")
 
 
 class ProjectionConfig(Strict):
-    """Extras composed with P(O) in eye space."""
+    """Extras composed with P(O) in eye space: clip_from_eye = P(O) · sheared_from_eye."""
 
     oblique: Annotated[Union[Annotated[Literal[tuple(OBLIQUE_PRESETS)], Tag("preset")],
                              Annotated[ObliqueConfig, Tag("shear")]],
-                       Discriminator(lambda v: "preset" if isinstance(v, str) else "shear")] | None = None
+                       Discriminator(lambda v: "preset" if isinstance(v, str) else "shear")] | None = Field(
+        None, description="An oblique projection: `cavalier` or `cabinet` (both at 45°), or a mapping of "
+                          "`angle` and `factor`, whose keys can be swept (`cameras.primary.projection.oblique.angle`); "
+                          "null: none.")
 
     @property
     def oblique_shear(self) -> tuple[float, float] | None:
@@ -40,26 +51,54 @@ class ProjectionConfig(Strict):
 
 
 class ScreenConfig(Strict):
-    """A physical screen (off-axis projection): three corners seen from the front."""
+    """An off-axis camera for a physical screen seen from ``eye`` (Kooima's
+    generalised perspective projection): the frustum passes through the
+    screen's edges, and with ``focus`` left to its default the screen maps to
+    the ndc corners for every O. Sweep ``eye`` for head tracking. The corners
+    are world points, seen from the front of the screen; the fourth corner
+    completes the rectangle."""
 
-    lower_left: Vec3
-    lower_right: Vec3
-    upper_left: Vec3
+    lower_left: Annotated[Vec3, Field(description="The screen's lower-left corner, world coordinates.")]
+    lower_right: Annotated[Vec3, Field(description="Its lower-right corner: the bottom edge runs from "
+                                                   "`lower_left` to here.")]
+    upper_left: Annotated[Vec3, Field(description="Its upper-left corner: the left edge runs from "
+                                                  "`lower_left` to here.")]
 
 
 class CameraConfig(Strict):
-    eye: Vec3
-    target: Vec3 = (0.0, 0.0, 0.0)
-    up: Vec3 = (0.0, 1.0, 0.0)
-    fov_y: Annotated[float, AfterValidator(check_finite), AfterValidator(check_fov)] = 40.0
-    frustum: tuple[Finite, Finite, Finite, Finite] | None = None  # l, r, b, t at the near plane
-    near: Positive = 0.1
-    far: Annotated[float, AfterValidator(check_positive), AfterValidator(check_far)] = 100.0  # may be .inf
-    focus: Positive | None = None  # defaults to |target - eye|
-    near_scale: Literal[NEAR_SCALE_MODES] = "focus"
-    O: Unit = 0.0
-    projection: ProjectionConfig | None = None
-    screen: ScreenConfig | None = None  # an off-axis camera: the eye looks at this screen
+    """A camera: a pose (``eye``, ``target``, ``up``) or a physical ``screen``,
+    a frustum, and the blend P(O) = (1 − O) · P_p / d + O · P_o from
+    perspective (O = 0) to orthographic (O = 1), measured in units of the
+    focus distance d. The keys are checked by the functions that build the
+    matrices, and the camera must give finite matrices that float64 can
+    invert at the image's aspect (a near plane of 5e-324 does not)."""
+
+    eye: Annotated[Vec3, Field(description="Where the camera stands (the centre of projection at O = 0), world "
+                                           "coordinates.")]
+    target: Vec3 = Field((0.0, 0.0, 0.0), description="The world point the camera looks at; not the eye.")
+    up: Vec3 = Field((0.0, 1.0, 0.0), description="The world direction that is up in the picture; not parallel "
+                                                  "to the view direction.")
+    fov_y: Annotated[float, AfterValidator(check_finite), AfterValidator(check_fov)] = Field(
+        40.0, description="Vertical field of view in degrees, in (0, 180): a frustum symmetric about the view "
+                          "direction, at the image's aspect.")
+    frustum: tuple[Finite, Finite, Finite, Finite] | None = Field(
+        None, description="[l, r, b, t]: the edges of the view at the near plane, eye-space units (asymmetric "
+                          "allowed); not with `fov_y`. Null: the frustum of `fov_y`.")
+    near: Positive = Field(0.1, description="Distance from the eye to the near plane, > 0.")
+    far: Annotated[float, AfterValidator(check_positive), AfterValidator(check_far)] = Field(
+        100.0, description="Distance from the eye to the far plane, > `near`; `.inf` for none.")
+    focus: Positive | None = Field(
+        None, description="The focus distance d of the blend, > 0 (1 reproduces the report's matrix). Null: "
+                          "|target − eye|, or with `screen` the eye's distance to the screen's plane.")
+    near_scale: Literal[NEAR_SCALE_MODES] = Field(
+        "focus", description="The factor s(O) on l, r, b, t before both matrices are built: `none` (s = 1), "
+                             "`ease5` (the report's s = 1 + (d/n − 1)·O⁵) or `focus` (s = 1 + (d/n − 1)·O: the "
+                             "plane at depth d keeps its image size for every O, the dolly-zoom identity).")
+    O: Unit = Field(0.0, description="The blend, in [0, 1]: 0 perspective, 1 orthographic.")
+    projection: ProjectionConfig | None = Field(None, description="Extras composed with P(O); null: none.")
+    screen: ScreenConfig | None = Field(
+        None, description="A physical screen the eye looks at, making this an off-axis camera; not with "
+                          "`target`, `up`, `fov_y` or `frustum`. Null: an ordinary camera.")
 
     @model_validator(mode="after")
     def _consistent(self):

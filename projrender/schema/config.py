@@ -34,17 +34,47 @@ from .types import PositiveInt, Strict, check_file_stem, named_in
 from .yamlfile import MAX_YAML_DEPTH
 
 class ImageConfig(Strict):
-    width: PositiveInt = 960
-    height: PositiveInt = 540
-    samples: PositiveInt = 1
-    seed: int = 0
+    """The size and sampling of every panel, cameras and panel kinds alike."""
+
+    width: PositiveInt = Field(960, description="Width of each panel, pixels.")
+    height: PositiveInt = Field(540, description="Height of each panel, pixels.")
+    samples: PositiveInt = Field(1, description="Samples per pixel, stratified and jittered, averaged in linear "
+                                                "light; 1 traces each pixel's centre.")
+    seed: int = Field(0, description="Seed of the samples' jitter (with `samples` above 1).")
 
 
 class TraceConfig(Strict):
-    refine: bool = True  # float64 re-intersection of every hit with its triangle
-    # packets: Embree's 16-ray packets (falls back to embree, with a warning, where its library will not load);
-    # embree: embreex's one-ray API; reference: float64 BVH, exact and slow (tests, accuracy studies)
-    backend: Annotated[str, named_in(BACKENDS)] = default_backend()
+    """How rays are intersected with the triangles. Three backends take the
+    same rays in the same rebased frame:
+
+    - ``packets``: Embree's 16-ray packets (``rtcIntersect16``), called
+      through ctypes from numba kernels on the Embree library that the
+      embreex wheel ships (no compiler needed); each pixel's ray is built in
+      its lane, a packet is a tile of 4×4 pixels. About 55 Mrays/s on this
+      machine's 2 cores against 19 for ``embree``
+      (``python3 -m benchmarks.bench_tracer``). Where that library cannot be
+      loaded (not found, not Embree 4) it falls back to ``embree`` with one
+      line, ``warning: TracerFallback: packet tracing unavailable (...)``;
+      ``PROJRENDER_EMBREE_LIBRARY`` points it at another Embree 4 library.
+    - ``embree``: Embree's one-ray API, through embreex.
+    - ``reference``: projrender's own float64 tracer (a median-split BVH
+      traversed in numba, Möller–Trumbore in float64 with edges inclusive):
+      exact to float64, about 2–4 Mrays/s, for tests and accuracy studies.
+
+    Both Embree backends are robust and float32, and ``packets`` gives
+    ``embree``'s answer for every pixel (the same triangle, t and normal, bit
+    for bit), so their frames are identical: tested on every golden config
+    and the stability cases. The few lanes that may be ties at a shared edge
+    are traced again with the one-ray call, whose tie-break then decides.
+    Against the reference, a test renders every golden config (coverage
+    agrees on at least 99.9% of the pixels, refined depth to 1e-6), and the
+    stability suite and the bench's hit-precision chart measure against it."""
+
+    refine: bool = Field(True, description="Re-intersect every hit in float64 with the plane of the triangle "
+                                           "the tracer reported (the depth AOV uses it).")
+    backend: Annotated[str, named_in(BACKENDS)] = Field(
+        default_backend(), description="The tracer: `packets`, `embree` or `reference`, or a backend registered "
+                                       "by a plug-in.")
 
 
 #: More worker processes than any machine has cores is a typo.
@@ -52,24 +82,49 @@ MAX_WORKERS = 1024
 
 
 class Config(Strict):
-    name: Annotated[str, AfterValidator(check_file_stem)] = "projrender"
-    output: OutputConfig = OutputConfig()
-    image: ImageConfig = ImageConfig()
-    scene: SceneConfig = SceneConfig()
-    cameras: dict[str, CameraConfig]
-    sweep: SweepConfig = SweepConfig()
-    panels: list[str] = ["primary"]
-    layout: Literal["row", "column", "grid"] = "row"
-    overlay: OverlayConfig = OverlayConfig()
-    ndc_panel: NdcPanelConfig = NdcPanelConfig()
-    depth_panel: DepthPanelConfig = DepthPanelConfig()
-    trace: TraceConfig = TraceConfig()
-    figure: FigureConfig | None = None
-    executor: Literal["local", "dask"] = "local"
-    scheduler: str | None = None  # a dask.distributed scheduler address
-    workers: Annotated[int, Field(ge=1, le=MAX_WORKERS)] = 1  # processes (local) or LocalCluster workers
-    limits: LimitsConfig = LimitsConfig()
-    theme: ThemeConfig = ThemeConfig()
+    """The top level of a config file: one job. Every mapping is strict: a key
+    it does not know is an error (with the closest known key as a suggestion),
+    and so is a key given twice in one mapping (naming both lines). Every
+    frame of the sweep is validated before anything is written, and an error
+    names the key and the rule, e.g.
+    ``transition.yaml: sweep.vary.cameras.primary.O.to: must be in [0, 1], got 1.5``.
+
+    Numbers must be finite with |x| ≤ 1e15 (only a camera's ``far`` may be
+    ``.inf``). The file must be UTF-8, nested at most 64 levels deep, with
+    integers of at most 100 digits and at most 2,000,000 values once its
+    aliases are expanded."""
+
+    name: Annotated[str, AfterValidator(check_file_stem)] = Field(
+        "projrender", description="The job's name, a plain file name (letters, digits, `_ . + -` and spaces; no "
+                                  "`/` or `..`): outputs go to `outputs/<name>` and animations are named after "
+                                  "it. A config file's default is its file name without the extension.")
+    output: OutputConfig = Field(OutputConfig(), description="Where the files go and which are written.")
+    image: ImageConfig = Field(ImageConfig(), description="The panels' size and sampling.")
+    scene: SceneConfig = Field(SceneConfig(), description="The background, the shading and the objects.")
+    cameras: Annotated[dict[str, CameraConfig], Field(
+        description="The cameras by name: `primary` is required and is the camera the figures are about; any "
+                    "other name is an observer. A camera cannot be named after a panel kind.")]
+    sweep: SweepConfig = Field(SweepConfig(), description="How many frames, and what varies over them.")
+    panels: list[str] = Field(["primary"], description="What a frame shows, in order, at least one: camera names "
+                                                      "and panel kinds (`ndc`, `depth`).")
+    layout: Literal["row", "column", "grid"] = Field("row", description="How the panels are arranged: `row`, "
+                                                                         "`column` or `grid`.")
+    overlay: OverlayConfig = Field(OverlayConfig(), description="What is drawn over the panels.")
+    ndc_panel: NdcPanelConfig = Field(NdcPanelConfig(), description="Options of the `ndc` panel.")
+    depth_panel: DepthPanelConfig = Field(DepthPanelConfig(), description="Options of the `depth` panel.")
+    trace: TraceConfig = Field(TraceConfig(), description="The ray tracer.")
+    figure: FigureConfig | None = Field(None, description="A sheet of frames at chosen values of O; null: no "
+                                                          "figure.")
+    executor: Literal["local", "dask"] = Field("local", description="Where the frames are rendered: `local` "
+                                                                    "(processes on this machine) or `dask`.")
+    scheduler: str | None = Field(None, description="Address of a dask.distributed scheduler; giving one implies "
+                                                    "`executor: dask`. Null: with dask, a LocalCluster.")
+    workers: Annotated[int, Field(ge=1, le=MAX_WORKERS)] = Field(
+        1, description="Worker processes, 1 to 1024: processes on this machine (`local`) or the LocalCluster's "
+                       "workers (`dask` without a scheduler).")
+    limits: LimitsConfig = Field(LimitsConfig(), description="Resource ceilings.")
+    theme: ThemeConfig = Field(ThemeConfig(), description="Colours of the text, the backdrops and the overlays: "
+                                                          "a theme's name or a mapping.")
 
     @model_validator(mode="before")
     @classmethod

@@ -74,19 +74,45 @@ MIN_FIGURE_WIDTH_PX = 100
 
 
 class FigureConfig(Strict):
-    """A sheet of frames at chosen values of the primary camera's O, for a
-    slide or a page: a target aspect, a width in physical units at ``dpi``,
-    text sizes in points."""
+    """A sheet of frames for a slide or a page, written as ``figure.png``: one
+    frame for each listed value of the primary camera's O, with a caption
+    under it. Each frame is taken where the sweep's O comes closest to the
+    value (the other varied keys as they are at that moment), then O is set
+    exactly.
 
-    O: Annotated[list[Unit], Field(min_length=1)]
-    columns: PositiveInt | None = None  # default: the count that fills the aspect best
-    caption: str = "O = {O:.2f}"
-    aspect: Annotated[Any, AfterValidator(check_aspect)] = "16:9"  # W:H or a number
-    width: Length | None = None  # e.g. 13.33in (at dpi), 2000px; default: frames at the panels' size
-    dpi: PositiveInt = 300
-    vector: VectorFormats = []  # svg, pdf or both: the sheet also as figure.svg / figure.pdf
-    caption_size: Length | None = None  # e.g. 24pt; default the readable minimum
-    text_size: Length | None = None  # panel text in the frames, e.g. 14pt; default the readable minimum
+    Readable from the back of the hall: the readable minimum is 1/40 of the
+    sheet's height. A sheet that fills the screen, seen from six screen
+    heights away, shows it at 14 arcminutes, about three times what 20/20
+    vision resolves: 29 px on a 2000×1125 slide, 18 px on 1280×720. It is the
+    default of ``caption_size`` and ``text_size``, except that default panel
+    text is kept within 1/11 of a frame's panel height and 1/21 of its width,
+    so that the matrix box fits; the summary line says when that is below the
+    minimum (too many frames for the sheet). A size given below the minimum
+    prints a ``warning: figure.caption_size: ...`` line naming the minimum."""
+
+    O: Annotated[list[Unit], Field(min_length=1, description="The values of the primary camera's O to show, "
+                                                             "each in [0, 1]: one frame each, in this order.")]
+    columns: PositiveInt | None = Field(None, description="Frames per row; null: the count that fills the aspect "
+                                                          "best (the least empty sheet, or with `width` the "
+                                                          "largest frames).")
+    caption: str = Field("O = {O:.2f}", description="The caption under each frame: a Python format string of "
+                                                    "`{O}`, `{u}` (the sweep parameter) and `{frame}`.")
+    aspect: Annotated[Any, AfterValidator(check_aspect)] = Field(
+        "16:9", description="The sheet's shape, `W:H` or a number, between 1:10 and 10:1: the sheet is padded to "
+                            "exactly this (to the pixel), the grid centred, a short last row centred.")
+    width: Length | None = Field(
+        None, description="The sheet's width, at least 100 px: `13.33in`, `33.87cm`, `338.7mm`, `960pt`, `2000px` "
+                          "or a number of pixels, lengths converted at `dpi` (`{width: 13.33in, dpi: 150}` is "
+                          "2000 px); the frames are rendered at the size they take on it, and panels under 16 px "
+                          "are an error. Null: frames at the panels' size.")
+    dpi: PositiveInt = Field(300, description="Pixels per inch: converts lengths and points to pixels, and goes "
+                                              "into the PNG header.")
+    vector: VectorFormats = Field([], description="`svg`, `pdf` or both: the same sheet also as vectors, "
+                                                  "`figure.svg` / `figure.pdf`.")
+    caption_size: Length | None = Field(None, description="Size of the captions, e.g. `24pt` (points × dpi / 72 "
+                                                          "px); null: the readable minimum.")
+    text_size: Length | None = Field(None, description="Size of the panel text in the frames (titles, O, matrix, "
+                                                        "legend), e.g. `14pt`; null: the readable minimum.")
 
     @model_validator(mode="after")
     def _caption_formats(self):
