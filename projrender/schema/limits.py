@@ -3,6 +3,8 @@ anything is allocated or written (``check``), with the key to lower or raise."""
 
 from __future__ import annotations
 
+from pydantic import Field
+
 from .types import Positive, PositiveInt, Strict
 
 #: Peak bytes per panel pixel of rendering and writing one frame: measured
@@ -16,14 +18,20 @@ GIB = 1 << 30
 
 
 class LimitsConfig(Strict):
-    """Resource ceilings, checked before anything is allocated or written.
-    They keep a typo (``width: 100000``) from taking the machine down; raise
-    them for a job that really needs more."""
+    """Resource ceilings, checked before anything is allocated or written, so
+    that a typo (``width: 100000``) is an error instead of an attempt to
+    allocate some 900 GiB. The message says what the config needs and which
+    key to lower or to raise, e.g.
+    ``image: a frame of 1 panel(s) of 100000x100000 pixels needs about 894 GiB (limits.memory_gib: 8); ...``.
+    Raise them for a job that really needs more: ``limits`` does not change
+    the frames (it is not in the digest)."""
 
-    frames: PositiveInt = 10_000  # frames in a sweep (each is validated up front)
-    memory_gib: Positive = 8.0  # estimated peak memory of one frame (or the figure sheet) per process
-    rays: PositiveInt = 100_000  # sampled projection rays per frame (overlay.rays.grid)
-    samples: PositiveInt = 1024  # image.samples
+    frames: PositiveInt = Field(10_000, description="Most frames in a sweep (each is validated up front).")
+    memory_gib: Positive = Field(8.0, description="Most estimated peak memory, GiB, of one frame (about 96 bytes "
+                                                  "per panel pixel) or of the figure sheet, per process.")
+    rays: PositiveInt = Field(100_000, description="Most sampled projection rays per frame: the product of "
+                                                   "`overlay.rays.grid`, counted when the rays are shown.")
+    samples: PositiveInt = Field(1024, description="Most samples per pixel, `image.samples`.")
 
 
 def check_limits(cfg) -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import AfterValidator, BeforeValidator
+from pydantic import AfterValidator, BeforeValidator, Field
 
 from ..output.formats import ANIMATIONS, VECTORS
 from .types import Positive, PositiveInt, Strict, named_in, check_no_parent
@@ -27,13 +27,28 @@ VectorFormats = Annotated[list[Annotated[str, named_in(VECTORS)]], BeforeValidat
 
 
 class OutputConfig(Strict):
-    dir: Annotated[str | None, AfterValidator(check_no_parent)] = None  # defaults to outputs/<name>
-    aovs: list[Literal[AOVS]] = []  # any: one EXR per panel camera per frame (coverage is its A)
-    exr: Literal["float", "half"] = "half"  # colour, A and normals (bench: exr); Z and id stay float
-    bit_depth: Literal[8, 16] = 8  # PNG frames
-    panels: Literal["combined", "separate"] = "combined"  # separate: each panel also on its own
-    animation: list[Annotated[str, named_in(ANIMATIONS)]] = []
-    fps: Positive = 24.0
-    gif_width: PositiveInt | None = 960  # GIFs are scaled to this width (null: full size)
-    vector: VectorFormats = []  # svg, pdf or both: each frame also as vector/frame_NNNN.svg / .pdf
-    explorer: bool = False  # explorer/index.html: scrub the sweep, toggle the overlays (a complete sweep)
+    """Where a job's files go, and what is written besides the PNG frames:
+    AOVs as EXR files, the panels on their own, vector files, animations and
+    the explorer. Animations and the explorer are built once the sweep is
+    complete."""
+
+    dir: Annotated[str | None, AfterValidator(check_no_parent)] = Field(
+        None, description="The output folder, relative to the working directory; it must not climb out with "
+                          "`..`. Null: `outputs/<name>`.")
+    aovs: list[Literal[AOVS]] = Field(
+        [], description="Any of `depth`, `normal`, `object_id`, `coverage`: one EXR per panel camera per frame, "
+                        "channels R G B A [Z] [N.X N.Y N.Z] [id] (coverage is A).")
+    exr: Literal["float", "half"] = Field("half", description="Precision of the EXRs' colour, A and normals: "
+                                                              "`half` or `float`; Z and id are always float.")
+    bit_depth: Literal[8, 16] = Field(8, description="Bits per channel of the PNG frames: 8 or 16.")
+    panels: Literal["combined", "separate"] = Field(
+        "combined", description="`separate`: each panel also on its own, in `panels/<panel>/`; `combined`: the "
+                                "whole frame only.")
+    animation: list[Annotated[str, named_in(ANIMATIONS)]] = Field(
+        [], description="Animations made of the frames: any of `mp4`, `gif` (or a format registered by a plug-in).")
+    fps: Positive = Field(24.0, description="Frames per second of the animations.")
+    gif_width: PositiveInt | None = Field(960, description="The width GIFs are scaled to, pixels; null: full size.")
+    vector: VectorFormats = Field([], description="`svg`, `pdf` or both: each frame also as "
+                                                  "`vector/frame_NNNN.svg` / `.pdf`.")
+    explorer: bool = Field(False, description="Write `explorer/index.html`, a page to scrub the sweep and toggle "
+                                              "the overlays.")

@@ -7,14 +7,15 @@ from __future__ import annotations
 import difflib
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
 from .types import Color, Finite, Positive, PositiveInt, Strict, Unit, excerpt
 
 class Toggle(Strict):
     """An overlay element; ``false`` (or ``true``) stands for {show: false}."""
 
-    show: bool = True
+    show: bool = Field(True, description="Draw the element; `false` or `true` in place of the whole mapping is "
+                                         "short for this key alone.")
 
     @model_validator(mode="before")
     @classmethod
@@ -23,16 +24,23 @@ class Toggle(Strict):
 
 
 class ViewVolumeOverlay(Toggle):
-    edges: bool = True
-    faces: bool = True
-    color: Color = (0.55, 0.8, 1.0)
-    opacity: Unit = 0.12  # of the faces
-    width: Positive = 1.5  # px, of the edges
-    far: Positive | None = None  # eye depth of the far face to draw when far = inf
+    """The primary camera's view volume, as the observers see it: its edges and
+    its translucent faces."""
+
+    edges: bool = Field(True, description="Draw the edges.")
+    faces: bool = Field(True, description="Draw the faces.")
+    color: Color = Field((0.55, 0.8, 1.0), description="Colour of the edges and faces.")
+    opacity: Unit = Field(0.12, description="Opacity of the faces, in [0, 1].")
+    width: Positive = Field(1.5, description="Width of the edges, px.")
+    far: Positive | None = Field(None, description="Eye depth at which to draw the far face, for a camera with "
+                                                   "`far: .inf`. Null: the camera's far plane, or just beyond "
+                                                   "the scene when that is at infinity.")
 
 
 class ImagePlaneOverlay(Toggle):
-    opacity: Unit = 0.95
+    """The primary camera's near plane, textured with its picture."""
+
+    opacity: Unit = Field(0.95, description="Opacity of the textured plane, in [0, 1].")
 
 
 COLOR_BY = ("none", "distance", "depth", "ndc-depth")
@@ -49,38 +57,100 @@ def check_colormap(name: str) -> str:
 
 
 class RaysOverlay(Toggle):
-    grid: tuple[PositiveInt, PositiveInt] = (9, 5)
-    sampling: Literal["image", "far-plane"] = "image"
-    extend: bool = True  # dashed continuation from the near plane to the centre of projection
-    probes: bool = True  # far-plane sampling: draw the probes from the far plane (dashed)
-    markers: bool = True  # discs on the hits
-    marker_radius: Positive = 3.0
-    pixels: bool = True  # mark the sampled pixels on the primary panel
-    misses: bool = False  # rays that hit nothing, drawn to the far plane
-    width: Positive = 1.5
-    color: Color = (1.0, 0.82, 0.3)
-    color_by: Literal[COLOR_BY] = "none"
-    colormap: Annotated[str, AfterValidator(check_colormap)] = "viridis"  # any matplotlib colormap
-    range: tuple[Finite, Finite] | None = None  # of color_by; default from the scene's bounds
-    legend: bool = True
-    labels: bool = False  # per-ray distance labels, placed so they do not overlap
+    """Projection rays sampled on a grid across the primary camera's image,
+    from the surface hits to the screen and on to the centre of projection,
+    drawn in every panel.
+
+    Colour ranges: without ``range``, the scale of ``color_by`` spans the 2nd
+    to the 98th percentile of the sampled values (the hits' distances, depths
+    or z_n) over the whole sweep, sampling up to 64 frames evenly spread. So
+    one scale serves every frame, and an animation does not flicker, and it
+    follows what the rays show: rays spanning 2.5–5.3 are no longer one
+    colour on the scene's 1–7.7. Without any hit it falls back to the scene's
+    bounding sphere seen from the camera ([−1, 1] for ndc depth). The
+    sidecar's ``color`` records the value, the colormap, the range and where
+    the range came from."""
+
+    grid: tuple[PositiveInt, PositiveInt] = Field((9, 5), description="Rays across x and across y of the image.")
+    sampling: Literal["image", "far-plane"] = Field(
+        "image", description="`image`: exact rays through pixel centres; `far-plane`: the report's probes, cast "
+                             "from the far plane.")
+    extend: bool = Field(True, description="Continue rays, dashed, from the near plane to the centre of "
+                                           "projection, for a 5×3 lattice of the grid (corners included), fading "
+                                           "out towards the centre.")
+    probes: bool = Field(True, description="With `far-plane` sampling, draw the probes from the far plane "
+                                           "(dashed).")
+    markers: bool = Field(True, description="Draw discs on the hits.")
+    marker_radius: Positive = Field(3.0, description="Radius of the discs, px.")
+    pixels: bool = Field(True, description="Mark the sampled pixels on the primary panel.")
+    misses: bool = Field(False, description="Draw the rays that hit nothing, to the far plane.")
+    width: Positive = Field(1.5, description="Width of the rays, px.")
+    color: Color = Field((1.0, 0.82, 0.3), description="Colour of the rays when `color_by` is `none`.")
+    color_by: Literal[COLOR_BY] = Field(
+        "none", description="Colour each ray by a value of its hit, in every panel: `none`, `distance` "
+                            "(|hit − eye|), `depth` (−z_eye) or `ndc-depth` (z_n).")
+    colormap: Annotated[str, AfterValidator(check_colormap)] = Field(
+        "viridis", description="The colormap of `color_by`: any matplotlib colormap's name.")
+    range: tuple[Finite, Finite] | None = Field(
+        None, description="[lo, hi] of the `color_by` value across the colormap; null: chosen from the sweep's "
+                          "hits (above).")
+    legend: bool = Field(True, description="With `color_by`, draw a colour bar with 3 to 5 round ticks and the "
+                                           "unit.")
+    labels: bool = Field(False, description="Label each ray with its distance (see `overlay.labels`).")
 
 
 class VirtualEyeOverlay(Toggle):
-    color: Color = (1.0, 0.4, 0.4)
-    radius: Positive = 6.0
+    """The centre of projection of P(O), the virtual eye, in the observer
+    panels: a marker where it is in view, or an arrow at the panel's edge
+    pointing towards it. It recedes to infinity as O goes to 1."""
+
+    color: Color = Field((1.0, 0.4, 0.4), description="Colour of the marker or arrow.")
+    radius: Positive = Field(6.0, description="Radius of the marker, px.")
 
 
 class LabelsOverlay(Toggle):
-    titles: bool = True
-    O: bool = True
-    matrix: bool = True
-    size: Positive | None = None  # px; default height / 30
+    """The panel text. One solver (``projrender/drawing/labels.py``) places
+    every text box of a panel, in priority order: the title block (name, O),
+    the virtual eye's label, the matrix, the legend, the off-axis screen's
+    label, the ray labels. Titles go in a corner, top-left first; the matrix
+    in the free corner that hides the fewest overlay pixels (within 2% of its
+    area is a tie; ties go bottom-left, bottom-right, top-right, top-left);
+    the legend in a right-hand corner, else a left one; a label that names a
+    marker or an arrow goes beside it, or farther out with a leader line that
+    crosses no other box.
+
+    The main labels (title, virtual eye, matrix, legend) are placed together:
+    a bounded search takes the first layout that places them all, else the one
+    that keeps the most important, so a title leaves its corner only when that
+    lets everything fit. Ray and screen labels then take their first free
+    place, ray labels in an even spread (the one nearest the middle first,
+    then each time the one farthest from those taken). No two boxes overlap,
+    none covers the virtual eye's marker or arrow, and no label covers the
+    marker it names or (ray and screen labels) another ray's marker. A label
+    that finds no place is listed with the reason in the frame's sidecar and
+    manifest record (``dropped_labels``: per panel, ``{text, kind, reason}``);
+    ``Frame.layout`` holds every placed box and text."""
+
+    titles: bool = Field(True, description="Show each panel's title block: its name, and in the primary panel O.")
+    O: bool = Field(True, description="Show O in the primary panel's title block.")
+    matrix: bool = Field(True, description="Show the live matrix P(O), the entries that changed since the previous "
+                                           "frame highlighted, in the first observer panel (in the primary panel "
+                                           "when there is none).")
+    size: Positive | None = Field(None, description="Text size, px; null: 1/30 of the panel height, at least "
+                                                    "11 px.")
 
 
 class OverlayConfig(Strict):
-    view_volume: ViewVolumeOverlay = ViewVolumeOverlay()
-    image_plane: ImagePlaneOverlay = ImagePlaneOverlay()
-    rays: RaysOverlay = RaysOverlay()
-    virtual_eye: VirtualEyeOverlay = VirtualEyeOverlay()
-    labels: LabelsOverlay = LabelsOverlay()
+    """What is drawn over the panels: the primary camera's view volume, its
+    image plane, the sampled projection rays, the virtual eye and the panel
+    text. Observer panels show the primary camera's overlays. Every element
+    can be switched off (``view_volume: false``) or tuned. Colours are sRGB,
+    and those a config leaves out come from the theme (the defaults shown are
+    the dark theme's)."""
+
+    view_volume: ViewVolumeOverlay = Field(ViewVolumeOverlay(), description="The primary camera's view volume.")
+    image_plane: ImagePlaneOverlay = Field(ImagePlaneOverlay(), description="The primary camera's near plane and "
+                                                                            "picture.")
+    rays: RaysOverlay = Field(RaysOverlay(), description="The sampled projection rays.")
+    virtual_eye: VirtualEyeOverlay = Field(VirtualEyeOverlay(), description="The centre of projection.")
+    labels: LabelsOverlay = Field(LabelsOverlay(), description="The panel text.")

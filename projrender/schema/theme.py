@@ -4,9 +4,9 @@ not give."""
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import model_validator
+from pydantic import Field, model_validator
 
 from .types import Color, Strict, Unit
 
@@ -31,22 +31,41 @@ THEMED_OVERLAY_COLOURS = (("view_volume", "view_volume"), ("rays", "rays"), ("vi
 
 
 class ThemeConfig(Strict):
-    """``theme: dark | light`` or ``theme: {name: light, text: [...], ...}``:
-    every colour of the theme can be set; what is not set comes from ``name``."""
+    """``theme: dark`` (the default, for screens) or ``theme: light`` (white
+    slides, printed notes), or a mapping that names one and sets any of its
+    colours, e.g. ``theme: {name: light, text: [0, 0, 0]}``; what the mapping
+    does not set comes from ``name``. Colours are sRGB. The defaults shown are
+    the dark theme's; the light theme's are listed below. The depth panel
+    (drawn with matplotlib) takes dark ink on a light background and light
+    ink on a dark one.
 
-    name: Literal[tuple(THEMES)] = "dark"
-    background: Color
-    text: Color
-    dim: Color  # secondary text: the matrix heading, the legend's unit
-    highlight: Color  # matrix entries that changed since the previous frame
-    backdrop: Color
-    backdrop_opacity: Unit
-    matrix_opacity: Unit
-    view_volume: Color
-    rays: Color
-    virtual_eye: Color
-    screen: Color  # an off-axis camera's physical screen
-    figure_background: Color
+    Contrast: each text's backdrop (the glyphs' box, padded) is blended
+    towards ``backdrop`` just enough that the text has the WCAG 2 contrast
+    ratio, 4.5 : 1 (3 : 1 for large text: 24 px, or 18.67 px bold, counting a
+    pixel as 1/96 in), against every pixel under the box, with an 8% margin
+    for 8-bit rounding, and never less than the theme's least opacity. A text
+    colour that cannot reach the ratio on the theme's backdrop gets a black
+    or a white backdrop instead; a colour no backdrop can carry (mid-grey) is
+    replaced by the theme's ``text``. Blending is in linear light, which is
+    why the old fixed 0.55 matrix backdrop came out light grey (sRGB 0.70)
+    over white."""
+
+    name: Literal[tuple(THEMES)] = Field("dark", description="The theme the other keys start from: `dark` or "
+                                                             "`light`.")
+    background: Annotated[Color, Field(description="The scene's background when the config sets no "
+                                                   "`scene.background`.")]
+    text: Annotated[Color, Field(description="Panel text and figure captions.")]
+    dim: Annotated[Color, Field(description="Secondary text: the matrix heading, the legend's unit.")]
+    highlight: Annotated[Color, Field(description="Matrix entries that changed since the previous frame.")]
+    backdrop: Annotated[Color, Field(description="What the backdrops behind text are blended towards.")]
+    backdrop_opacity: Annotated[Unit, Field(description="Least opacity of a text backdrop, in [0, 1] (titles: "
+                                                        "0).")]
+    matrix_opacity: Annotated[Unit, Field(description="Least opacity of the matrix box's backdrop, in [0, 1].")]
+    view_volume: Annotated[Color, Field(description="The default of `overlay.view_volume.color`.")]
+    rays: Annotated[Color, Field(description="The default of `overlay.rays.color`.")]
+    virtual_eye: Annotated[Color, Field(description="The default of `overlay.virtual_eye.color`.")]
+    screen: Annotated[Color, Field(description="An off-axis camera's physical screen.")]
+    figure_background: Annotated[Color, Field(description="The background of figure sheets.")]
 
     @model_validator(mode="before")
     @classmethod
@@ -57,6 +76,12 @@ class ThemeConfig(Strict):
             name = data.get("name", "dark")
             data = {**THEMES[name if isinstance(name, str) and name in THEMES else "dark"], **data}
         return data
+
+
+#: The reference page's defaults are the dark theme's; the light theme's are
+#: appended to the docstring from THEMES, so that they are stated once.
+ThemeConfig.__doc__ += "\n\n    The light theme: " + ", ".join(
+    f"``{key}`` {list(value) if isinstance(value, tuple) else value}" for key, value in THEMES["light"].items()) + "."
 
 
 def theme_value(theme: Any, key: str):
