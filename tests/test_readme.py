@@ -42,3 +42,28 @@ def test_the_render_command_renders_the_main_job(tmp_path):
     frames = sorted((tmp_path / "outputs" / "transition" / "frames").glob("frame_*.png"))
     assert len(frames) == 120
     assert (tmp_path / "outputs" / "transition" / "manifest.json").is_file()
+
+
+#: "A README a newcomer reads in five minutes": the reference lives in docs/.
+MAX_README_LINES = 250
+
+
+def test_the_readme_is_short():
+    assert len((ROOT / "README.md").read_text().splitlines()) <= MAX_README_LINES
+
+
+def test_the_readme_example_config_validates_and_renders(tmp_path):
+    """The config the README shows is a real one: every frame validates, and
+    its first frame renders (at a small size) with both panels."""
+    import yaml
+
+    from projrender.pipeline.jobs import job_from_dict
+    from projrender.pipeline.renderer import render_frame
+
+    text = (ROOT / "README.md").read_text()
+    raw = yaml.safe_load(re.search(r"^## A config\n\n```yaml\n(.*?)```", text, re.S | re.M).group(1))
+    raw["image"] = {"width": 96, "height": 54}
+    job = job_from_dict(raw, tmp_path)
+    assert len(job.frames) == raw["sweep"]["frames"]
+    frame = render_frame(job, 0)
+    assert set(frame.panels) == {"primary", "observer"} and frame.image.shape == (54, 192, 3)

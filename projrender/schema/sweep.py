@@ -16,9 +16,14 @@ Value = scalar_or_list(Finite, list[Finite])
 
 
 class Range(Strict):
-    from_: Value = Field(alias="from")
-    to: Value
-    ease: Literal[EASES] = "linear"
+    """``{from, to, ease}``: the value at the sweep parameter u is
+    from + ease(u) · (to − from), exactly ``to`` on the last frame; ``from``
+    and ``to`` are both numbers or both lists of the same length."""
+
+    from_: Value = Field(alias="from", description="The value on the first frame: a number or a list of numbers.")
+    to: Annotated[Value, Field(description="The value on the last frame, the same shape as `from`.")]
+    ease: Literal[EASES] = Field("linear", description="How u is eased: `linear`, `smoothstep` (3u² − 2u³), "
+                                                       "`ease-in` (u²) or `ease-out` (1 − (1 − u)²).")
 
     @model_validator(mode="after")
     def _same_shape(self):
@@ -29,9 +34,18 @@ class Range(Strict):
 
 
 class SweepConfig(Strict):
-    frames: PositiveInt = 1
+    """How many frames, and what varies over them. Frame k of N has the sweep
+    parameter u = k / (N − 1), or 0 for a single frame. Every frame's config
+    is validated before anything is rendered, so a value that breaks a rule
+    halfway through the sweep is an error naming the frame."""
+
+    frames: PositiveInt = Field(1, description="The number of frames, ≥ 1.")
     vary: dict[str, Annotated[Union[Annotated[Range, Tag("range")], Annotated[list[Value], Tag("list")]],
-                              Discriminator(lambda v: "list" if isinstance(v, list) else "range")]] = {}
+                              Discriminator(lambda v: "list" if isinstance(v, list) else "range")]] = Field(
+        {}, description="A dotted key of any numeric value (`cameras.primary.O`, `cameras.observer.eye`, "
+                        "`scene.objects.2.center`) to a range, or to a list with one value per frame. `sweep`, "
+                        "`image`, `output`, `name`, `panels`, `layout`, `trace`, `figure`, `executor`, `scheduler`, "
+                        "`workers` and `limits` cannot vary.")
 
     @model_validator(mode="after")
     def _lists_have_one_value_per_frame(self):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from pydantic import model_validator
+from pydantic import Field, model_validator
 
 from ..types import Color, Positive, PositiveVec3, Strict, Vec3, scalar_or_list
 from .tessellate import revolve, segments_for
@@ -16,14 +16,29 @@ CURVED_TWO_WAYS = 0.5
 
 
 class Placement(Strict):
-    """Where an object goes and its colour: world = T(translate) Rz Ry Rx S(scale) object."""
+    """The keys of every scene object, an analytic ``shape`` or a ``mesh``
+    file: where it goes, and its colour. An object is placed by
 
-    center: Vec3 | None = None
-    translate: Vec3 | None = None
-    rotate: Vec3 = (0.0, 0.0, 0.0)
-    scale: scalar_or_list(Positive, PositiveVec3) = 1.0
-    color: Color = (0.8, 0.8, 0.8)
-    name: str | None = None
+        world = T(translate) · Rz · Ry · Rx · S(scale) · object
+
+    ``translate`` moves the object's origin (for a mesh file its own origin,
+    wherever its vertices are). ``center`` instead picks the translation that
+    puts the centre of the object's world bounding box (after rotate and
+    scale, as tessellated, bad faces dropped) exactly at ``center``: use it to
+    place a mesh stored away from its origin. The analytic shapes are
+    centred on their origin, so for them the two agree unless a rotation
+    makes the bounding box lopsided (a turned cone), or an odd segment count
+    does (by at most half the chord error)."""
+
+    center: Vec3 | None = Field(None, description="Where the centre of the object's world bounding box goes; not "
+                                                  "with `translate`. Null: placed by `translate`.")
+    translate: Vec3 | None = Field(None, description="Where the object's origin goes; not with `center`. Null "
+                                                     "(and no `center`): [0, 0, 0].")
+    rotate: Vec3 = Field((0.0, 0.0, 0.0), description="Rotation in degrees about x, then y, then z.")
+    scale: scalar_or_list(Positive, PositiveVec3) = Field(1.0, description="A number or [sx, sy, sz], each > 0.")
+    color: Color = Field((0.8, 0.8, 0.8), description="The object's colour, sRGB.")
+    name: str | None = Field(None, description="The object's name in warnings and the manifest; null: "
+                                               "`objects[i] (shape)`.")
 
     @model_validator(mode="after")
     def _one_offset(self):
@@ -39,8 +54,8 @@ class RadiusHeight(Placement):
     farthest point. A subclass gives its ``profile(r, h)`` (k, 2) polyline
     from the bottom of the axis to its top (or its own ``tessellate``)."""
 
-    radius: Positive = 0.5
-    height: Positive = 1.0
+    radius: Positive = Field(0.5, description="Radius about the y axis, > 0.")
+    height: Positive = Field(1.0, description="Length along the y axis, > 0.")
 
     @staticmethod
     def bounding_radius(p) -> float:

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
 from ..types import Positive, PositiveVec3, scalar_or_list
 from .base import Placement
@@ -19,8 +20,11 @@ UNIT_FACES = np.array([[1, 3, 0], [4, 1, 0], [0, 3, 2], [2, 4, 0], [1, 7, 3], [5
 
 
 class Box(Placement):
-    shape: Literal["box"]
-    size: scalar_or_list(Positive, PositiveVec3) = 1.0
+    """``shape: box``: a box centred on its origin, its edges along the axes."""
+
+    shape: Annotated[Literal["box"], Field(description="`box`.")]
+    size: scalar_or_list(Positive, PositiveVec3) = Field(1.0, description="Edge lengths: a number (a cube) or "
+                                                                         "[x, y, z], each > 0.")
 
     @staticmethod
     def tessellate(p, tolerance: float, segments: int | None = None):

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import model_validator
+from pydantic import Field, model_validator
 
 from ..types import Positive
 from .base import CURVED_TWO_WAYS, RadiusHeight
@@ -15,8 +15,12 @@ from .tessellate import arc, revolve, segments_for
 
 
 class Capsule(RadiusHeight):
-    shape: Literal["capsule"]
-    height: Positive = 2.0  # end to end, caps included
+    """``shape: capsule``: a cylinder with hemispherical caps, along +y,
+    centred on its origin."""
+
+    shape: Annotated[Literal["capsule"], Field(description="`capsule`.")]
+    height: Positive = Field(2.0, description="Length along the y axis end to end, caps included; at least "
+                                              "2 × radius.")
 
     @model_validator(mode="after")
     def _tall_enough(self):

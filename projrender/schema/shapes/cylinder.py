@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
 from .base import RadiusHeight
 from .registry import register_shape
 
 
 class Cylinder(RadiusHeight):
-    shape: Literal["cylinder"]
+    """``shape: cylinder``: a capped cylinder along +y, centred on its origin."""
+
+    shape: Annotated[Literal["cylinder"], Field(description="`cylinder`.")]
 
     @staticmethod
     def profile(r: float, h: float) -> np.ndarray:

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
 from ..types import Positive
 from .base import Placement
@@ -13,8 +14,11 @@ from .tessellate import Mesh
 
 
 class Plane(Placement):
-    shape: Literal["plane"]
-    size: tuple[Positive, Positive] = (10.0, 10.0)  # along x and z; the normal is +y
+    """``shape: plane``: a rectangle in the xz plane, centred on its origin,
+    normal +y: two triangles."""
+
+    shape: Annotated[Literal["plane"], Field(description="`plane`.")]
+    size: tuple[Positive, Positive] = Field((10.0, 10.0), description="Lengths along x and z, each > 0.")
 
     @staticmethod
     def tessellate(p, tolerance: float, segments: int | None = None):

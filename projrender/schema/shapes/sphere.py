@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
+
+from pydantic import Field
 
 from ..types import Positive
 from .base import CURVED_TWO_WAYS, Placement
@@ -12,8 +14,10 @@ from .tessellate import arc, revolve, segments_for
 
 
 class Sphere(Placement):
-    shape: Literal["sphere"]
-    radius: Positive = 1.0
+    """``shape: sphere``: a UV sphere centred on its origin."""
+
+    shape: Annotated[Literal["sphere"], Field(description="`sphere`.")]
+    radius: Positive = Field(1.0, description="Radius, > 0.")
 
     @staticmethod
     def tessellate(p, tolerance: float, segments: int | None = None):

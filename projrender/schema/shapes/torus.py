@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import model_validator
+from pydantic import Field, model_validator
 
 from ..types import Positive
 from .base import CURVED_TWO_WAYS, Placement
@@ -14,8 +14,11 @@ from .tessellate import arc, revolve, segments_for
 
 
 class Torus(Placement):
-    shape: Literal["torus"]
-    radii: tuple[Positive, Positive] = (1.0, 0.25)
+    """``shape: torus``: a ring in the xz plane, centred on its origin."""
+
+    shape: Annotated[Literal["torus"], Field(description="`torus`.")]
+    radii: tuple[Positive, Positive] = Field((1.0, 0.25), description="[major, minor]: the radius of the ring's "
+                                                                      "centre line and of its tube; major > minor.")
 
     @model_validator(mode="after")
     def _not_self_intersecting(self):
