@@ -136,7 +136,7 @@ def test_killed_render_resumes_to_the_same_frames(tmp_path, reference):
     cfg = write_config(tmp_path, batch_config())
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(out), "--quiet"]
-    env = dict(os.environ, PROJRENDER_FAULT="kill-at:2")  # the fault hook (batch.FAULT_ENV)
+    env = dict(os.environ, PROJRENDER_FAULT="kill-at:2")  # the fault hook (faults.ENV)
     assert subprocess.run(cmd, env=env).returncode == -signal.SIGKILL
     assert sorted(p.name for p in (out / "frames").iterdir()) == ["frame_0000.png", "frame_0001.png",
                                                                   "frame_0002.png"]

@@ -371,9 +371,9 @@ def test_progress_lines_summary_and_quiet(tmp_path, cli_env):
 
 
 def test_progress_bar_on_a_terminal():
-    import io as stdio
+    import io
 
-    class Tty(stdio.StringIO):
+    class Tty(io.StringIO):
         def isatty(self):
             return True
 

@@ -26,7 +26,7 @@ from projrender.output import atomic, folder, images, jsonfile
 from projrender.output.formats import gif as gif_format, mp4 as mp4_format
 from projrender.pipeline import jobs, records as frame_records
 
-#: The fault-injection hook's variable (batch.FAULT_ENV, spelled out as the README documents it).
+#: The fault-injection hook's variable (faults.ENV, spelled out as docs/reference/cli.md documents it).
 FAULT_ENV = "PROJRENDER_FAULT"
 #: A PNG's closing IEND chunk (length, type, CRC).
 IEND = b"\x00\x00\x00\x00IEND\xaeB`\x82"

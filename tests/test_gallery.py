@@ -24,7 +24,7 @@ CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 #: The script's own test: panels small enough to render in a few seconds, a sheet just wide enough for 5 frames.
 TINY_PANELS = (64, 36)
 TINY_SHEET_PX = 320
-#: The themes' backgrounds in 8-bit sRGB (README, Themes: [0.98, 0.98, 0.97] and [0.05, 0.05, 0.07]).
+#: The themes' backgrounds in 8-bit sRGB (schema/theme.py: [0.98, 0.98, 0.97] and [0.05, 0.05, 0.07]).
 THEME_BACKGROUNDS = {"light": np.array([250, 250, 247]), "dark": np.array([13, 13, 18])}
 
 

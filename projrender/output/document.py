@@ -16,7 +16,7 @@ and ``formats/pdf.py``.
 
 from __future__ import annotations
 
-import io as _io
+import io
 import logging
 from dataclasses import dataclass
 from functools import lru_cache
@@ -60,7 +60,7 @@ class Document:
 
 
 def frame_document(recorders: list[Recorder], size: tuple[int, int], mode: str, digest: str) -> Document:
-    """A frame's panels laid out as ``panel_layout.layout`` lays them out; ``size``
+    """A frame's panels laid out as ``arrange.panel_grid`` lays them out; ``size``
     is a panel's (height, width)."""
     h, w = size
     origins, (height, width) = arrange.panel_origins(len(recorders), mode, size)
@@ -146,7 +146,7 @@ def font_subset(font: str, chars: str) -> bytes:
     sub = subset.Subsetter(options)
     sub.populate(text=chars)
     sub.subset(tt)
-    out = _io.BytesIO()
+    out = io.BytesIO()
     tt.save(out)
     return out.getvalue()
 
