@@ -4,18 +4,15 @@
     python3 docs/make_reference.py --check    # write nothing: exit 1 if the page is not what it would write
 
 Every key's meaning is its pydantic field's ``description`` and every
-section's prose is its model's docstring (``projrender/schema/``), so the page
-cannot drift from the code: tests/test_reference.py fails when the checked-in
-page is not what this script writes now, or when a field has no description.
-
-The walk starts at the root ``Config`` and follows each field's type, in field
-order, into the section models it holds: a mapping of names
-(``cameras.<name>``, ``sweep.vary.<key>``), an optional section
-(``cameras.<name>.screen``), a list of a union (``scene.objects[]``: one
-section for the keys every object has, then one per kind: each shape in
-``SHAPES``, then the mesh file). Each section is a heading with its key path,
-the model's docstring and a table of its keys with their defaults as YAML
-(``required`` when there is none, ``–`` for null).
+section's prose its model's docstring (``projrender/schema/``), so the page
+cannot drift from the code: tests/test_reference.py fails when the page is not
+what this script writes now, or when a field has no description. The walk
+starts at the root ``Config`` and follows each field's type, in field order,
+into the section models it holds: mappings of names (``cameras.<name>``),
+optional sections, and the list of scene objects (``scene.objects[]``: the
+keys they share, then one section per kind, the shapes as in ``SHAPES`` and
+the mesh file). A section is its key path, its docstring and a table of its
+keys with their defaults as YAML (``required`` if none, ``–`` for null).
 """
 
 from __future__ import annotations
@@ -50,11 +47,8 @@ def section_models(annotation) -> list[tuple[type, str]]:
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return [(annotation, "")]
     origin, args = typing.get_origin(annotation), typing.get_args(annotation)
-    if origin is typing.Annotated:
-        args = args[:1]
-    suffix = "[]" if origin is list else ".<key>" if origin is dict else ""
-    if origin is dict:
-        args = args[1:]
+    args = args[:1] if origin is typing.Annotated else args[1:] if origin is dict else args
+    suffix = {list: "[]", dict: ".<key>"}.get(origin, "")
     return [(model, suffix + inner) for arg in args for model, inner in section_models(arg)]
 
 
@@ -74,22 +68,18 @@ def sections(model: type = Config, path: str = ""):
         if found and all(issubclass(m, Placement) for m, _ in found):  # the scene objects
             prefix = key + found[0][1]
             yield prefix, prefix, Placement, list(Placement.model_fields)
-            for m, _ in found:
-                yield f"{prefix} {kind(m)}", prefix, m, [k for k in m.model_fields if k not in Placement.model_fields]
+            for m, _ in found:  # its own keys, ``shape`` first
+                own = sorted((k for k in m.model_fields if k not in Placement.model_fields), key=lambda k: k != "shape")
+                yield f"{prefix} {kind(m)}", prefix, m, own
             continue
         for m, suffix in found:
             yield from sections(m, key + suffix)
 
 
-def anchor(heading: str) -> str:
-    """GitHub's anchor of a heading."""
-    return re.sub(r"[^\w\- ]", "", heading.lower()).replace(" ", "-")
-
-
 def as_yaml(value) -> str:
-    """A default as inline YAML; a section's is what differs from its own defaults (``{}``)."""
+    """A default as inline YAML; a section left to its own defaults is ``{}``."""
     if isinstance(value, BaseModel):
-        value = value.model_dump(mode="json", by_alias=True, exclude_defaults=True)
+        value = {} if value == type(value)() else value.model_dump(mode="json", by_alias=True)
     text = yaml.safe_dump(to_jsonable_python(value), default_flow_style=True, width=float("inf"), allow_unicode=True)
     return f"`{text.removesuffix('...' + chr(10)).strip()}`"
 
@@ -107,12 +97,12 @@ def default(model: type, name: str) -> str:
 
 
 def cell(text: str) -> str:
-    return text.replace("|", "\\|")
+    return text.replace("|", "\\|")  # a | in a table cell ends the cell
 
 
 def section(heading: str, path: str, model: type, keys: list[str], links: dict[str, str]) -> str:
-    title = heading if heading == ROOT_HEADING else f"`{heading}`"
-    lines = [f"### {title}", "", inspect.cleandoc(model.__doc__), "", "| key | default | meaning |", "|---|---|---|"]
+    lines = [f"### {heading if heading == ROOT_HEADING else f'`{heading}`'}", "", inspect.cleandoc(model.__doc__ or ""),
+             "", "| key | default | meaning |", "|---|---|---|"]
     for name in keys:
         field = model.model_fields[name]
         key = f"{path}.{field.alias or name}" if path else field.alias or name
@@ -124,15 +114,15 @@ def section(heading: str, path: str, model: type, keys: list[str], links: dict[s
 def render() -> str:
     """The whole page."""
     found = list(sections())
-    # a key whose value is a section links to it (a mapping of names, a list: to the first one)
-    links = {}
+    links = {}  # a key whose value is a section links to it (a mapping's or a list's: to the first)
     for heading, path, _, _ in found:
-        links.setdefault(re.sub(r"(\.<\w+>|\[\])$", "", path), anchor(f"`{heading}`"))
+        anchor = re.sub(r"[^\w\- ]", "", heading.lower()).replace(" ", "-")  # GitHub's, of the heading
+        links.setdefault(re.sub(r"(\.<\w+>|\[\])$", "", path), anchor)
     head = f"""# YAML reference
 
 Generated by `docs/make_reference.py` from the schema's descriptions (the
-fields and docstrings of the models in `projrender/schema/`): do not edit this
-page by hand. Change the description in the schema and run `{COMMAND}`;
+fields and docstrings of the models in `projrender/schema/`): do not edit
+this page by hand. Change the schema and run `{COMMAND}`;
 `tests/test_reference.py` fails while the page is out of date.
 
 ## Example
@@ -145,9 +135,8 @@ page by hand. Change the description in the schema and run `{COMMAND}`;
 
 ## Sections
 
-One section per mapping of the config, in the order of the keys. A key is
-shown by its full path (`<name>` stands for a camera's name, `<key>` for a
-swept key, `[]` for any item of a list); its default is the value it takes
+One per mapping of the config, in the order of the keys. A key is shown by its full path (`<name>`
+is a camera's name, `<key>` a swept key, `[]` any item of a list); its default is the value it takes
 when left out: `required` when it must be given, `–` for null.
 """
     return "\n".join([head] + [section(*s, links) for s in found])
@@ -157,16 +146,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="make_reference.py", description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if the page is out of date")
     args = parser.parse_args(argv)
-    text = render()
+    text, shown = render(), PAGE.relative_to(ROOT) if PAGE.is_relative_to(ROOT) else PAGE
     if args.check:
-        if not PAGE.is_file() or PAGE.read_text() != text:
-            print(f"error: {PAGE.relative_to(ROOT)} is not what the schema gives; run `{COMMAND}`", file=sys.stderr)
-            return 1
-        print(f"{PAGE.relative_to(ROOT)} is up to date")
-        return 0
+        stale = not PAGE.is_file() or PAGE.read_text() != text
+        print(f"error: {shown} is not what the schema gives; run `{COMMAND}`" if stale else f"{shown} is up to date",
+              file=sys.stderr if stale else sys.stdout)
+        return int(stale)
     PAGE.parent.mkdir(parents=True, exist_ok=True)
     PAGE.write_text(text)
-    print(f"wrote {PAGE.relative_to(ROOT)} ({text.count(chr(10))} lines)")
+    print(f"wrote {shown} ({text.count(chr(10))} lines)")
     return 0
 
 

@@ -67,9 +67,9 @@ class ScreenConfig(Strict):
 
 class CameraConfig(Strict):
     """A camera: a pose (``eye``, ``target``, ``up``) or a physical ``screen``,
-    a frustum, and the blend P(O) = (1 − O) · P_p / d + O · P_o from
-    perspective (O = 0) to orthographic (O = 1), measured in units of the
-    focus distance d. The keys are checked by the functions that build the
+    a frustum, and the blend P(O) = (1 − O) · P_p / d + O · P_o of its
+    perspective and orthographic matrices, in units of the focus distance d.
+    The keys are checked by the functions that build the
     matrices, and the camera must give finite matrices that float64 can
     invert at the image's aspect (a near plane of 5e-324 does not)."""
 

@@ -84,13 +84,12 @@ MAX_WORKERS = 1024
 class Config(Strict):
     """The top level of a config file: one job. Every mapping is strict: a key
     it does not know is an error (with the closest known key as a suggestion),
-    and so is a key given twice in one mapping (naming both lines). Every
-    frame of the sweep is validated before anything is written, and an error
+    and so is a key given twice in one mapping (naming both lines). An error
     names the key and the rule, e.g.
     ``transition.yaml: sweep.vary.cameras.primary.O.to: must be in [0, 1], got 1.5``.
 
-    Numbers must be finite with |x| ≤ 1e15 (only a camera's ``far`` may be
-    ``.inf``). The file must be UTF-8, nested at most 64 levels deep, with
+    Numbers must be finite, with |x| ≤ 1e15, unless a key says otherwise.
+    The file must be UTF-8, nested at most 64 levels deep, with
     integers of at most 100 digits and at most 2,000,000 values once its
     aliases are expanded."""
 

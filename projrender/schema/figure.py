@@ -83,12 +83,10 @@ class FigureConfig(Strict):
     Readable from the back of the hall: the readable minimum is 1/40 of the
     sheet's height. A sheet that fills the screen, seen from six screen
     heights away, shows it at 14 arcminutes, about three times what 20/20
-    vision resolves: 29 px on a 2000×1125 slide, 18 px on 1280×720. It is the
-    default of ``caption_size`` and ``text_size``, except that default panel
-    text is kept within 1/11 of a frame's panel height and 1/21 of its width,
-    so that the matrix box fits; the summary line says when that is below the
-    minimum (too many frames for the sheet). A size given below the minimum
-    prints a ``warning: figure.caption_size: ...`` line naming the minimum."""
+    vision resolves: 29 px on a 2000×1125 slide, 18 px on 1280×720. The
+    summary line says when default panel text is below it (too many frames
+    for the sheet), and a size given below it prints a
+    ``warning: figure.caption_size: ...`` line naming the minimum."""
 
     O: Annotated[list[Unit], Field(min_length=1, description="The values of the primary camera's O to show, "
                                                              "each in [0, 1]: one frame each, in this order.")]
@@ -112,7 +110,9 @@ class FigureConfig(Strict):
     caption_size: Length | None = Field(None, description="Size of the captions, e.g. `24pt` (points × dpi / 72 "
                                                           "px); null: the readable minimum.")
     text_size: Length | None = Field(None, description="Size of the panel text in the frames (titles, O, matrix, "
-                                                        "legend), e.g. `14pt`; null: the readable minimum.")
+                                                        "legend), e.g. `14pt`; null: the readable minimum, kept "
+                                                        "within 1/11 of a frame's panel height and 1/21 of its "
+                                                        "width so that the matrix box fits.")
 
     @model_validator(mode="after")
     def _caption_formats(self):

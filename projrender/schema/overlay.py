@@ -87,7 +87,7 @@ class RaysOverlay(Toggle):
     width: Positive = Field(1.5, description="Width of the rays, px.")
     color: Color = Field((1.0, 0.82, 0.3), description="Colour of the rays when `color_by` is `none`.")
     color_by: Literal[COLOR_BY] = Field(
-        "none", description="Colour each ray by a value of its hit, in every panel: `none`, `distance` "
+        "none", description="Colour each ray by a value of its hit: `none`, `distance` "
                             "(|hit − eye|), `depth` (−z_eye) or `ndc-depth` (z_n).")
     colormap: Annotated[str, AfterValidator(check_colormap)] = Field(
         "viridis", description="The colormap of `color_by`: any matplotlib colormap's name.")

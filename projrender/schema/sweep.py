@@ -17,11 +17,10 @@ Value = scalar_or_list(Finite, list[Finite])
 
 class Range(Strict):
     """``{from, to, ease}``: the value at the sweep parameter u is
-    from + ease(u) · (to − from), exactly ``to`` on the last frame; ``from``
-    and ``to`` are both numbers or both lists of the same length."""
+    from + ease(u) · (to − from), and exactly ``to`` on the last frame."""
 
-    from_: Value = Field(alias="from", description="The value on the first frame: a number or a list of numbers.")
-    to: Annotated[Value, Field(description="The value on the last frame, the same shape as `from`.")]
+    from_: Value = Field(alias="from", description="The value at u = 0: a number or a list of numbers.")
+    to: Annotated[Value, Field(description="The value at u = 1, the same shape as `from`.")]
     ease: Literal[EASES] = Field("linear", description="How u is eased: `linear`, `smoothstep` (3u² − 2u³), "
                                                        "`ease-in` (u²) or `ease-out` (1 − (1 − u)²).")
 

@@ -21,19 +21,18 @@ class Placement(Strict):
 
         world = T(translate) · Rz · Ry · Rx · S(scale) · object
 
-    ``translate`` moves the object's origin (for a mesh file its own origin,
-    wherever its vertices are). ``center`` instead picks the translation that
-    puts the centre of the object's world bounding box (after rotate and
-    scale, as tessellated, bad faces dropped) exactly at ``center``: use it to
-    place a mesh stored away from its origin. The analytic shapes are
-    centred on their origin, so for them the two agree unless a rotation
-    makes the bounding box lopsided (a turned cone), or an odd segment count
-    does (by at most half the chord error)."""
+    ``center`` picks the translation for you: use it to place a mesh stored
+    away from its origin. The analytic shapes are centred on their origin,
+    so for them ``center`` and ``translate`` agree unless a rotation makes
+    the bounding box lopsided (a turned cone), or an odd segment count does
+    (by at most half the chord error)."""
 
-    center: Vec3 | None = Field(None, description="Where the centre of the object's world bounding box goes; not "
-                                                  "with `translate`. Null: placed by `translate`.")
-    translate: Vec3 | None = Field(None, description="Where the object's origin goes; not with `center`. Null "
-                                                     "(and no `center`): [0, 0, 0].")
+    center: Vec3 | None = Field(None, description="Where the centre of the object's world bounding box (after "
+                                                  "rotate and scale, as tessellated, bad faces dropped) goes, "
+                                                  "exactly; not with `translate`. Null: placed by `translate`.")
+    translate: Vec3 | None = Field(None, description="Where the object's origin goes (a mesh file's own origin, "
+                                                     "wherever its vertices are); not with `center`. Null (and no "
+                                                     "`center`): [0, 0, 0].")
     rotate: Vec3 = Field((0.0, 0.0, 0.0), description="Rotation in degrees about x, then y, then z.")
     scale: scalar_or_list(Positive, PositiveVec3) = Field(1.0, description="A number or [sx, sy, sz], each > 0.")
     color: Color = Field((0.8, 0.8, 0.8), description="The object's colour, sRGB.")
