@@ -111,3 +111,15 @@ def test_the_page_has_a_row_for_every_key():
         own = sorted(f"scene.objects[].{k}" for k in model.model_fields if k not in Placement.model_fields)
         assert sorted(sections.get(f"scene.objects[] {label}", [])) == own, label
     assert sorted(sections["scene.objects[]"]) == sorted(f"scene.objects[].{k}" for k in Placement.model_fields)
+
+
+def test_the_limits_the_page_states_are_the_codes():
+    """The bad-input limits the root's docstring states (and so the page) are
+    the constants the loader and the value types enforce."""
+    from projrender.schema import types, yamlfile
+
+    text = " ".join(Config.__doc__.split())
+    assert f"|x| ≤ {types.MAX_MAGNITUDE:.0e}".replace("e+", "e") in text
+    assert f"nested at most {yamlfile.MAX_YAML_DEPTH} levels" in text
+    assert f"integers of at most {yamlfile.MAX_INT_DIGITS} digits" in text
+    assert f"at most {yamlfile.MAX_YAML_VALUES:,} values" in text

@@ -50,16 +50,15 @@ class TraceConfig(Strict):
     - ``packets``: Embree's 16-ray packets (``rtcIntersect16``), called
       through ctypes from numba kernels on the Embree library that the
       embreex wheel ships (no compiler needed); each pixel's ray is built in
-      its lane, a packet is a tile of 4×4 pixels. About 55 Mrays/s on this
-      machine's 2 cores against 19 for ``embree``
-      (``python3 -m benchmarks.bench_tracer``). Where that library cannot be
-      loaded (not found, not Embree 4) it falls back to ``embree`` with one
-      line, ``warning: TracerFallback: packet tracing unavailable (...)``;
+      its lane, a packet is a tile of 4×4 pixels: the fastest here (its
+      speed against the others: docs/bench/README.md). Where that library
+      cannot be loaded (not found, not Embree 4) it falls back to ``embree``
+      with one line, ``warning: TracerFallback: packets tracing unavailable (...)``;
       ``PROJRENDER_EMBREE_LIBRARY`` points it at another Embree 4 library.
     - ``embree``: Embree's one-ray API, through embreex.
     - ``reference``: projrender's own float64 tracer (a median-split BVH
       traversed in numba, Möller–Trumbore in float64 with edges inclusive):
-      exact to float64, about 2–4 Mrays/s, for tests and accuracy studies.
+      exact to float64 and much slower, for tests and accuracy studies.
 
     Both Embree backends are robust and float32, and ``packets`` gives
     ``embree``'s answer for every pixel (the same triangle, t and normal, bit
