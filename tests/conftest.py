@@ -79,3 +79,20 @@ def chromium(args: list, profile: Path, timeout: float = 120) -> subprocess.Comp
                            "--disable-quic", "--no-first-run", "--disable-background-networking",
                            "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}", *args],
                           check=True, capture_output=True, text=True, timeout=timeout)
+
+
+def tree_state(root: Path) -> dict:
+    """Every path under ``root`` (not following symlinks) with what it is: a
+    file's sha256, a link's target, or "dir": to assert that nothing changed."""
+    import hashlib
+
+    state = {}
+    for path in sorted(Path(root).rglob("*")):
+        rel = path.relative_to(root).as_posix()
+        if path.is_symlink():
+            state[rel] = "link -> " + os.readlink(path)
+        elif path.is_dir():
+            state[rel] = "dir"
+        else:
+            state[rel] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return state

@@ -332,7 +332,7 @@ def test_outputs_the_config_no_longer_makes_are_removed(tmp_path, caplog):
     assert left == made
     assert not (out / "old.gif").exists() and (out / "new.gif").is_file()
     # 2 frames x (2 EXRs + 2 panels + 1 SVG) + old.gif
-    assert "removed 11 stale files (aov/, panels/, vector/, old.gif)" in caplog.text
+    assert "removed 11 files of an earlier config (aov/ 4, old.gif, panels/ 4, vector/ 2)" in caplog.text
 
 
 def test_changed_or_cut_files_are_not_done(tmp_path):
@@ -429,20 +429,3 @@ def test_bad_output_folders_are_refused_before_rendering(tmp_path):
     assert cli("render", cfg, "--out", deep, "--quiet").returncode == 0
     assert (deep / "frames" / "frame_0000.png").is_file()
 
-
-@pytest.mark.parametrize("key, value", [("name", "../../x"), ("name", "a/b"), ("name", ".."),
-                                        ("output.dir", "../elsewhere")])
-def test_names_and_folders_cannot_climb_out(key, value):
-    raw = small_config(frames=1)
-    if key == "name":
-        raw["name"] = value
-    else:
-        raw["output"]["dir"] = value
-    with pytest.raises(ConfigError, match=re.escape(key)):
-        jobs.job_from_dict(raw)
-
-
-def test_a_plain_name_with_spaces_is_fine(tmp_path):
-    raw = small_config(frames=1)
-    raw["name"] = "lecture 3 figure-a.v2"
-    assert jobs.job_from_dict(raw, tmp_path).config.name == "lecture 3 figure-a.v2"

@@ -295,7 +295,7 @@ def test_S16_small_scenes_keep_every_triangle_and_pixel(make_job, k):
 def _far_box_scene(far_box_center, camera):
     objects = [{"shape": "sphere", "radius": 1.0, "center": [0, 0, 0], "color": [1, 1, 1]}]
     if far_box_center is not None:
-        objects.append({"shape": "box", "size": 0.1, "center": far_box_center, "name": "far box"})
+        objects.append({"shape": "box", "size": 0.1, "center": far_box_center, "name": "far_box"})
     return scene_dict(objects, camera, width=96, height=72)
 
 

@@ -18,21 +18,24 @@ from __future__ import annotations
 
 import base64
 import json
+import numbers
+import os
 import sys
 import time
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from collections.abc import Callable, Mapping
 
 import numpy as np
 
+from .. import options
 from ..batch.selection import parse_frames, parse_shard
 from ..batch.sweep import Summary, render_sweep
 from ..errors import ConfigError
-from ..pipeline.jobs import Job, job_from_dict, load_job
-from ..pipeline.renderer import check_finite, render_frame
 from ..output.folder import output_lock, prepare_output
 from ..output.images import encode_srgb, write_png
+from ..pipeline.jobs import Job, job_from_dict, load_job
+from ..pipeline.renderer import check_finite, render_frame
 from ..products.figure import render_figure
 from ..schema.config import Config
 
@@ -43,23 +46,48 @@ MAX_EMBEDDED_VIDEO_BYTES = 20 << 20
 
 def load(config: str | Path | Mapping, out: str | Path | None = None, threads: int | None = None) -> Job:
     """The validated sweep of ``config`` (a YAML path or a mapping); ConfigError if it is bad."""
+    threads = options.threads(threads)
     if isinstance(config, Mapping):
-        return job_from_dict(dict(config), None if out is None else Path(out), Path("."), "<mapping>",
-                                      threads)
-    return load_job(Path(config), None if out is None else Path(out), threads)
+        return job_from_dict(dict(config), _path(out, "out"), Path("."), "<mapping>", threads)
+    return load_job(_path(config, "config"), _path(out, "out"), threads)
+
+
+def _path(value, name: str) -> Path | None:
+    """A path argument (str or os.PathLike), or None; TypeError for anything else."""
+    if value is None:
+        return None
+    if not isinstance(value, (str, os.PathLike)):
+        raise TypeError(f"{name}: must be a path (str or os.PathLike), got {type(value).__name__}")
+    return Path(value)
 
 
 def _selection(frames, count: int) -> list[int] | None:
-    """None (all), 'A:B[:S]' or 'K' (as --frames), an int, or an iterable of ints."""
+    """None (all), 'A:B[:S]' or 'K' (as --frames), an int, or an iterable of ints;
+    TypeError for other types (a bool, a float), ConfigError for frames not in the sweep."""
     if frames is None:
         return None
     if isinstance(frames, str):
         return parse_frames(frames, count)
-    chosen = [int(frames)] if isinstance(frames, (int, np.integer)) else [int(k) for k in frames]
+    picks = [frames] if isinstance(frames, numbers.Integral) and not isinstance(frames, bool) else frames
+    if not isinstance(picks, Iterable):
+        raise TypeError(f"frames: must be 'A:B[:S]', a frame number or frame numbers, got {type(frames).__name__}")
+    chosen = [options.whole(k, "frames", -(2 ** 63), 2 ** 63) for k in picks]
     bad = [k for k in chosen if not 0 <= k < count]
     if bad or not chosen:
         raise ConfigError(f"frames: {bad[0] if bad else 'nothing'} is not a frame of the sweep (0 to {count - 1})")
     return chosen
+
+
+def _shard(shard) -> tuple[int, int] | None:
+    """None, 'K/N' or (K, N) with 1 <= K <= N."""
+    if shard is None:
+        return None
+    if isinstance(shard, str):
+        return parse_shard(shard)
+    if not isinstance(shard, (tuple, list)) or len(shard) != 2:
+        raise TypeError(f"shard: must be 'K/N' or (K, N), got {type(shard).__name__}")
+    n = options.whole(shard[1], "shard N", 1, 2 ** 31)
+    return options.whole(shard[0], "shard K", 1, n), n
 
 
 class Progress:
@@ -137,7 +165,8 @@ class Rendered:
 def render(config: str | Path | Mapping, out: str | Path | None = None, frames=None, workers: int | None = None,
            quiet: bool = True, *, shard: tuple[int, int] | str | None = None, threads: int | None = None,
            executor: str | None = None, scheduler: str | None = None, force: bool = False, wait: bool = False,
-           figure_only: bool = False, progress: Callable[[int, int], None] | None = None) -> Rendered:
+           figure_only: bool = False, progress: Callable[[int, int], None] | None = None,
+           allow_scheduler_from_config: bool = False) -> Rendered:
     """Render the sweep of ``config`` into ``out`` (default: output.dir, or
     outputs/<name>), resuming: frames already done are kept. ``frames``: None
     (all), 'A:B[:S]', an int or an iterable of ints; ``shard``: (K, N) or
@@ -145,11 +174,18 @@ def render(config: str | Path | Mapping, out: str | Path | None = None, frames=N
     it reports (projrender.ConfigError for bad input; projrender.WorkerDied,
     OSError (projrender.WriteError for a failed write), projrender.NonFiniteColour,
     KeyboardInterrupt (projrender.Interrupted when a sweep stopped)). ``quiet=False`` shows
-    progress on stderr."""
+    progress on stderr. Every argument is checked (``projrender.options``)
+    before anything is created. A config's ``scheduler`` is used only with
+    ``allow_scheduler_from_config`` (``batch.sweep.SCHEDULER_FROM_CONFIG`` says why)."""
+    workers, executor = options.workers(workers), options.executor(executor)
+    scheduler = options.text(scheduler, "scheduler")
+    for name, value in (("quiet", quiet), ("force", force), ("wait", wait), ("figure_only", figure_only),
+                        ("allow_scheduler_from_config", allow_scheduler_from_config)):
+        options.flag(value, name)
+    part = _shard(shard)
     job = load(config, out, threads)
-    label = "--out" if out is not None else ("output.dir" if job.config.output.dir else "output folder")
     chosen = _selection(frames, len(job.frames))
-    part = parse_shard(shard) if isinstance(shard, str) else (tuple(shard) if shard else None)
+    label = "--out" if out is not None else ("output.dir" if job.config.output.dir else "output folder")
     if figure_only:
         if job.config.figure is None:
             raise ConfigError(f"{job.source}: --figure: the config has no figure section")
@@ -157,9 +193,10 @@ def render(config: str | Path | Mapping, out: str | Path | None = None, frames=N
         with output_lock(job.out_dir, wait=wait):
             path = render_figure(job)
         return Rendered(job.out_dir, {}, [], job.config, None, path)
-    summary = render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor,
-                                 scheduler=scheduler, threads=threads, force=force, wait=wait, out_label=label,
-                                 progress=progress or Progress(f"rendering {job.config.name}", quiet))
+    summary = render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor, scheduler=scheduler,
+                           threads=threads, force=force, wait=wait, out_label=label,
+                           progress=progress or Progress(f"rendering {job.config.name}", quiet),
+                           allow_scheduler_from_config=allow_scheduler_from_config)
     manifest = json.loads(summary.manifest.read_text()) if summary.manifest is not None else {}
     paths = [job.out_dir / e["files"]["frame"] for e in manifest.get("frames", [])]
     return Rendered(job.out_dir, manifest, paths, job.config, summary, summary.figure, summary.animations)
@@ -183,7 +220,10 @@ def frame(config: str | Path | Mapping, k: int = 0, panel: str | None = None,
     """Frame ``k`` of the sweep (or one ``panel`` of it, by its name in
     ``panels``), rendered in memory and encoded as the PNG would be: equal
     to the decoded ``frames/frame_K.png`` (or ``panels/NAME/frame_K.png``).
-    Writes nothing."""
+    Writes nothing. TypeError for a ``k`` that is not a whole number (a
+    float, a bool) or a ``panel`` that is not a string."""
+    options.whole(k, "k", -(2 ** 63), 2 ** 63)
+    panel = options.text(panel, "panel")
     job = load(config, None, threads)
     (k,) = _selection(int(k), len(job.frames))
     rendered = render_frame(job, k)

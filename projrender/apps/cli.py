@@ -7,6 +7,7 @@ and exits with status 2, without a traceback and without writing anything.
 from __future__ import annotations
 
 import logging
+import math
 import sys
 import warnings
 from pathlib import Path
@@ -25,6 +26,7 @@ from ..products.animation import gif_text_px
 from ..products.explorer import explore as explore_folder
 from ..products.figure import figure_description
 from ..version import __version__
+from .. import options
 from . import api, comparison, matrixtext
 
 EXIT_BAD_INPUT = 2
@@ -44,6 +46,26 @@ def _setup_logging(quiet: bool = False) -> None:
     log.handlers[:] = [logging.NullHandler() if quiet else _Warnings()]  # none at all: logging's last resort prints
     log.setLevel(logging.WARNING)
     log.propagate = False
+
+
+class Number(click.ParamType):
+    """A real number in the range ``options.number`` checks: finite (NaN is
+    refused; +inf only with ``inf``), so --fail nan cannot pass every image."""
+
+    name = "number"
+
+    def __init__(self, lo: float, hi: float, lo_open: bool = False, inf: bool = False):
+        self.lo, self.hi, self.lo_open, self.inf = lo, hi, lo_open, inf
+
+    def convert(self, value, param, ctx):
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r:.40} is not a number", param, ctx)
+        try:
+            return options.number(number, "value", self.lo, self.hi, self.lo_open, self.inf)
+        except ValueError as exc:  # ConfigError, naming the range
+            self.fail(str(exc).split(": ", 1)[-1], param, ctx)
 
 
 def _fail(message: str, status: int = EXIT_BAD_INPUT) -> None:
@@ -78,15 +100,20 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 @click.option("--out", type=click.Path(path_type=Path), help="Output folder (default: output.dir, or outputs/<name>).")
 @click.option("--frames", "frames", metavar="A:B[:S]", help="Render only these frames (a Python slice, or one frame).")
 @click.option("--shard", metavar="K/N", help="Render every N-th frame starting at the K-th (K from 1), for job arrays.")
-@click.option("--workers", type=click.IntRange(min=1), help="Worker processes (default: the config's workers, 1).")
-@click.option("--threads", type=click.IntRange(min=1), help="Tracing threads per worker (default: cores / workers).")
-@click.option("--executor", type=click.Choice(["local", "dask"]), help="Where frames run (default: the config's).")
+@click.option("--workers", type=click.IntRange(1, options.MAX_WORKERS),
+              help="Worker processes (default: the config's workers, 1).")
+@click.option("--threads", type=click.IntRange(1, options.MAX_THREADS),
+              help="Tracing threads per worker (default: cores / workers).")
+@click.option("--executor", type=click.Choice(options.EXECUTORS), help="Where frames run (default: the config's).")
 @click.option("--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler (implies --executor dask).")
+@click.option("--allow-scheduler-from-config", is_flag=True,
+              help="Let the config's scheduler key choose the cluster (off: only --scheduler does).")
 @click.option("--force", is_flag=True, help="Render every selected frame again, done or not.")
 @click.option("--figure", "figure_only", is_flag=True, help="Render only the figure sheet of the config.")
 @click.option("--wait", is_flag=True, help="Wait for another render of the output folder to end.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress, no summary.")
-def render(config, out, frames, shard, workers, threads, executor, scheduler, force, figure_only, wait, quiet):
+def render(config, out, frames, shard, workers, threads, executor, scheduler, allow_scheduler_from_config, force,
+           figure_only, wait, quiet):
     """Render the sweep described by CONFIG; frames already done are kept.
 
     Exit status: 0 done, 1 stopped (a dead worker, a failed write: run again
@@ -94,7 +121,8 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
     _setup_logging(quiet)
     try:
         result = api.render(config, out, frames, workers, quiet, shard=shard, threads=threads, executor=executor,
-                            scheduler=scheduler, force=force, wait=wait, figure_only=figure_only)
+                            scheduler=scheduler, force=force, wait=wait, figure_only=figure_only,
+                            allow_scheduler_from_config=allow_scheduler_from_config)
     except KeyboardInterrupt as exc:
         message = str(exc) if isinstance(exc, Interrupted) else "interrupted; run again to finish"
         click.echo(("\n" if sys.stderr.isatty() else "") + message, err=True)
@@ -129,7 +157,8 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, fo
 @main.command()
 @click.argument("folder", type=click.Path(path_type=Path))
 @click.option("--animation", help="Formats to build, e.g. mp4,gif (default: the config's output.animation).")
-@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Frames per second (default: the config's).")
+@click.option("--fps", type=Number(0.0, options.MAX_FPS, lo_open=True),
+              help="Frames per second (default: the config's).")
 @click.option("--wait", is_flag=True, help="Wait for a render of FOLDER to end.")
 @click.option("--quiet", "-q", is_flag=True)
 def assemble(folder, animation, fps, wait, quiet):
@@ -158,7 +187,7 @@ def assemble(folder, animation, fps, wait, quiet):
 
 @main.command()
 @click.argument("folder", type=click.Path(path_type=Path))
-@click.option("--threads", type=click.IntRange(min=1), help="Tracing threads (default: all cores).")
+@click.option("--threads", type=click.IntRange(1, options.MAX_THREADS), help="Tracing threads (default: all cores).")
 @click.option("--wait", is_flag=True, help="Wait for a render of FOLDER to end.")
 @click.option("--quiet", "-q", is_flag=True)
 def explore(folder, threads, wait, quiet):
@@ -177,14 +206,14 @@ def explore(folder, threads, wait, quiet):
 @main.command()
 @click.argument("reference", type=click.Path(path_type=Path))
 @click.argument("result", type=click.Path(path_type=Path))
-@click.option("--fail", "fail_", type=click.FloatRange(min=0), default=comparison.DEFAULT_FAIL, show_default=True,
+@click.option("--fail", "fail_", type=Number(0.0, math.inf), default=comparison.DEFAULT_FAIL, show_default=True,
               help="A pixel fails where a channel differs by more than this.")
-@click.option("--failpercent", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+@click.option("--failpercent", type=Number(0.0, 100.0), default=0.0, show_default=True,
               help="Percent of failing pixels tolerated.")
-@click.option("--hardfail", type=click.FloatRange(min=0), default=float("inf"),
+@click.option("--hardfail", type=Number(0.0, math.inf, inf=True), default=float("inf"),
               help="Any pixel differing by more than this fails the image.  [default: none]")
-@click.option("--warn", type=click.FloatRange(min=0), default=comparison.DEFAULT_WARN, show_default=True)
-@click.option("--warnpercent", type=click.FloatRange(0, 100), default=0.0, show_default=True)
+@click.option("--warn", type=Number(0.0, math.inf), default=comparison.DEFAULT_WARN, show_default=True)
+@click.option("--warnpercent", type=Number(0.0, 100.0), default=0.0, show_default=True)
 @click.option("--allow", type=click.IntRange(min=0), default=0, show_default=True, help="Failing pixels tolerated.")
 @click.option("--update", is_flag=True,
               help="Make REFERENCE equal to RESULT: add, replace or delete each differing reference "

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
+from .. import options
 from ..drawing.pixelops import nonfinite_pixels as count_nonfinite
 from ..maths import spaces
 from ..output.atomic import TMP_MARKER, atomic_path, check_writable, write_text
@@ -57,12 +58,24 @@ DEPTH_BAD_RGB = (0.0, 1.0, 0.0)
 
 @dataclass
 class Thresholds:
+    """When an image fails or warns; every value is checked when it is made
+    (NaN would compare false and pass every image): TypeError for a value
+    that is not a number, ConfigError for one out of range."""
+
     fail: float = DEFAULT_FAIL  # per-channel difference that makes a pixel fail
     failpercent: float = 0.0  # share of failing pixels tolerated, percent
-    hardfail: float = math.inf  # any pixel above this fails, whatever the share
+    hardfail: float = math.inf  # any pixel above this fails, whatever the share (inf: none)
     warn: float = DEFAULT_WARN
     warnpercent: float = 0.0
     allow: int = 0  # failing pixels tolerated on top of failpercent
+
+    def __post_init__(self):
+        for name in ("fail", "warn"):
+            setattr(self, name, options.number(getattr(self, name), name, 0.0, math.inf))
+        for name in ("failpercent", "warnpercent"):
+            setattr(self, name, options.number(getattr(self, name), name, 0.0, 100.0))
+        self.hardfail = options.number(self.hardfail, "hardfail", 0.0, math.inf, inf=True)
+        self.allow = options.whole(self.allow, "allow", 0, 2 ** 62)
 
 
 @dataclass

@@ -37,13 +37,17 @@ def run_dask(job: Job, todo: list[int], scheduler: str | None, workers: int, thr
     cluster = None
     spec = JobSpec.of(job, threads)
     if scheduler:
-        client = Client(scheduler)
+        try:
+            client = Client(scheduler)
+        except OSError as exc:
+            raise OSError(f"scheduler {scheduler}: cannot connect ({exc})") from None
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
     try:
+        shipped = client.scatter(spec, broadcast=True)  # the config and geometry go to each worker once
         pool = client.get_executor(pure=False)
-        return _collect([pool.submit(render_task, spec, k) for k in todo], finished)
+        return _collect([pool.submit(render_task, shipped, k) for k in todo], finished)
     finally:
         client.close()
         if cluster is not None:

@@ -43,9 +43,10 @@ def job_manifest(job: Job, entries: list[dict], shard: tuple[int, int] | None = 
 
 
 def finish_render(job: Job, entries: list[dict], manifest_path: Path, rendered: bool, old_animations: set[str],
-                  threads: int | None = None) -> Products:
+                  threads: int | None = None, recorded: dict[str, str] | None = None) -> Products:
     """The products of a complete sweep after a render: each made again only
-    when a frame was ``rendered`` or it is missing or out of date."""
+    when a frame was ``rendered`` or it is missing or out of date.
+    ``recorded``: the files earlier renders provably made (stale.recorded_files)."""
     cfg = job.config
     products = Products(current_animations(job, entries, manifest_path, changed=rendered) if cfg.output.animation
                         else {})
@@ -53,7 +54,7 @@ def finish_render(job: Job, entries: list[dict], manifest_path: Path, rendered: 
         products.figure = job.out_dir / FIGURE
         if rendered or not figure_current(job):
             render_figure(job)
-    remove_stale_outputs(job, old_animations)
+    remove_stale_outputs(job, old_animations, recorded or {})
     write_json(manifest_path, job_manifest(job, entries, None, products.animations))
     _explorer(job.out_dir, cfg, products, rendered, threads, job)
     return products

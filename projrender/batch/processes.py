@@ -28,22 +28,29 @@ from ..pipeline.write import write_frame
 
 @dataclass(frozen=True)
 class JobSpec:
-    """What a worker process needs to rebuild a Job: small and picklable."""
+    """What a worker process needs to rebuild a Job, picklable: the config
+    mapping, absolute paths (a worker started elsewhere, as a dask worker
+    is, has another working folder) and the built geometry, so that a worker
+    reads no input file (it needs the output folder only)."""
 
     raw: dict
     out_dir: str
     base_dir: str
     source: str
     threads: int | None
+    digest: str  # of the config and geometry: a worker keeps one Job per digest
+    built: tuple = ()  # Job._geometry: (SceneGeometry, float32 origin (3,))
 
     @property
     def key(self) -> str:
-        text = json.dumps([self.raw, self.out_dir, self.base_dir, self.threads], sort_keys=True, default=str)
+        text = json.dumps([self.digest, self.out_dir, self.base_dir, self.threads], default=str)
         return hashlib.sha256(text.encode()).hexdigest()
 
     @classmethod
     def of(cls, job: Job, threads: int | None) -> "JobSpec":
-        return cls(job.raw, str(job.out_dir), str(job.base_dir), job.source, threads)
+        job.geometry()
+        return cls(job.raw, os.path.abspath(job.out_dir), os.path.abspath(job.base_dir), job.source, threads,
+                   job.digest, job._geometry)
 
 
 _JOBS: dict[str, Job] = {}  # per process: the scene is built once and kept
@@ -52,7 +59,8 @@ _JOBS: dict[str, Job] = {}  # per process: the scene is built once and kept
 def _process_job(spec: JobSpec) -> Job:
     job = _JOBS.get(spec.key)
     if job is None:
-        job = job_from_dict(spec.raw, Path(spec.out_dir), Path(spec.base_dir), spec.source, spec.threads)
+        job = job_from_dict(spec.raw, Path(spec.out_dir), Path(spec.base_dir), spec.source, spec.threads,
+                            built=spec.built)
         _JOBS[spec.key] = job
     return job
 
@@ -73,6 +81,9 @@ PR_SET_PDEATHSIG = 1
 PARENT_POLL_SECONDS = 0.5
 #: Exit status of a worker whose parent is gone.
 EXIT_ORPHANED = 3
+#: What reading from or writing to a pipe whose other end is gone raises
+#: (EOFError at a clean end, ConnectionResetError or BrokenPipeError after a kill -9).
+PARENT_GONE = (EOFError, OSError)
 #: How long a worker may take to stop when asked (it finishes its frame).
 STOP_SECONDS = 10.0
 
@@ -105,11 +116,15 @@ def _worker_main(conn, spec: JobSpec, parent: int) -> None:
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)  # never hold the parent's stdout (a pipe to tee must end with the parent)
     os.close(devnull)
+    try:
+        _serve(conn, spec)
+    except PARENT_GONE:  # the pipe broke: the parent is gone and nobody is left to tell
+        os._exit(EXIT_ORPHANED)
+
+
+def _serve(conn, spec: JobSpec) -> None:
     while True:
-        try:
-            k = conn.recv()
-        except EOFError:
-            return
+        k = conn.recv()
         if k is None:
             return
         try:
@@ -117,6 +132,8 @@ def _worker_main(conn, spec: JobSpec, parent: int) -> None:
         except Exception as exc:
             try:
                 conn.send(("error", k, exc))
+            except PARENT_GONE:
+                raise
             except Exception:  # an exception that does not pickle
                 conn.send(("error", k, RuntimeError(f"frame {k}: {type(exc).__name__}: {exc}")))
             return

@@ -22,19 +22,21 @@ from typing import Callable
 
 from .. import faults
 from ..errors import ConfigError, Interrupted, WorkerDied
+from ..options import env_threads
 from ..pipeline.jobs import Job
 from ..pipeline.records import frame_files
 from ..output import manifest
 from ..output.atomic import remove_stale_temporaries
 from ..output.folder import output_lock, prepare_output
 from ..output.jsonfile import write_json
+from ..schema.messages import with_source
 from .cluster import run_dask
 from .finish import finish_render, job_manifest
 from .local import run_here
 from .processes import run_processes
 from .resume import all_done, verify_frame
 from .selection import select
-from .stale import remove_stale_frames
+from .stale import recorded_files, remove_stale_frames
 
 
 @dataclass
@@ -54,11 +56,18 @@ class Summary:
     threads: int = 0  # tracing threads per process (0: a remote cluster's workers chose)
 
 
+#: Why a config file may not name the Dask scheduler to render on by itself.
+SCHEDULER_FROM_CONFIG = ("scheduler: a config may not choose the cluster to render on: it would send the job to "
+                         "the host it names and unpickle that host's replies; give the address on the command "
+                         "line (--scheduler) or to render(scheduler=...), or allow the config's with "
+                         "--allow-scheduler-from-config")
+
+
 def render_sweep(job: Job, *, frames: list[int] | None = None, shard: tuple[int, int] | None = None,
                  workers: int | None = None, executor: str | None = None, scheduler: str | None = None,
                  threads: int | None = None, force: bool = False,
                  progress: Callable[[int, int], None] | None = None, wait: bool = False,
-                 out_label: str = "output folder") -> Summary:
+                 out_label: str = "output folder", allow_scheduler_from_config: bool = False) -> Summary:
     """Render the selected frames that are not done yet, then write the
     manifest (or this shard's part) and, for a complete sweep, the animations
     and the figure. progress(done, total) is called as frames finish.
@@ -67,7 +76,12 @@ def render_sweep(job: Job, *, frames: list[int] | None = None, shard: tuple[int,
     and locked (output_lock; ``wait`` for another holder) first. When the
     sweep stops early the frames done stay, with a manifest listing them:
     Ctrl-C raises Interrupted, a dead worker WorkerDied (both with the count
-    done), a failed write WriteError."""
+    done), a failed write WriteError. The config's ``scheduler`` is used only
+    with ``allow_scheduler_from_config`` (SCHEDULER_FROM_CONFIG)."""
+    if job.config.scheduler is not None and scheduler is None and not allow_scheduler_from_config:
+        raise ConfigError(with_source(job.source, SCHEDULER_FROM_CONFIG))
+    if scheduler is None and job.config.scheduler is not None:
+        scheduler = job.config.scheduler
     prepare_output(job.out_dir, out_label)
     with output_lock(job.out_dir, wait=wait, shared=shard is not None):
         return _sweep(job, frames, shard, workers, executor, scheduler, threads, force, progress)
@@ -77,14 +91,15 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
     t0 = time.perf_counter()
     cfg = job.config
     workers = workers or cfg.workers
-    executor = executor or ("dask" if scheduler or cfg.scheduler else cfg.executor)
-    scheduler = scheduler or cfg.scheduler
+    executor = executor or ("dask" if scheduler else cfg.executor)
     remove_stale_temporaries(job.out_dir)
     manifest_path = job.out_dir / manifest.part_name(shard)
-    old_animations = manifest.animation_files(manifest.read(manifest_path))
+    earlier = manifest.read(manifest_path)
+    old_animations = manifest.animation_files(earlier)
+    recorded = recorded_files(job.out_dir, [earlier])  # what earlier renders provably made, before any is replaced
     manifest.drop_if_stale(manifest_path, job.digest)
     if shard is None:
-        remove_stale_frames(job)
+        remove_stale_frames(job, recorded)
     selection = select(len(job.frames), frames, shard)
     records: dict[int, dict] = {}
     if not force:
@@ -121,7 +136,7 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
                           peak_rss=peak, threads=per_process or 0)
         entries = all_done(job, records) if shard is None else [records[k] for k in sorted(records)]
         if shard is None and len(entries) == len(job.frames):  # resumed frames outside the selection count too
-            products = finish_render(job, entries, manifest_path, bool(todo), old_animations, threads)
+            products = finish_render(job, entries, manifest_path, bool(todo), old_animations, threads, recorded)
             summary.animations, summary.figure, summary.explorer = (products.animations, products.figure,
                                                                     products.explorer)
         else:
@@ -159,4 +174,5 @@ def _salvage(job: Job, records: dict[int, dict], selection: list[int], shard, ma
 
 
 def _threads_per_worker(workers: int, threads: int | None) -> int:
-    return threads or int(os.environ.get("PROJRENDER_THREADS", 0)) or max(1, (os.cpu_count() or 1) // workers)
+    """Tracing threads per worker process: asked for, PROJRENDER_THREADS, or the cores shared out."""
+    return threads or env_threads() or max(1, (os.cpu_count() or 1) // workers)

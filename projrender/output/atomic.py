@@ -14,6 +14,7 @@ import errno
 import hashlib
 import os
 import socket
+import stat
 import time
 import uuid
 from contextlib import contextmanager
@@ -101,15 +102,25 @@ FOREIGN_TMP_SECONDS = 3600.0
 def remove_stale_temporaries(folder: Path) -> int:
     """Delete temporary files under ``folder`` whose writer is gone (a killed
     render): on this host, when their process no longer exists; from other
-    hosts, when older than FOREIGN_TMP_SECONDS. Returns how many went."""
+    hosts, when older than FOREIGN_TMP_SECONDS. Only regular files whose
+    name carries TMP_MARKER go; symbolic links are never followed.
+    Returns how many went."""
     removed = 0
-    for tmp in Path(folder).rglob(f"*{TMP_MARKER}"):
+    temporaries = [Path(top) / name for top, _, names in os.walk(folder)  # os.walk descends into no link
+                   for name in names if name.endswith(TMP_MARKER)]
+    for tmp in sorted(temporaries):
+        try:
+            st = tmp.lstat()
+        except FileNotFoundError:  # its writer finished meanwhile
+            continue
+        if not stat.S_ISREG(st.st_mode):
+            continue
         parts = tmp.name[: -len(TMP_MARKER)].split(".")
         host, pid = (parts[-3], parts[-2]) if len(parts) >= 3 else ("", "")
         if host == HOST and pid.isdigit():
             alive = int(pid) == os.getpid() or _alive(int(pid))
         else:
-            alive = time.time() - tmp.stat().st_mtime < FOREIGN_TMP_SECONDS
+            alive = time.time() - st.st_mtime < FOREIGN_TMP_SECONDS
         if not alive:
             tmp.unlink(missing_ok=True)
             removed += 1

@@ -36,6 +36,11 @@ def prepare_output(out_dir: Path, label: str = "output folder") -> None:
     for name in FRAME_FOLDERS:
         if (out / name).exists() and not (out / name).is_dir():
             raise ConfigError(f"{where}: {name} is a file, not a folder; move it away")
+    link = next(linked_folders(out), None)
+    if link is not None:
+        raise ConfigError(f"{where}: {link.relative_to(out).as_posix()} is a symbolic link to "
+                          f"{os.readlink(link)}; projrender writes and deletes only inside its output folder: "
+                          f"replace the link by a folder")
     try:
         check_writable(out)
     except OSError as exc:
@@ -78,11 +83,48 @@ def _lock_holder(fd: int) -> str:
         return "another process"
 
 
+#: Folders of the output folder that projrender writes into (besides FRAME_FOLDERS).
+PRODUCT_FOLDERS = ("explorer",)
+
+
+def linked_folders(out_dir: Path):
+    """Each symbolic link where projrender would write a folder: one of
+    FRAME_FOLDERS or PRODUCT_FOLDERS, or a folder below one (panels/NAME/),
+    linked to anywhere. Links are never followed."""
+    for name in FRAME_FOLDERS + PRODUCT_FOLDERS:
+        root = Path(out_dir) / name
+        if root.is_symlink():
+            yield root
+        elif root.is_dir():
+            yield from (path for path, kind in walk(root) if kind == "link" and path.is_dir())
+
+
+def walk(root: Path):
+    """(path, kind) of everything below ``root`` in sorted order, kind "file"
+    (a regular file), "link" (a symbolic link, to anything: never followed
+    nor descended into) or "other"; folders are descended into, not listed."""
+    root = Path(root)
+    try:
+        entries = sorted(os.scandir(root), key=lambda e: e.name)
+    except OSError:
+        return
+    for entry in entries:
+        path = root / entry.name
+        if entry.is_symlink():
+            yield path, "link"
+        elif entry.is_dir(follow_symlinks=False):
+            yield from walk(path)
+        else:
+            yield path, "file" if entry.is_file(follow_symlinks=False) else "other"
+
+
 def frame_folder_files(out_dir: Path):
-    """(folder, path) of every file under the FRAME_FOLDERS of ``out_dir``,
+    """(folder, path, kind) of everything under the FRAME_FOLDERS of
+    ``out_dir`` (``walk``'s kinds: links are listed, never followed),
     temporaries aside, in sorted order."""
     for folder in FRAME_FOLDERS:
         root = Path(out_dir) / folder
-        for path in sorted(root.rglob("*")) if root.is_dir() else ():
-            if path.is_file() and TMP_MARKER not in path.name:
-                yield folder, path
+        if root.is_dir() and not root.is_symlink():
+            for path, kind in walk(root):
+                if TMP_MARKER not in path.name:
+                    yield folder, path, kind

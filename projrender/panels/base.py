@@ -34,6 +34,7 @@ from ..overlay.rays import RaySamples
 from ..registry import Registry
 from ..schema import panels as panel_options
 from ..schema.config import Config
+from ..schema.types import path_name_problem
 
 
 @dataclass(frozen=True)
@@ -135,6 +136,9 @@ def register_camera(role: str, kind: PanelKind) -> PanelKind:
 def _check(kind: PanelKind) -> None:
     if not kind.name or kind.name in PANELS:
         raise ValueError(f"panel kind {kind.name!r}: give it a new name")
+    problem = path_name_problem(kind.name)  # it names files: panels/<name>/ and its own
+    if problem:
+        raise ValueError(f"panel kind: the name {problem}")
     if type(kind).draw is PanelKind.draw:
         raise TypeError(f"panel kind {kind.name!r}: define draw(ctx, name)")
 

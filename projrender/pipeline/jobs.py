@@ -141,11 +141,14 @@ def load_job(path: Path, out_dir: Path | None = None, threads: int | None = None
 
 
 def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path("."),
-                  source: str = "", threads: int | None = None, scene_of: Job | None = None) -> Job:
+                  source: str = "", threads: int | None = None, scene_of: Job | None = None,
+                  built: tuple = ()) -> Job:
     """A Job from a config mapping (what the YAML file holds); mesh paths are
     relative to ``base_dir``. Builds the scene's geometry, so every error comes
     first (the tracer waits for the first trace), or takes ``scene_of``'s (another job of the same objects and cameras,
-    differing only in what is drawn over them: built once, not again)."""
+    differing only in what is drawn over them: built once, not again), or
+    ``built`` (another process's ``Job._geometry``, shipped to a worker: no
+    mesh file is read)."""
     raw = dict(raw)
     raw.setdefault("name", "projrender")
     base = validate(raw, source=source)
@@ -156,6 +159,8 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
         except arrange.FigureTooSmall as exc:
             raise ConfigError(with_source(source, str(exc))) from None
     base_dir = Path(base_dir)
+    if built:
+        return Job(base, frames, Path(out_dir), base_dir, source, raw, threads, _geometry=tuple(built))
     for i, obj in enumerate(base.scene.objects):
         mesh = getattr(obj, "mesh", None)
         problem = mesh and mesh_file_problem(base_dir / mesh)

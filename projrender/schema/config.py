@@ -14,10 +14,11 @@ import json
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
 
 from ..errors import ConfigError
+from ..options import EXECUTORS, MAX_WORKERS
 from ..tracing import BACKENDS, default_backend
 from .cameras import CameraConfig, camera_problem
 from .figure import FigureConfig
@@ -30,7 +31,7 @@ from .panels import DepthPanelConfig, NdcPanelConfig
 from .scene import SceneConfig
 from .sweep import SweepConfig
 from .theme import ThemeConfig, themed_defaults
-from .types import PositiveInt, Strict, check_file_stem, named_in
+from .types import PathName, PositiveInt, Strict, named_in, path_name_problem
 from .yamlfile import MAX_YAML_DEPTH
 
 class ImageConfig(Strict):
@@ -76,10 +77,6 @@ class TraceConfig(Strict):
                                        "by a plug-in.")
 
 
-#: More worker processes than any machine has cores is a typo.
-MAX_WORKERS = 1024
-
-
 class Config(Strict):
     """The top level of a config file: one job. Every mapping is strict: a key
     it does not know is an error (with the closest known key as a suggestion),
@@ -92,16 +89,17 @@ class Config(Strict):
     integers of at most 100 digits and at most 2,000,000 values once its
     aliases are expanded."""
 
-    name: Annotated[str, AfterValidator(check_file_stem)] = Field(
-        "projrender", description="The job's name, a plain file name (letters, digits, `_ . + -` and spaces; no "
-                                  "`/` or `..`): outputs go to `outputs/<name>` and animations are named after "
-                                  "it. A config file's default is its file name without the extension.")
+    name: PathName = Field(
+        "projrender", description="The job's name, a plain name (ASCII letters, digits, `_ + -`, at most 64 "
+                                  "characters): outputs go to `outputs/<name>` and animations are named "
+                                  "after it. A config file's default is its file name without the extension.")
     output: OutputConfig = Field(OutputConfig(), description="Where the files go and which are written.")
     image: ImageConfig = Field(ImageConfig(), description="The panels' size and sampling.")
     scene: SceneConfig = Field(SceneConfig(), description="The background, the shading and the objects.")
     cameras: Annotated[dict[str, CameraConfig], Field(
         description="The cameras by name: `primary` is required and is the camera the figures are about; any "
-                    "other name is an observer. A camera cannot be named after a panel kind.")]
+                    "other name is an observer. A name is a plain name, as the job's (it names files: "
+                    "`aov/<camera>_NNNN.exr`), and not a panel kind's.")]
     sweep: SweepConfig = Field(SweepConfig(), description="How many frames, and what varies over them.")
     panels: list[str] = Field(["primary"], description="What a frame shows, in order, at least one: camera names "
                                                       "and panel kinds (`ndc`, `depth`).")
@@ -113,10 +111,12 @@ class Config(Strict):
     trace: TraceConfig = Field(TraceConfig(), description="The ray tracer.")
     figure: FigureConfig | None = Field(None, description="A sheet of frames at chosen values of O; null: no "
                                                           "figure.")
-    executor: Literal["local", "dask"] = Field("local", description="Where the frames are rendered: `local` "
+    executor: Literal[EXECUTORS] = Field("local", description="Where the frames are rendered: `local` "
                                                                     "(processes on this machine) or `dask`.")
     scheduler: str | None = Field(None, description="Address of a dask.distributed scheduler; giving one implies "
-                                                    "`executor: dask`. Null: with dask, a LocalCluster.")
+                                                    "`executor: dask`. Null: with dask, a LocalCluster. Used only "
+                                                    "with `render --allow-scheduler-from-config`: a config file "
+                                                    "must not choose the host its job is sent to.")
     workers: Annotated[int, Field(ge=1, le=MAX_WORKERS)] = Field(
         1, description="Worker processes, 1 to 1024: processes on this machine (`local`) or the LocalCluster's "
                        "workers (`dask` without a scheduler).")
@@ -131,6 +131,10 @@ class Config(Strict):
 
     @model_validator(mode="after")
     def _cameras_and_panels(self):
+        for name in self.cameras:  # before anything uses a name as a path part
+            problem = path_name_problem(name)
+            if problem:
+                raise ValueError(f"cameras: a camera's name {problem}")
         if "primary" not in self.cameras:
             raise ValueError("cameras: a 'primary' camera is required")
         if not self.panels:

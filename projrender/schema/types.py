@@ -82,15 +82,34 @@ def scalar_or_list(scalar, sequence):
     ]
 
 
-#: A job name is a plain file stem (outputs/<name>, <name>.mp4): letters,
-#: digits, _ first, then also . + - and spaces; no path separator, no "..".
-NAME_RULE = re.compile(r"\w[\w.+ -]*")
+#: A name that becomes part of a file's path (the job's, a camera's, a panel
+#: kind's, an object's): ASCII letters, digits and ``_ + -``, starting with a
+#: letter, a digit or ``_``, at most MAX_NAME_LENGTH characters. So it cannot
+#: climb out of the output folder, hide as a dot file, carry a NUL byte or a
+#: path separator, exceed a file system's name length (``aov/<camera>_NNNN.exr``
+#: stays far below 255 bytes), or be read as two parts of a dotted key
+#: (``sweep.vary: {cameras.<name>.eye: ...}``).
+PATH_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_+-]*")
+MAX_NAME_LENGTH = 64
+PATH_NAME_RULE = (f"ASCII letters, digits, _ + and -, starting with a letter, digit or _, at most "
+                  f"{MAX_NAME_LENGTH} characters")
 
 
-def check_file_stem(v: str) -> str:
-    if not NAME_RULE.fullmatch(v) or ".." in v:
-        raise ValueError(f"must be a plain file name (letters, digits, _ . + - and spaces; no / or ..), got {v!r}")
+def path_name_problem(v) -> str | None:
+    """Why ``v`` cannot be a name that goes into a file's path, or None."""
+    if not isinstance(v, str) or not PATH_NAME.fullmatch(v) or len(v) > MAX_NAME_LENGTH:
+        return f"must be a plain name ({PATH_NAME_RULE}), got {excerpt(v)}"
+    return None
+
+
+def check_path_name(v: str) -> str:
+    problem = path_name_problem(v)
+    if problem:
+        raise ValueError(problem)
     return v
+
+
+PathName = Annotated[str, AfterValidator(check_path_name)]
 
 
 def check_no_parent(v: str | None) -> str | None:

@@ -12,7 +12,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import ConfigError
-from .types import MAX_EXCERPT, quoted
+from .types import MAX_EXCERPT, path_name_problem, quoted
 
 #: Deepest nesting of YAML lists and mappings: a config needs about six; the
 #: parser recurses per level, and Python's stack ends near a thousand.
@@ -141,5 +141,10 @@ def read_yaml(path: Path) -> dict:
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read config ({exc.strerror or exc})") from None
     data = parse_yaml(text, str(path))
-    data.setdefault("name", path.stem)
+    if "name" not in data:
+        problem = path_name_problem(path.stem)
+        if problem:
+            raise ConfigError(f"{path}: name: the file's name {problem}: rename the file or give the config a "
+                              f"`name:` key")
+        data["name"] = path.stem
     return data

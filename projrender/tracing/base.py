@@ -27,6 +27,7 @@ import numba
 import numpy as np
 
 from ..maths.tolerances import GRAZING_TOLERANCE
+from ..options import env_threads
 
 class BackendUnavailable(RuntimeError):
     """A backend cannot run on this machine (its library is missing or the
@@ -44,8 +45,7 @@ UNBOUNDED_T = 1e38
 
 def default_threads() -> int:
     """Threads for tracing: PROJRENDER_THREADS, else every core."""
-    env = os.environ.get("PROJRENDER_THREADS")
-    return max(1, int(env)) if env else max(1, os.cpu_count() or 1)
+    return env_threads() or max(1, os.cpu_count() or 1)
 
 
 @dataclass

@@ -7,7 +7,7 @@ import math
 
 from pydantic import Field, model_validator
 
-from ..types import Color, Positive, PositiveVec3, Strict, Vec3, scalar_or_list
+from ..types import Color, PathName, Positive, PositiveVec3, Strict, Vec3, scalar_or_list
 from .tessellate import revolve, segments_for
 
 #: Shapes curved in two directions get half the chord tolerance in each
@@ -36,8 +36,8 @@ class Placement(Strict):
     rotate: Vec3 = Field((0.0, 0.0, 0.0), description="Rotation in degrees about x, then y, then z.")
     scale: scalar_or_list(Positive, PositiveVec3) = Field(1.0, description="A number or [sx, sy, sz], each > 0.")
     color: Color = Field((0.8, 0.8, 0.8), description="The object's colour, sRGB.")
-    name: str | None = Field(None, description="The object's name in warnings and the manifest; null: "
-                                               "`objects[i] (shape)`.")
+    name: PathName | None = Field(None, description="The object's name in warnings, the manifest and the "
+                                                    "sidecars, a plain name as the job's; null: `objects[i] (shape)`.")
 
     @model_validator(mode="after")
     def _one_offset(self):
