@@ -13,7 +13,7 @@ _PUBLIC = {"render": "projrender.apps.api", "frame": "projrender.apps.api", "loa
            "Rendered": "projrender.apps.api", "FrameImage": "projrender.apps.api",
            "ConfigError": "projrender.errors", "WriteError": "projrender.errors",
            "NonFiniteColour": "projrender.errors", "WorkerDied": "projrender.errors",
-           "Interrupted": "projrender.errors"}
+           "Interrupted": "projrender.errors", "RemoveError": "projrender.errors"}
 
 
 def __getattr__(name):

@@ -29,6 +29,14 @@ class WriteError(OSError):
         return f"cannot write {self.filename}: {self.strerror}"
 
 
+class RemoveError(OSError):
+    """A file or folder projrender replaces could not be removed. Built as
+    RemoveError(errno, reason, path)."""
+
+    def __str__(self) -> str:
+        return f"cannot remove {self.filename}: {self.strerror}"
+
+
 class NonFiniteColour(RuntimeError):
     """A rendered colour buffer holds NaN or inf (the PNG encoder would make it black)."""
 

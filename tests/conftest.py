@@ -1,3 +1,4 @@
+import contextlib
 import copy
 import os
 import shutil
@@ -96,3 +97,27 @@ def tree_state(root: Path) -> dict:
         else:
             state[rel] = hashlib.sha256(path.read_bytes()).hexdigest()
     return state
+
+
+@contextlib.contextmanager
+def read_only(folder: Path):
+    """Make ``folder`` really read-only while the block runs: a read-only bind
+    mount of it when this is root (root writes through any mode bits), its
+    mode bits otherwise."""
+    folder = Path(folder)
+    if os.geteuid() != 0:
+        modes = {p: p.stat().st_mode for p in [folder, *folder.rglob("*")] if p.is_dir()}
+        for p in modes:
+            p.chmod(0o555)
+        try:
+            yield
+        finally:
+            for p, mode in modes.items():
+                p.chmod(mode)
+        return
+    subprocess.run(["mount", "--bind", str(folder), str(folder)], check=True)
+    try:
+        subprocess.run(["mount", "-o", "remount,bind,ro", str(folder)], check=True)
+        yield
+    finally:
+        subprocess.run(["umount", str(folder)], check=True)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from conftest import scene_dict
+from conftest import scene_dict, tree_state
 
 from projrender.apps import cli, comparison as cmp
 from projrender.batch import local
@@ -253,13 +253,20 @@ def failing_rename(monkeypatch, names):
 
 
 def test_reference_update_is_atomic(tmp_path, monkeypatch):
+    """A failure while the new set is put in place leaves the old set, whole,
+    and no temporary beside it."""
+    from projrender.output import staging
+
     ref, res = make_folders(tmp_path)
-    before = (ref / "frames" / "moved.png").read_bytes()
-    failing_rename(monkeypatch, {"moved.png"})
-    with pytest.raises(OSError, match="simulated"):
+    before = tree_state(ref)
+
+    def crash(new, final):
+        raise OSError(5, "simulated crash before the swap")
+    monkeypatch.setattr(staging, "swap_in", crash)
+    with pytest.raises(cmp.CannotUpdate, match="simulated crash before the swap.*nothing was changed"):
         cmp.compare_paths(ref, res, update=True)
-    assert (ref / "frames" / "moved.png").read_bytes() == before  # the old reference, whole
-    assert not [f for f in files(ref) if atomic.TMP_MARKER in f]
+    assert tree_state(ref) == before
+    assert not [p for p in ref.parent.iterdir() if atomic.TMP_MARKER in p.name]
 
 
 def test_report_files_are_written_atomically(tmp_path, monkeypatch):

@@ -209,7 +209,9 @@ def test_explore_bad_folder_is_one_error_line(tmp_path):
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and run.stderr.startswith("error: ")
     assert not (tmp_path / "missing").exists()
     (tmp_path / "part").mkdir()
-    (tmp_path / "part" / "manifest.json").write_text(json.dumps({"config_data": {}, "frames": [], "complete": False}))
+    (tmp_path / "part" / "manifest.json").write_text(json.dumps({"config_digest": "0" * 64, "frame_count": 2,
+                                                                     "config_data": {"sweep": {"frames": 2}},
+                                                                     "frames": [], "complete": False}))
     run = subprocess.run([sys.executable, "-m", "projrender", "explore", str(tmp_path / "part")],
                          capture_output=True, text=True)
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and "not complete" in run.stderr

@@ -235,7 +235,7 @@ def compare(reference, result, fail_, failpercent, hardfail, warn, warnpercent, 
     try:
         rep = comparison.compare_paths(reference, result, t, update=update,
                                         diff_dir=report / "diff" if report else None)
-    except comparison.Unreadable as exc:
+    except (comparison.Unreadable, comparison.CannotUpdate) as exc:
         _fail(str(exc))
     for r in rep.results:
         if r.failed or not quiet:

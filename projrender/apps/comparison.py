@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import html
 import math
+import os
 import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -39,8 +40,9 @@ from .. import options
 from ..drawing.pixelops import nonfinite_pixels as count_nonfinite
 from ..maths import spaces
 from ..output.atomic import TMP_MARKER, atomic_path, check_writable, write_text
-from ..output.images import read_attributes, read_image, write_png
+from ..output.images import decode_problem, read_attributes, read_image, write_png
 from ..output.jsonfile import write_json
+from ..output.staging import rebuild_folder
 
 #: One 8-bit level, and a little more, so that 1-LSB noise passes.
 LSB8 = 1.0 / 255.0
@@ -100,6 +102,10 @@ class Unreadable(OSError):
     """An input that cannot be decoded (exit status 2)."""
 
 
+class CannotUpdate(OSError):
+    """The reference set cannot be replaced (a read-only folder); nothing was changed (exit status 2)."""
+
+
 class BadOutputFolder(ValueError):
     """A folder for reports or difference images that cannot be used (exit status 2)."""
 
@@ -129,7 +135,7 @@ def read_header(path: Path) -> Header:
     """The header of an image file (no pixel is decoded); Unreadable if not an image."""
     head = read_attributes(path)
     if head is None:
-        raise Unreadable(f"{path}: cannot read image (not an image OpenImageIO knows)")
+        raise Unreadable(f"{path}: cannot read image ({decode_problem(path)})")
     return Header(head["width"], head["height"], head["channelnames"], head["format"])
 
 
@@ -292,20 +298,6 @@ def _images(folder: Path) -> dict[str, Path]:
             if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES and TMP_MARKER not in p.name}
 
 
-def _copy_atomic(src: Path, dst: Path) -> None:
-    with atomic_path(dst) as tmp:
-        shutil.copyfile(src, tmp)
-
-
-def _remove(path: Path, root: Path) -> None:
-    """Delete a reference image, and the folders under ``root`` it leaves empty."""
-    path.unlink()
-    folder = path.parent
-    while folder != root and folder.is_relative_to(root) and not any(folder.iterdir()):
-        folder.rmdir()
-        folder = folder.parent
-
-
 def compare_paths(reference: Path, result: Path, t: Thresholds | None = None, update: bool = False,
                   diff_dir: Path | None = None) -> Report:
     """Compare two images or two folders. A result without a reference fails,
@@ -314,9 +306,13 @@ def compare_paths(reference: Path, result: Path, t: Thresholds | None = None, up
     With ``update`` the reference set becomes the result set: failing and
     missing references are replaced by the results (and only those), and
     references without a result are deleted; each change is listed in
-    ``Report.updated``. A result with NaN or infinite pixels is never copied
-    (it fails). Difference images of failures go to ``diff_dir``, and nowhere
-    without it. Raises Unreadable for an input that does not decode."""
+    ``Report.updated``. Every image is compared first; then the changes are
+    made together (``staging.rebuild_folder``: the folder is the old set or
+    the whole new one, never a mix). A result with NaN or infinite pixels is
+    never copied (it fails). Difference images of failures go to
+    ``diff_dir``, and nowhere without it. Raises Unreadable for an input that
+    does not decode and CannotUpdate when the references cannot be
+    replaced, both before anything changed."""
     t = t or Thresholds()
     reference, result = Path(reference), Path(result)
     if result.is_dir() != reference.is_dir() and reference.exists():
@@ -331,34 +327,56 @@ def compare_paths(reference: Path, result: Path, t: Thresholds | None = None, up
             raise Unreadable(f"{result}: no such file")
         pairs = [(result.name, reference if reference.exists() else None, result, reference)]
     report = Report([])
+    copies: dict[str, Path] = {}
+    removals: set[str] = set()
     for name, ref, res, ref_target in pairs:
         if res is None:
             if update:
-                _remove(ref, reference)
+                removals.add(name)
                 report.updated.append(f"removed: {ref} (no result)")
                 report.results.append(Result(name, "pass", "reference removed (no result)", reference=None))
             else:
                 report.results.append(Result(name, "fail", "missing result (the reference has no counterpart)",
                                              reference=str(ref)))
             continue
-        if ref is None:
-            r = Result(name, "fail", "missing reference", result=str(res))
-        else:
-            r = compare_images(ref, res, t, name)
+        r = Result(name, "fail", "missing reference", result=str(res)) if ref is None else \
+            compare_images(ref, res, t, name)
         if r.failed and update:
             bad = nonfinite_pixels(res)
             if bad:
                 r = Result(name, "fail", f"result has {bad} non-finite pixels; not used as a reference",
                            r.metrics, r.reference, str(res))
             else:
-                _copy_atomic(res, ref_target)
+                copies[name] = res
                 verb = "added" if ref is None else "updated"
                 report.updated.append(f"{verb}: {ref_target} ({r.message})")
                 r = Result(name, "pass", f"reference {verb} ({r.message})", r.metrics, str(ref_target), str(res))
         elif r.failed and ref is not None and diff_dir is not None:
             write_diff_images(r, Path(diff_dir), t)
         report.results.append(r)
+    if copies or removals:
+        _replace(reference, result.is_dir(), copies, removals)
     return report
+
+
+def _replace(reference: Path, folders: bool, copies: dict[str, Path], removals: set[str]) -> None:
+    """Make the planned changes to the reference set, all or none; a folder
+    the user cannot write (read-only, or on a read-only mount) is left alone."""
+    needed = [reference.parent] + ([reference] if folders and reference.exists() else [])  # the new set is built beside
+    for folder in needed:
+        existing = next(p for p in (folder, *folder.parents) if p.exists())
+        if not os.access(existing, os.W_OK):
+            raise CannotUpdate(f"{reference}: cannot update the references ({existing} is read-only); "
+                               f"nothing was changed")
+    try:
+        if folders:
+            rebuild_folder(reference, copies, removals)
+        else:
+            with atomic_path(reference) as tmp:
+                shutil.copyfile(next(iter(copies.values())), tmp)
+    except OSError as exc:
+        raise CannotUpdate(f"{reference}: cannot update the references ({exc.strerror or exc}); "
+                           f"nothing was changed") from None
 
 
 # ------------------------------------------------------------------ reports

@@ -6,6 +6,7 @@ config removed, the manifest (it lists the animations), and the explorer
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,11 +14,13 @@ from ..pipeline.jobs import Job
 from ..output import manifest
 from ..output.jsonfile import write_json
 from ..products.animation import animate, current_animations
-from ..products.explorer import EXPLORER_DIR, write_explorer
+from ..products.explorer import EXPLORER_DIR, explorer_digest, write_explorer
 from ..products.figure import FIGURE, figure_current, render_figure
 from ..schema.config import Config
 from ..version import __version__
 from .stale import remove_stale_outputs
+
+log = logging.getLogger("projrender")
 
 
 @dataclass
@@ -56,7 +59,7 @@ def finish_render(job: Job, entries: list[dict], manifest_path: Path, rendered: 
             render_figure(job)
     remove_stale_outputs(job, old_animations, recorded or {})
     write_json(manifest_path, job_manifest(job, entries, None, products.animations))
-    _explorer(job.out_dir, cfg, products, rendered, threads, job)
+    _explorer(job.out_dir, cfg, job.digest, products, rendered, threads, job)
     return products
 
 
@@ -71,15 +74,20 @@ def finish_assembled(out_dir: Path, cfg: Config, first: dict, entries: list[dict
                                 cfg.name))
     write_json(out_dir / manifest.MANIFEST,
                dict(first, frames=entries, complete=True, shard=None, animations=products.animations))
-    _explorer(out_dir, cfg, products, True)
+    _explorer(out_dir, cfg, first["config_digest"], products, True)
     return products
 
 
-def _explorer(out_dir: Path, cfg: Config, products: Products, rendered: bool, threads: int | None = None,
-              job: Job | None = None) -> None:
+def _explorer(out_dir: Path, cfg: Config, digest: str, products: Products, rendered: bool,
+              threads: int | None = None, job: Job | None = None) -> None:
     """The explorer of the manifest just written, when the config asks for it
-    (built again after a render, or when it is missing)."""
+    (built again after a render, or when it is missing); without it, an
+    explorer of another render (``digest`` differs) is reported."""
     if not cfg.output.explorer:
+        shown = explorer_digest(out_dir)
+        if shown is not None and shown != digest:
+            log.warning(f"{EXPLORER_DIR}/ shows an earlier render, not this one; run projrender explore "
+                        f"{out_dir} to update it, or remove it")
         return
     products.explorer = out_dir / EXPLORER_DIR / "index.html"
     if rendered or not products.explorer.is_file():

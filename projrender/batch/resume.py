@@ -12,7 +12,7 @@ from pathlib import Path
 from ..pipeline.jobs import Job
 from ..pipeline.records import DIGEST_KEY, RECORD_KEY, frame_files
 from ..output.atomic import sha256_file
-from ..output.images import decodes, png_complete, read_attributes
+from ..output.images import decode_problem, png_complete, read_attributes
 
 log = logging.getLogger("projrender")
 
@@ -42,7 +42,10 @@ def verify_frame(out_dir: Path, files: dict[str, str], digest: str, warn: bool =
     if not frame.is_file():
         return None
     head = read_attributes(frame)
-    if head is None or head.get(DIGEST_KEY) != digest:
+    if head is None or head.get(DIGEST_KEY) != digest:  # another config's frame, or a damaged one
+        problem = damage(frame)
+        if problem and warn:
+            log.warning(f"{frame_label(files)}: {files['frame']} is damaged ({problem}); rendering it again")
         return None
     record = read_record(head)
     if record is None:
@@ -60,9 +63,18 @@ def verify_frame(out_dir: Path, files: dict[str, str], digest: str, warn: bool =
                 return None
         except OSError:
             return None
-    if not png_complete(frame) or not decodes(frame):
+    problem = damage(frame)
+    if problem is not None:
+        if warn:
+            log.warning(f"{frame_label(files)}: {files['frame']} is damaged ({problem}); rendering it again")
         return None
     return record
+
+
+def damage(frame: Path) -> str | None:
+    """Why a frame PNG is damaged (cut short before its IEND chunk, or not
+    decoding to the last pixel), in one line; None when it is whole."""
+    return "cut short: no IEND chunk" if not png_complete(frame) else decode_problem(frame)
 
 
 def frame_label(files: dict[str, str]) -> str:

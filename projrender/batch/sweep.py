@@ -94,7 +94,7 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
     executor = executor or ("dask" if scheduler else cfg.executor)
     remove_stale_temporaries(job.out_dir)
     manifest_path = job.out_dir / manifest.part_name(shard)
-    earlier = manifest.read(manifest_path)
+    earlier = manifest.checked(manifest_path)  # None: missing, or not to be trusted
     old_animations = manifest.animation_files(earlier)
     recorded = recorded_files(job.out_dir, [earlier])  # what earlier renders provably made, before any is replaced
     manifest.drop_if_stale(manifest_path, job.digest)

@@ -64,7 +64,7 @@ def atomic_path(final: Path):
     Any failure (of the writer, fsync or rename) removes the temporary, leaves
     ``final`` as it was and raises WriteError naming ``final``."""
     final = Path(final)
-    tmp = final.parent / f".{final.name}.{HOST}.{os.getpid()}.{uuid.uuid4().hex[:8]}{TMP_MARKER}"
+    tmp = temporary_name(final)
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         yield tmp
@@ -115,16 +115,26 @@ def remove_stale_temporaries(folder: Path) -> int:
             continue
         if not stat.S_ISREG(st.st_mode):
             continue
-        parts = tmp.name[: -len(TMP_MARKER)].split(".")
-        host, pid = (parts[-3], parts[-2]) if len(parts) >= 3 else ("", "")
-        if host == HOST and pid.isdigit():
-            alive = int(pid) == os.getpid() or _alive(int(pid))
-        else:
-            alive = time.time() - st.st_mtime < FOREIGN_TMP_SECONDS
-        if not alive:
+        if writer_gone(tmp.name, st.st_mtime):
             tmp.unlink(missing_ok=True)
             removed += 1
     return removed
+
+
+def temporary_name(final: Path) -> Path:
+    """A hidden name beside ``final`` carrying this host and process and TMP_MARKER."""
+    return final.parent / f".{final.name}.{HOST}.{os.getpid()}.{uuid.uuid4().hex[:8]}{TMP_MARKER}"
+
+
+def writer_gone(name: str, mtime: float) -> bool:
+    """Whether the process that made the temporary ``name`` (temporary_name's
+    form) is gone: on this host, when it no longer exists; from another
+    host, when the file is older than FOREIGN_TMP_SECONDS."""
+    parts = name[: -len(TMP_MARKER)].split(".")
+    host, pid = (parts[-3], parts[-2]) if len(parts) >= 3 else ("", "")
+    if host == HOST and pid.isdigit():
+        return not (int(pid) == os.getpid() or _alive(int(pid)))
+    return time.time() - mtime >= FOREIGN_TMP_SECONDS
 
 
 def _alive(pid: int) -> bool:

@@ -99,6 +99,22 @@ def linked_folders(out_dir: Path):
             yield from (path for path, kind in walk(root) if kind == "link" and path.is_dir())
 
 
+def inside(out_dir: Path, rel: str) -> Path | None:
+    """``out_dir / rel`` when ``rel`` is a relative path (no ``..``) to a
+    regular file reached through no symbolic link, else None: a file a
+    reader may trust to be the output folder's own."""
+    if not isinstance(rel, str) or not rel or rel.startswith("/") or "\0" in rel:
+        return None
+    path = Path(out_dir)
+    for part in rel.split("/"):
+        if part in ("", ".", ".."):
+            return None
+        path = path / part
+        if path.is_symlink():
+            return None
+    return path if path.is_file() else None
+
+
 def walk(root: Path):
     """(path, kind) of everything below ``root`` in sorted order, kind "file"
     (a regular file), "link" (a symbolic link, to anything: never followed

@@ -14,7 +14,9 @@ import OpenImageIO as oiio
 
 from ..drawing import pixelops
 from ..maths import spaces
+from . import native
 from .atomic import atomic_path, write_error
+from .native import library_messages
 
 #: zlib level for PNG frames, from the bench's png chart (a rendered 1080p
 #: frame, encode + atomic write): levels 1-3 take the same time (18.3, 18.7,
@@ -80,7 +82,7 @@ def _write_image(path: Path, pixels: np.ndarray, fmt: str, spec: oiio.ImageSpec)
     """OpenImageIO does not report every failed write (a PNG on a full disk
     comes out cut short, with success): the result of open, write_image and
     close is checked, and a PNG must end with IEND, before the rename."""
-    with atomic_path(path) as tmp:
+    with atomic_path(path) as tmp, library_messages() as said:
         out = oiio.ImageOutput.create(fmt)
         if out is None or not out.open(str(tmp), spec):
             raise write_error(path, reason=(out.geterror() if out is not None else "") or oiio.geterror()
@@ -90,7 +92,7 @@ def _write_image(path: Path, pixels: np.ndarray, fmt: str, spec: oiio.ImageSpec)
         closed = out.close()
         reason = reason or out.geterror() or oiio.geterror()
         if not (ok and closed) or (fmt == "png" and not png_complete(tmp)):
-            raise write_error(path, reason=reason or "write failed")
+            raise write_error(path, reason=native.reason(reason, *said) if reason or said else "write failed")
 
 
 def write_png(path: Path, pixels: np.ndarray, attributes: dict | None = None, level: int | None = None) -> None:
@@ -152,46 +154,58 @@ def _exr_attributes(path: Path, attributes: dict) -> dict:
 
 def read_attributes(path: Path) -> dict | None:
     """The header of an image without decoding its pixels: width, height,
-    channels and every extra attribute; None if the file cannot be opened."""
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        oiio.geterror()
-        return None
-    try:
-        spec = inp.spec()
-        out = {a.name: a.value for a in spec.extra_attribs}
-        out.update(width=spec.width, height=spec.height, channels=spec.nchannels,
-                   channelnames=tuple(spec.channelnames), format=str(spec.format))
-        return out
-    finally:
-        inp.close()
+    channels and every extra attribute; None if the file cannot be opened
+    (what the decoder said is dropped: the caller says the file is damaged)."""
+    with library_messages():
+        inp = oiio.ImageInput.open(str(path))
+        if inp is None:
+            oiio.geterror()
+            return None
+        try:
+            spec = inp.spec()
+            out = {a.name: a.value for a in spec.extra_attribs}
+            out.update(width=spec.width, height=spec.height, channels=spec.nchannels,
+                       channelnames=tuple(spec.channelnames), format=str(spec.format))
+            return out
+        finally:
+            inp.close()
+            oiio.geterror()
 
 
 def decodes(path: Path) -> bool:
     """Whether every pixel of the image reads back (a truncated file does not)."""
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        oiio.geterror()
-        return False
-    try:
-        ok = inp.read_image(inp.spec().format) is not None
-    finally:
-        inp.close()
-    oiio.geterror()  # clear the message of a failed read
-    return ok
+    return decode_problem(path) is None
+
+
+def decode_problem(path: Path) -> str | None:
+    """Why the image does not read back to its last pixel, in one line (the
+    decoder's and libpng's words), or None when it does."""
+    with library_messages() as said:
+        inp = oiio.ImageInput.open(str(path))
+        if inp is None:
+            return native.reason(oiio.geterror(), *said)
+        try:
+            ok = inp.read_image(inp.spec().format) is not None
+        finally:
+            inp.close()
+        text = oiio.geterror()  # and clear it
+    return None if ok else native.reason(text, *said)
 
 
 def read_image(path: Path, as_float: bool = False) -> tuple[np.ndarray, oiio.ImageSpec]:
     """Read any image OpenImageIO knows: (pixels (H, W, C) in the file's type,
-    or float32 normalised to [0, 1] for integer files when ``as_float``; spec)."""
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        raise OSError(f"{path}: cannot read image ({oiio.geterror() or 'unknown format'})")
-    try:
-        spec = inp.spec()
-        pixels = inp.read_image("float" if as_float else spec.format)
-    finally:
-        inp.close()
+    or float32 normalised to [0, 1] for integer files when ``as_float``; spec).
+    Raises OSError naming the file and why, in one line."""
+    with library_messages() as said:
+        inp = oiio.ImageInput.open(str(path))
+        if inp is None:
+            raise OSError(f"{path}: cannot read image ({native.reason(oiio.geterror() or 'unknown format', *said)})")
+        try:
+            spec = inp.spec()
+            pixels = inp.read_image("float" if as_float else spec.format)
+        finally:
+            inp.close()
+        text = oiio.geterror()
     if pixels is None:
-        raise OSError(f"{path}: cannot decode image ({oiio.geterror()})")
+        raise OSError(f"{path}: cannot decode image ({native.reason(text, *said)})")
     return np.asarray(pixels).reshape(spec.height, spec.width, spec.nchannels), spec

@@ -15,6 +15,7 @@ from ..output import manifest
 from ..output.ffmpeg import encode_together
 from ..output.formats import ANIMATIONS
 from ..output.images import read_image
+from ..output.staging import staged_files
 from ..schema.config import Config
 
 
@@ -48,8 +49,10 @@ def animate(out_dir: Path, entries: list[dict], formats, output, name: str) -> d
     ``output``: the output section (fps, gif_width). Returns {format: {"file",
     "width", "height", "bytes", "frames", "fps"}}."""
     paths = {fmt: Path(out_dir) / file_name(name, fmt) for fmt in formats}
-    writers = {fmt: (lambda frames, fmt=fmt: ANIMATIONS.get(fmt).write(paths[fmt], frames, output)) for fmt in formats}
-    sizes = encode_together(writers, frames_8bit(Path(out_dir), entries))
+    with staged_files(paths.values()) as staged:  # all the formats replace the old files together
+        writers = {fmt: (lambda frames, fmt=fmt: ANIMATIONS.get(fmt).write(staged[paths[fmt]], frames, output))
+                   for fmt in formats}
+        sizes = encode_together(writers, frames_8bit(Path(out_dir), entries))
     return {fmt: {"file": paths[fmt].name, "width": sizes[fmt][0], "height": sizes[fmt][1],
                   "bytes": paths[fmt].stat().st_size, "frames": len(entries), "fps": output.fps} for fmt in formats}
 
@@ -58,8 +61,7 @@ def current_animations(job: Job, entries: list[dict], manifest_path: Path, chang
     """The animations of a complete sweep, encoded again only if a frame was
     rendered, a file is missing, or the settings changed since the manifest."""
     out = job.config.output
-    previous = (manifest.read(manifest_path) or {}).get("animations")
-    previous = previous if isinstance(previous, dict) else {}
+    previous = (manifest.checked(manifest_path) or {}).get("animations") or {}
     settings = animation_settings(job.digest, out)
     current = {fmt: a for fmt, a in previous.items()
                if fmt in out.animation and isinstance(a, dict) and a.get("settings") == settings

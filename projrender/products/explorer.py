@@ -26,11 +26,13 @@ from ..drawing.arrange import panel_origins
 from ..drawing.labelboxes import changed_entries
 from ..errors import ConfigError
 from ..pipeline.jobs import Job, job_from_dict
+from ..pipeline.records import DIGEST_KEY
 from ..pipeline.renderer import check_finite, render_frame, trace_views
 from ..output import manifest
 from ..output.atomic import write_text
-from ..output.folder import output_lock
-from ..output.images import encode_srgb, read_image, write_png
+from ..output.folder import inside, output_lock
+from ..output.images import decode_problem, encode_srgb, read_attributes, read_image, write_png
+from ..output.staging import remove_stale_staging, staged_folder
 from ..schema.config import Config
 from ..schema.schedule import frame_parameter, set_path
 
@@ -52,6 +54,8 @@ LAYERS = {
     "labels": ("overlay", "labels", "titles"),
     "matrix": ("overlay", "labels", "matrix"),
 }
+#: What data.js begins with (the numbers follow as JSON).
+DATA_PREFIX = "window.PROJRENDER_EXPLORER = "
 #: Ray record keys the page shows (the sidecar's, see README "Outputs").
 RAY_KEYS = ("pixel", "ndc", "hit", "distance", "depth", "object")
 
@@ -92,23 +96,46 @@ def config_without(config_data: dict, layer: str) -> dict:
 
 
 def _read_manifest(out_dir: Path) -> dict:
-    """The manifest of the complete render in ``out_dir`` (complete, then
-    ``manifest.check``, and every frame listed on disk), else ConfigError."""
+    """The manifest of the complete render in ``out_dir`` (``manifest.check``
+    of a complete one), else ConfigError."""
     path = out_dir / manifest.MANIFEST
-    m = manifest.read(path)
-    if m is None:
-        raise ConfigError(f"{out_dir}: no readable {manifest.MANIFEST} (render the config first)")
-    if not m.get("complete") or not isinstance(m.get("frames"), list) or not m["frames"]:
-        raise ConfigError(f"{out_dir}: the render is not complete (render every frame, or assemble its shards)")
-    m = manifest.check(path)
+    if not path.is_file():
+        raise ConfigError(f"{out_dir}: no {manifest.MANIFEST} (render the config first)")
+    return manifest.check(path, complete=True)
+
+
+def check_inputs(out_dir: Path, m: dict) -> tuple[Config, dict[int, list]]:
+    """Everything the page is built from, checked before anything is written:
+    the config, and each frame (a file of ours inside the folder, whole, of
+    this render) and sidecar (JSON with a list of rays). Returns the config
+    and each frame's rays (RAY_KEYS); ConfigError naming the file and why."""
+    try:
+        cfg = Config.model_validate(m["config_data"])
+    except ValueError as exc:
+        detail = str(exc).splitlines()[1] if len(str(exc).splitlines()) > 1 else str(exc)
+        raise ConfigError(f"{out_dir / manifest.MANIFEST}: config_data: not a valid config ({detail}); "
+                          f"render again") from None
+    rays = {}
     for e in m["frames"]:
-        if not (isinstance(e, dict) and isinstance(e.get("index"), int) and isinstance(e.get("files"), dict)
-                and isinstance(e["files"].get("frame"), str)):
-            raise ConfigError(f"{path}: frames: an entry without index or files.frame; "
-                              f"render again")
-        if not (out_dir / e["files"]["frame"]).is_file():
-            raise ConfigError(f"{out_dir}: {e['files']['frame']} is missing (render the config again)")
-    return m
+        frame = inside(out_dir, e["files"]["frame"])
+        head = read_attributes(frame) if frame is not None else None
+        if head is None or head.get(DIGEST_KEY) != m["config_digest"]:
+            why = "missing, or not a file in the folder" if frame is None else (
+                decode_problem(frame) if head is None else "of another render")
+            raise ConfigError(f"{out_dir}: {e['files']['frame']}: {why}; render the config again")
+        rays[e["index"]] = []
+        if "sidecar" in e["files"]:
+            side = inside(out_dir, e["files"]["sidecar"])
+            try:
+                data = json.loads(side.read_text()) if side is not None else None
+            except (OSError, ValueError) as exc:
+                data = exc
+            if not isinstance(data, dict) or not isinstance(data.get("rays"), list) or \
+                    not all(isinstance(r, dict) for r in data["rays"]):
+                raise ConfigError(f"{out_dir}: {e['files']['sidecar']}: not a sidecar of this render "
+                                  f"(missing, unreadable, or no list of rays); render the config again")
+            rays[e["index"]] = [{key: r.get(key) for key in RAY_KEYS} for r in data["rays"]]
+    return cfg, rays
 
 
 def _base_dir(manifest: dict) -> Path:
@@ -152,12 +179,12 @@ def _panel_cells(cfg: Config) -> dict:
     return {n: [x, y, w, h] for n, (x, y) in zip(cfg.panels, origins)}
 
 
-def explorer_data(out_dir: Path, manifest: dict, cfg: Config, threads: int | None = None,
-                  scene_of: Job | None = None) -> dict:
-    """Write the frames and the layer patches under out_dir/explorer; return
-    what data.js holds. ``scene_of``: the render's job, whose scene (the same
+def explorer_data(out_dir: Path, root: Path, manifest: dict, cfg: Config, rays: dict[int, list],
+                  threads: int | None = None, scene_of: Job | None = None) -> dict:
+    """Write the frames and the layer patches under ``root`` (the explorer
+    being built); return what data.js holds. ``rays``: each frame's, from
+    check_inputs. ``scene_of``: the render's job, whose scene (the same
     geometry) the layers reuse instead of building their own."""
-    root = out_dir / EXPLORER_DIR
     data = manifest["config_data"]
     layers = present_layers(data)
     base = _base_dir(manifest)
@@ -173,7 +200,10 @@ def explorer_data(out_dir: Path, manifest: dict, cfg: Config, threads: int | Non
         src = out_dir / e["files"]["frame"]
         frame_file = f"frames/{src.name}"
         _copy(src, root / frame_file)
-        full, _ = read_image(src)
+        try:
+            full, _ = read_image(src)
+        except OSError as exc:
+            raise ConfigError(f"{exc}; render the config again") from None
         patches = {}
         # the layers differ only in what is drawn over the views: trace them once (no AOVs are written here)
         views = trace_views(first, first.frames[k], aovs=()) if first is not None else None
@@ -191,14 +221,11 @@ def explorer_data(out_dir: Path, manifest: dict, cfg: Config, threads: int | Non
         m = np.array(primary.get("clip_from_eye", np.eye(4)), float)
         changed = changed_entries(m, previous)
         previous = m
-        rays = []
-        if "sidecar" in e["files"] and (out_dir / e["files"]["sidecar"]).is_file():
-            side = json.loads((out_dir / e["files"]["sidecar"]).read_text())
-            rays = [{key: r.get(key) for key in RAY_KEYS} for r in side.get("rays", [])]
         frames.append({"index": k, "O": e.get("O", primary.get("O")), "u": frame_parameter(k, count),
                        "file": frame_file, "matrix": m.tolist(), "changed": changed.tolist(),
-                       "rays": rays, "patches": patches})
-    return {"name": manifest.get("name", ""), "width": int(full.shape[1]), "height": int(full.shape[0]),
+                       "rays": rays[k], "patches": patches})
+    return {"name": manifest.get("name", ""), "digest": manifest["config_digest"],
+            "width": int(full.shape[1]), "height": int(full.shape[0]),
             "fps": float(cfg.output.fps), "layers": layers, "panels": _panel_cells(cfg), "theme": cfg.theme.name,
             "frames": frames}
 
@@ -222,19 +249,26 @@ def write_explorer(out_dir: str | Path, threads: int | None = None, scene_of: Jo
     ConfigError if out_dir holds no complete render."""
     out_dir = Path(out_dir)
     manifest = _read_manifest(out_dir)
-    root = out_dir / EXPLORER_DIR
-    if root.exists():
-        shutil.rmtree(root)  # patches of layers or frames that are gone must not stay
-    root.mkdir(parents=True)
-    cfg = Config.model_validate(manifest["config_data"])
-    data = explorer_data(out_dir, manifest, cfg, threads, scene_of)
-    write_text(root / "data.js", "window.PROJRENDER_EXPLORER = " + json.dumps(data, separators=(",", ":")) + ";\n")
-    for name in STATIC_FILES:
-        shutil.copyfile(ASSETS / name, root / name)
-    theme = cfg.theme
-    colours = {"bg": theme.figure_background, "fg": theme.text, "dim": theme.dim, "hi": theme.highlight}
-    style = ";".join(f"--{k}:{_css_colour(v)}" for k, v in colours.items())
-    html = (ASSETS / "index.html").read_text().replace("@TITLE@", data["name"]).replace("@STYLE@", style) \
-        .replace("@THEME@", data["theme"])
-    write_text(root / "index.html", html)
-    return root / "index.html"
+    cfg, rays = check_inputs(out_dir, manifest)
+    remove_stale_staging(out_dir)  # of a killed build
+    with staged_folder(out_dir / EXPLORER_DIR) as root:  # the old page stays until the new one is whole
+        data = explorer_data(out_dir, root, manifest, cfg, rays, threads, scene_of)
+        write_text(root / "data.js", DATA_PREFIX + json.dumps(data, separators=(",", ":")) + ";\n")
+        for name in STATIC_FILES:
+            shutil.copyfile(ASSETS / name, root / name)
+        theme = cfg.theme
+        colours = {"bg": theme.figure_background, "fg": theme.text, "dim": theme.dim, "hi": theme.highlight}
+        style = ";".join(f"--{k}:{_css_colour(v)}" for k, v in colours.items())
+        html = (ASSETS / "index.html").read_text().replace("@TITLE@", data["name"]).replace("@STYLE@", style) \
+            .replace("@THEME@", data["theme"])
+        write_text(root / "index.html", html)
+    return out_dir / EXPLORER_DIR / "index.html"
+
+
+def explorer_digest(out_dir: Path) -> str | None:
+    """The config digest of the render the explorer in ``out_dir`` shows (None: no explorer, or unreadable)."""
+    try:
+        text = (Path(out_dir) / EXPLORER_DIR / "data.js").read_text()
+        return json.loads(text[len(DATA_PREFIX):].rstrip().rstrip(";")).get("digest")
+    except (OSError, ValueError, AttributeError):
+        return None

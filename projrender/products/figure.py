@@ -17,6 +17,7 @@ from ..pipeline.renderer import render_config
 from ..output.document import figure_document
 from ..output.formats import VECTORS
 from ..output.images import decodes, encode_srgb8, read_attributes, write_png
+from ..output.staging import staged_files
 from ..overlay.colours import theme_colours
 from ..schema.config import Config
 from ..schema.schedule import PRIMARY_O, config_at, parameter_for_O
@@ -95,14 +96,16 @@ def render_figure(job: Job) -> Path:
         colours = theme_colours(job.config.theme)
         sheet = arrange.figure_sheet(cells, captions, plan.layout, colours)
     path = job.out_dir / FIGURE
-    write_png(path, encode_srgb8(sheet), {"XResolution": float(fig.dpi), "YResolution": float(fig.dpi),
-                                                "ResolutionUnit": "inch", FIGURE_KEY: figure_digest(job)})
-    if fig.vector:
-        origins = [arrange.figure_cell_origin(i, plan.layout) for i in range(len(cells))]
-        doc = figure_document(recorded, origins, (plan.panel[1], plan.panel[0]), job.config.layout,
-                                     caption_marks, sheet.shape[:2], figure_digest(job), colours.figure_background)
-        for fmt in fig.vector:
-            VECTORS.get(fmt).write(path.with_suffix(VECTORS.get(fmt).suffix), doc)
+    vectors = {fmt: path.with_suffix(VECTORS.get(fmt).suffix) for fmt in fig.vector}
+    with staged_files([path, *vectors.values()]) as staged:  # the sheet's files replace the old ones together
+        write_png(staged[path], encode_srgb8(sheet), {"XResolution": float(fig.dpi), "YResolution": float(fig.dpi),
+                                                      "ResolutionUnit": "inch", FIGURE_KEY: figure_digest(job)})
+        if fig.vector:
+            origins = [arrange.figure_cell_origin(i, plan.layout) for i in range(len(cells))]
+            doc = figure_document(recorded, origins, (plan.panel[1], plan.panel[0]), job.config.layout,
+                                  caption_marks, sheet.shape[:2], figure_digest(job), colours.figure_background)
+            for fmt, final in vectors.items():
+                VECTORS.get(fmt).write(staged[final], doc)
     return path
 
 
