@@ -62,7 +62,7 @@ BAD_CONFIGS = {
                              "cameras.primary.projection.oblique.factor: must be within"),
     "unknown colormap": (CAMERA + "overlay: {rays: {colormap: viridls}}\n",
                          "overlay.rays.colormap: unknown colormap 'viridls'; did you mean 'viridis'?"),
-    "caption attribute": (CAMERA + "figure: {O: [0, 1], caption: '{O.x}'}\n", "caption: cannot format '{O.x}'"),
+    "caption attribute": (CAMERA + "figure: {O: [0, 1], caption: '{O.x}'}\n", "figure.caption: {O.x} is not a field it can show"),
     "huge image": (CAMERA + "image: {width: 100000, height: 100000}\n",
                    "image: a frame of 1 panel(s) of 100000x100000 pixels needs about 894 GiB "
                    "(limits.memory_gib: 8); lower image.width and image.height"),

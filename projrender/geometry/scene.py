@@ -40,6 +40,7 @@ from ..maths import spaces
 from ..maths.camera import Camera
 from ..maths.tolerances import SAME_TOLERANCE_RTOL
 from ..schema.shapes import MAX_SEGMENTS, SHAPES, Mesh
+from ..schema.shapes.tessellate import counting
 from .clean import clean_triangles
 from .meshfile import SceneError, load_mesh_file
 
@@ -179,8 +180,35 @@ def bbox_centre(vertices: np.ndarray) -> np.ndarray:
     return 0.5 * vertices.min(axis=0) + 0.5 * vertices.max(axis=0)  # halves first: no overflow
 
 
+def shape_triangles(shape: str, params: Mapping, tolerance: float) -> int:
+    """The triangles ``shape_mesh`` makes of a shape at ``tolerance``, counted
+    without building the surfaces of revolution (``tessellate.counting``)."""
+    with counting() as tally:
+        mesh, _ = shape_mesh(shape, params, tolerance)
+    return tally[0] + len(mesh.faces)
+
+
+def check_triangles(objects: Sequence[Mapping], views: Sequence[Camera], limit: int,
+                    tolerance_px: float = CHORD_TOLERANCE_PX) -> None:
+    """SceneError, before any is built, when the analytic shapes'
+    tessellation for ``views`` needs more than ``limit`` triangles (limits.triangles)."""
+    counts = {}
+    for index, obj in enumerate(objects):
+        if obj.get("shape"):
+            origin = np.asarray(obj.get("center") or obj.get("translate") or (0.0, 0.0, 0.0), dtype=np.float64)
+            counts[_label(obj, index)] = shape_triangles(obj["shape"], obj, _object_tolerance(obj, origin, views,
+                                                                                              tolerance_px))
+    total = sum(counts.values())
+    if total > limit:
+        largest = sorted(counts.items(), key=lambda kv: -kv[1])[:3]
+        named = ", ".join(f"{label} {n:,}" for label, n in largest)
+        raise SceneError(f"scene.objects: the shapes' tessellation needs {total:,} triangles ({named}), more than "
+                         f"limits.triangles ({limit:,}): a view magnifies them (a narrow fov_y, a camera close "
+                         f"by); raise limits.triangles if you mean it")
+
+
 def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: Path = Path("."),
-                tolerance_px: float = CHORD_TOLERANCE_PX) -> SceneGeometry:
+                tolerance_px: float = CHORD_TOLERANCE_PX, max_triangles: int | None = None) -> SceneGeometry:
     """Turn the YAML object list into world-space meshes.
 
     objects : mappings with 'shape' or 'mesh' and the placement keys (center
@@ -191,7 +219,10 @@ def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: P
     ``translate`` moves the object's origin; ``center`` moves the object so
     that the centre of the bounding box of its world vertices (after rotate,
     scale and the dropping of bad faces) is exactly ``center``.
+    ``max_triangles``: check_triangles first (limits.triangles).
     """
+    if max_triangles is not None:
+        check_triangles(objects, views, max_triangles, tolerance_px)
     out, warnings = [], []
     for index, obj in enumerate(objects):
         label = _label(obj, index)

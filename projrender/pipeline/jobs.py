@@ -74,7 +74,7 @@ class Job:
         if self._geometry is None:
             objects = [o.model_dump() for o in self.config.scene.objects]
             views = self.views()
-            geometry = build_scene(objects, views, self.base_dir)
+            geometry = build_scene(objects, views, self.base_dir, max_triangles=self.config.limits.triangles)
             self._geometry = (geometry, float32_frame(geometry, views))
         return self._geometry[0]
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+import string
 from typing import Annotated, Any
 
 from pydantic import AfterValidator, Field, model_validator
@@ -16,6 +17,38 @@ from .types import MAX_MAGNITUDE, PositiveInt, Strict, Unit, excerpt
 #: Inches per unit of a physical length (px lengths need no dpi).
 LENGTH_UNITS = {"in": 1.0, "cm": 1.0 / 2.54, "mm": 1.0 / 25.4, "pt": 1.0 / 72.0}
 LENGTH_RULE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(in|cm|mm|pt|px)\s*$")
+
+
+#: The names a caption may format: O, the sweep parameter u, the frame index.
+CAPTION_FIELDS = ("O", "u", "frame")
+#: Characters of a bad field or spec that a message shows.
+SHOWN_NAME = 40
+#: A format spec's parts: [[fill]align][sign][z][#][0][width][grouping][.precision][type].
+FORMAT_SPEC = re.compile(r"(?:.?[<>=^])?[-+ ]?z?#?0?(?P<width>\d*)[_,]?(?:\.(?P<precision>\d+))?[a-zA-Z%]?")
+
+
+def caption_fields(caption: str) -> list[tuple[str, str, int, int]]:
+    """Each replacement field of a caption as (name, spec, width, precision),
+    read without formatting anything; ValueError (naming the rule) for a
+    caption that is not a format string of CAPTION_FIELDS: bad braces, an
+    unknown, positional, attribute or index field, or a nested field in a spec."""
+    try:
+        parsed = list(string.Formatter().parse(caption))
+    except ValueError as exc:
+        raise ValueError(f"caption: cannot format {excerpt(caption)} ({exc}); use {{O}}, {{u}} or {{frame}}") from None
+    fields = []
+    for _, name, spec, _ in parsed:
+        if name is None:
+            continue
+        if name not in CAPTION_FIELDS:
+            raise ValueError(f"caption: {{{name[:SHOWN_NAME]}}} is not a field it can show; use {{O}}, {{u}} or "
+                             f"{{frame}}")
+        m = FORMAT_SPEC.fullmatch(spec or "")
+        if "{" in (spec or "") or m is None:
+            raise ValueError(f"caption: {{{name}:{spec[:SHOWN_NAME]}}} is not a format spec of a number "
+                             f"(e.g. {{O:.2f}}, {{frame:>4}})")
+        fields.append((name, spec, int(m["width"] or 0), int(m["precision"] or 0)))
+    return fields
 
 
 def check_length(v: Any) -> Any:
@@ -117,9 +150,9 @@ class FigureConfig(Strict):
     @model_validator(mode="after")
     def _caption_formats(self):
         try:
-            self.caption.format(O=0.5, u=0.5, frame=0)
-        except Exception as exc:  # str.format can raise almost anything (AttributeError for {O.x})
-            raise ValueError(f"caption: cannot format {self.caption!r} ({exc}); use {{O}}, {{u}} or {{frame}}") from None
+            caption_fields(self.caption)  # what it formats is checked against limits.text, before it is formatted
+        except ValueError as exc:
+            raise PydanticCustomError("subkey", "{message}", {"message": str(exc)}) from None
         if self.width is not None and self.width_px < MIN_FIGURE_WIDTH_PX:
             raise PydanticCustomError("subkey", "width: {width} is {px} px at {dpi} dpi; give at least {least} px "
                                                 "(or a higher dpi)",

@@ -3,9 +3,12 @@ anything is allocated or written (``check``), with the key to lower or raise."""
 
 from __future__ import annotations
 
+import string
+
 from pydantic import Field
 
-from .types import Positive, PositiveInt, Strict
+from .figure import caption_fields
+from .types import Positive, PositiveInt, Strict, excerpt
 
 #: Peak bytes per panel pixel of rendering and writing one frame: measured
 #: 49-83 (primary alone to two panels with every AOV), with a margin.
@@ -32,6 +35,13 @@ class LimitsConfig(Strict):
     rays: PositiveInt = Field(100_000, description="Most sampled projection rays per frame: the product of "
                                                    "`overlay.rays.grid`, counted when the rays are shown.")
     samples: PositiveInt = Field(1024, description="Most samples per pixel, `image.samples`.")
+    text: PositiveInt = Field(200, description="Most characters of a formatted text, `figure.caption` (its "
+                                               "fields' widths and precisions are checked before it is "
+                                               "formatted).")
+    triangles: PositiveInt = Field(2_000_000, description="Most triangles of the analytic shapes' tessellation, "
+                                                          "counted before any is built (a narrow field of view "
+                                                          "or a close camera asks for finer ones; a sphere at "
+                                                          "the finest is about 1 million).")
 
 
 def check_limits(cfg) -> None:
@@ -50,6 +60,8 @@ def check_limits(cfg) -> None:
     if cfg.overlay.rays.show and rays > lim.rays:
         raise ValueError(f"overlay.rays.grid: {rays} sampled rays exceed limits.rays ({lim.rays}); "
                          f"use a smaller grid or raise limits.rays")
+    if cfg.figure is not None:
+        check_caption(cfg.figure.caption, cfg.figure.O, cfg.sweep.frames, lim.text)
     pixels = img.width * img.height
     need = len(cfg.panels) * pixels * BYTES_PER_PANEL_PIXEL + rays * BYTES_PER_SAMPLED_RAY
     what = f"a frame of {len(cfg.panels)} panel(s) of {img.width}x{img.height} pixels"
@@ -64,3 +76,31 @@ def check_limits(cfg) -> None:
         raise ValueError(f"image: {what} needs about {need / GIB:.3g} GiB (limits.memory_gib: "
                          f"{lim.memory_gib:g}); lower image.width and image.height (or the panels, "
                          f"or figure.O), or raise limits.memory_gib")
+
+
+#: Characters a number's digits may take beyond its precision (sign, digits
+#: before the point, exponent, grouping): the caption's fields show O and u
+#: in [0, 1] and a frame index below limits.frames.
+NUMBER_CHARS = 24
+
+
+def check_caption(caption: str, values_of_O, frames: int, limit: int) -> None:
+    """ValueError unless ``caption`` formats to at most ``limit`` characters
+    for every O of the figure: bounded from its fields' widths and precisions
+    first (nothing is formatted that could be large), then formatted."""
+    fields = caption_fields(caption)
+    literal = sum(len(text) for text, *_ in string.Formatter().parse(caption))
+    bound = literal + sum(max(width, precision + NUMBER_CHARS) for _, _, width, precision in fields)
+    if bound > limit:
+        raise ValueError(f"figure.caption: formats to up to {bound} characters (its text, and its fields' "
+                         f"widths and precisions), more than limits.text ({limit}); shorten it or raise "
+                         f"limits.text")
+    for O in values_of_O:
+        try:
+            text = caption.format(O=O, u=1.0, frame=frames - 1)
+        except Exception as exc:  # str.format raises ValueError, TypeError, ... for a spec the number refuses
+            raise ValueError(f"figure.caption: cannot format {excerpt(caption)} ({exc}); use {{O}}, {{u}} or "
+                             f"{{frame}}") from None
+        if len(text) > limit:
+            raise ValueError(f"figure.caption: formats to {len(text)} characters, more than limits.text "
+                             f"({limit}); shorten it or raise limits.text")

@@ -10,7 +10,8 @@ faces (f, 3) int64), outward winding.
 from __future__ import annotations
 
 import math
-
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import NamedTuple
 
 import numpy as np
@@ -49,6 +50,24 @@ class Mesh(NamedTuple):
 Y_AXIS_FROM_Z_AXIS = np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]])
 
 
+_TALLY: ContextVar[list | None] = ContextVar("projrender_triangle_tally", default=None)
+#: What revolve returns while counting: no vertex, no face.
+EMPTY = Mesh(np.zeros((0, 3)), np.zeros((0, 3), np.int64))
+
+
+@contextmanager
+def counting():
+    """Within the block, ``revolve`` builds nothing: it adds the triangles it
+    would make to the yielded tally (a one-item list) and returns EMPTY, so
+    that a shape's tessellation is counted before it is built (limits.triangles)."""
+    tally = [0]
+    token = _TALLY.set(tally)
+    try:
+        yield tally
+    finally:
+        _TALLY.reset(token)
+
+
 def revolve(profile: np.ndarray, sections: int) -> Mesh:
     """Revolve an (r, h) polyline (m, 2) about the object's +y axis into
     ``sections`` slices, outward normals.
@@ -57,11 +76,16 @@ def revolve(profile: np.ndarray, sections: int) -> Mesh:
     last point repeats the first is closed (a torus). No tolerance is involved,
     so the mesh is the same at every size (trimesh's revolve drops triangles
     below an absolute area, which loses whole millimetre-sized spheres).
+    Inside ``counting()`` it only counts them.
     """
     profile = np.asarray(profile, dtype=np.float64)
     closed = len(profile) > 2 and np.array_equal(profile[0], profile[-1])
     if closed:
         profile = profile[:-1]
+    tally = _TALLY.get()
+    if tally is not None:
+        tally[0] += revolved_triangles(profile[:, 0] == 0.0, closed, sections)
+        return EMPTY
     theta = np.linspace(0.0, 2.0 * math.pi, sections + 1)[:-1]
     ring = np.column_stack([np.cos(theta), np.sin(theta)])  # (sections, 2)
     index = np.empty((len(profile), sections), np.int64)  # vertex of profile point i at angle k
@@ -92,6 +116,15 @@ def revolve(profile: np.ndarray, sections: int) -> Mesh:
     stack = np.column_stack((vertices, np.ones(len(vertices))))
     turned = np.ascontiguousarray(np.dot(Y_AXIS_FROM_Z_AXIS, stack.T).T[:, :3])
     return Mesh(turned, faces.astype(np.int64))
+
+
+def revolved_triangles(on_axis: np.ndarray, closed: bool, sections: int) -> int:
+    """Triangles ``revolve`` makes of a profile whose points are on the axis
+    where ``on_axis`` (m,) holds: a quad strip between two points off the
+    axis is 2 per section, a fan to a point on it 1, two on it none."""
+    ends = np.column_stack([on_axis, np.roll(on_axis, -1)])[: len(on_axis) - (0 if closed else 1)]
+    per_section = np.where(ends.all(axis=1), 0, np.where(ends.any(axis=1), 1, 2))
+    return int(per_section.sum()) * int(sections)
 
 
 def arc(cx: float, cy: float, radius: float, a0: float, a1: float, n: int) -> np.ndarray:
