@@ -3,10 +3,13 @@
 Hypothesis mutates small valid configs (wrong types, NaN, inf, -0, subnormal
 and huge numbers, huge integers, wrong list lengths, unicode and control
 characters, deep nesting, missing and unknown keys) and their YAML text
-(alias bombs, stray binary bytes, duplicated lines, truncation). For every
-case, ``validate`` and ``render`` (first two frames) must either succeed or
-print only ``error:`` lines and exit with status 2, with no traceback, no
-numpy warning, nothing written, and in bounded time.
+(alias bombs, stray binary bytes, duplicated lines, truncation), the names
+that become path parts (the job's, a camera's, an object's) and render's
+option values. For every case, ``validate`` and ``render`` (first two
+frames) must either succeed or print only ``error:`` lines (click's usage
+error for an option out of its range) and exit with status 2, with no
+traceback, no numpy warning, nothing written when it fails, nothing ever
+written outside the output folder, and in bounded time.
 
 Profiles (tests/conftest.py): ``ci`` (the default; derandomised, so every
 CI run tries the same FUZZ_EXAMPLES_CI cases, in about a minute) and ``dev``
@@ -23,6 +26,7 @@ from click.testing import CliRunner
 from hypothesis import event, given
 from hypothesis import strategies as st
 
+from conftest import tree_state
 from projrender.apps import cli
 
 #: A case that takes longer than this (validate plus two tiny frames) hangs.
@@ -92,6 +96,28 @@ NASTY = [math.nan, math.inf, -math.inf, 0.0, -0.0, 5e-324, 1e-300, 1e308, -1e308
          [1e308] * 3, {"from": 0, "to": 1}, {"show": False}, [[[[[[1]]]]]]]
 
 
+#: Names that become path parts (the job's, a camera's, an object's): some
+#: plain, most not (climbing out, absolute, dots, separators, NUL, spaces,
+#: too long, not ASCII), and any text Hypothesis draws.
+NAMES = ["observer_2", "side-view", "A+B", "x" * 64, "../../../x", "../../../../x", "../x", "", ".", "..",
+         "a\x00b", "a/b",
+         "a\\b", "x" * 65, "top.view", "über", "lecture 3", "-rf", "~", "$HOME", "CON"]
+
+#: Values tried for render's options, each with whether it is in the option's
+#: stated range (written out here, not asked of projrender): workers and
+#: executor are kept to what runs in this process.
+OPTIONS = {
+    "--threads": [("1", True), ("2", True), ("1024", True), ("0", False), ("-1", False), ("1025", False),
+                  ("100000", False), ("nan", False), ("1.5", False), ("x", False)],
+    "--workers": [("1", True), ("0", False), ("-3", False), ("1025", False), ("2e3", False), ("", False)],
+    "--frames": [("0:2", True), ("0:1", True), ("0", True), ("::2", True), ("1.5", False), ("a:b", False),
+                 ("0:2:0", False), ("", False)],
+    "--shard": [("1/1", True), ("1/2", True), ("2/2", True), ("0/1", False), ("2/1", False), ("1/0", False),
+                ("x", False), ("1/2/3", False)],
+    "--executor": [("local", True), ("ray", False), ("", False)],
+}
+
+
 #: Factors of a plausible numeric edit: tiny and huge, signs, near-identity.
 TWEAKS = [0.0, 1e-9, 1e-3, 0.1, 0.5, 0.999999, 1.000001, 2.0, 10.0, 1e3, 1e6, -1.0, -0.5]
 
@@ -136,7 +162,25 @@ def mutated_configs(draw):
         path, value = paths[draw(st.integers(0, len(paths) - 1))]
         parent, last = _parent(data, path), path[-1]
         op = draw(st.sampled_from(["replace", "replace", "delete", "unknown", "nest", "length", "number",
-                                   "tweak", "tweak", "tweak"]))
+                                   "tweak", "tweak", "tweak", "name", "name", "name"]))
+        if op == "name":  # a name that becomes a path part, where one can be
+            name = draw(st.one_of(st.sampled_from(NAMES), st.sampled_from(NAMES), st.text(max_size=80),
+                                  st.from_regex(r"[A-Za-z0-9_][A-Za-z0-9_+-]{0,20}", fullmatch=True)))
+            where = draw(st.sampled_from(["job", "camera", "object"]))
+            path = (where,)
+            if where == "job":
+                data["name"] = name
+            elif where == "camera" and isinstance(data.get("cameras"), dict) and len(data["cameras"]) > 1:
+                old = [k for k in data["cameras"] if k != "primary"][0]
+                data["cameras"][name] = data["cameras"].pop(old)
+                if isinstance(data.get("panels"), list):
+                    data["panels"] = [name if p == old else p for p in data["panels"]]
+            elif where == "object" and isinstance(data.get("scene"), dict) and \
+                    isinstance(data["scene"].get("objects"), list) and data["scene"]["objects"] and \
+                    isinstance(data["scene"]["objects"][0], dict):
+                data["scene"]["objects"][0]["name"] = name
+            notes.append(f"name {where} {name!r}")
+            continue
         if op == "tweak" and isinstance(value, (int, float)) and not isinstance(value, bool):
             # a plausible edit (a scale or an edge value): most of these still render
             parent[last] = type(value)(value * draw(st.sampled_from(TWEAKS))) if value else draw(st.sampled_from(
@@ -180,8 +224,23 @@ def mutated_configs(draw):
     return text, notes
 
 
-def _check_clean(result, out_dir, notes, what):
-    """A finished command: status 0, or 2 with only error lines; never a traceback."""
+@st.composite
+def render_options(draw):
+    """(arguments for render, whether every value is in its range): each option given or not."""
+    args, valid = [], True
+    if draw(st.integers(0, 3)):  # most cases keep the defaults: the config is what they are about
+        return args, valid
+    for option, values in OPTIONS.items():
+        if draw(st.booleans()):
+            value, ok = draw(st.sampled_from(values))
+            args += [option, value]
+            valid = valid and ok
+    return args, valid
+
+
+def _check_clean(result, out_dir, notes, what, usage=False):
+    """A finished command: status 0, or 2 with only error lines; never a
+    traceback. ``usage``: click's own usage error is the expected form."""
     context = f"{what} after {notes}:\n{result.output[-2000:]}"
     if result.exception is not None and not isinstance(result.exception, SystemExit):
         raise AssertionError(f"uncaught {type(result.exception).__name__}: {result.exception!r} in {context}") \
@@ -189,6 +248,10 @@ def _check_clean(result, out_dir, notes, what):
     assert result.exit_code in (0, 2), context
     err = result.stderr
     assert "Traceback" not in err and "Warning:" not in err, context
+    if usage and result.exit_code == 2 and "Error: Invalid value for '--" in err:
+        assert err.startswith("Usage: "), context
+        assert not out_dir.exists(), f"{what} wrote {out_dir} although it failed: {context}"
+        return
     assert all(line.startswith(("error: ", "warning: ")) for line in err.splitlines()), context
     assert all(len(line) < 1000 for line in err.splitlines()), context  # messages quote, never dump
     if result.exit_code == 2:
@@ -197,23 +260,36 @@ def _check_clean(result, out_dir, notes, what):
 
 
 @pytest.mark.slow
-@given(case=mutated_configs())
-def test_mutated_configs_validate_and_render_or_fail_cleanly(tmp_path_factory, case):
+@given(case=mutated_configs(), options=render_options())
+def test_mutated_configs_validate_and_render_or_fail_cleanly(tmp_path_factory, case, options):
     text, notes = case
+    args, options_valid = options
+    notes = notes + [f"options {args}"]
     folder = tmp_path_factory.mktemp("fuzz")
+    beside = sorted(p.name for p in folder.parent.iterdir() if p != folder)
     cfg = folder / "c.yaml"
     cfg.write_bytes(text)
-    out = folder / "out"
+    out = folder / "job" / "out"
     runner = CliRunner()
     start = time.monotonic()
     checked = runner.invoke(cli.main, ["validate", str(cfg)])
     _check_clean(checked, out, notes, "validate")
-    rendered = runner.invoke(cli.main, ["render", str(cfg), "--out", str(out), "--frames", "0:2", "--quiet"])
-    _check_clean(rendered, out, notes, "render")
+    if "--frames" not in args:
+        args = args + ["--frames", "0:2"]
+    rendered = runner.invoke(cli.main, ["render", str(cfg), "--out", str(out), "--quiet", *args])
+    _check_clean(rendered, out, notes, "render", usage=True)
     event(f"render exit status {rendered.exit_code}")  # --hypothesis-show-statistics: how many cases render
-    assert (checked.exit_code == 0) == (rendered.exit_code == 0), f"validate and render disagree after {notes}"
-    if rendered.exit_code == 0:
+    if options_valid:
+        assert (checked.exit_code == 0) == (rendered.exit_code == 0), f"validate and render disagree after {notes}"
+    else:
+        assert rendered.exit_code == 2, f"an option out of its range was accepted: {notes}"
+    starts_at_0 = "--shard" not in args and args[args.index("--frames") + 1] in ("0:2", "0:1", "0", "::2")
+    if rendered.exit_code == 0 and starts_at_0:  # a selection holding frame 0, which every sweep has
         assert any((out / "frames").glob("frame_*.png")), f"render succeeded but wrote no frame after {notes}"
+    outside = {k for k in tree_state(folder) if k not in ("c.yaml", "job") and not k.startswith("job/out")}
+    assert not outside, f"written outside the output folder after {notes}: {sorted(outside)[:5]}"
+    assert sorted(p.name for p in folder.parent.iterdir() if p != folder) == beside, \
+        f"written beside the case's folder after {notes}"
     assert time.monotonic() - start < CASE_SECONDS, f"took too long after {notes}"
 
 
