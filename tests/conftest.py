@@ -121,3 +121,15 @@ def read_only(folder: Path):
         yield
     finally:
         subprocess.run(["umount", str(folder)], check=True)
+
+
+def damage_pixels(png: Path) -> None:
+    """Zero 16 bytes of a PNG's image data (its header and IEND stay whole, so
+    only decoding finds it: libpng reports the IDAT chunk), in a new file put
+    in its place (the explorer's copy is a hard link of the frame: damage in
+    place would reach it too)."""
+    data = bytearray(png.read_bytes())
+    at = data.rindex(b"IDAT") + 8
+    data[at:at + 16] = bytes(16)
+    png.with_suffix(".new").write_bytes(bytes(data))
+    os.replace(png.with_suffix(".new"), png)

@@ -99,6 +99,7 @@ def test_a_tessellation_beyond_the_limit_is_refused_before_it_is_built(monkeypat
         f"them (a narrow fov_y, a camera close by); raise limits.triangles if you mean it")
 
 
+@pytest.mark.slow
 def test_raising_limits_triangles_builds_what_was_counted():
     objects = [{"shape": "sphere", "radius": 1.0, "center": [0, 0, 0]},
                {"shape": "sphere", "radius": 1.0, "center": [3, 0, 0]}]

@@ -3,7 +3,6 @@ libpng's ``libpng error: ...`` (written by the library itself to fd 2)
 becomes the reason in the ``error:`` or ``warning:`` line of render,
 assemble, compare and explore; a failed removal names its path."""
 
-import os
 import subprocess
 import sys
 import textwrap
@@ -11,7 +10,7 @@ import textwrap
 import pytest
 import yaml
 
-from conftest import read_only, scene_dict
+from conftest import damage_pixels, read_only, scene_dict
 
 #: How long a command may take.
 COMMAND_SECONDS = 300
@@ -21,15 +20,6 @@ def cli(*args):
     return subprocess.run([sys.executable, "-m", "projrender", *map(str, args)], capture_output=True, text=True,
                           timeout=COMMAND_SECONDS)
 
-
-def damage_pixels(png):
-    """Zero 16 bytes of the image data, header and IEND whole (libpng then
-    reports a zlib error of the IDAT chunk)."""
-    data = bytearray(png.read_bytes())
-    at = data.rindex(b"IDAT") + 8
-    data[at:at + 16] = bytes(16)
-    png.with_suffix(".new").write_bytes(bytes(data))
-    os.replace(png.with_suffix(".new"), png)
 
 
 @pytest.fixture(scope="module")

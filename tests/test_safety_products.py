@@ -15,8 +15,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from click.testing import CliRunner
 
-from conftest import read_only, scene_dict, tree_state
+from conftest import damage_pixels, read_only, scene_dict, tree_state
+from projrender.apps.cli import main
 from projrender.output.atomic import TMP_MARKER
 from projrender.output.folder import LOCK_FILE
 
@@ -59,17 +61,6 @@ def rendered(tmp_path, made: Path) -> Path:
     shutil.copy(made / "c.yaml", tmp_path / "c.yaml")
     shutil.copytree(made / "out", tmp_path / "out", symlinks=True)
     return tmp_path / "out"
-
-
-def damage_pixels(png: Path) -> None:
-    """Zero 16 bytes of a PNG's image data (its header and IEND stay whole),
-    in a new file put in its place (the explorer's copy is a hard link of
-    the frame: damage in place would reach it too)."""
-    data = bytearray(png.read_bytes())
-    at = data.rindex(b"IDAT") + 8
-    data[at:at + 16] = bytes(16)
-    png.with_suffix(".new").write_bytes(bytes(data))
-    os.replace(png.with_suffix(".new"), png)
 
 
 def state(folder: Path) -> dict:
@@ -128,8 +119,9 @@ def test_explore_and_assemble_refuse_a_hostile_manifest(tmp_path, three_frames, 
     change, key = HOSTILE[case]
     edit_manifest(out, change)
     before = state(tmp_path)
-    for command in ("explore", "assemble"):
-        err = one_error(cli(command, out))
+    for command in ("explore", "assemble"):  # in this process: nothing here is printed by a C library
+        r = CliRunner().invoke(main, [command, str(out)])
+        err = one_error(subprocess.CompletedProcess([], r.exit_code, r.stdout, r.stderr))
         assert f"{out / 'manifest.json'}: not a projrender manifest ({key}" in err, err
         assert state(tmp_path) == before
 
