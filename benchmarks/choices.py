@@ -122,13 +122,14 @@ def mp4_presets(quick: bool, out: Path) -> list[Point]:
         reader = imageio_ffmpeg.read_frames(str(path))
         size = next(reader)["size"]
         squares, count = 0, 0  # frame by frame, in integers: the whole sweep in float64 would be gigabytes
+        fh, fw = frames[0].shape[:2]  # the panels and, under them, the label strip
         for frame, data in zip(frames, reader):
-            decoded = np.frombuffer(data, np.uint8).reshape(size[1], size[0], 3)[:h, :w]
+            decoded = np.frombuffer(data, np.uint8).reshape(size[1], size[0], 3)[:fh, :fw]
             squares += int(((decoded.astype(np.int32) - frame) ** 2).sum())
             count += 1
         if count != n:
             raise RuntimeError(f"the {preset} MP4 decodes to {count} frames, not {n}")
-        rms = math.sqrt(squares / (n * h * w * 3))
+        rms = math.sqrt(squares / (n * fh * fw * 3))
         points.append(Point("mp4", f"{preset} (RMS {rms:.2f})", t, path.stat().st_size / 1024,
                             "s per animation (encode)", "KiB per animation", default=preset == mp4_format.PRESET,
                             extra={"preset": preset, "rms_8bit": rms, "cpu_s": cpu, "frames": n,

@@ -50,6 +50,8 @@ THEMES = ("light", "dark")
 PANEL_SIZE = (480, 270)
 #: Width of a gallery figure sheet: the width of a two-panel frame, so sheets stay small.
 FIGURE_WIDTH_PX = 960
+#: The gallery's sheets are for a web page: a pixel is a CSS pixel (96 per inch).
+WEB_DPI = 96
 #: zlib level of the gallery's PNGs: they are checked in, so size matters more than speed.
 PNG_COMPRESSION = 9
 #: What gallery.md and index.json say made them.
@@ -85,7 +87,7 @@ def opening_comment(text: str) -> list[str]:
 
 def themed(raw: dict, theme: str, size: tuple[int, int], figure_width: int, config_dir: Path) -> dict:
     """A copy of the config mapping ``raw`` in ``theme`` with panels of ``size``
-    (width, height) and a figure sheet ``figure_width`` px wide; mesh paths made
+    (width, height) and a figure sheet ``figure_width`` px wide at WEB_DPI; mesh paths made
     absolute (a mapping's mesh paths start at the working directory)."""
     cfg = copy.deepcopy(raw)
     given = cfg.get("theme")
@@ -96,8 +98,8 @@ def themed(raw: dict, theme: str, size: tuple[int, int], figure_width: int, conf
         if isinstance(obj, dict) and "mesh" in obj and not Path(obj["mesh"]).is_absolute():
             obj["mesh"] = str(config_dir / obj["mesh"])
     cfg["image"] = {**(cfg.get("image") or {}), "width": size[0], "height": size[1]}
-    if cfg.get("figure") is not None:
-        cfg["figure"] = {**cfg["figure"], "width": f"{figure_width}px"}
+    if cfg.get("figure") is not None:  # a sheet for a web page: a pixel is a CSS pixel
+        cfg["figure"] = {**cfg["figure"], "width": f"{figure_width}px", "dpi": WEB_DPI}
     return cfg
 
 

@@ -231,7 +231,7 @@ def test_animations_decode_to_the_right_frame_count_and_size(tmp_path):
 def test_figure_sheet_has_the_right_grid(tmp_path):
     raw = batch_config(figure={"O": [0.0, 0.25, 0.5, 1.0], "columns": 3, "caption": "O = {O:.2f}", "dpi": 300})
     job = jobs.job_from_dict(raw, tmp_path)
-    path = figure_mod.render_figure(job)
+    path = figure_mod.render_figure(job).path
     sheet, spec = images.read_image(path)
     plan = arrange.figure_plan(job.config)
     layout = plan.layout
@@ -244,7 +244,8 @@ def test_figure_sheet_has_the_right_grid(tmp_path):
         x, y = arrange.figure_cell_origin(i, layout)
         expected = images.encode_srgb8(renderer.render_config(job, figure_mod.figure_cell_config(cfg, plan), -1).image)
         np.testing.assert_array_equal(sheet[y:y + 54, x:x + 192], expected)
-        caption = sheet[y + 54:y + 54 + layout.strip, x:x + 192]
+        top = y + 54 + layout.label_strip  # under the frame and its matrix
+        caption = sheet[top:top + layout.strip, x:x + 192]
         assert caption.max() > 150  # the caption's text
     # the last row's one cell is centred; the rest of the sheet is background
     assert arrange.figure_cell_origin(3, layout)[0] == arrange.figure_cell_origin(1, layout)[0]

@@ -325,7 +325,8 @@ def test_svg_parses_and_its_lines_end_where_the_raster_draws_them(make_job):
     assert root.get("data-projrender-digest") == job.digest
     ns = {"s": "http://www.w3.org/2000/svg"}
     groups = root.findall("s:g", ns)
-    assert len(groups) == 2 and groups[1].get("transform") == "translate(200 0)"
+    # two panels, and the label strip under them when the plan moved the matrix there (a 200x120 panel)
+    assert len(groups) == 2 + (frame.strip is not None) and groups[1].get("transform") == "translate(200 0)"
     lines = [[float(line.get(k)) for k in ("x1", "y1", "x2", "y2")] for line in groups[1].findall("s:line", ns)]
     # the rays (opaque: vectors; the translucent edges and misses are raster patches), clipped as the
     # raster clips them; a ray the sphere hides in part is its visible runs, each on the clipped segment

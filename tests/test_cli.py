@@ -282,7 +282,7 @@ def test_matrix_latex_is_complete_math(matrix_render, env, opening, closing):
     assert math.startswith(opening) and math.rstrip().endswith(closing) and _balanced(math)
     assert math.count("\\begin{") == math.count("\\end{")
     O = manifest["frames"][1]["cameras"]["primary"]["O"]
-    assert f"P(O = {O:.2f})" in math and "d = " in math.replace("&", "")
+    assert f"P(O = {O:.3f})" in math and "d = " in math.replace("&", "")  # --digits 3 reaches O too
     body = math[math.index("matrix}") + len("matrix}"):math.index("\\end{")]
     rows = [row for row in body.split("\\\\")]
     assert len(rows) == 4 and all(row.count("&") == 3 for row in rows)

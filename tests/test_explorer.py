@@ -19,6 +19,7 @@ from conftest import chromium
 
 import projrender
 from projrender.output import images
+from projrender.pipeline import jobs, renderer
 from projrender.products import explorer
 
 #: The page stacks the PNGs at 1:1 in sRGB; decoded screenshot pixels may differ by this much (8-bit levels).
@@ -94,11 +95,13 @@ def test_each_toggle_changes_exactly_its_layer(site, tmp_path):
     frame, _ = images.read_image(site / "frames" / "frame_0002.png")
     h, w = frame.shape[:2]
     cases = [[layer] for layer in explorer.present_layers(config_data(site))] + [["rays", "markers"]]
+    render = jobs.job_from_dict(CONFIG)
     for hidden in cases:
         off = CONFIG
         for layer in hidden:
             off = explorer.config_without(off, layer)
-        expected = np.asarray(projrender.frame(off, 2)).astype(int)
+        job = jobs.job_from_dict(off, scene_of=render)  # its labels where the render's plan puts them
+        expected = images.encode_srgb(renderer.render_frame(job, 2).image).astype(int)
         shot = screenshot(site, f"#frame=2&hide={','.join(hidden)}&chrome=0", tmp_path)
         assert np.abs(shot[:h, :w] - expected).max() <= SCREENSHOT_TOLERANCE, hidden
 
@@ -123,13 +126,16 @@ def test_the_page_needs_nothing_outside_its_folder(site):
 
 
 def test_each_layer_off_is_the_render_without_it(site):
-    """Frame + a layer's patch = the frame rendered with that overlay off, for every layer; the patch
-    covers only the pixels that differ."""
+    """Frame + a layer's patch = the frame rendered with that overlay off, for every layer, its labels
+    where the render's plan puts them (switching an overlay off moves no label); the patch covers only
+    the pixels that differ."""
     data = json.loads((site / "explorer" / "data.js").read_text().split("=", 1)[1].rstrip(";\n"))
     assert {"rays", "markers", "view_volume", "image_plane", "virtual_eye", "labels", "matrix"} == set(data["layers"])
     frame, _ = images.read_image(site / "frames" / "frame_0002.png")
+    render = jobs.job_from_dict(CONFIG)
     for layer in data["layers"]:
-        expected = np.asarray(projrender.frame(explorer.config_without(CONFIG, layer), 2)).astype(int)
+        off = jobs.job_from_dict(explorer.config_without(CONFIG, layer), scene_of=render)
+        expected = images.encode_srgb(renderer.render_frame(off, 2).image).astype(int)
         composed = frame.astype(int).copy()
         patch = data["frames"][2]["patches"].get(layer)
         if patch is None:
@@ -165,7 +171,7 @@ def test_view_shows_one_panel(site, tmp_path):
     frame, _ = images.read_image(site / "frames" / "frame_0000.png")
     shot = screenshot(site, "#frame=0&view=observer&chrome=0", tmp_path)
     w, h = CONFIG["image"]["width"], CONFIG["image"]["height"]
-    assert np.abs(shot[:h, :w] - frame[:, w:2 * w]).max() <= SCREENSHOT_TOLERANCE
+    assert np.abs(shot[:h, :w] - frame[:h, w:2 * w]).max() <= SCREENSHOT_TOLERANCE  # the panel, not the strip
     assert (shot[h:, :] == shot[h, 0]).all() and (shot[:, w:] == shot[0, w]).all()
 
 

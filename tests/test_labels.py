@@ -39,8 +39,10 @@ def check_layout(frame: renderer.Frame, width: int, height: int) -> int:
     for name, layout in frame.layout.items():
         boxes = [tuple(r["box"]) for r in layout.records]
         assert boxes == layout.boxes(), name  # every placed label was drawn where it was placed
+        # the label strip spans the frame under the panels, at its own height
+        w, h = (frame.image.shape[1], frame.strip[1]) if name == "strip" else (width, height)
         for i, a in enumerate(boxes):
-            assert 0 <= a[0] < a[2] <= width and 0 <= a[1] < a[3] <= height, (name, a)
+            assert 0 <= a[0] < a[2] <= w and 0 <= a[1] < a[3] <= h, (name, a)
             for b in boxes[i + 1:]:
                 assert not labels.overlaps(a, b), (name, a, b)
             for b in layout.obstacles:
@@ -176,7 +178,8 @@ def test_the_matrix_backdrop_is_dark_on_a_white_scene(make_job):
     """The dark theme's matrix box over white: 0.55 opacity blended in linear
     light used to leave it light grey (sRGB 0.70); now at least the theme's
     matrix opacity, and whatever the contrast needs beyond it."""
-    frame = renderer.render_frame(make_job(raw=labelled_raw([1.0, 1.0, 1.0], "dark")), 0)
+    raw = labelled_raw([1.0, 1.0, 1.0], "dark", width=960, height=540)  # room for it in its panel
+    frame = renderer.render_frame(make_job(raw=raw), 0)
     record = next(r for r in frame.layout["observer"].records if r["kind"] == "matrix")
     x0, y0, x1, y1 = record["box"]
     corner = images.encode_srgb(frame.panels["observer"], 8)[y0 + 1, x0 + 1]  # padding: no glyph there
@@ -336,7 +339,8 @@ def test_the_virtual_eye_label_and_the_matrix_both_find_a_place(name, size, tmp_
     job = example_job(ROOT / "configs" / f"{name}.yaml", *size, tmp_path)
     frame = renderer.render_frame(job, 1)
     layout = frame.layout["observer"]
-    kinds = [r["kind"] for r in layout.records]
+    strip = frame.layout.get("strip")  # where the plan moves a matrix that would hide too much of a panel
+    kinds = [r["kind"] for r in layout.records + (strip.records if strip else [])]
     assert "virtual_eye" in kinds and "matrix" in kinds, layout.dropped
-    assert not [d for d in layout.dropped if d["kind"] != "ray"]
+    assert not [d for d in layout.dropped + (strip.dropped if strip else []) if d["kind"] != "ray"]
     check_layout(frame, *size)

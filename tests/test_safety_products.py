@@ -186,7 +186,7 @@ def test_a_failed_vector_figure_leaves_the_old_figure(tmp_path, monkeypatch):
     from projrender.apps import api
     from projrender.output.formats import VECTORS
 
-    raw = scene_dict(width=32, height=24, frames=2, figure={"O": [0, 1], "width": 300, "vector": ["svg"]})
+    raw = scene_dict(width=32, height=24, frames=2, figure={"O": [0, 1], "width": 1200, "vector": ["svg"]})
     out = tmp_path / "out"
     api.render(raw, out)
     before = {p.name: p.read_bytes() for p in out.glob("figure.*")}

@@ -57,13 +57,13 @@ def test_sheet_fits_16_9_for_2_to_12_cells(frame, width):
         if width is not None:
             assert (layout.width, layout.height) == (2000, 1125)
         h, w = layout.cell
-        boxes = [(x, y, x + w, y + h + layout.strip) for x, y in layout.origins]
+        boxes = [(x, y, x + w, y + h + layout.label_strip + layout.strip) for x, y in layout.origins]
         for i, (x0, y0, x1, y1) in enumerate(boxes):
             assert 0 <= x0 and 0 <= y0 and x1 <= layout.width and y1 <= layout.height, (n, i, layout)
             for b in boxes[:i]:
                 assert not (x0 < b[2] and b[0] < x1 and y0 < b[3] and b[1] < y1), (n, i)
         # the frames fill the sheet: no 3858x386 strip padded with black
-        filled = n * w * (h + layout.strip) / (layout.width * layout.height)
+        filled = n * w * (h + layout.label_strip + layout.strip) / (layout.width * layout.height)
         assert filled > 0.3, (n, layout)
 
 
@@ -72,7 +72,7 @@ def assert_sound(layout, aspect):
     strips) lie inside it without overlapping."""
     assert abs(layout.width / layout.height - aspect) <= aspect / layout.height + 1 / layout.height
     h, w = layout.cell
-    boxes = [(x, y, x + w, y + h + layout.strip) for x, y in layout.origins]
+    boxes = [(x, y, x + w, y + h + layout.label_strip + layout.strip) for x, y in layout.origins]
     for i, (x0, y0, x1, y1) in enumerate(boxes):
         assert 0 <= x0 and 0 <= y0 and x1 <= layout.width and y1 <= layout.height, (i, layout)
         for b in boxes[:i]:
@@ -103,7 +103,7 @@ def test_any_sheet_is_sound(n, width, height, panels, layout, aspect, sheet, col
 def test_a_row_of_wide_frames_is_not_a_thin_strip():
     """The issue's case: three 1920x540 frames came out 3858x386."""
     layout = plan_of({"O": [0, 0.5, 1]}, width=960, height=540).layout
-    assert layout.columns == 1 and layout.rows == 3
+    assert layout.rows >= 2 and layout.columns * layout.rows >= 3
     assert layout.width / layout.height == pytest.approx(16 / 9, rel=1e-3)
 
 
@@ -130,7 +130,7 @@ def test_a_sheet_without_room_for_its_frames_is_a_config_error(figure, tmp_path)
 def test_rendered_sheet_has_the_width_and_dpi(tmp_path):
     job = jobs.job_from_dict(figure_raw({"O": [0, 1], "width": "4in", "dpi": 64, "caption_size": "9pt"}),
                                  tmp_path)
-    sheet, spec = images.read_image(figure_mod.render_figure(job))
+    sheet, spec = images.read_image(figure_mod.render_figure(job).path)
     assert sheet.shape[1] == 4 * 64 and sheet.shape[0] == 144
     assert spec.getattribute("XResolution") == 64 and spec.getattribute("ResolutionUnit") == "inch"
 
@@ -145,10 +145,11 @@ def test_caption_text_height_is_points_times_dpi_over_72(tmp_path):
     job = jobs.job_from_dict(figure_raw(figure), tmp_path)
     plan = arrange.figure_plan(job.config)
     assert plan.layout.caption_px == 30 * 96 / 72 == 40
-    sheet, _ = images.read_image(figure_mod.render_figure(job))
+    sheet, _ = images.read_image(figure_mod.render_figure(job).path)
     x, y = arrange.figure_cell_origin(0, plan.layout)
     h, w = plan.layout.cell
-    strip = spaces.srgb_to_linear(sheet[y + h:y + h + plan.layout.strip, x:x + w, 1] / 255.0)
+    top = y + h + plan.layout.label_strip  # under the frame and its matrix
+    strip = spaces.srgb_to_linear(sheet[top:top + plan.layout.strip, x:x + w, 1] / 255.0)
     colours = colours_mod.theme_colours(job.config.theme)
     bg, ink = float(colours.figure_background[1]), float(colours.text[1])
     coverage = (strip - bg) / (ink - bg)  # the caption is the theme's text over its background in linear light
@@ -160,13 +161,17 @@ def test_caption_text_height_is_points_times_dpi_over_72(tmp_path):
 
 
 def test_text_defaults_to_the_readable_minimum():
+    """A sheet of a stated width is read at that size: its text defaults to
+    min_text (7 pt) at the sheet's dpi; a sheet of frames at their own size
+    fills the screen: 1/40 of its height, if that is more."""
     for n in (2, 5, 12):
         plan = plan_of({"O": [i / (n - 1) for i in range(n)], "width": "13.33in", "dpi": 150})
-        readable = math.ceil(plan.layout.height * arrange.MIN_TEXT_SHARE)
-        assert plan.readable_px == readable == 29
-        assert plan.layout.caption_px == readable
+        assert plan.readable_px == plan.least_px == math.ceil(7 * 150 / 72) == 15
+        assert plan.layout.caption_px == 15
     plan = plan_of({"O": [0, 1], "width": "13.33in", "dpi": 150, "text_size": "20pt"})
     assert plan.text_px == round(20 * 150 / 72)
+    plan = plan_of({"O": [0, 0.5, 1], "dpi": 150}, width=960, height=540)
+    assert plan.readable_px == max(15, math.ceil(plan.layout.height * arrange.MIN_TEXT_SHARE)) > 15
 
 
 def test_text_below_the_readable_minimum_is_a_warning(tmp_path, caplog):
@@ -175,8 +180,8 @@ def test_text_below_the_readable_minimum_is_a_warning(tmp_path, caplog):
     with caplog.at_level(logging.WARNING, logger="projrender"):
         logging.getLogger("projrender").propagate = True
         figure_mod.render_figure(job)
-    assert any("figure.caption_size: 2pt is" in r.getMessage() and "lecture hall" in r.getMessage()
-               for r in caplog.records)
+    assert any(r.getMessage().startswith("figure: captions drawn at 2 px (2.0 pt), below the readable 11 px (11.0 pt")
+               for r in caplog.records), [r.getMessage() for r in caplog.records]
 
 
 # ------------------------------------------------------------------ colour range
@@ -208,13 +213,23 @@ def test_ray_colour_range_is_the_sweeps_robust_percentiles(tmp_path):
     # (where no text box of the panel covers it)
     frame, _ = images.read_image(tmp_path / frame_records.frame_files(job.config, len(job.frames), 2)["frame"])
     boxes = [r["box"] for r in renderer.render_frame(job, 2).layout["primary"].records]
+    # the scale runs over the stretch of viridis that has 3:1 contrast against the (dark) background:
+    # found here by scanning matplotlib's viridis with WCAG's formula
+    from matplotlib import colormaps
+    bg = spaces.srgb_to_linear(np.asarray(job.config.scene.background, float)) @ [0.2126, 0.7152, 0.0722]
+    us = np.linspace(0, 1, 256)
+    ys = spaces.srgb_to_linear(colormaps["viridis"](us)[:, :3]) @ [0.2126, 0.7152, 0.0722]
+    readable = us[(np.maximum(ys, bg) + 0.05) / (np.minimum(ys, bg) + 0.05) >= 3.0]
+    a, b = readable.min(), readable.max()  # one stretch: viridis' luminance rises along it
+    assert sidecars[2]["color"]["colormap_stretch"] == pytest.approx([a, b])
     shown = 0
     for r in sidecars[2]["rays"]:
         x, y = r["pixel"]
         if r["distance"] is None or any(b[0] <= x <= b[2] and b[1] <= y <= b[3] for b in boxes):
             continue
         shown += 1
-        want = colours_mod.colormap_rgba("viridis", np.array([r["distance"]]), *expected)[0, :3]
+        u = np.clip((r["distance"] - expected[0]) / (expected[1] - expected[0]), 0, 1)
+        want = spaces.srgb_to_linear(colormaps["viridis"](a + u * (b - a))[:3])
         col, row = (int(v) for v in r["pixel"])
         got = spaces.srgb_to_linear(frame[row, col, :3] / 255.0)
         np.testing.assert_allclose(got, want, atol=0.02)
@@ -304,7 +319,7 @@ def test_a_light_theme_sheet_is_white_with_dark_captions(tmp_path):
     raw = figure_raw({"O": [0, 1], "width": "6in", "dpi": 96, "caption": "O = {O:.2f}"})
     raw["theme"] = "light"
     job = jobs.job_from_dict(raw, tmp_path)
-    sheet, _ = images.read_image(figure_mod.render_figure(job))
+    sheet, _ = images.read_image(figure_mod.render_figure(job).path)
     plan = arrange.figure_plan(job.config)
     x, y = arrange.figure_cell_origin(0, plan.layout)
     h, w = plan.layout.cell

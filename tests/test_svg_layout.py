@@ -62,9 +62,11 @@ def test_no_two_texts_overlap_in_the_browsers_layout_of_the_svg(path, size, tmp_
     raw.setdefault("output", {}).update(vector=["svg"], aovs=[], animation=[])
     raw.pop("figure", None)
     job = jobs.job_from_dict(raw, tmp_path / "out", base_dir=ROOT)
-    record = frame_write.write_frame(job, renderer.render_frame(job, 1))
+    frame = renderer.render_frame(job, 1)
+    record = frame_write.write_frame(job, frame)
     panels = browser_boxes(job.out_dir / record["files"]["vector"], tmp_path)
-    assert len(panels) == len(job.config.panels) and any(panels)
+    # a group per panel, and one for the label strip under them when the plan made one
+    assert len(panels) == len(job.config.panels) + (frame.strip is not None) and any(panels)
     for boxes in panels:
         for i, a in enumerate(boxes):
             for b in boxes[i + 1:]:

@@ -70,7 +70,7 @@ def grid(tmp_path_factory):
     job = jobs.job_from_dict(grid_config(), tmp_path_factory.mktemp("grid") / "out")
     frame = renderer.render_frame(job, 0)
     record = frame_write.write_frame(job, frame)
-    doc = document.frame_document(frame.vectors, (180, 320), job.config.layout, job.digest)
+    doc = document.frame_document(frame.vectors, (180, 320), job.config.layout, job.digest, strip=frame.strip)
     return job, frame, record, doc
 
 
@@ -79,11 +79,12 @@ def png_pixels(path) -> np.ndarray:
 
 
 def chromium_pixels(svg_path, width: int, height: int, tmp) -> np.ndarray:
-    """The SVG as Chromium draws it at 100 % (device scale 1, sRGB), (height, width, 3)."""
+    """The SVG as Chromium draws it at 100 % (device scale 1, sRGB), placed at
+    ``width`` x ``height`` CSS pixels (its viewBox, whatever its physical size), (height, width, 3)."""
     page = tmp / f"{svg_path.stem}.html"
     page.write_text('<!DOCTYPE html><html><head><style>html,body{margin:0;padding:0;overflow:hidden;'
                     f'background:#fff}}</style></head><body><img src="{svg_path.as_uri()}" '
-                    'style="display:block"></body></html>')
+                    f'style="display:block;width:{width}px;height:{height}px"></body></html>')
     shot = tmp / f"{svg_path.stem}.chromium.png"
     chromium(["--hide-scrollbars", "--force-device-scale-factor=1", "--force-color-profile=srgb",
               f"--screenshot={shot}", f"--window-size={width},{height + WINDOW_SLACK_PX}", page.as_uri()],
@@ -94,11 +95,12 @@ def chromium_pixels(svg_path, width: int, height: int, tmp) -> np.ndarray:
     return pixels[:height]
 
 
-def poppler_pixels(pdf_path, width: int, height: int, tmp) -> np.ndarray:
-    """The PDF as poppler's pdftoppm draws it, at PDF_SUPERSAMPLE x and box-filtered
-    to the page's pixel size in linear light, (height, width, 3) 8-bit sRGB."""
+def poppler_pixels(pdf_path, width: int, height: int, tmp, dpi: int = 96) -> np.ndarray:
+    """The PDF as poppler's pdftoppm draws it, at PDF_SUPERSAMPLE x ``dpi``
+    (the document's) and box-filtered to the page's pixel size in linear
+    light, (height, width, 3) 8-bit sRGB."""
     out = tmp / f"{pdf_path.stem}.poppler"
-    subprocess.run(["pdftoppm", "-r", str(pdf_format.PDF_DPI * PDF_SUPERSAMPLE), "-png", "-singlefile",
+    subprocess.run(["pdftoppm", "-r", str(dpi * PDF_SUPERSAMPLE), "-png", "-singlefile",
                     str(pdf_path), str(out)], check=True, capture_output=True, timeout=120)
     big = iio.imread(f"{out}.png")[..., :3] / 255.0
     k = PDF_SUPERSAMPLE
@@ -111,7 +113,8 @@ def text_boxes(svg_path, pad: int = TEXT_PAD) -> np.ndarray:
     """(H, W) bool: the box of every <text> of the SVG (measured with the
     font and size it names), grown by ``pad``."""
     root = ElementTree.parse(svg_path).getroot()
-    inside = np.zeros((int(root.get("height")), int(root.get("width"))), bool)
+    _, _, width, height = (int(v) for v in root.get("viewBox").split())
+    inside = np.zeros((height, width), bool)
     fonts = {family: font for font, family in document.FAMILIES.items()}
     for g in root.findall("s:g", SVG_NS):
         ox, oy = (float(v) for v in re.fullmatch(r"translate\((\S+) (\S+)\)", g.get("transform")).groups())
@@ -273,11 +276,15 @@ def test_svg_structure_text_and_embedded_fonts(grid):
     source = (job.out_dir / record["files"]["vector"]).read_text()
     root = ElementTree.fromstring(source)
     assert root.get("data-projrender-digest") == job.digest
-    assert (root.get("width"), root.get("height")) == ("640", "360")
+    # 640 x 360 px of panels (and the label strip under them) at the default 96 dpi: 0.75 pt a pixel
+    # on paper, the viewBox in pixels
+    height = 360 + (frame.strip[1] if frame.strip else 0)
+    assert (root.get("width"), root.get("height"), root.get("viewBox")) == \
+           ("480pt", f"{height * 0.75:g}pt", f"0 0 640 {height}")
     clips = {c.get("id"): c.find("s:rect", SVG_NS) for c in root.iter("{http://www.w3.org/2000/svg}clipPath")}
     groups = root.findall("s:g", SVG_NS)
-    assert len(groups) == 4
-    for g in groups:
+    assert len(groups) == 4 + (frame.strip is not None)
+    for g in groups[:4]:
         rect = clips[re.fullmatch(r"url\(#(.+)\)", g.get("clip-path")).group(1)]
         assert [rect.get(k) for k in ("x", "y", "width", "height")] == ["0", "0", "320", "180"]
     texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
@@ -334,9 +341,12 @@ def test_resume_checks_the_pdf(make_job):
 
 @pytest.mark.browser
 def test_figure_sheet_as_svg_and_pdf_matches_its_png(make_job, tmp_path):
-    raw = scene_dict(width=120, height=68, figure={"O": [0.0, 1.0], "vector": ["svg", "pdf"]})
+    # text of the size the thresholds were measured at (11 px): the glyph advances of a browser and of
+    # FreeType's hinted raster part by a pixel or two over a 29-px caption
+    raw = scene_dict(width=120, height=68, figure={"O": [0.0, 1.0], "vector": ["svg", "pdf"]},
+                     overlay={"labels": {"min_text": "2.6pt"}})
     job = make_job(raw=raw)
-    png_path = figure_mod.render_figure(job)
+    png_path = figure_mod.render_figure(job).path
     png = png_pixels(png_path)
     h, w = png.shape[:2]
     svg_path, pdf_path = png_path.with_suffix(".svg"), png_path.with_suffix(".pdf")
@@ -346,7 +356,8 @@ def test_figure_sheet_as_svg_and_pdf_matches_its_png(make_job, tmp_path):
     texts = [t.text for t in ElementTree.parse(svg_path).getroot().iter("{http://www.w3.org/2000/svg}text")]
     assert "O = 0.00" in texts and "O = 1.00" in texts  # the captions, as text
     text = text_boxes(svg_path)
-    for drawn in (chromium_pixels(svg_path, w, h, tmp_path), poppler_pixels(pdf_path, w, h, tmp_path)):
+    dpi = job.config.figure.dpi  # poppler at the sheet's dpi draws it on the PNG's pixel grid
+    for drawn in (chromium_pixels(svg_path, w, h, tmp_path), poppler_pixels(pdf_path, w, h, tmp_path, dpi)):
         a = agreement(drawn, png, text)
         assert a["outside_share"] <= OUTSIDE_TEXT_SHARE and a["outside_mean"] <= OUTSIDE_TEXT_MEAN, a
         assert a["text_share"] <= TEXT_SHARE and a["text_mean"] <= TEXT_MEAN, a

@@ -191,7 +191,7 @@ def render(config: str | Path | Mapping, out: str | Path | None = None, frames=N
             raise ConfigError(f"{job.source}: --figure: the config has no figure section")
         prepare_output(job.out_dir, label)
         with output_lock(job.out_dir, wait=wait):
-            path = render_figure(job)
+            path = render_figure(job).path
         return Rendered(job.out_dir, {}, [], job.config, None, path)
     summary = render_sweep(job, frames=chosen, shard=part, workers=workers, executor=executor, scheduler=scheduler,
                            threads=threads, force=force, wait=wait, out_label=label,

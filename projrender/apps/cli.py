@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import math
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -16,6 +17,7 @@ import click
 import numpy as np
 
 from ..batch.assemble import assemble as assemble_folder
+from ..batch.finish import figure_files
 from ..errors import ConfigError, Interrupted, NonFiniteColour, WorkerDied
 from ..pipeline.jobs import Job, load_frames
 from ..pipeline.records import frame_matrices, projection_record
@@ -119,6 +121,7 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, al
     Exit status: 0 done, 1 stopped (a dead worker, a failed write: run again
     to finish), 2 bad input, 130 interrupted."""
     _setup_logging(quiet)
+    t0 = time.perf_counter()
     try:
         result = api.render(config, out, frames, workers, quiet, shard=shard, threads=threads, executor=executor,
                             scheduler=scheduler, force=force, wait=wait, figure_only=figure_only,
@@ -131,27 +134,51 @@ def render(config, out, frames, shard, workers, threads, executor, scheduler, al
         _fail(str(exc))
     except (WorkerDied, NonFiniteColour, OSError) as exc:
         _fail(str(exc), EXIT_FAILED)
-    summary = result.summary
     if quiet:
         return
-    if summary is None:
-        click.echo(f"figure -> {result.figure} ({figure_description(result.config)})")
+    if result.summary is None:
+        click.echo(f"figure -> {result.figure} ({figure_description(result.config)}) "
+                   f"in {time.perf_counter() - t0:.1f} s")
+        for path in figure_files(result.figure, result.config)[1:]:
+            click.echo(f"{path.name} -> {path}")
         return
+    _print_summary(result)
+
+
+def _print_summary(result: api.Rendered) -> None:
+    """``render``'s summary: the counts and the whole time; the time of each
+    step (the frames with their rate, the animations, the figure, the
+    explorer); then every product, "(up to date)" when kept from before."""
+    summary = result.summary
     plural = "s" if summary.threads != 1 else ""
     threads = f"{summary.threads} tracing thread{plural} per process" if summary.threads else \
         "each worker's own tracing threads"
     click.echo(f"{summary.rendered} frames rendered, {summary.skipped} already done, in {summary.seconds:.1f} s "
-               f"with {threads} "
-               f"-> {summary.out_dir} (manifest: {summary.manifest})")
-    for fmt, a in summary.animations.items():
-        preview = ""
-        if fmt == "gif":
-            preview = (f"; a preview: text {gif_text_px(result.config, a['width']):.0f} px high, "
-                       f"use the MP4 or the frames for slides")
-        click.echo(f"{fmt}: {summary.out_dir / a['file']} ({a['width']}x{a['height']}, {a['frames']} frames, "
-                   f"{a['bytes'] / 1e6:.1f} MB{preview})")
-    if summary.figure is not None:
-        click.echo(f"figure: {summary.figure} ({figure_description(result.config)})")
+               f"with {threads} -> {summary.out_dir}")
+    rate = summary.frames_per_second
+    steps = [f"{name} {seconds:.1f} s" + ((f" ({rate:.2f} frames/s)" if rate else " (none rendered)")
+                                          if name == "frames" else "")
+             for name, seconds in summary.steps.items()]
+    click.echo("time: " + ", ".join(steps))
+    animations = {summary.out_dir / a["file"]: (fmt, a) for fmt, a in summary.animations.items()}
+    for path, written in summary.products.items():
+        kept = "" if written else " (up to date)"
+        if path in animations:
+            fmt, a = animations[path]
+            preview = ""
+            if fmt == "gif":
+                preview = (f"; a preview: text {gif_text_px(result.config, a['width']):.0f} px high, "
+                           f"use the MP4 or the frames for slides")
+            click.echo(f"{fmt}: {path} ({a['width']}x{a['height']}, {a['frames']} frames, "
+                       f"{a['bytes'] / 1e6:.1f} MB{preview}){kept}")
+        elif path == summary.figure:
+            click.echo(f"figure: {path} ({figure_description(result.config)}){kept}")
+        elif path == summary.explorer:
+            click.echo(f"explorer: {path}{kept}")
+        elif path == summary.manifest:
+            click.echo(f"manifest: {path}")
+        else:  # the figure's vector files
+            click.echo(f"{path.name}: {path}{kept}")
 
 
 @main.command()
@@ -181,8 +208,14 @@ def assemble(folder, animation, fps, wait, quiet):
         sys.exit(EXIT_INTERRUPTED)
     if not quiet:
         click.echo(f"{result.frames} frames -> {result.manifest}")
+        seconds = result.products.seconds if result.products is not None else {}
+        if seconds:
+            click.echo("time: " + ", ".join(f"{name} {t:.1f} s" for name, t in seconds.items()))
         for fmt, a in result.animations.items():
             click.echo(f"{fmt}: {folder / a['file']} ({a['width']}x{a['height']}, {a['bytes'] / 1e6:.1f} MB)")
+        explorer = result.products.explorer if result.products is not None else None
+        if explorer is not None:
+            click.echo(f"explorer: {explorer}")
 
 
 @main.command()
@@ -282,7 +315,7 @@ def _frustum_option(ctx, param, value):
 
 
 #: What ``matrix`` says of the focus when no config gives it.
-FOCUS_NOTE_DEFAULT = ("focus d = 1, the report's blend (no --config, no --focus); render uses each camera's "
+FOCUS_NOTE_DEFAULT = ("focus d = {d}, the report's blend (no --config, no --focus); render uses each camera's "
                       "focus, eye to target by default: give --focus D, or --config FILE --frame K")
 
 
@@ -301,7 +334,8 @@ FOCUS_NOTE_DEFAULT = ("focus d = 1, the report's blend (no --config, no --focus)
 @click.option("--near-scale", type=click.Choice(projection.NEAR_SCALE_MODES), default="focus", show_default=True)
 @click.option("--format", "fmt", type=click.Choice(["text", "json", "latex"]), default="text", show_default=True)
 @click.option("--digits", type=click.IntRange(0, 17),
-              help="Decimals of each entry (latex, default 4) or significant digits (text, default 6).")
+              help="Of every number printed: decimals (latex; default: entries 4) or significant digits "
+                   "(text; default: entries 6); json keeps every digit.")
 @click.option("--latex-env", type=click.Choice(matrixtext.LATEX_ENVS), default="display", show_default=True,
               help="display \\[ \\], inline $ $, equation or align.")
 def matrix(config, frame, camera, O, fov_y, aspect, frustum, near, far, focus, near_scale, fmt, digits, latex_env):
@@ -320,7 +354,7 @@ def matrix(config, frame, camera, O, fov_y, aspect, frustum, near, far, focus, n
     if fov_y is not None and aspect is None:
         _fail("--fov-y needs --aspect (width / height)")
     O = 0.0 if O is None else O
-    note = FOCUS_NOTE_DEFAULT if focus is None else f"focus d = {focus:g} (--focus)"
+    given_focus = focus
     focus = 1.0 if focus is None else focus
     try:
         if frustum is not None:
@@ -332,35 +366,41 @@ def matrix(config, frame, camera, O, fov_y, aspect, frustum, near, far, focus, n
         m = projection.blended(fr, O, focus, near_scale)
     except ValueError as exc:
         _fail(str(exc))
-    record = {**projection_record(m, m, O, focus, near_scale), "focus_note": note,
+    record = {**projection_record(m, m, O, focus, near_scale), "focus_note": None,  # written by _print_matrix
               "frustum": {"left": fr.left, "right": fr.right, "bottom": fr.bottom, "top": fr.top,
                           "near": fr.near, "far": None if fr.infinite else fr.far}}
-    _print_matrix(fmt, record, f"{matrixtext.matrix_name(O)}, d = {focus:g}, near_scale = {near_scale}", "eye",
-                  digits, latex_env)
+
+    def header(n: matrixtext.Numbers) -> str:
+        return f"{matrixtext.matrix_name(O, number=n.parameter)}, d = {n(focus)}, near_scale = {near_scale}"
+
+    def note(n: matrixtext.Numbers) -> str:
+        return FOCUS_NOTE_DEFAULT.format(d=n(1.0)) if given_focus is None else f"focus d = {n(given_focus)} (--focus)"
+
+    _print_matrix(fmt, record, header, note, "eye", digits, latex_env)
 
 
-def _digits(digits: int | None, default: int) -> int:
-    return default if digits is None else digits
-
-
-def _print_matrix(fmt: str, record: dict, header: str, space: str, digits: int | None, env: str,
+def _print_matrix(fmt: str, record: dict, header, note, space: str, digits: int | None, env: str,
                   oblique=None) -> None:
-    """``matrix``'s output of a record (O, focus, focus_note, clip_from_eye,
-    center_of_projection in ``space``, ...): JSON, LaTeX, or text under ``header``."""
-    m, note = np.array(record["clip_from_eye"]), record["focus_note"]
+    """``matrix``'s output of a record (O, focus, clip_from_eye,
+    center_of_projection in ``space``, ...): JSON (with the ``note``, all
+    digits), LaTeX, or text under the ``header``; ``header`` and ``note``
+    write their numbers with the ``matrixtext.Numbers`` they are given, so
+    --digits reaches every number printed."""
+    m = np.array(record["clip_from_eye"])
+    number = matrixtext.Numbers(latex=fmt == "latex", digits=digits)
     if fmt == "json":
-        click.echo(dumps(record, indent=2))
+        click.echo(dumps(dict(record, focus_note=note(matrixtext.Numbers())), indent=2))
     elif fmt == "latex":
-        click.echo(matrixtext.latex(m, record["O"], record["focus"], digits=_digits(digits, matrixtext.DEFAULT_DIGITS),
-                                    env=env, oblique=oblique, comments=[note]))
+        click.echo(matrixtext.latex(m, record["O"], record["focus"], digits=digits, env=env, oblique=oblique,
+                                    comments=[note(number)]))
     else:
-        click.echo(header)
-        click.echo(note)
-        for line in matrixtext.text(m, _digits(digits, 6)):
+        click.echo(header(number))
+        click.echo(note(number))
+        for line in matrixtext.text(m, number.digits):
             click.echo(line)
         cop = record["center_of_projection"]
         click.echo(f"centre of projection ({space}): " + ("at infinity" if cop is None
-                                                         else "(" + ", ".join(f"{x:.6g}" for x in cop) + ")"))
+                                                         else "(" + ", ".join(number(x) for x in cop) + ")"))
 
 
 def _matrix_of_config(config: Path, frame: int, camera: str, fmt: str, digits: int | None, env: str) -> None:
@@ -376,9 +416,14 @@ def _matrix_of_config(config: Path, frame: int, camera: str, fmt: str, digits: i
         _fail(f"--camera: {config} has no camera {camera!r} (cameras: {', '.join(cfg.cameras)})")
     rec = frame_matrices(cfg)[camera]
     oblique, how = matrixtext.camera_extras(cfg.cameras[camera])
-    note = f"frame {frame} of {config}, camera {camera}: focus d = {rec['focus']:g} ({how})"
-    header = (f"clip_from_eye = {matrixtext.matrix_name(rec['O'], oblique)}, d = {rec['focus']:g}, "
-              f"near_scale = {rec['near_scale']}" + (f", oblique shear {oblique[0]:g} deg x {oblique[1]:g}"
-                                                     if oblique else ""))
-    _print_matrix(fmt, dict(rec, config=str(config), frame=frame, camera=camera, focus_note=note), header, "world",
+
+    def note(n: matrixtext.Numbers) -> str:
+        return f"frame {frame} of {config}, camera {camera}: focus d = {n(rec['focus'])} ({how})"
+
+    def header(n: matrixtext.Numbers) -> str:
+        return (f"clip_from_eye = {matrixtext.matrix_name(rec['O'], oblique, n.parameter)}, d = {n(rec['focus'])}, "
+                f"near_scale = {rec['near_scale']}" + (f", oblique shear {n(oblique[0])} deg x {n(oblique[1])}"
+                                                       if oblique else ""))
+
+    _print_matrix(fmt, dict(rec, config=str(config), frame=frame, camera=camera), header, note, "world",
                   digits, env, oblique)

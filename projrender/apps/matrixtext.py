@@ -6,17 +6,44 @@ frame, ``projection.blended`` otherwise); this module only formats them.
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 #: LaTeX environments ``latex`` can wrap the matrix in.
 LATEX_ENVS = ("display", "inline", "equation", "align")
-#: Decimals of a matrix entry unless --digits says otherwise.
+#: Decimals of a matrix entry in LaTeX unless --digits says otherwise.
 DEFAULT_DIGITS = 4
+#: Significant digits of a matrix entry in text unless --digits says otherwise.
+DEFAULT_SIGNIFICANT = 6
 
 
 def short(x: float) -> str:
     """A parameter's value for a name: two decimals when they are exact (0.50), else 6 significant digits."""
     return f"{x:.2f}" if round(x, 2) == x else f"{x:.6g}"
+
+
+class Numbers:
+    """How one output of ``matrix`` writes its numbers. With ``digits`` given,
+    every number (the entries, O, d, the centre of projection, the oblique
+    shear, the numbers of the comments) has ``digits`` decimals in LaTeX and
+    ``digits`` significant digits in text; without, the defaults: entries to
+    DEFAULT_DIGITS decimals (LaTeX) or DEFAULT_SIGNIFICANT significant digits
+    (text), O (and d in LaTeX) as ``short``, the others as ``:g``."""
+
+    def __init__(self, latex: bool = False, digits: int | None = None):
+        self.latex, self.given = latex, digits is not None
+        self.digits = digits if digits is not None else DEFAULT_DIGITS if latex else DEFAULT_SIGNIFICANT
+
+    def __call__(self, x: float) -> str:
+        """A number other than an entry or a parameter: d, the centre of projection, the shear."""
+        if not self.given:
+            return f"{x:g}"
+        return f"{x:.{self.digits}f}" if self.latex else f"{x:.{self.digits}g}"
+
+    def parameter(self, x: float) -> str:
+        """O in a matrix's name (and d in LaTeX math)."""
+        return self(x) if self.given else short(x)
 
 
 def camera_extras(c) -> tuple[tuple[float, float] | None, str]:
@@ -27,9 +54,9 @@ def camera_extras(c) -> tuple[tuple[float, float] | None, str]:
     return oblique, how
 
 
-def matrix_name(O: float, oblique: tuple[float, float] | None = None) -> str:
-    """``P(O = 0.50)``, times the oblique shear S when there is one."""
-    return f"P(O = {short(O)})" + (" S" if oblique is not None else "")
+def matrix_name(O: float, oblique: tuple[float, float] | None = None, number: Callable[[float], str] = short) -> str:
+    """``P(O = 0.50)`` (O written by ``number``), times the oblique shear S when there is one."""
+    return f"P(O = {number(O)})" + (" S" if oblique is not None else "")
 
 
 def fixed_entries(m: np.ndarray, digits: int) -> list[list[tuple[str, str]]]:
@@ -76,18 +103,22 @@ def latex_matrix(m: np.ndarray, digits: int = DEFAULT_DIGITS, env: str = "bmatri
     return f"\\begin{{{env}}}\n" + " \\\\\n".join(rows) + f"\n\\end{{{env}}}"
 
 
-def latex(m: np.ndarray, O: float, focus: float, *, digits: int = DEFAULT_DIGITS, env: str = "display",
+def latex(m: np.ndarray, O: float, focus: float, *, digits: int | None = None, env: str = "display",
           oblique: tuple[float, float] | None = None, comments: list[str] = ()) -> str:
     """Complete LaTeX math for clip_from_eye: ``\\[ P(O = 0.50) = [...], \\quad
     d = 4.00 \\]`` (env: display, inline, equation or align), preceded by
-    ``%`` comment lines. Needs amsmath (bmatrix, align)."""
+    ``%`` comment lines; every number with ``digits`` decimals (None: as
+    ``Numbers`` says). Needs amsmath (bmatrix, align)."""
     if env not in LATEX_ENVS:
         raise ValueError(f"latex environment must be one of {', '.join(LATEX_ENVS)}, got {env!r}")
-    name = matrix_name(O, oblique).replace(" S", r"\,S")
-    d = f"d = {short(focus)}"
+    number = Numbers(latex=True, digits=digits)
+    digits = number.digits
+    name = matrix_name(O, oblique, number.parameter).replace(" S", r"\,S")
+    d = f"d = {number.parameter(focus)}"
     lines = [f"% {c}" for c in comments]
     if oblique is not None:
-        lines.append(f"% S: the oblique shear (angle {oblique[0]:g} deg, factor {oblique[1]:g}) about the focus plane")
+        lines.append(f"% S: the oblique shear (angle {number(oblique[0])} deg, factor {number(oblique[1])}) "
+                     f"about the focus plane")
     if env == "inline":  # a small matrix inside running text
         body = latex_matrix(m, digits, "smallmatrix")
         lines.append(f"$ {name} = \\left[ {body} \\right], \\; {d} $")
@@ -100,7 +131,7 @@ def latex(m: np.ndarray, O: float, focus: float, *, digits: int = DEFAULT_DIGITS
     return "\n".join(lines)
 
 
-def text(m: np.ndarray, digits: int = 6) -> list[str]:
+def text(m: np.ndarray, digits: int = DEFAULT_SIGNIFICANT) -> list[str]:
     """The matrix as four aligned lines of ``digits`` significant digits."""
     cells = [[f"{x:.{digits}g}" if x != 0 else "0" for x in row] for row in np.asarray(m, np.float64)]
     width = max(len(c) for row in cells for c in row)

@@ -8,11 +8,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError
+from ..pipeline.jobs import frame_ranges
 from ..pipeline.records import frame_files
 from ..output import manifest
 from ..output.folder import output_lock
 from ..schema.config import Config
-from .finish import finish_assembled
+from .finish import Products, finish_assembled
 from .resume import verify_frame
 
 
@@ -21,6 +22,7 @@ class Assembled:
     manifest: Path
     frames: int
     animations: dict
+    products: Products | None = None  # what was made and how long each step took
 
 
 def assemble(out_dir: Path, formats: list[str] | None = None, fps: float | None = None,
@@ -60,17 +62,6 @@ def _assemble(out_dir: Path, formats: list[str] | None, fps: float | None) -> As
         (entries.append(record) if record is not None else missing.append(k))
     if missing:
         raise ConfigError(f"{out_dir}: {len(missing)} of {count} frames are missing or damaged "
-                          f"({_ranges(missing)}); render them (projrender render CONFIG resumes)")
+                          f"({frame_ranges(missing)}); render them (projrender render CONFIG resumes)")
     products = finish_assembled(out_dir, cfg, first, entries, formats, fps)
-    return Assembled(out_dir / manifest.MANIFEST, len(entries), products.animations)
-
-
-def _ranges(ks: list[int]) -> str:
-    out, start = [], None
-    for i, k in enumerate(ks):
-        if start is None:
-            start = k
-        if i == len(ks) - 1 or ks[i + 1] != k + 1:
-            out.append(str(start) if start == k else f"{start}-{k}")
-            start = None
-    return ", ".join(out)
+    return Assembled(out_dir / manifest.MANIFEST, len(entries), products.animations, products)

@@ -15,6 +15,7 @@ index, and each is written under its own name.
 from __future__ import annotations
 
 import os
+import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +24,7 @@ from typing import Callable
 from .. import faults
 from ..errors import ConfigError, Interrupted, WorkerDied
 from ..options import env_threads
-from ..pipeline.jobs import Job
+from ..pipeline.jobs import Job, frame_ranges
 from ..pipeline.records import frame_files
 from ..output import manifest
 from ..output.atomic import remove_stale_temporaries
@@ -39,21 +40,36 @@ from .selection import select
 from .stale import recorded_files, remove_stale_frames
 
 
+log = logging.getLogger("projrender")
+
+
 @dataclass
 class Summary:
     frames: int  # in the selection
     rendered: int
     skipped: int  # already done
-    seconds: float
+    seconds: float  # the whole run: checking, frames, products
     out_dir: Path
     manifest: Path | None
     warnings: list[str]
-    timings: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)  # tracing stages (this process's frames)
     animations: dict = field(default_factory=dict)
     explorer: Path | None = None  # explorer/index.html, if output.explorer
     figure: Path | None = None
     peak_rss: int = 0  # bytes, the largest of any process that rendered
     threads: int = 0  # tracing threads per process (0: a remote cluster's workers chose)
+    #: seconds of each step: "frames" (rendering them), and of a complete sweep's products
+    #: "animations", "figure", "explorer" (those the config has; finish.Products.seconds)
+    steps: dict[str, float] = field(default_factory=dict)
+    #: every product file, True when this run wrote it (False: up to date, kept): the
+    #: animations, figure.png and its vector files, explorer/index.html, the manifest
+    products: dict[Path, bool] = field(default_factory=dict)
+
+    @property
+    def frames_per_second(self) -> float | None:
+        """Frames rendered per second of rendering them (products not counted); None if none were."""
+        seconds = self.steps.get("frames", 0.0)
+        return self.rendered / seconds if self.rendered and seconds > 0 else None
 
 
 #: Why a config file may not name the Dask scheduler to render on by itself.
@@ -61,6 +77,18 @@ SCHEDULER_FROM_CONFIG = ("scheduler: a config may not choose the cluster to rend
                          "the host it names and unpickle that host's replies; give the address on the command "
                          "line (--scheduler) or to render(scheduler=...), or allow the config's with "
                          "--allow-scheduler-from-config")
+
+
+def warn_empty_panels(entries: list[dict], count: int) -> None:
+    """One warning per panel that shows no geometry in some of the frames
+    ``entries`` (their records' ``empty_panels``), naming the frames."""
+    empty: dict[str, list[int]] = {}
+    for e in entries:
+        for name in e.get("empty_panels", ()):
+            empty.setdefault(name, []).append(e["index"])
+    for name, ks in empty.items():
+        log.warning(f"panel {name} shows no geometry in {len(ks)} of {count} frames ({frame_ranges(sorted(ks))}): "
+                    f"the scene is outside its view or beyond its far plane")
 
 
 def render_sweep(job: Job, *, frames: list[int] | None = None, shard: tuple[int, int] | None = None,
@@ -122,6 +150,7 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
             progress(done_count[0], total)
         faults.hook("finished", done_count[0] - skipped)
 
+    t_frames = time.perf_counter()
     try:
         if executor == "dask":  # a remote cluster's workers keep their own count unless told
             per_process = threads if scheduler else _threads_per_worker(workers, threads)
@@ -133,14 +162,19 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
             per_process = job.tracer().threads
             peak = run_here(job, todo, timings, finished)
         summary = Summary(total, len(todo), skipped, 0.0, job.out_dir, None, job.geometry().warnings, timings,
-                          peak_rss=peak, threads=per_process or 0)
+                          peak_rss=peak, threads=per_process or 0, steps={"frames": time.perf_counter() - t_frames})
         entries = all_done(job, records) if shard is None else [records[k] for k in sorted(records)]
+        if todo:
+            warn_empty_panels(entries, len(job.frames))
         if shard is None and len(entries) == len(job.frames):  # resumed frames outside the selection count too
             products = finish_render(job, entries, manifest_path, bool(todo), old_animations, threads, recorded)
             summary.animations, summary.figure, summary.explorer = (products.animations, products.figure,
                                                                     products.explorer)
+            summary.steps.update(products.seconds)
+            summary.products = products.files
         else:
             write_json(manifest_path, job_manifest(job, entries, shard, {}, old_animations))
+            summary.products = {manifest_path: True}
     except BaseException as exc:
         if isinstance(exc, ConfigError):
             raise  # bad input (say, no Dask): nothing to salvage, nothing written

@@ -36,6 +36,10 @@ class Colours:
     figure_background: np.ndarray
 
 
+#: Colours for boxes built only to be measured.
+SIZING_COLOURS = Colours(*([np.zeros(3)] * 4), 0.0, 0.0, np.zeros(3), np.zeros(3))
+
+
 def pad_for(size: int) -> int:
     return max(2, size // 5)
 
@@ -64,11 +68,16 @@ def _framed(kind, name, texts, ext, pad_x, pad_y, floor) -> Label:
     return Label(kind, name, w, h, texts, [(0, 0, w, h)], [], floor=floor)
 
 
-def format_entry(x: float) -> str:
-    """A matrix entry in a fixed width: 0 shows as 0, others with 4 significant digits."""
+#: Significant digits of a matrix entry in a panel, and in a figure's label strip.
+MATRIX_DIGITS = 4
+STRIP_MATRIX_DIGITS = 3
+
+
+def format_entry(x: float, digits: int = MATRIX_DIGITS) -> str:
+    """A matrix entry in a fixed width: 0 shows as 0, others with ``digits`` significant digits."""
     if x == 0:
         return "0"
-    return f"{x:.4g}" if 1e-3 <= abs(x) < 1e4 else f"{x:.2e}"
+    return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e4 else f"{x:.{digits - 2}e}"
 
 
 def changed_entries(m: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
@@ -80,23 +89,45 @@ def changed_entries(m: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
 
 
 def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: Colours,
-               heading: str = "P(O) = clip_from_eye") -> Label:
+               heading: str = "P(O) = clip_from_eye", compact: bool = False) -> Label:
     """The 4x4 matrix as a table under its heading; entries that changed
-    since ``previous`` in the highlight colour. A Label to place."""
-    cells = [[format_entry(v) for v in row] for row in m]
+    since ``previous`` in the highlight colour. ``compact`` (a figure's
+    label strip): "P(O) =" left of the table, entries to STRIP_MATRIX_DIGITS.
+    A Label to place."""
+    digits = STRIP_MATRIX_DIGITS if compact else MATRIX_DIGITS
+    cells = [[format_entry(v, digits) for v in row] for row in m]
     col_w = [max(measure(cells[r][c], size, MONO)[0] for r in range(4)) for c in range(4)]
     line = int(round(size * 1.35))
     changed = changed_entries(m, previous)
-    texts = [TextLine(0, size, heading, size, FONT, colours.dim)]
-    right = np.cumsum(col_w) + size * np.arange(4)
+    if compact:
+        name = "P(O) ="
+        left = measure(name, size, FONT)[0] + size // 2
+        texts = [TextLine(0, int(round(1.5 * line + size / 2)), name, size, FONT, colours.dim)]
+        top = 0
+    else:
+        left, top = 0, line
+        texts = [TextLine(0, size, heading, size, FONT, colours.dim)]
+    right = left + np.cumsum(col_w) + size * np.arange(4)
     for r in range(4):
         for c in range(4):
             text = cells[r][c]
-            texts.append(TextLine(int(right[c] - measure(text, size, MONO)[0]), (r + 1) * line + size,
-                              text, size, MONO, colours.highlight if changed[r, c] else colours.text))
+            texts.append(TextLine(int(right[c] - measure(text, size, MONO)[0]), top + r * line + size,
+                                  text, size, MONO, colours.highlight if changed[r, c] else colours.text))
     ext = [tuple(np.add(text_extent(t.text, t.size, t.font), (t.x, t.y, t.x, t.y))) for t in texts]
-    ext.append((0, 0, int(right[-1]), 5 * line))  # the table's cell grid, whatever the digits
+    ext.append((0, 0, int(right[-1]), top + 4 * line))  # the table's cell grid, whatever the digits
     return _framed("matrix", "P(O) matrix", texts, ext, 6, 4, colours.matrix_opacity)
+
+
+#: A wide matrix entry as format_entry writes it (a sign, 4 significant digits
+#: after a zero): what a strip is sized for (a wider one narrows its text).
+WIDEST_ENTRY = -0.01234
+
+
+def matrix_box_size(size: int, compact: bool = True) -> tuple[int, int]:
+    """(width, height) px of a matrix box at text ``size`` with wide entries
+    (WIDEST_ENTRY); ``compact``: a label strip's."""
+    box = matrix_box(np.full((4, 4), WIDEST_ENTRY), None, size, SIZING_COLOURS, compact=compact)
+    return box.width, box.height
 
 
 #: A colour bar shorter than this (pixels) says nothing: the legend is left out.
@@ -163,6 +194,45 @@ def legend_box(target: Target, colors: np.ndarray, lo: float, hi: float, name: s
     label = Label("legend", caption, width, height, texts, backdrops, [], floor=colours.backdrop_opacity,
                       marks=marks)
     return label
+
+
+def legend_bar(target: Target, colors: np.ndarray, lo: float, hi: float, name: str, size: int,
+               colours: Colours, length: int) -> Label:
+    """A horizontal colour bar ``length`` px long (colors (k, 4) linear, left
+    = lo) with round ticks under it and the unit to its right: the legend of
+    a figure sheet, whose frames share the sweep's one colour scale."""
+    pad = pad_for(size)
+    bar_h = max(6, int(round(size * 0.6)))
+    tick = max(3, size // 3)
+    ticks = nice_ticks(lo, hi, LEGEND_MAX_TICKS)
+    fmt = tick_format(ticks)
+    values = [fmt.format(v) for v in ticks]
+    caption = LEGEND_UNITS.get(name, name)
+    digit = text_extent("0", size)
+    half = max(measure(v, size)[0] for v in values) // 2 + pad  # the end ticks' labels stay inside
+    xs = [half + (v - lo) / (hi - lo) * (length - 1) for v in ticks]
+    base = pad + bar_h + tick + pad - digit[1]
+    texts = [TextLine(int(round(x - measure(v, size)[0] / 2)), base, v, size, FONT, colours.text)
+             for v, x in zip(values, xs)]
+    cap_x = half + length + 2 * pad
+    texts.append(TextLine(cap_x, pad + bar_h // 2 + (digit[3] - digit[1]) // 2, caption, size, FONT,
+                          colours.text))
+    width = cap_x + measure(caption, size)[0] + pad
+    height = base + digit[3] + pad
+    k = len(colors)
+
+    def marks(box):
+        x0, y0 = box[0] + half, box[1] + pad
+        idx = np.minimum(k - 1, (np.arange(length) / max(length - 1, 1) * (k - 1) + 0.5).astype(int))
+        with drawing(target.image, translucent=False) as rec:
+            target.image[y0:y0 + bar_h, x0:x0 + length] = colors[idx][None, :, :3]
+            if rec is not None:
+                rec.add(Image(x0, y0, target.image[y0:y0 + bar_h, x0:x0 + length].copy()))
+        a = np.array([[box[0] + x + 0.5, y0 + bar_h] for x in xs])
+        raster.draw_screen_segments(target, a, a + [0, tick], np.append(colours.text, 1.0), width=1.0)
+
+    return Label("legend", caption, int(width), int(height), texts, [(0, 0, int(width), int(height))], [],
+                 floor=colours.backdrop_opacity, marks=marks)
 
 
 def draw_labels(target: Target, layout: PanelLayout, colours: Colours) -> None:

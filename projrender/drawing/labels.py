@@ -326,13 +326,20 @@ def _free(label: Label, placed: list[Placed], obstacles, markers, width: int, he
             if any(segment_crosses(label.anchor, end, b) for b in others):
                 continue
         c = _box_cost(sums, box) if (label.by_cost and sums is not None) else 0.0
-        out.append((c, len(out), Placed(label, box, leader)))
+        out.append((c, i, Placed(label, box, leader)))
         if not label.by_cost and label.avoid_markers:
             break  # greedy labels need only the first
     if not label.by_cost or not out:
         return [p for _, _, p in out]
-    tie = min(c for c, _, _ in out) + COST_TIE_SHARE * label.width * label.height
-    return [p for _, _, p in sorted(out, key=lambda t: (t[0] > tie, t[0] if t[0] > tie else 0.0, t[1]))]
+    far = label.leader_from if label.leader_from is not None else len(label.candidates)
+    near = [t for t in out if t[1] < far]  # ranked by cost; those with a leader line stay after, in order
+    rest = [t for t in out if t[1] >= far]
+    if not near:
+        return [p for _, _, p in rest]
+    tie = min(c for c, _, _ in near) + COST_TIE_SHARE * label.width * label.height
+    ranked = sorted(near, key=lambda t: (t[0] > tie, t[0] if t[0] > tie else 0.0, t[1]))
+    return [p for _, _, p in ranked + rest]
+
 
 
 def spread_order(points: np.ndarray) -> list[int]:

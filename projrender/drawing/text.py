@@ -8,6 +8,7 @@ measures are cached by (text, size, font): titles and matrix entries repeat.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -21,12 +22,18 @@ MONO = "DroidSansMono"
 #: Label text height as a share of the panel height (with a floor in pixels).
 TEXT_SCALE = 1 / 30
 MIN_TEXT_PX = 11
+#: A size within this of a whole pixel counts as that pixel (7 pt at 300 dpi
+#: is 29.17 px: 29 px, not 30).
+TEXT_PX_SLACK = 0.25
 SHADOW = np.array([0.0, 0.0, 0.0])
 
 
-def text_size_px(height: int, size: float | None = None) -> int:
-    """Font size for a panel of ``height`` pixels (or the configured one)."""
-    return int(round(size)) if size else max(MIN_TEXT_PX, int(round(height * TEXT_SCALE)))
+def text_size_px(height: int, size: float | None = None, least: float = MIN_TEXT_PX) -> int:
+    """Font size (px) for a panel of ``height`` pixels: the configured
+    ``size`` or TEXT_SCALE of the height, and never below MIN_TEXT_PX nor
+    ``least`` (the smallest readable text at the panel's physical size, px)."""
+    floor = max(MIN_TEXT_PX, math.ceil(least - TEXT_PX_SLACK))
+    return max(floor, int(round(size)) if size else int(round(height * TEXT_SCALE)))
 
 
 @lru_cache(maxsize=4096)

@@ -143,6 +143,15 @@ class Camera:
         float64, or None at O = 1. In eye space it is (0, 0, d O / (1 - O))."""
         return projection.center_of_projection(self.clip_from_world)
 
+    def center_of_projection_h(self) -> np.ndarray:
+        """The centre of projection in world space as a homogeneous point, (4,)
+        float64 of unit length (``projection.center_of_projection_h``): w > 0
+        when finite, else w = 0 and (x, y, z) the direction of projection
+        pointing back towards the viewer (for an oblique camera tilted off the
+        view axis by arctan(factor)), for every camera kind. The camera's back
+        axis orients it where the matrix cannot (O = 1 with far = inf)."""
+        return projection.center_of_projection_h(self.clip_from_world, back=self.world_from_eye[:3, 2])
+
     def depth_at(self, t: np.ndarray) -> np.ndarray:
         """Eye depth -z_e of the point at parameter t on any ray: n + t (f - n)."""
         n = self.frustum.near

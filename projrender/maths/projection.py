@@ -154,6 +154,64 @@ def blended(fr: Frustum, O: float, focus: float, near_scale: str = "focus") -> n
     return (1.0 - O) / focus * perspective(scaled) + O * orthographic(scaled)
 
 
+def _projection_null_vector(clip_from_x: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The null vector of rows 0, 1 and 3 (x_c, y_c, w_c) by signed 3x3 minors,
+    and whether it is at infinity (|w| <= COP_AT_INFINITY_TOLERANCE times its
+    length). clip_from_x : (4, 4). Returns ((4,) float64 unnormalised, bool)."""
+    a = np.asarray(clip_from_x, dtype=np.float64)[[0, 1, 3]]
+    null = np.array([(-1.0) ** k * np.linalg.det(np.delete(a, k, axis=1)) for k in range(4)])
+    scale = np.linalg.norm(null)
+    if scale == 0.0:
+        raise ValueError("projection matrix has no unique centre of projection")
+    return null, bool(abs(null[3]) <= COP_AT_INFINITY_TOLERANCE * scale)
+
+
+def center_of_projection_h(clip_from_x: np.ndarray, back=None) -> np.ndarray:
+    """The centre of projection as a homogeneous point [x, y, z, w] of the
+    space x: the null vector of rows 0, 1 and 3 (x_c = y_c = w_c = 0), for
+    every matrix (blend, shear, off-axis), finite or not.
+
+    clip_from_x : (4, 4) float64. back : optional (3,), the camera's back axis
+    (+z_eye) in the space x; it is read only when the matrix itself cannot
+    orient a direction (the singular limit P_o with far = inf, whose depth row
+    does not see depth). Returns (4,) float64 of unit length, normalised so:
+
+    - finite centre (O < 1): w > 0, so (x, y, z) / w is the point;
+    - at infinity (parallel rays: O = 1, orthographic or oblique): w = 0
+      exactly and (x, y, z) is the unit direction of projection pointing from
+      the scene back towards the viewer, where the rays converge. The sign
+      is the one for which clip_from_x @ c = (0, 0, z_c, 0) has z_c < 0
+      (moving along it goes in front of the near plane, z_n -> -inf); the
+      finite centres of P(O) satisfy the same rule, so the unit vector is
+      continuous as O -> 1: it tends to the direction the eye recedes in.
+
+    In eye space P(O) gives (0, 0, D, 1) / |(0, 0, D, 1)| with D = d O / (1 - O),
+    and (0, 0, 1, 0) at O = 1. ValueError if the matrix has no unique centre,
+    or if only ``back`` could orient it and none is given.
+
+    >>> fr = Frustum(-0.2, 0.3, -0.15, 0.15, near=0.5, far=30.0)
+    >>> center_of_projection_h(blended(fr, 1.0, focus=4.0)).tolist()            # straight back
+    [0.0, 0.0, 1.0, 0.0]
+    >>> cabinet = blended(fr, 1.0, focus=4.0) @ oblique_shear(45.0, 0.5)
+    >>> [round(float(x), 12) for x in center_of_projection_h(cabinet)]           # tilted by arctan(1/2)
+    [0.316227766017, 0.316227766017, 0.894427191, 0.0]
+    """
+    null, at_infinity = _projection_null_vector(clip_from_x)
+    m = np.asarray(clip_from_x, dtype=np.float64)
+    if at_infinity:
+        null[3] = 0.0
+        side = float(m[2] @ null)  # z_c of the direction: < 0 towards the viewer
+        if abs(side) <= COP_AT_INFINITY_TOLERANCE * np.linalg.norm(m[2]) * np.linalg.norm(null):
+            if back is None:
+                raise ValueError("the direction of projection cannot be oriented from this matrix "
+                                 "(its depth row does not see depth): give the camera's back axis")
+            side = -float(np.asarray(back, dtype=np.float64) @ null[:3])
+        sign = -1.0 if side > 0.0 else 1.0
+    else:
+        sign = 1.0 if null[3] > 0.0 else -1.0
+    return sign * null / np.linalg.norm(null) + 0.0  # + 0.0 turns -0.0 into 0.0
+
+
 def center_of_projection(clip_from_x: np.ndarray) -> np.ndarray | None:
     """The point every projection ray passes through: x_c = y_c = w_c = 0.
 
@@ -163,7 +221,8 @@ def center_of_projection(clip_from_x: np.ndarray) -> np.ndarray | None:
     camera moved back by d O / (1 - O) along +z.
 
     Computed as the null vector of rows 0, 1 and 3 (signed 3x3 minors), so it
-    holds for any frustum, shear or off-axis matrix.
+    holds for any frustum, shear or off-axis matrix: the affine reading of
+    ``center_of_projection_h``, (x, y, z) / w (the direction, w = 0, is there).
 
     >>> fr = Frustum(-0.2, 0.3, -0.15, 0.15, near=0.5, far=30.0)   # asymmetric
     >>> cop = center_of_projection(blended(fr, 0.75, focus=4.0))
@@ -172,12 +231,8 @@ def center_of_projection(clip_from_x: np.ndarray) -> np.ndarray | None:
     >>> center_of_projection(blended(fr, 1.0, focus=4.0)) is None    # at infinity: parallel rays
     True
     """
-    a = np.asarray(clip_from_x, dtype=np.float64)[[0, 1, 3]]
-    null = np.array([(-1.0) ** k * np.linalg.det(np.delete(a, k, axis=1)) for k in range(4)])
-    scale = np.linalg.norm(null)
-    if scale == 0.0:
-        raise ValueError("projection matrix has no unique centre of projection")
-    if abs(null[3]) <= COP_AT_INFINITY_TOLERANCE * scale:
+    null, at_infinity = _projection_null_vector(clip_from_x)
+    if at_infinity:
         return None
     return null[:3] / null[3] + 0.0  # + 0.0 turns -0.0 into 0.0
 

@@ -26,6 +26,10 @@ from __future__ import annotations
 import numpy as np
 from .tolerances import PARALLEL_TOLERANCE
 
+#: Points per inch (PostScript's, PDF's and CSS's point): physical lengths
+#: and pixels at a dpi meet here.
+POINTS_PER_INCH = 72.0
+
 
 # --------------------------------------------------------------------------
 # raster <-> ndc (report eq. 3, row 0 at the top)

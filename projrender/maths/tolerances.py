@@ -17,7 +17,10 @@ PARALLEL_TOLERANCE = 1e-9
 RECTANGLE_TOLERANCE = 1e-6
 #: |w| of the centre of projection's homogeneous null vector, relative to its
 #: length, below which the centre is at infinity (O = 1 exactly: P_o); O = 1 -
-#: 1e-9 still gives a finite centre.
+#: 1e-9 still gives a finite centre. The same share of |depth row| |c| is
+#: where the depth row's z_c of a centre at infinity is zero, so it cannot
+#: orient the direction of projection (the limit P_o with far = inf, whose
+#: depth row is exactly (0, 0, 0, -1): the z_c of a direction is exactly 0).
 COP_AT_INFINITY_TOLERANCE = 1e-14
 #: Largest condition number of P(O): inverting it (rays by unprojection) loses
 #: about log10 of it of float64's 16 digits; past 1e12 fewer than four remain.

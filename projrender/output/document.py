@@ -28,6 +28,7 @@ import OpenImageIO as oiio
 from ..drawing import arrange
 from ..drawing.marks import Image, Patch, Recorder, Text
 from ..drawing.text import FONT, FONT_BOLD, MONO
+from ..maths.spaces import POINTS_PER_INCH
 from .images import encode_srgb8
 
 #: Font family names in the documents: not a system font's name, so the
@@ -50,36 +51,56 @@ class Placed:
     rec: Recorder
 
 
+#: Pixels per inch of a document unless its config says otherwise (a CSS pixel).
+DEFAULT_DPI = 96
+
+
 @dataclass
 class Document:
+    """What a vector file shows: ``width`` x ``height`` pixels of placed
+    panels, at ``dpi`` pixels per inch (its physical size: a page of
+    width x 72 / dpi points)."""
+
     width: int
     height: int
     panels: list[Placed]
     digest: str
     background: np.ndarray | None = None  # (3,) linear, under everything (a figure sheet)
+    dpi: float = DEFAULT_DPI
+
+    @property
+    def pt_per_px(self) -> float:
+        """Points per pixel: the page's scale."""
+        return POINTS_PER_INCH / self.dpi
 
 
-def frame_document(recorders: list[Recorder], size: tuple[int, int], mode: str, digest: str) -> Document:
+def frame_document(recorders: list[Recorder], size: tuple[int, int], mode: str, digest: str,
+                   dpi: float = DEFAULT_DPI, strip: tuple | None = None) -> Document:
     """A frame's panels laid out as ``arrange.panel_grid`` lays them out; ``size``
-    is a panel's (height, width)."""
+    is a panel's (height, width); ``dpi`` the frame's (``image.dpi``);
+    ``strip``: the label strip under the panels, (its Recorder, height)."""
     h, w = size
     origins, (height, width) = arrange.panel_origins(len(recorders), mode, size)
     panels = [Placed(x, y, w, h, rec) for (x, y), rec in zip(origins, recorders)]
-    return Document(width, height, panels, digest)
+    if strip is not None and strip[0] is not None:
+        panels.append(Placed(0, height, width, strip[1], strip[0]))
+        height += strip[1]
+    return Document(width, height, panels, digest, dpi=dpi)
 
 
 def figure_document(cells: list[list[Recorder]], origins: list[tuple[int, int]], size: tuple[int, int],
                     mode: str, captions: Recorder, sheet: tuple[int, int], digest: str,
-                    background) -> Document:
+                    background, dpi: float = DEFAULT_DPI) -> Document:
     """A figure sheet: each cell's frame at its origin (x, y), then the
     captions (a recorder without a raster layer). ``sheet``: (height, width);
-    ``background``: linear RGB (the theme's figure background)."""
+    ``background``: linear RGB (the theme's figure background); ``dpi``: the
+    sheet's (``figure.dpi``)."""
     panels = []
     for recorders, (x, y) in zip(cells, origins):
         frame = frame_document(recorders, size, mode, digest)
         panels += [Placed(p.x + x, p.y + y, p.width, p.height, p.rec) for p in frame.panels]
     panels.append(Placed(0, 0, sheet[1], sheet[0], captions))
-    return Document(sheet[1], sheet[0], panels, digest, np.asarray(background, np.float64))
+    return Document(sheet[1], sheet[0], panels, digest, np.asarray(background, np.float64), dpi)
 
 
 def srgb8(linear) -> np.ndarray:

@@ -27,10 +27,12 @@ def part_name(shard: tuple[int, int] | None) -> str:
 
 def build(*, version: str, name: str, source: str, digest: str, config_data: dict, frame_count: int,
           image: dict, panels: list[str], scene: dict, entries: list[dict], shard: tuple[int, int] | None = None,
-          animations: dict | None = None, stale_animations: set[str] = frozenset()) -> dict:
+          animations: dict | None = None, stale_animations: set[str] = frozenset(),
+          figure: dict | None = None) -> dict:
     """The manifest of a render whose frames ``entries`` (their records, in
     frame order) are done; ``stale_animations``: animations of an earlier
-    config, removed once the sweep is complete."""
+    config, removed once the sweep is complete; ``figure``: the figure
+    sheet's record (its cells, their dropped labels, its small text)."""
     return {
         "projrender": version,
         "name": name,
@@ -45,6 +47,7 @@ def build(*, version: str, name: str, source: str, digest: str, config_data: dic
         "scene": scene,
         "animations": animations or {},
         "stale_animations": sorted(stale_animations),
+        **({"figure": figure} if figure is not None else {}),
         "frames": entries,
     }
 

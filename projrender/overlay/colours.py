@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..drawing.labelboxes import Colours
+from ..drawing.labels import contrast, luminance
 from ..maths import depthbuffer, spaces
 from ..maths.camera import Camera
 from ..maths.tolerances import RANGE_MIN_SPREAD, RANGE_MIN_SPREAD_ABS
@@ -57,15 +58,61 @@ def sampled_range(values: np.ndarray, fallback: tuple[float, float]) -> tuple[fl
     return lo, hi
 
 
-def colormap_rgba(name: str, values: np.ndarray, lo: float, hi: float) -> np.ndarray:
+#: WCAG 2.1's non-text contrast (success criterion 1.4.11): the ink of a
+#: graphic that carries meaning needs 3 : 1 against what is next to it.
+INK_CONTRAST = 3.0
+#: Samples of a colormap scanned for the part that reads on a background.
+COLORMAP_SAMPLES = 256
+
+
+def colormap_rgba(name: str, values: np.ndarray, lo: float, hi: float, against=None) -> np.ndarray:
     """matplotlib colormap ``name`` at (values - lo) / (hi - lo), as linear RGBA (n, 4).
-    Colormaps are defined in sRGB, so the RGB is decoded to linear light."""
+    Colormaps are defined in sRGB, so the RGB is decoded to linear light.
+    ``against`` (a linear background, (3,)): the scale runs over the longest
+    stretch of the colormap whose every colour has INK_CONTRAST against it
+    (viridis' dark end vanishes on a dark panel), the whole map when none does."""
     from matplotlib import colormaps
 
     u = np.clip((np.asarray(values, np.float64) - lo) / (hi - lo), 0.0, 1.0)
+    if against is not None:
+        a, b = readable_stretch(name, against)
+        u = a + u * (b - a)
     rgba = np.asarray(colormaps[name](np.nan_to_num(u)), np.float64)
     rgba[:, :3] = spaces.srgb_to_linear(rgba[:, :3])
     return rgba
+
+
+def readable_stretch(name: str, against) -> tuple[float, float]:
+    """(a, b) in [0, 1]: the longest run of colormap ``name`` with INK_CONTRAST
+    against the linear colour ``against`` ((0, 1) when none reaches it)."""
+    from matplotlib import colormaps
+
+    u = np.linspace(0.0, 1.0, COLORMAP_SAMPLES)
+    rgb = spaces.srgb_to_linear(np.asarray(colormaps[name](u), np.float64)[:, :3])
+    ok = contrast(luminance(rgb), float(luminance(against))) >= INK_CONTRAST
+    best, start = (0, -1), None
+    for i, good in enumerate(np.append(ok, False)):
+        if good and start is None:
+            start = i
+        elif not good and start is not None:
+            best = max(best, (i - start, start))
+            start = None
+    if best[0] < 2:
+        return 0.0, 1.0
+    return float(u[best[1]]), float(u[best[1] + best[0] - 1])
+
+
+def ink_alpha(color, against, alpha: float) -> float:
+    """The opacity, at least ``alpha``, at which ink of linear ``color`` over
+    linear ``against`` has INK_CONTRAST against it (1 when none does)."""
+    yc, yb = float(luminance(color)), float(luminance(against))
+    if yc > yb:  # lighter ink: Y >= 3 (yb + 0.05) - 0.05
+        need = (INK_CONTRAST * (yb + 0.05) - 0.05 - yb) / (yc - yb)
+    elif yc < yb:  # darker ink: Y <= (yb + 0.05) / 3 - 0.05
+        need = (yb - ((yb + 0.05) / INK_CONTRAST - 0.05)) / (yb - yc)
+    else:
+        need = 1.0
+    return float(min(1.0, max(alpha, need)))
 
 
 def linear(color) -> np.ndarray:
@@ -73,15 +120,16 @@ def linear(color) -> np.ndarray:
     return spaces.srgb_to_linear(np.asarray(color, np.float64))
 
 
-def ray_colors(samples: RaySamples, rays, primary: Camera, bounds) -> tuple[np.ndarray, tuple | None]:
+def ray_colors(samples: RaySamples, rays, primary: Camera, bounds, against=None) -> tuple[np.ndarray, tuple | None]:
     """Linear RGBA per sampled ray (n, 4), and (lo, hi) of the colour scale if
     any. ``rays``: the config's overlay.rays; bounds: the scene's bounding
-    sphere (centre (3,), radius), the scale's fallback."""
+    sphere (centre (3,), radius), the scale's fallback; ``against``: the
+    panel's background, for a colour scale that reads on it."""
     n = len(samples)
     if rays.color_by == "none":
         return np.tile(np.append(linear(rays.color), 1.0), (n, 1)), None
     lo, hi = rays.range or value_range(primary, bounds[0], bounds[1], rays.color_by)
-    return colormap_rgba(rays.colormap, ray_values(samples, rays.color_by, primary), lo, hi), (lo, hi)
+    return colormap_rgba(rays.colormap, ray_values(samples, rays.color_by, primary), lo, hi, against), (lo, hi)
 
 
 def theme_colours(theme: ThemeConfig | None = None) -> Colours:

@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 
-from ..drawing import labelboxes, labels, raster
+from ..drawing import labelboxes, labelplan, labels, raster
+from ..drawing.labelplan import PanelPlan
 from ..drawing.labels import Box, Label, PanelLayout
 from ..drawing.marks import record_base
 from ..drawing.target import Target
@@ -72,52 +73,71 @@ def edge_arrow(target: Target, toward: np.ndarray, color, size: int) -> tuple[Bo
 
 
 def primary_panel(image: np.ndarray, primary: Camera, samples: RaySamples | None, opts, bounds,
-                  size: int, matrix: tuple | None = None, theme=None) -> PanelLayout:
-    """Decorate the primary panel in place: sampled pixels, title, O, matrix.
-    Returns where its text went."""
+                  size: int, matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
+                  title: str | None = None, background=None) -> PanelLayout:
+    """Decorate the primary panel in place: sampled pixels, title, O, matrix
+    (in the corners of ``plan``, the sweep's). ``background``: the panel's
+    (linear), against which what a label would hide is counted. Returns
+    where its text went."""
     record_base(image)
     discs = samples is not None and opts.rays.show and opts.rays.pixels
-    clean = _before_overlays(image, matrix, opts) if discs else None  # without discs it hides nothing
     target = Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
     if discs:
-        colors, _ = ray_colors(samples, opts.rays, primary, bounds)
+        colors, _ = ray_colors(samples, opts.rays, primary, bounds, background)
         m = samples.mask
         ring = max(2.0, opts.rays.marker_radius)
         raster.draw_screen_discs(target, samples.pixel[m], np.column_stack([np.zeros((m.sum(), 3)), np.full(m.sum(), 0.8)]),
                                  ring + 1.0)
         raster.draw_screen_discs(target, samples.pixel[m], colors[m], ring)
     colours = col.theme_colours(theme)
-    texts = _headline(target, "primary", primary, opts.labels, size, matrix, colours)
-    return _place_and_draw(target, clean, texts, [], colours)
+    texts = _headline(target, "primary", primary, opts.labels, size, matrix, colours, plan, title)
+    return _place_and_draw(target, background, texts, [], colours)
 
 
-def _headline(target, name: str, cam: Camera, shown, size: int, matrix, colours: Colours) -> list[Label]:
-    """The title block (name, O) and the live matrix, as Labels to place."""
+def title_block(name: str, O: float, shown, size: int, colours: Colours, title: str | None = None) -> Label:
+    """A panel's title block: its ``title`` (or name), bold, and in the
+    primary panel O."""
+    lines = [(title or name, size, FONT_BOLD, colours.text)]
+    if shown.O and name == "primary":
+        lines.append((f"O = {O:.3f}", size, FONT, colours.text))
+    return labelboxes.block("title", " / ".join(line[0] for line in lines), lines, labelboxes.pad_for(size), 0.0)
+
+
+def corner_margin(size: int) -> int:
+    """How far corner labels stay from a panel's edges (px)."""
+    return max(2, size // 4)
+
+
+def _headline(target, name: str, cam: Camera, shown, size: int, matrix, colours: Colours,
+              plan: PanelPlan | None = None, title: str | None = None) -> list[Label]:
+    """The title block (name, O) and the live matrix, as Labels to place:
+    each in its corner of ``plan`` first (chosen for the sweep: they keep
+    still), then the others; without a plan the matrix takes the corner
+    hiding the fewest overlay pixels."""
     out = []
     if not shown.show:
         return out
     w, h = target.width, target.height
     if shown.titles:
-        lines = [(name, size, FONT_BOLD, colours.text)]
-        if shown.O and name == "primary":
-            lines.append((f"O = {cam.O:.3f}", size, FONT, colours.text))
-        block = labelboxes.block("title", " / ".join(line[0] for line in lines), lines, labelboxes.pad_for(size), 0.0)
-        block.candidates = labels.corners(w, h, block.width, block.height, max(2, size // 4))
+        block = title_block(name, cam.O, shown, size, colours, title)
+        block.candidates = labels.corners(w, h, block.width, block.height, corner_margin(size),
+                                          labelplan.corner_order("title", plan))
         out.append(block)
-    if _shows_matrix(matrix, shown):
+    if _shows_matrix(matrix, shown) and not (plan is not None and "matrix" in plan.strip):
         m, previous = matrix
         box = labelboxes.matrix_box(m, previous, size, colours)
-        box.candidates = labels.corners(w, h, box.width, box.height, max(2, size // 4), "lb rb rt lt")
-        box.by_cost = True
+        box.candidates = labels.corners(w, h, box.width, box.height, corner_margin(size),
+                                        labelplan.corner_order("matrix", plan))
+        box.by_cost = plan is None or "matrix" not in plan.corners
         out.append(box)
     return out
 
 
-#: A pixel belongs to the overlay (for where the matrix hides the least)
-#: when the overlays changed it by more than this (linear).
-OVERLAY_PIXEL_DELTA = 1e-3
-#: The matrix's corner is ranked on every second pixel in each direction:
-#: the ranking of a few large boxes does not need every pixel (4x cheaper at 1080p).
+#: A pixel is lesson (geometry or overlay ink: what a label must not hide)
+#: when it differs from the panel's background by more than this (linear).
+LESSON_DELTA = 1e-3
+#: A box's cost is counted on every second pixel in each direction: the
+#: ranking of a few candidate boxes does not need every pixel (4x cheaper at 1080p).
 COST_STRIDE = 2
 
 
@@ -126,55 +146,50 @@ def _shows_matrix(matrix, shown) -> bool:
     return matrix is not None and shown.show and shown.matrix
 
 
-def _before_overlays(image: np.ndarray, matrix, opts) -> np.ndarray | None:
-    """A copy of the panel before its overlays, when its matrix will be
-    placed where it hides the fewest overlay pixels (``_place_and_draw``);
-    None when the panel shows no matrix."""
-    return image.copy() if _shows_matrix(matrix, opts.labels) else None
+def _place_and_draw(target, background, texts: list[Label], obstacles, colours: Colours) -> PanelLayout:
+    """Solve the panel's layout (the ``by_cost`` labels ranked by the lesson
+    pixels, those differing from ``background``, their box would hide) and
+    draw it."""
+    h, w = target.image.shape[:2]
 
-
-def _place_and_draw(target, clean, texts: list[Label], obstacles, colours: Colours) -> PanelLayout:
-    """Solve the panel's layout (cost: the overlay pixels, what differs from
-    ``clean``) and draw it."""
-    @functools.lru_cache(maxsize=None)  # the search asks again for the same few corners
-    def cost(box) -> int:  # overlay pixels under a candidate box (a few corners), on every COST_STRIDE-th pixel
-        h, w = clean.shape[:2]
+    @functools.lru_cache(maxsize=None)  # the search asks again for the same few boxes
+    def cost(box) -> int:
         x0, y0, x1, y1 = max(0, int(box[0])), max(0, int(box[1])), min(w, int(box[2])), min(h, int(box[3]))
         if x0 >= x1 or y0 >= y1:
             return 0
         rows, cols = slice(y0, y1, COST_STRIDE), slice(x0, x1, COST_STRIDE)
-        drawn = np.abs(target.image[rows, cols] - clean[rows, cols]).max(-1) > OVERLAY_PIXEL_DELTA
-        return int(drawn.sum()) * COST_STRIDE * COST_STRIDE
+        lesson = np.abs(target.image[rows, cols] - background).max(-1) > LESSON_DELTA
+        return int(lesson.sum()) * COST_STRIDE * COST_STRIDE
 
-    layout = labels.solve(texts, target.width, target.height, obstacles,
-                       cost if clean is not None else None)  # clean: the matrix, placed by cost, is shown
+    layout = labels.solve(texts, target.width, target.height, obstacles, cost if background is not None else None)
     labelboxes.draw_labels(target, layout, colours)
     return layout
 
 
 def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name: str, primary: Camera,
                    primary_image: np.ndarray, samples: RaySamples | None, opts, bounds, size: int,
-                   matrix: tuple | None = None, theme=None) -> PanelLayout:
+                   matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
+                   title: str | None = None, background=None) -> PanelLayout:
     """Draw the primary camera at work, seen from ``observer``, into ``image``
     (in place). depth : (H, W) float32, the observer's traced eye depth (inf = nothing).
     Returns where its text went."""
-    clean = _before_overlays(image, matrix, opts)
     colours = col.theme_colours(theme)
     target = Target(image, depth, observer.clip_from_eye, observer.eye_from_world)
-    scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours)
+    scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours,
+                             background=background)
     cop, _ = volume.virtual_eye(primary)
     eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours) if opts.virtual_eye.show else None
-    return _panel_text(target, clean, name, observer, primary, samples, opts, size, matrix, scale, lambda p: p,
-                       colours, eye)
+    return _panel_text(target, background, title or name, observer, primary, samples, opts, size, matrix, scale,
+                       lambda p: p, colours, eye, plan)
 
 
 def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Camera, primary_image: np.ndarray,
               samples: RaySamples | None, opts, bounds, size: int, divide: float,
-              matrix: tuple | None = None, theme=None) -> PanelLayout:
+              matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
+              title: str | None = None, background=None) -> PanelLayout:
     """The same overlays in display space (x_n, y_n, -z_n) / w^divide: the view
     volume is the cube at divide 1, every projection ray is parallel to z,
     and the centre of projection has gone to infinity. Returns where its text went."""
-    clean = _before_overlays(image, matrix, opts)
     colours = col.theme_colours(theme)
     target = Target(image, depth, viewer.clip_from_eye, viewer.eye_from_world)
 
@@ -182,26 +197,38 @@ def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Cam
         return clipspace.display_from_world(p, primary.clip_from_world, divide)
 
     scale = _primary_at_work(target, space, primary, primary_image, samples, opts, bounds, size, colours,
-                             extend=False, image_opacity=NDC_IMAGE_PLANE_OPACITY)
-    name = "ndc" if divide == 1.0 else ("clip space" if divide == 0.0 else f"divide^{divide:.2f}")
-    return _panel_text(target, clean, name, viewer, primary, samples, opts, size, matrix, scale, space, colours)
+                             extend=False, image_opacity=NDC_IMAGE_PLANE_OPACITY, background=background)
+    name = title or ("ndc" if divide == 1.0 else ("clip space" if divide == 0.0 else f"divide^{divide:.2f}"))
+    return _panel_text(target, background, name, viewer, primary, samples, opts, size, matrix, scale, space,
+                       colours, plan=plan)
 
 
 #: Dashed extensions to the centre of projection: opacity at the near plane
-#: and at the centre (they fade out where they converge), width relative to
-#: the rays' (with a floor in px: thinner lines alias into dots).
+#: and at the centre (they fade where they converge, but never below the
+#: opacity at which they have INK_CONTRAST on the panel), width relative to
+#: the rays' (with a floor in px: thinner lines alias into dots and lose
+#: their contrast to antialiasing).
 EXTENSION_ALPHA = 0.6
 EXTENSION_END_ALPHA = 0.12
 EXTENSION_WIDTH = 0.5
-EXTENSION_MIN_WIDTH = 0.75
+EXTENSION_MIN_WIDTH = 1.0
+#: Far-plane probes: the rays' colour, dimmed, this opaque at least; rays
+#: that hit nothing (``misses``): the theme's secondary text colour, this
+#: opaque at least.
+PROBE_ALPHA = 0.45
+MISS_ALPHA = 0.35
 
 
 def _primary_at_work(target: Target, space, primary: Camera, primary_image, samples, opts, bounds,
-                     size: int, colours: Colours, extend: bool = True, image_opacity: float = 1.0):
+                     size: int, colours: Colours, extend: bool = True, image_opacity: float = 1.0,
+                     background=None):
     """Volume faces, image plane, volume edges, an off-axis screen, probes,
     rays and their continuations to the centre of projection, markers; world
-    points go through ``space`` into the target's 3-D space first. Returns the
-    colour scale of the rays (or None)."""
+    points go through ``space`` into the target's 3-D space first. Every
+    line's ink, translucent ones included, has INK_CONTRAST against the
+    panel's ``background`` (their opacity raised, a colour scale kept to the
+    colours that read on it). Returns the colour scale of the rays (or None)."""
+    against = background if background is not None else np.zeros(3)
     far_depth = volume.far_depth(primary, opts.view_volume.far, bounds)
     vv = opts.view_volume
     corners = space(volume.view_volume(primary, far_depth))
@@ -225,16 +252,17 @@ def _primary_at_work(target: Target, space, primary: Camera, primary_image, samp
     rays = opts.rays
     if samples is None or not rays.show:
         return None
-    colors, scale = ray_colors(samples, rays, primary, bounds)
+    colors, scale = ray_colors(samples, rays, primary, bounds, against)
     m = samples.mask
     dash = (0.9 * size / 2, 0.6 * size / 2)
     hit, near = space(samples.hit), space(samples.near)
     if samples.probe_start is not None and rays.probes:
         probe_end = np.where(np.isfinite(samples.probe_hit), samples.probe_hit, samples.near)
-        faint = np.column_stack([colors[:, :3] * 0.8, np.full(len(samples), 0.45)])
+        faint = np.column_stack([colors[:, :3] * 0.8, _ink_alphas(colors[:, :3] * 0.8, against, PROBE_ALPHA)])
         raster.draw_segments(target, space(samples.probe_start), space(probe_end), faint, width=1.0, dash=dash)
     if rays.misses and (~m).any():
-        raster.draw_segments(target, near[~m], space(samples.far)[~m], (0.5, 0.5, 0.5, 0.35), width=1.0, dash=dash)
+        missed = np.append(colours.dim, col.ink_alpha(colours.dim, against, MISS_ALPHA))
+        raster.draw_segments(target, near[~m], space(samples.far)[~m], missed, width=1.0, dash=dash)
     raster.draw_segments(target, hit[m], near[m], colors[m], width=rays.width)
     if extend and rays.extend and cop is not None:
         # many converging dashed lines merge into one striped band near the centre
@@ -242,8 +270,8 @@ def _primary_at_work(target: Target, space, primary: Camera, primary_image, samp
         # dashed from the centre out, so lines that coincide on screen (a side view)
         # have their dashes in the same places
         e = m & extension_rays(rays.grid)
-        at_near = np.column_stack([colors[e, :3], np.full(e.sum(), EXTENSION_ALPHA)])
-        at_centre = np.column_stack([colors[e, :3], np.full(e.sum(), EXTENSION_END_ALPHA)])
+        at_near = np.column_stack([colors[e, :3], _ink_alphas(colors[e, :3], against, EXTENSION_ALPHA)])
+        at_centre = np.column_stack([colors[e, :3], _ink_alphas(colors[e, :3], against, EXTENSION_END_ALPHA)])
         raster.draw_segments(target, np.broadcast_to(space(cop[None])[0], (e.sum(), 3)), near[e], at_centre, at_near,
                              width=max(EXTENSION_MIN_WIDTH, rays.width * EXTENSION_WIDTH), dash=dash)
     if rays.markers:
@@ -251,24 +279,35 @@ def _primary_at_work(target: Target, space, primary: Camera, primary_image, samp
     return scale
 
 
-def _panel_text(target: Target, clean, name: str, cam: Camera, primary: Camera, samples, opts, size: int,
-                matrix, scale, space, colours: Colours, eye=None) -> PanelLayout:
+def _ink_alphas(rgb: np.ndarray, against, alpha: float) -> np.ndarray:
+    """Per line (n, 3 linear), the opacity at least ``alpha`` at which it reads on ``against``."""
+    return np.array([col.ink_alpha(c, against, alpha) for c in rgb])
+
+
+def _panel_text(target: Target, background, name: str, cam: Camera, primary: Camera, samples, opts, size: int,
+                matrix, scale, space, colours: Colours, eye=None, plan: PanelPlan | None = None) -> PanelLayout:
     """Titles, matrix, legend, the virtual-eye, screen and per-ray labels,
     placed together on top of the geometry. ``eye``: the virtual eye's
-    (Label, the marker's or arrow's box), drawn already."""
+    (Label, the marker's or arrow's box), drawn already. With a ``plan``
+    the corner labels come first, in their corners, and the virtual eye's
+    label goes where they leave room: the corner labels keep still."""
     rays = opts.rays
-    texts = _headline(target, name, cam, opts.labels, size, matrix, colours)
+    texts = _headline(target, name, cam, opts.labels, size, matrix, colours, plan)
     obstacles = []
-    if eye is not None:  # tied to its marker or arrow, so placed before the matrix, which has four corners
-        texts.insert(1 if texts and texts[0].kind == "title" else 0, eye[0])
-        obstacles.append(eye[1])
     w, h = target.width, target.height
-    if scale is not None and rays.legend:
-        ramp = col.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
+    if scale is not None and rays.legend and not (plan is not None and "legend" in plan.strip):
+        ramp = col.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale, background)
         box = labelboxes.legend_box(target, ramp, scale[0], scale[1], rays.color_by, size, colours)
         if box is not None:
-            box.candidates = labels.corners(w, h, box.width, box.height, max(2, size // 4), "rb rt lb lt")
+            box.candidates = labels.corners(w, h, box.width, box.height, corner_margin(size),
+                                            labelplan.corner_order("legend", plan))
             texts.append(box)
+    if eye is not None:
+        if plan is None:  # tied to its marker or arrow, so placed before the matrix, which has four corners
+            texts.insert(1 if texts and texts[0].kind == "title" else 0, eye[0])
+        else:
+            texts.append(eye[0])
+        obstacles.append(eye[1])
     small = max(MIN_TEXT_PX, int(size * 0.8))
     if primary.screen is not None and opts.labels.show:
         _, xy, _ = raster.project_points(target, space(primary.screen[:1]))
@@ -287,7 +326,7 @@ def _panel_text(target: Target, clean, name: str, cam: Camera, primary: Camera, 
         for i in labels.spread_order(xy):
             ray_labels.append(_anchored("ray", f"{samples.distance[i]:.2f}", xy[i], rays.marker_radius + 1, small,
                                         colours.text, colours))
-    layout = _place_and_draw(target, clean, texts + ray_labels, obstacles, colours)
+    layout = _place_and_draw(target, background, texts + ray_labels, obstacles, colours)
     layout.dropped.extend(dropped)
     return layout
 
@@ -308,6 +347,7 @@ def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colour
     label.candidates = labels.around(keep, label.width, label.height, (1, 1.5 * size, 3 * size))
     label.leader_from = 8
     label.avoid_markers = True
+    label.by_cost = kind != "ray"  # a long label takes the side beside its marker that hides the least
     return label
 
 
@@ -316,7 +356,7 @@ def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
     """A marker on the centre of projection, or an arrow at the edge towards
     it (drawn now); returns its label to place and the box it covers."""
     color = np.append(linear(opts.color), 1.0)
-    clip = volume.virtual_eye_direction(target.clip_from_world, cop, primary.world_from_eye[:3, 2])
+    clip = volume.virtual_eye_direction(target.clip_from_world, primary.center_of_projection_h())
     w, h = target.width, target.height
     if cop is not None and clip[3] > 0 and np.all(np.abs(clip[:3]) <= clip[3]):
         xy = target.to_raster(clip[None])[0]
@@ -327,10 +367,10 @@ def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
             return label, label.keep_out[0]
     # off the panel: point from the centre towards it. (x_c, y_c) before the
     # divide keep their sign for points behind the observer too (w_c < 0),
-    # so they say which way to turn.
+    # so they say which way to turn; times (W, -H) / 2 they are raster steps.
     text = (f"virtual eye: {np.linalg.norm(cop - primary.eye):.3g} behind" if cop is not None
             else "virtual eye: at infinity")
-    direction = np.array([clip[0], -clip[1]])
+    direction = np.array([clip[0] * w, -clip[1] * h])
     centre = np.array([w / 2.0, h / 2.0])
     toward = centre + direction * 1e6 / max(np.hypot(*direction), 1e-300)
     arrow, d = edge_arrow(target, toward, color, size)
@@ -344,4 +384,65 @@ def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
     label.candidates = rings + labels.corners(w, h, label.width, label.height, 2)
     label.anchor = (float(mid[0]), float(mid[1]))
     label.leader_from = 16
+    label.by_cost = True  # of the places beside the arrow, the one that hides the least
     return label, arrow
+
+
+# ------------------------------------------------------------------ the frame's label strip
+
+#: The strip's legend bar is this many text sizes long.
+STRIP_LEGEND_EMS = 12
+
+
+def strip_height(kinds, size: int, colours: Colours) -> int:
+    """The height (px) of a label strip that holds ``kinds`` ("matrix",
+    "legend") at text ``size``: the sweep's plan decides it, whatever a
+    frame (or an explorer layer with one of them off) shows in it."""
+    heights = [0]
+    if "matrix" in kinds:
+        heights.append(labelboxes.matrix_box_size(size, compact=False)[1])
+    if "legend" in kinds:
+        ramp = np.zeros((2, 4))
+        heights.append(labelboxes.legend_bar(None, ramp, 0.0, 1.0, "", size, colours, 8).height)
+    return max(heights) + 2 * labelboxes.pad_for(size)
+
+
+def label_strip(width: int, height: int, matrix: tuple | None, legend: tuple | None, size: int, colours: Colours,
+                background) -> tuple[np.ndarray, PanelLayout]:
+    """The strip (``height`` px, ``strip_height``'s) under a frame's panels
+    holding what the sweep's plan took out of them (it would hide more of a
+    panel than MAX_HIDDEN_SHARE): the live matrix (``matrix``: (P(O),
+    previous)) at the left and the legend (``legend``: (colormap, lo, hi,
+    color_by)) at the right, on the panels' ``background``. Returns its
+    image (height, width, 3) linear and its layout; a legend with no room
+    beside the matrix is dropped, saying why."""
+    pad = labelboxes.pad_for(size)
+
+    def build(target):
+        out = []
+        if matrix is not None:
+            out.append(labelboxes.matrix_box(matrix[0], matrix[1], size, colours))
+        if legend is not None:
+            cmap, lo, hi, by = legend
+            ramp = col.colormap_rgba(cmap, np.linspace(lo, hi, 64), lo, hi, background)
+            out.append(labelboxes.legend_bar(target, ramp, lo, hi, by, size, colours,
+                                             max(8, STRIP_LEGEND_EMS * size)))
+        return out
+
+    strip = np.empty((height, width, 3), np.float32)
+    strip[:] = background
+    record_base(strip)  # the vector files' raster layer: the plain strip, the labels on it as marks
+    target = Target.blank(strip, np.eye(4), np.eye(4))
+    layout = PanelLayout()
+    x = pad
+    for box in build(target):
+        if box.kind == "legend":
+            x = max(x, width - pad - box.width)
+        if x + box.width > width - pad or pad + box.height > height:
+            layout.dropped.append({"text": box.text, "kind": box.kind, "reason": "no room in the label strip"})
+            continue
+        box.floor = 0.0  # on the strip's own background: a backdrop only where the contrast needs one
+        layout.placed.append(labels.Placed(box, (x, pad, x + box.width, pad + box.height)))
+        x += box.width + pad
+    labelboxes.draw_labels(target, layout, colours)
+    return strip, layout

@@ -4,7 +4,9 @@ Everything comes from the primary camera's matrices, so it holds for every
 O, every frustum, shear and off-axis screen: the view volume is the eight
 ndc corners (+-1, +-1, +-1) unprojected (at O = 1 a box); the near plane
 carries the primary image; the virtual eye is the centre of projection,
-d O / (1 - O) behind the camera, at infinity at O = 1.
+d O / (1 - O) behind the camera, at infinity at O = 1 (then the direction of
+projection: along the view axis, or tilted for an oblique shear), always
+taken as the homogeneous null vector of the camera's matrix.
 """
 
 from __future__ import annotations
@@ -50,9 +52,12 @@ def near_plane_quad(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
 
 
 def virtual_eye(camera: Camera) -> tuple[np.ndarray | None, np.ndarray]:
-    """(centre of projection in world or None at O = 1, the direction it lies in
-    from the camera: +z_eye, unit). The centre is d O / (1 - O) behind the eye."""
-    return camera.center_of_projection(), camera.world_from_eye[:3, 2].copy()
+    """(centre of projection in world or None at infinity, the same centre as a
+    homogeneous point: ``Camera.center_of_projection_h``, (4,), w = 0 and the
+    direction of projection towards the viewer at infinity), for every camera
+    kind (blended, oblique, off-axis). The finite centre is d O / (1 - O) behind
+    the eye along the view axis (shifted sideways by an oblique shear)."""
+    return camera.center_of_projection(), camera.center_of_projection_h()
 
 
 def scene_far(primary: Camera, bounds) -> float:
@@ -70,8 +75,21 @@ def far_depth(camera: Camera, view_volume_far: float | None, bounds) -> float:
     return view_volume_far or scene_far(camera, bounds)
 
 
-def virtual_eye_direction(clip_from_world: np.ndarray, cop, back: np.ndarray) -> np.ndarray:
-    """Clip coordinates of the centre of projection (or, at O = 1, of the point
-    at infinity along the camera's back axis) seen by an observer. (4,)"""
-    h = np.append(cop, 1.0) if cop is not None else np.append(back, 0.0)
+def virtual_eye_direction(clip_from_world: np.ndarray, cop, direction=None) -> np.ndarray:
+    """Clip coordinates of the centre of projection seen by an observer, (4,).
+
+    cop : the centre as a homogeneous point (4,) (``virtual_eye``'s second
+    value: right for every camera, the direction of projection at infinity),
+    or as a world point (3,), or None with ``direction`` (3,), the world
+    direction in which it lies at infinity. x_c and y_c (before the divide)
+    are the ndc direction in which a ray through the observer's image centre
+    moves towards the centre of projection, behind the observer (w_c < 0) too.
+    """
+    if cop is None:
+        if direction is None:
+            raise ValueError("virtual_eye_direction: a centre at infinity needs its direction")
+        h = np.append(direction, 0.0)
+    else:
+        cop = np.asarray(cop, dtype=np.float64)
+        h = cop if cop.shape == (4,) else np.append(cop, 1.0)
     return clip_from_world @ h

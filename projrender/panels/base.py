@@ -10,6 +10,8 @@ Each kind declares, in one ``PanelKind`` subclass that its module registers
   section's model is part of the schema (``schema/panels.py``);
 - ``matrix_priority``: whether it may carry the live matrix P(O) (None: never)
   and its rank (lowest first; ties go to the panel listed first);
+- ``corner_labels``: whether it places a title, the matrix or a legend in
+  its corners (``overlay.draw``), which the sweep's label plan then chooses;
 - ``uses_samples``, ``files``, ``writes_sidecar`` and ``sidecar``: whether it
   shows the primary camera's sampled rays, the extra files of a frame it
   writes (besides its PNG), and whether and what it adds to the rays sidecar;
@@ -23,7 +25,7 @@ Each kind declares, in one ``PanelKind`` subclass that its module registers
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -48,7 +50,8 @@ class FrameContext:
     over the background (never drawn on); background : (3,) linear; size :
     label text size (px); bounds : the scene's bounding sphere (centre (3,),
     radius); far_depth : eye depth of the drawn far face; matrix : (P(O), the
-    previous frame's P(O) or None), shown in the panel named ``matrix_panel``."""
+    previous frame's P(O) or None), shown in the panel named ``matrix_panel``;
+    plan : where each panel's corner labels go, chosen once for the sweep."""
 
     job: Any
     cfg: Config
@@ -62,6 +65,7 @@ class FrameContext:
     far_depth: float
     matrix: tuple[np.ndarray, np.ndarray | None]
     matrix_panel: str | None
+    plan: dict = field(default_factory=dict)  # panel -> drawing.labelplan.PanelPlan: the sweep's corners
 
     @property
     def primary(self) -> Camera:
@@ -79,6 +83,7 @@ class PanelKind:
     config_key: str | None = None
     matrix_priority: int | None = None
     uses_samples: bool = True
+    corner_labels: bool = False  # draws a title, matrix or legend in its corners (the sweep's label plan)
 
     def files(self, cfg: Config, name: str, number: str) -> dict[str, str]:
         """Extra files of a frame (key -> path relative to the output folder;

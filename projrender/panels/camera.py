@@ -12,6 +12,8 @@ from .base import FrameContext, PanelKind, register_camera
 class CameraPanel(PanelKind):
     """A panel that is a camera's own view (its AOVs are written per frame)."""
 
+    corner_labels = True
+
     def files(self, cfg, name: str, number: str) -> dict[str, str]:
         if not cfg.output.aovs:
             return {}
@@ -29,7 +31,8 @@ class PrimaryPanel(CameraPanel):
         cfg = ctx.cfg
         img = ctx.primary_image.copy() if len(cfg.panels) > 1 else ctx.primary_image  # the texture stays clean
         layout = draw.primary_panel(img, ctx.primary, ctx.samples, cfg.overlay, ctx.bounds, ctx.size,
-                                       ctx.matrix_in(name), cfg.theme)
+                                    ctx.matrix_in(name), cfg.theme, ctx.plan.get(name),
+                                    cfg.cameras["primary"].title, ctx.background)
         return img, layout
 
 
@@ -43,8 +46,8 @@ class ObserverPanel(CameraPanel):
         cfg, view = ctx.cfg, ctx.views[name]
         img = view.over(ctx.background)
         layout = draw.observer_panel(img, view.depth, ctx.cameras[name], name, ctx.primary, ctx.primary_image,
-                                        ctx.samples, cfg.overlay, ctx.bounds, ctx.size, ctx.matrix_in(name),
-                                        cfg.theme)
+                                     ctx.samples, cfg.overlay, ctx.bounds, ctx.size, ctx.matrix_in(name),
+                                     cfg.theme, ctx.plan.get(name), cfg.cameras[name].title, ctx.background)
         return img, layout
 
 

@@ -83,7 +83,7 @@ CHART_LIGHT_BACKGROUND = 0.18
 
 
 def depth_panel(width: int, height: int, camera: Camera, samples, fmt: str, far_depth: float, size: int,
-                background) -> np.ndarray:
+                background, title: str | None = None) -> np.ndarray:
     """The depth panel, drawn with matplotlib: z_n against eye depth for the
     current O (P(0) and P(1) dashed), the sampled hits, and on a log axis the
     depth resolution of a ``fmt`` buffer. Returns (H, W, 3) float32 linear."""
@@ -124,7 +124,7 @@ def depth_panel(width: int, height: int, camera: Camera, samples, fmt: str, far_
         for spine in a.spines.values():
             spine.set_color(dim)
     ax.legend(loc="lower right", fontsize=fs * 0.85, facecolor=bg, edgecolor=dim, labelcolor=fg)
-    ax.set_title(f"depth: z_n against eye depth, O = {camera.O:.3f}", color=fg, fontsize=fs * 1.1)
+    ax.set_title(title or f"depth: z_n against eye depth, O = {camera.O:.3f}", color=fg, fontsize=fs * 1.1)
     fig.canvas.draw()
     rgba = np.asarray(fig.canvas.buffer_rgba())[:height, :width, :3]
     return spaces.srgb_to_linear(rgba / 255.0).astype(np.float32)
@@ -144,7 +144,7 @@ class DepthPanel(PanelKind):
     def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, PanelLayout]:
         cfg = ctx.cfg
         img = depth_panel(cfg.image.width, cfg.image.height, ctx.primary, ctx.samples,
-                                 cfg.depth_panel.format, ctx.far_depth, ctx.size, ctx.background)
+                          cfg.depth_panel.format, ctx.far_depth, ctx.size, ctx.background, cfg.depth_panel.title)
         return img, PanelLayout()
 
 

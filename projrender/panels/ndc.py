@@ -29,6 +29,7 @@ class NdcPanel(PanelKind):
     name = "ndc"
     config_key = "ndc_panel"
     matrix_priority = 1  # when no observer shows it
+    corner_labels = True
 
     def trace(self, job, cfg: Config, cameras: dict[str, Camera], options: dict):
         """The scene warped by P(O) (``clipspace.warp_meshes``) into display space,
@@ -50,8 +51,8 @@ class NdcPanel(PanelKind):
         cfg, view = ctx.cfg, ctx.views[name]
         img = view.over(ctx.background)
         layout = draw.ndc_panel(img, view.depth, ndc_viewer(cfg), ctx.primary, ctx.primary_image, ctx.samples,
-                                   cfg.overlay, ctx.bounds, ctx.size, cfg.ndc_panel.divide, ctx.matrix_in(name),
-                                   cfg.theme)
+                                cfg.overlay, ctx.bounds, ctx.size, cfg.ndc_panel.divide, ctx.matrix_in(name),
+                                cfg.theme, ctx.plan.get(name), cfg.ndc_panel.title, ctx.background)
         return img, layout
 
 

@@ -6,6 +6,7 @@ not change from frame to frame lives here."""
 from __future__ import annotations
 
 import hashlib
+import logging
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -20,7 +21,7 @@ from ..geometry.scene import SceneGeometry, build_scene
 from ..maths.camera import Camera
 from ..overlay.colours import ray_values, sampled_range, value_range
 from ..overlay.rays import RaySamples, grid_pixels, trace_far_plane, trace_pixels
-from ..overlay.volume import far_depth
+from ..overlay.volume import far_depth, view_volume
 from ..schema.config import Config, validate
 from ..schema.schedule import frame_configs
 from ..schema.messages import with_source
@@ -29,6 +30,8 @@ from ..tracing import make_tracer
 from ..tracing.base import Tracer
 from ..version import __version__
 from .records import frame_cameras
+
+log = logging.getLogger("projrender")
 
 #: Frames sampled (evenly spread) for the sweep's default ray colour scale.
 RANGE_FRAMES = 64
@@ -47,6 +50,9 @@ class Job:
     threads: int | None = None  # tracing threads (default: every core)
     _geometry: tuple[SceneGeometry, np.ndarray] | None = field(default=None, repr=False)  # and the float32 origin
     _tracer: Tracer | None = field(default=None, repr=False)
+    #: the sweep's label plan (pipeline.renderer.label_plan), or the job whose plan this one uses
+    _label_plan: dict | None = field(default=None, repr=False)
+    _plan_of: "Job | None" = field(default=None, repr=False)
 
     @cached_property
     def digest(self) -> str:
@@ -91,10 +97,12 @@ class Job:
         return self.geometry(), self.tracer()
 
     def share_scene(self, other: "Job") -> None:
-        """Use ``other``'s geometry and tracer (a job of the same objects and
-        cameras, differing only in what is drawn over them)."""
+        """Use ``other``'s geometry, tracer and label plan (a job of the same
+        objects and cameras, differing only in what is drawn over them: its
+        labels go where ``other``'s do)."""
         other.geometry()
         self._geometry, self._tracer = other._geometry, other.tracer()
+        self._plan_of = other._plan_of or other
 
     @cached_property
     def bounds(self) -> tuple[np.ndarray, float]:
@@ -174,7 +182,54 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
         job.geometry()
     except SceneError as exc:
         raise ConfigError(with_source(source, str(exc))) from None
+    for problem in far_plane_problems(job):
+        log.warning(problem)
     return job
+
+
+#: A far plane is suggested this much beyond what it must reach.
+FAR_MARGIN = 1.1
+
+
+def far_plane_problems(job: Job) -> list[str]:
+    """One line per observer whose far plane cuts the primary camera's drawn
+    view volume (or leaves the whole scene beyond it) in some frames, naming
+    the frames and the far plane that would reach: such a panel shows a cut
+    volume, or nothing, and says nothing itself."""
+    cut: dict[str, list] = {}
+    centre, radius = job.bounds
+    for k, cfg in enumerate(job.frames):
+        cameras = frame_cameras(cfg)
+        primary = cameras["primary"]
+        corners = view_volume(primary, far_depth(primary, cfg.overlay.view_volume.far, job.bounds))
+        for name in cfg.panels:
+            cam = cameras.get(name)
+            if name == "primary" or cam is None or cam.frustum.infinite:
+                continue
+            depths = -(corners @ cam.eye_from_world[2, :3] + cam.eye_from_world[2, 3])
+            scene = -(centre @ cam.eye_from_world[2, :3] + cam.eye_from_world[2, 3]) - radius
+            reach = max(float(depths.max()), float(scene) + 2 * radius if scene > cam.frustum.far else 0.0)
+            if reach > cam.frustum.far:
+                cut.setdefault(name, []).append((k, reach, cam.frustum.far))
+    out = []
+    for name, hits in cut.items():
+        ks = [k for k, _, _ in hits]
+        need = max(r for _, r, _ in hits)
+        out.append(f"cameras.{name}.far: {hits[0][2]:g} cuts the primary camera's view volume (or the scene) "
+                   f"in {len(ks)} of {len(job.frames)} frames ({frame_ranges(ks)}); the panel shows it cut; "
+                   f"give far: {need * FAR_MARGIN:.3g} or more")
+    return out
+
+
+def frame_ranges(ks: list[int]) -> str:
+    """"0-3, 7, 9-12" of sorted frame indices."""
+    out, start = [], None
+    for i, k in enumerate(ks):
+        start = k if start is None else start
+        if i == len(ks) - 1 or ks[i + 1] != k + 1:
+            out.append(str(start) if start == k else f"{start}-{k}")
+            start = None
+    return ", ".join(out)
 
 
 def load_frames(path: Path) -> list[Config]:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..maths.camera import Camera
-from ..maths.projection import center_of_projection
+from ..maths.projection import center_of_projection, center_of_projection_h
 from ..panels import kind_of
 from ..output.formats import VECTORS
 from ..schema.config import Config
@@ -28,13 +28,20 @@ def json_matrix(m: np.ndarray) -> list:
 
 
 def projection_record(clip_from_eye: np.ndarray, clip_from_space: np.ndarray, O: float, focus: float,
-                      near_scale: str) -> dict:
+                      near_scale: str, back=(0.0, 0.0, 1.0)) -> dict:
     """What a record says of a projection: O, focus, near_scale, clip_from_eye
     (4x4 lists) and the centre of projection in the space ``clip_from_space``
-    maps from (eye or world; null at O = 1)."""
+    maps from (eye or world): ``center_of_projection`` the point (null at
+    O = 1) and ``center_of_projection_h`` the homogeneous point [x, y, z, w]
+    (``projection.center_of_projection_h``: unit length, w = 0 and the
+    direction of projection towards the viewer at infinity). back : (3,) the
+    camera's back axis in that space (default eye space's +z), which orients
+    the direction only where the matrix cannot (O = 1 with far = inf)."""
     cop = center_of_projection(clip_from_space)
+    cop_h = center_of_projection_h(clip_from_space, back=back)
     return {"O": O, "focus": focus, "near_scale": near_scale, "clip_from_eye": json_matrix(clip_from_eye),
-            "center_of_projection": None if cop is None else cop.tolist()}
+            "center_of_projection": None if cop is None else cop.tolist(),
+            "center_of_projection_h": [float(x) for x in cop_h]}
 
 
 def camera_record(cam: Camera) -> dict:
@@ -42,7 +49,8 @@ def camera_record(cam: Camera) -> dict:
     numbers (its projection's record, the centre in world space, its pose
     and its resolution)."""
     return {"width": cam.width, "height": cam.height, "eye_from_world": cam.eye_from_world.tolist(),
-            **projection_record(cam.clip_from_eye, cam.clip_from_world, cam.O, cam.focus, cam.near_scale)}
+            **projection_record(cam.clip_from_eye, cam.clip_from_world, cam.O, cam.focus, cam.near_scale,
+                                back=cam.world_from_eye[:3, 2])}
 
 
 def camera_records(cameras: dict[str, Camera]) -> dict[str, dict]:

@@ -23,6 +23,8 @@ from ..errors import NonFiniteColour
 from ..maths import spaces
 from ..maths.camera import Camera
 from ..output.images import use_threads as use_writer_threads
+from ..overlay.colours import theme_colours, value_range
+from ..overlay.draw import label_strip, strip_height
 from ..overlay.rays import RaySamples
 from ..overlay.volume import far_depth
 from ..panels import FrameContext, kind_of, matrix_panel
@@ -30,6 +32,7 @@ from ..views.view import Clock, View, render_view
 from ..schema.config import Config
 from .jobs import Job, sample_rays
 from .records import frame_cameras
+from .sweepplan import label_plan
 
 @dataclass
 class Frame:
@@ -43,6 +46,7 @@ class Frame:
     samples: RaySamples | None = None  # the primary camera's sampled rays, if any panel shows them
     vectors: list | None = None  # per panel, what was drawn (marks.Recorder), for output.vector
     layout: dict = field(default_factory=dict)  # panel name -> labels.PanelLayout: where its text went
+    strip: tuple | None = None  # the label strip under the panels: (its Recorder or None, its height px)
 
     @property
     def dropped_labels(self) -> dict[str, list[dict]]:
@@ -82,17 +86,23 @@ def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -
 
 def render_config(job: Job, cfg: Config, index: int, previous: Config | None = None,
                   timings: dict | None = None, record: bool = False,
-                  views: dict[str, View] | None = None) -> Frame:
+                  views: dict[str, View] | None = None, plan: bool = True, strip: bool = True) -> Frame:
     """Render one frame's config with the job's scene. ``previous`` (the
     config of the frame before, if any) decides which matrix entries are
     highlighted as changed. The panels' marks are recorded for vector output
     when the config asks for it or ``record``. ``views``: what trace_views
     gives for a config with the same scene, cameras and image (one that
-    differs only in what is drawn over them), else traced here."""
+    differs only in what is drawn over them), else traced here. The
+    panels' corner labels go where the sweep's label plan puts them
+    (``sweepplan``; not with ``plan`` False), and what it takes out of
+    them into a strip under the panels (not with ``strip`` False: a figure
+    has strips of its own)."""
     tracer = job.tracer()
+    corners = label_plan(job, lambda c, k: render_config(job, c, k, plan=False)) if plan else {}
+    overlay = cfg.overlay.in_px(cfg.image.dpi)  # the drawing takes every length in pixels
     if job.ray_range is not None and cfg.overlay.rays.range is None:  # the sweep's colour scale
-        rays = cfg.overlay.rays.model_copy(update={"range": job.ray_range})
-        cfg = cfg.model_copy(update={"overlay": cfg.overlay.model_copy(update={"rays": rays})})
+        overlay = overlay.model_copy(update={"rays": overlay.rays.model_copy(update={"range": job.ray_range})})
+    cfg = cfg.model_copy(update={"overlay": overlay})
     use_kernel_threads(tracer.threads)  # every stage keeps to the job's thread budget
     use_writer_threads(tracer.threads)
     cameras = frame_cameras(cfg)
@@ -109,9 +119,10 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
             job=job, cfg=cfg, cameras=cameras, views=views,
             samples=sample_rays(job, cfg, primary) if sampled else None,
             primary_image=views["primary"].over(background), background=background,
-            size=text_size_px(cfg.image.height, cfg.overlay.labels.size), bounds=job.bounds,
+            size=text_size_px(cfg.image.height, cfg.overlay.labels.size, cfg.overlay.labels.min_text),
+            bounds=job.bounds,
             far_depth=far_depth(primary, cfg.overlay.view_volume.far, job.bounds),
-            matrix=(primary.clip_from_eye, before), matrix_panel=matrix_panel(cfg))
+            matrix=(primary.clip_from_eye, before), matrix_panel=matrix_panel(cfg), plan=corners)
         pictures, vectors, layouts = {}, [], {}
         record = record or bool(cfg.output.vector)
         for name in cfg.panels:
@@ -123,7 +134,30 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
                 vectors.append(rec)
             pictures[name] = img
         image = arrange.panel_grid([pictures[p] for p in cfg.panels], cfg.layout)
-    return Frame(index, image, pictures, views, cameras, ctx.samples, vectors if record else None, layouts)
+        below = None
+        if strip and any(p.strip for p in corners.values()):
+            rec = Recorder() if record else None
+            colours = theme_colours(cfg.theme)
+            height = strip_height({kind for p in corners.values() for kind in p.strip}, ctx.size, colours)
+            with recording(rec) if rec is not None else nullcontext():
+                picture, layouts["strip"] = label_strip(image.shape[1], height, *_strip_contents(ctx, corners),
+                                                        ctx.size, colours, background)
+            image = np.vstack([image, picture])
+            below = (rec, picture.shape[0])
+    return Frame(index, image, pictures, views, cameras, ctx.samples, vectors if record else None, layouts, below)
+
+
+def _strip_contents(ctx: FrameContext, corners: dict) -> tuple:
+    """(matrix or None, legend or None) the label strip shows: what the plan
+    took out of the panels, when this frame's config draws it."""
+    labels, rays = ctx.cfg.overlay.labels, ctx.cfg.overlay.rays
+    taken = {kind for p in corners.values() for kind in p.strip}
+    matrix = ctx.matrix if "matrix" in taken and labels.show and labels.matrix else None
+    legend = None
+    if "legend" in taken and rays.show and rays.legend and rays.color_by != "none" and ctx.samples is not None:
+        lo, hi = rays.range or value_range(ctx.primary, ctx.bounds[0], ctx.bounds[1], rays.color_by)
+        legend = (rays.colormap, lo, hi, rays.color_by)
+    return matrix, legend
 
 
 def check_finite(frame: Frame) -> None:

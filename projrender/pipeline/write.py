@@ -12,7 +12,8 @@ from ..output.document import frame_document
 from ..output.formats import VECTORS
 from ..output.images import encode_srgb, write_exr, write_png
 from ..output.jsonfile import dumps, write_json
-from ..overlay.colours import RANGE_PERCENTILES
+from ..maths import spaces
+from ..overlay.colours import RANGE_PERCENTILES, readable_stretch
 from ..panels import kind_of
 from ..views.view import Clock, View
 from ..schema.config import Config
@@ -23,9 +24,14 @@ from .renderer import Frame, check_finite
 def frame_record(job: Job, frame: Frame) -> dict:
     """The frame's manifest entry: index, O, files, every camera (the files'
     sha256 are added by write_frame)."""
-    return {"index": frame.index, "O": frame.cameras["primary"].O, "files": frame_files(job.config, len(job.frames), frame.index),
-            "cameras": camera_records(frame.cameras),
-            "dropped_labels": frame.dropped_labels}
+    record = {"index": frame.index, "O": frame.cameras["primary"].O,
+              "files": frame_files(job.config, len(job.frames), frame.index),
+              "cameras": camera_records(frame.cameras), "dropped_labels": frame.dropped_labels}
+    empty = [name for name in job.frames[frame.index].panels
+             if name in frame.views and not frame.views[name].alpha.any()]
+    if empty:
+        record["empty_panels"] = empty  # panels that show no geometry: the sweep says so once
+    return record
 
 
 def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
@@ -76,7 +82,7 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
             })
         if frame.vectors is not None and job.config.output.vector:
             doc = frame_document(frame.vectors, (job.config.image.height, job.config.image.width),
-                                 job.config.layout, digest)
+                                 job.config.layout, digest, job.config.image.dpi, frame.strip)
             for fmt in job.config.output.vector:
                 vector = VECTORS.get(fmt)
                 vector.write(out / files[vector.record_key], doc)
@@ -88,7 +94,10 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
 
 
 def _color_record(job: Job, cfg: Config) -> dict:
-    """What the rays' colours mean: the value, the colormap and the scale."""
+    """What the rays' colours mean: the value, the colormap, the scale, and
+    the stretch of the colormap the scale runs over (the colours with 3 : 1
+    contrast against the panel's background: value lo is the colormap at
+    colormap_stretch[0], hi at colormap_stretch[1])."""
     rays = cfg.overlay.rays
     if rays.color_by == "none":
         return {"by": "none"}
@@ -98,8 +107,9 @@ def _color_record(job: Job, cfg: Config) -> dict:
     rule = ("overlay.rays.range" if rays.range is not None else
             f"percentiles {RANGE_PERCENTILES[0]:g} and {RANGE_PERCENTILES[1]:g} of the sampled "
             f"values over the sweep")
+    stretch = readable_stretch(rays.colormap, spaces.srgb_to_linear(np.asarray(cfg.scene.background, float)))
     return {"by": rays.color_by, "colormap": rays.colormap, "range": [float(scale[0]), float(scale[1])],
-            "range_from": rule}
+            "range_from": rule, "colormap_stretch": [float(stretch[0]), float(stretch[1])]}
 
 
 def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[str, ...]]:

@@ -81,4 +81,5 @@ def gif_text_px(cfg: Config, gif_width: int) -> float:
     rendered again at its size."""
     _, cols = arrange.grid_shape(len(cfg.panels), cfg.layout)
     frame_width = cols * cfg.image.width
-    return text_size_px(cfg.image.height, cfg.overlay.labels.size) * min(1.0, gif_width / frame_width)
+    labels = cfg.overlay.in_px(cfg.image.dpi).labels
+    return text_size_px(cfg.image.height, labels.size, labels.min_text) * min(1.0, gif_width / frame_width)

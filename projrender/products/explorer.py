@@ -188,10 +188,13 @@ def explorer_data(out_dir: Path, root: Path, manifest: dict, cfg: Config, rays: 
     data = manifest["config_data"]
     layers = present_layers(data)
     base = _base_dir(manifest)
+    source = manifest.get("config", "")
+    full = scene_of  # the render's job: its scene, and its label plan, which the layers keep
+    if full is None and layers:
+        full = job_from_dict(data, None, base, source, threads)
     jobs = {}
     for name in layers:  # the geometry is the same whatever is drawn over it: one scene, built once
-        jobs[name] = job_from_dict(config_without(data, name), None, base, manifest.get("config", ""),
-                                            threads, scene_of=next(iter(jobs.values()), scene_of))
+        jobs[name] = job_from_dict(config_without(data, name), None, base, source, threads, scene_of=full)
     first = next(iter(jobs.values()), None)
     count = int(manifest.get("frame_count") or len(manifest["frames"]))
     frames, previous = [], None

@@ -14,7 +14,7 @@ from ..maths import spaces
 from ..maths.camera import Camera
 from ..maths.projection import NEAR_SCALE_MODES, OBLIQUE_PRESETS, Frustum, screen_frustum
 from ..maths.tolerances import MAX_PROJECTION_CONDITION
-from .types import Finite, Positive, Strict, Unit, Vec3, check_finite, check_far, check_fov, check_non_negative, check_positive
+from .types import Finite, Positive, Strict, Title, Unit, Vec3, check_far, check_finite, check_fov, check_non_negative, check_positive
 
 
 class ObliqueConfig(Strict):
@@ -99,6 +99,8 @@ class CameraConfig(Strict):
     screen: ScreenConfig | None = Field(
         None, description="A physical screen the eye looks at, making this an off-axis camera; not with "
                           "`target`, `up`, `fov_y` or `frustum`. Null: an ordinary camera.")
+    title: Title | None = Field(None, description="The title of the camera's panel (one line, up to 80 "
+                                                  "characters); null: the camera's name.")
 
     @model_validator(mode="after")
     def _consistent(self):

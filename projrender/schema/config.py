@@ -42,6 +42,10 @@ class ImageConfig(Strict):
     samples: PositiveInt = Field(1, description="Samples per pixel, stratified and jittered, averaged in linear "
                                                 "light; 1 traces each pixel's centre.")
     seed: int = Field(0, description="Seed of the samples' jitter (with `samples` above 1).")
+    dpi: PositiveInt = Field(96, description="Pixels per inch of a frame, its physical size: a frame's SVG and "
+                                             "PDF pages are width × 72 / dpi points wide (96: a pixel is a CSS "
+                                             "pixel, 0.75 pt), and lengths given in pt, mm, cm or in are "
+                                             "converted at it.")
 
 
 class TraceConfig(Strict):
@@ -156,6 +160,13 @@ class Config(Strict):
             problem = camera_problem(c, self.image.width, self.image.height)
             if problem:
                 raise ValueError(f"cameras.{name}: {problem}")
+        return self
+
+    @model_validator(mode="after")
+    def _figure_frames(self):
+        for i, k in enumerate(self.figure.frames or [] if self.figure is not None else []):
+            if k >= self.sweep.frames:
+                raise ValueError(f"figure.frames[{i}]: frame {k} is not in the sweep (0 to {self.sweep.frames - 1})")
         return self
 
     @model_validator(mode="after")

@@ -12,12 +12,7 @@ from pydantic import AfterValidator, Field, model_validator
 from pydantic_core import PydanticCustomError
 
 from .output import VectorFormats
-from .types import MAX_MAGNITUDE, PositiveInt, Strict, Unit, excerpt
-
-#: Inches per unit of a physical length (px lengths need no dpi).
-LENGTH_UNITS = {"in": 1.0, "cm": 1.0 / 2.54, "mm": 1.0 / 25.4, "pt": 1.0 / 72.0}
-LENGTH_RULE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(in|cm|mm|pt|px)\s*$")
-
+from .types import Length, PositiveInt, Strict, Unit, excerpt, length_px
 
 #: The names a caption may format: O, the sweep parameter u, the frame index.
 CAPTION_FIELDS = ("O", "u", "frame")
@@ -51,33 +46,6 @@ def caption_fields(caption: str) -> list[tuple[str, str, int, int]]:
     return fields
 
 
-def check_length(v: Any) -> Any:
-    """A length: a number of pixels, or a string with a unit (13.33in, 33.9cm, 339mm, 24pt, 2000px)."""
-    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-        raise ValueError(f"must be a length such as 13.33in, 24pt or 2000px, got {excerpt(v)}")
-    if isinstance(v, str):
-        m = LENGTH_RULE.match(v)
-        if not m:
-            raise ValueError(f"must be a number with a unit (in, cm, mm, pt, px), e.g. 13.33in, got {excerpt(v)}")
-        number = float(m.group(1))
-    else:
-        number = float(v)
-    if not (math.isfinite(number) and number > 0):
-        raise ValueError(f"must be a positive length, got {excerpt(v)}")
-    if number > MAX_MAGNITUDE:
-        raise ValueError(f"must be within {MAX_MAGNITUDE:.0e}, got {number:.6g}")
-    return v
-
-
-def length_px(v, dpi: float) -> float:
-    """A validated length in pixels at ``dpi`` (pixels per inch)."""
-    if isinstance(v, str):
-        m = LENGTH_RULE.match(v)
-        number, unit = float(m.group(1)), m.group(2)
-        return number if unit == "px" else number * LENGTH_UNITS[unit] * dpi
-    return float(v)
-
-
 def check_aspect(v: Any) -> Any:
     """W:H (16:9) or a positive number (1.7778)."""
     if isinstance(v, bool) or not isinstance(v, (int, float, str)):
@@ -99,7 +67,6 @@ def aspect_ratio(v) -> float:
     return float(v)
 
 
-Length = Annotated[Any, AfterValidator(check_length)]
 #: Sheets narrower or taller than 1:10 are not slides or pages.
 MIN_ASPECT = 0.1
 #: A figure width below this many pixels has no room for frames and captions.
@@ -108,10 +75,10 @@ MIN_FIGURE_WIDTH_PX = 100
 
 class FigureConfig(Strict):
     """A sheet of frames for a slide or a page, written as ``figure.png``: one
-    frame for each listed value of the primary camera's O, with a caption
-    under it. Each frame is taken where the sweep's O comes closest to the
-    value (the other varied keys as they are at that moment), then O is set
-    exactly.
+    frame for each listed value of the primary camera's O (``O``), or for each
+    listed frame of the sweep (``frames``), with a caption under it. A frame
+    of ``O`` is taken where the sweep's O comes closest to the value (the
+    other varied keys as they are at that moment), then O is set exactly.
 
     Readable from the back of the hall: the readable minimum is 1/40 of the
     sheet's height. A sheet that fills the screen, seen from six screen
@@ -121,8 +88,12 @@ class FigureConfig(Strict):
     for the sheet), and a size given below it prints a
     ``warning: figure.caption_size: ...`` line naming the minimum."""
 
-    O: Annotated[list[Unit], Field(min_length=1, description="The values of the primary camera's O to show, "
-                                                             "each in [0, 1]: one frame each, in this order.")]
+    O: Annotated[list[Unit], Field(min_length=1)] | None = Field(
+        None, description="The values of the primary camera's O to show, each in [0, 1]: one frame each, in this "
+                          "order. Give `O` or `frames`.")
+    frames: Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)] | None = Field(
+        None, description="The frames of the sweep to show, by index (from 0), in this order: for a sweep of "
+                          "anything else than O (an oblique factor, a camera's position). Give `O` or `frames`.")
     columns: PositiveInt | None = Field(None, description="Frames per row; null: the count that fills the aspect "
                                                           "best (the least empty sheet, or with `width` the "
                                                           "largest frames).")
@@ -146,6 +117,18 @@ class FigureConfig(Strict):
                                                         "legend), e.g. `14pt`; null: the readable minimum, kept "
                                                         "within 1/11 of a frame's panel height and 1/21 of its "
                                                         "width so that the matrix box fits.")
+
+    @model_validator(mode="after")
+    def _one_selection(self):
+        if (self.O is None) == (self.frames is None):
+            raise PydanticCustomError("subkey", "{message}", {"message": (
+                "O: give the values of O to show, or frames: the frames to show (one of the two)")})
+        return self
+
+    @property
+    def count(self) -> int:
+        """How many frames the sheet shows."""
+        return len(self.O if self.O is not None else self.frames)
 
     @model_validator(mode="after")
     def _caption_formats(self):

@@ -61,17 +61,17 @@ def check_limits(cfg) -> None:
         raise ValueError(f"overlay.rays.grid: {rays} sampled rays exceed limits.rays ({lim.rays}); "
                          f"use a smaller grid or raise limits.rays")
     if cfg.figure is not None:
-        check_caption(cfg.figure.caption, cfg.figure.O, cfg.sweep.frames, lim.text)
+        check_caption(cfg.figure.caption, cfg.figure.O or [0.0, 1.0], cfg.sweep.frames, lim.text)
     pixels = img.width * img.height
     need = len(cfg.panels) * pixels * BYTES_PER_PANEL_PIXEL + rays * BYTES_PER_SAMPLED_RAY
     what = f"a frame of {len(cfg.panels)} panel(s) of {img.width}x{img.height} pixels"
     if cfg.figure is not None:
-        sheet = len(cfg.figure.O) * len(cfg.panels) * pixels * BYTES_PER_SHEET_PIXEL
+        sheet = cfg.figure.count * len(cfg.panels) * pixels * BYTES_PER_SHEET_PIXEL
         if cfg.figure.width is not None:  # the sheet at its own size, and its cells
             w = cfg.figure.width_px
             sheet = max(sheet, 2 * int(w * w / cfg.figure.aspect_ratio) * BYTES_PER_SHEET_PIXEL)
         if sheet > need:
-            need, what = need + sheet, f"the figure sheet of {len(cfg.figure.O)} frames"
+            need, what = need + sheet, f"the figure sheet of {cfg.figure.count} frames"
     if need > lim.memory_gib * GIB:
         raise ValueError(f"image: {what} needs about {need / GIB:.3g} GiB (limits.memory_gib: "
                          f"{lim.memory_gib:g}); lower image.width and image.height (or the panels, "

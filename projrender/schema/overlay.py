@@ -9,7 +9,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
-from .types import Color, Finite, Positive, PositiveInt, Strict, Unit, excerpt
+from .types import POINTS_PER_INCH, Color, Finite, Length, Positive, PositiveInt, Strict, Unit, excerpt, length_pt
 
 class Toggle(Strict):
     """An overlay element; ``false`` (or ``true``) stands for {show: false}."""
@@ -31,7 +31,7 @@ class ViewVolumeOverlay(Toggle):
     faces: bool = Field(True, description="Draw the faces.")
     color: Color = Field((0.55, 0.8, 1.0), description="Colour of the edges and faces.")
     opacity: Unit = Field(0.12, description="Opacity of the faces, in [0, 1].")
-    width: Positive = Field(1.5, description="Width of the edges, px.")
+    width: Length = Field(1.5, description="Width of the edges: px, or a length (`1pt`).")
     far: Positive | None = Field(None, description="Eye depth at which to draw the far face, for a camera with "
                                                    "`far: .inf`. Null: the camera's far plane, or just beyond "
                                                    "the scene when that is at infinity.")
@@ -81,10 +81,10 @@ class RaysOverlay(Toggle):
     probes: bool = Field(True, description="With `far-plane` sampling, draw the probes from the far plane "
                                            "(dashed).")
     markers: bool = Field(True, description="Draw discs on the hits.")
-    marker_radius: Positive = Field(3.0, description="Radius of the discs, px.")
+    marker_radius: Length = Field(3.0, description="Radius of the discs: px, or a length (`2pt`).")
     pixels: bool = Field(True, description="Mark the sampled pixels on the primary panel.")
     misses: bool = Field(False, description="Draw the rays that hit nothing, to the far plane.")
-    width: Positive = Field(1.5, description="Width of the rays, px.")
+    width: Length = Field(1.5, description="Width of the rays: px, or a length (`1pt`).")
     color: Color = Field((1.0, 0.82, 0.3), description="Colour of the rays when `color_by` is `none`.")
     color_by: Literal[COLOR_BY] = Field(
         "none", description="Colour each ray by a value of its hit: `none`, `distance` "
@@ -105,7 +105,7 @@ class VirtualEyeOverlay(Toggle):
     pointing towards it. It recedes to infinity as O goes to 1."""
 
     color: Color = Field((1.0, 0.4, 0.4), description="Colour of the marker or arrow.")
-    radius: Positive = Field(6.0, description="Radius of the marker, px.")
+    radius: Length = Field(6.0, description="Radius of the marker: px, or a length (`4pt`).")
 
 
 class LabelsOverlay(Toggle):
@@ -136,8 +136,12 @@ class LabelsOverlay(Toggle):
     matrix: bool = Field(True, description="Show the live matrix P(O), the entries that changed since the previous "
                                            "frame highlighted, in the first observer panel (in the primary panel "
                                            "when there is none).")
-    size: Positive | None = Field(None, description="Text size, px; null: 1/30 of the panel height, at least "
-                                                    "11 px.")
+    size: Length | None = Field(None, description="Text size: px, or a length (`12pt`); null: 1/30 of the panel "
+                                                  "height. Never below 11 px nor `min_text`.")
+    min_text: Length = Field("7pt", description="The smallest text at the frame's (or figure sheet's) physical "
+                                                "size: px, or a length. Text the layout cannot hold at this size "
+                                                "is drawn smaller with a `warning:` line naming it, and recorded "
+                                                "in the sidecar's `small_text`.")
 
 
 class OverlayConfig(Strict):
@@ -154,3 +158,22 @@ class OverlayConfig(Strict):
     rays: RaysOverlay = Field(RaysOverlay(), description="The sampled projection rays.")
     virtual_eye: VirtualEyeOverlay = Field(VirtualEyeOverlay(), description="The centre of projection.")
     labels: LabelsOverlay = Field(LabelsOverlay(), description="The panel text.")
+
+    def in_px(self, dpi: float, frame_dpi: float | None = None) -> "OverlayConfig":
+        """A copy with every length (LENGTHS) in pixels at ``dpi``: a physical
+        length converted, a number (pixels of a frame at ``frame_dpi``, by
+        default ``dpi``) scaled to keep its physical size."""
+        frame_dpi = frame_dpi or dpi
+        sections = {}
+        for section, key in LENGTHS:
+            value = getattr(getattr(self, section), key)
+            if value is not None:
+                px = length_pt(value, frame_dpi) * dpi / POINTS_PER_INCH
+                sections.setdefault(section, {})[key] = px
+        return self.model_copy(update={name: getattr(self, name).model_copy(update=changes)
+                                       for name, changes in sections.items()})
+
+
+#: The overlay's lengths, as (section, key): pixels or physical lengths.
+LENGTHS = (("view_volume", "width"), ("rays", "marker_radius"), ("rays", "width"), ("virtual_eye", "radius"),
+           ("labels", "size"), ("labels", "min_text"))

@@ -10,7 +10,7 @@ from pydantic import AfterValidator, Field, model_validator
 
 from ..maths import spaces
 from ..maths.depthbuffer import DEPTH_FORMATS
-from .types import Strict, Unit, Vec3, check_finite, check_fov
+from .types import Strict, Title, Unit, Vec3, check_finite, check_fov
 
 #: Names of panel kinds ``panels:`` accepts besides cameras: the built-in ones
 #: (their sections are below); ``panels.register`` adds any other kind.
@@ -40,6 +40,8 @@ class NdcPanelConfig(Strict):
     divide: Unit = Field(1.0, description="The t of the divide shown, xyz_c / w_c^t: 0 clip space, 1 ndc. Sweep it "
                                           "to animate the divide; for 0 < t < 1 the vertices are exact and the "
                                           "triangles between them straight, an approximation.")
+    title: Title | None = Field(None, description="The panel's title (one line); null: `ndc`, `clip space` or "
+                                                  "the divide shown.")
 
     @model_validator(mode="before")
     @classmethod
@@ -90,3 +92,5 @@ class DepthPanelConfig(Strict):
     format: Literal[DEPTH_FORMATS] = Field("unorm24", description="The depth buffer charted: `unorm16`, "
                                                                   "`unorm24`, `float32`, `float32-reversed` or "
                                                                   "`float32-reversed-gl`.")
+    title: Title | None = Field(None, description="The chart's title (one line); null: `depth: z_n against eye "
+                                                  "depth, O = ...`.")

@@ -18,6 +18,8 @@ from typing import Annotated, Any, Union
 from pydantic import AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 from pydantic_core import PydanticCustomError
 
+from ..maths.spaces import POINTS_PER_INCH
+
 #: Longest quotation of a bad value in an error message: a message names the
 #: value, it does not reproduce it (a YAML alias bomb expands to megabytes).
 MAX_EXCERPT = 60
@@ -102,6 +104,17 @@ def path_name_problem(v) -> str | None:
     return None
 
 
+#: Longest panel title: a title is a line, not a paragraph.
+MAX_TITLE_LENGTH = 80
+
+
+def check_title(v: str) -> str:
+    """A panel's title: one line of printable text, at most MAX_TITLE_LENGTH characters."""
+    if not v.strip() or len(v) > MAX_TITLE_LENGTH or not v.isprintable():
+        raise ValueError(f"must be one line of printable text, 1 to {MAX_TITLE_LENGTH} characters, got {excerpt(v)}")
+    return v
+
+
 def check_path_name(v: str) -> str:
     problem = path_name_problem(v)
     if problem:
@@ -110,12 +123,59 @@ def check_path_name(v: str) -> str:
 
 
 PathName = Annotated[str, AfterValidator(check_path_name)]
+Title = Annotated[str, AfterValidator(check_title)]
 
 
 def check_no_parent(v: str | None) -> str | None:
     if v is not None and ".." in Path(v).parts:
         raise ValueError(f"must not climb out with '..', got {v!r}")
     return v
+
+
+#: Inches per unit of a physical length (px lengths need no dpi).
+LENGTH_UNITS = {"in": 1.0, "cm": 1.0 / 2.54, "mm": 1.0 / 25.4, "pt": 1.0 / 72.0}
+LENGTH_RULE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(in|cm|mm|pt|px)\s*$")
+
+
+
+
+def check_length(v: Any) -> Any:
+    """A length: a number of pixels, or a string with a unit (13.33in, 33.9cm, 339mm, 24pt, 2000px)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+        raise ValueError(f"must be a length such as 13.33in, 24pt or 2000px, got {excerpt(v)}")
+    if isinstance(v, str):
+        m = LENGTH_RULE.match(v)
+        if not m:
+            raise ValueError(f"must be a number with a unit (in, cm, mm, pt, px), e.g. 13.33in, got {excerpt(v)}")
+        number = float(m.group(1))
+    else:
+        number = float(v)
+    if not (math.isfinite(number) and number > 0):
+        raise ValueError(f"must be a positive length, got {excerpt(v)}")
+    if number > MAX_MAGNITUDE:
+        raise ValueError(f"must be within {MAX_MAGNITUDE:.0e}, got {number:.6g}")
+    return v
+
+
+def length_px(v, dpi: float) -> float:
+    """A validated length in pixels at ``dpi`` (pixels per inch): a number
+    (or ``px``) is pixels as it is; a physical length is converted."""
+    if isinstance(v, str):
+        m = LENGTH_RULE.match(v)
+        number, unit = float(m.group(1)), m.group(2)
+        return number if unit == "px" else number * LENGTH_UNITS[unit] * dpi
+    return float(v)
+
+
+def length_pt(v, px_dpi: float) -> float:
+    """A validated length in points, its pixels (a number, or ``px``) taken
+    at ``px_dpi``: the physical size a length of a frame has."""
+    return length_px(v, px_dpi) * POINTS_PER_INCH / px_dpi
+
+
+#: A length: pixels as a number, or a string with a unit (``in``, ``cm``,
+#: ``mm``, ``pt``, ``px``).
+Length = Annotated[Any, AfterValidator(check_length)]
 
 
 Finite = Annotated[float, AfterValidator(check_finite)]

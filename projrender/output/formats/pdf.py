@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import datetime
 import logging
+import math
 import re
 from pathlib import Path
 
@@ -15,10 +16,6 @@ from ...drawing.marks import Disc, Line, Polygon, Text
 from ..atomic import write_bytes
 from ..document import FAMILIES, Document, font_file, layers, srgb8, texts_by_font
 
-#: One pixel is a CSS pixel, 1/96 inch: the PDF's user unit, in points, so
-#: that a PDF page rendered at 96 dpi has the frame's size in pixels.
-PT_PER_PX = 0.75
-PDF_DPI = 96
 #: The PDF's Keywords entry carries the config digest after this prefix.
 PDF_DIGEST_PREFIX = "projrender:digest="
 #: A fixed creation date, so the same frame gives the same PDF bytes.
@@ -26,14 +23,37 @@ PDF_DATE = datetime.datetime(2000, 1, 1, tzinfo=datetime.timezone.utc)
 _STARTXREF = re.compile(rb"startxref\s+(\d+)\s+%%EOF\s*$")
 
 
+#: Decimals of the page size in the PDF (fpdf2 writes the MediaBox to 0.01 pt).
+PAGE_DECIMALS = 2
+#: What takes an exact page size below itself (PAGE_DECIMALS' last digit).
+PAGE_ROUNDING = 1e-6
+
+
+def page_px(px: int, pt_per_px: float) -> float:
+    """The page's side, in pixels, for a side of ``px`` pixels. pdftoppm takes
+    the ceiling of the side in points (as it parses them) times dpi / 72, so
+    a side like 35.52 pt (148 px at 300 dpi) comes out a pixel long; a side
+    in whole quarter points parses exactly (every side at 96, 72 or 144 dpi)
+    and is written as it is, any other is written PAGE_DECIMALS' last digit
+    short (0.01 pt, 0.04 px at 300 dpi)."""
+    exact = px * pt_per_px
+    if math.isclose(exact * 4, round(exact * 4), rel_tol=0.0, abs_tol=PAGE_ROUNDING):
+        return float(px)
+    written = math.floor(exact * 10 ** PAGE_DECIMALS - PAGE_ROUNDING) / 10 ** PAGE_DECIMALS
+    return written / pt_per_px
+
+
 def render(doc: Document) -> bytes:
     """The document as a one-page PDF (fpdf2): the same layers as the SVG,
-    fonts embedded as TrueType subsets, the digest in its Keywords."""
+    fonts embedded as TrueType subsets, the digest in its Keywords. The
+    user unit is one pixel, ``doc.pt_per_px`` points: the page has the
+    document's physical size, and ``pdftoppm -r DPI`` (the document's dpi)
+    draws it on the pixel grid of the PNG."""
     from fpdf import FPDF
     from PIL import Image
 
     logging.getLogger("fontTools.subset").setLevel(logging.ERROR)
-    pdf = FPDF(unit=PT_PER_PX, format=(doc.width, doc.height))
+    pdf = FPDF(unit=doc.pt_per_px, format=(page_px(doc.width, doc.pt_per_px), page_px(doc.height, doc.pt_per_px)))
     pdf.set_auto_page_break(False)
     pdf.set_margin(0)
     pdf.set_creation_date(PDF_DATE)
@@ -68,7 +88,7 @@ def render(doc: Document) -> bytes:
                     pdf.polygon([(p.x + x, p.y + y) for x, y in m.points], style="F")
                 elif isinstance(m, Text):
                     pdf.set_text_color(*colour)
-                    pdf.set_font(FAMILIES[m.font], size=m.size * PT_PER_PX)
+                    pdf.set_font(FAMILIES[m.font], size=m.size * doc.pt_per_px)
                     pdf.text(p.x + m.x, p.y + m.y, m.text)
     return bytes(pdf.output())
 

@@ -62,9 +62,9 @@ def _opacity(kind: str, rgba) -> str:
 
 
 def render(doc: Document, translucency: str = "raster") -> str:
-    """The document as SVG 1.1/2 text: fonts as @font-face subsets (base64
-    TTF, no external reference), one clipPath per panel, marks in drawing
-    order. ``translucency="vector"`` draws translucent marks with SVG opacity
+    """The document as SVG 1.1/2 text: its physical size in pt (the viewBox
+    in pixels), fonts as @font-face subsets (base64 TTF, no external
+    reference), one clipPath per panel, marks in drawing order. ``translucency="vector"`` draws translucent marks with SVG opacity
     instead of their raster patch (what a browser blends in sRGB: wrong, kept
     to measure against)."""
     if translucency not in TRANSLUCENCY:
@@ -74,7 +74,8 @@ def render(doc: Document, translucency: str = "raster") -> str:
         data = base64.b64encode(font_subset(font, chars)).decode()
         faces.append(f'@font-face{{font-family:"{FAMILIES[font]}";src:url(data:font/ttf;base64,{data}) '
                      f'format("truetype")}}')
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" width="{doc.width}" height="{doc.height}" '
+    page = f'width="{_f(doc.width * doc.pt_per_px)}pt" height="{_f(doc.height * doc.pt_per_px)}pt"'  # its physical size
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" {page} '
            f'viewBox="0 0 {doc.width} {doc.height}" {SVG_DIGEST}="{doc.digest}">',
            "<defs>", "<style>", *faces,
            "text{white-space:pre;font-kerning:none}", "line{stroke-linecap:butt}", "</style>"]

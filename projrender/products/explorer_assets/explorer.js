@@ -5,7 +5,8 @@
   const N = D.frames.length;
   const PRELOAD_AHEAD = 8;      // frames decoded ahead of the one shown (and behind, half as many)
   const RAY_PICK_PX = 6;        // a pointer within this many frame pixels of a sampled pixel picks its ray
-  const state = { frame: 0, hidden: new Set(), chrome: true, playing: false, view: "all" };
+  const FIT_KEY = "f";           // fit to window on / off (a projector: the frame as large as the window holds)
+  const state = { frame: 0, hidden: new Set(), chrome: true, playing: false, view: "all", fit: false };
   const $ = (id) => document.getElementById(id);
   const stack = $("stack"), viewport = $("viewport");
   const cache = new Map();      // url -> decoded Image
@@ -23,12 +24,13 @@
   }
 
   function parseHash(hash) {
-    const s = { frame: 0, hidden: new Set(), chrome: true, view: "all" };
+    const s = { frame: 0, hidden: new Set(), chrome: true, view: "all", fit: false };
     for (const part of hash.replace(/^#/, "").split("&")) {
       const [k, v = ""] = part.split("=");
       if (k === "frame") { const n = parseInt(v, 10); if (!isNaN(n)) s.frame = Math.min(Math.max(n, 0), N - 1); }
       else if (k === "hide") v.split(",").filter((x) => D.layers.includes(x)).forEach((x) => s.hidden.add(x));
       else if (k === "chrome") s.chrome = v !== "0";
+      else if (k === "fit") s.fit = v !== "0";
       else if (k === "view" && (v === "all" || v in D.panels)) s.view = v;
     }
     return s;
@@ -40,6 +42,7 @@
     if (hidden.length) h += "&hide=" + hidden.join(",");
     if (s.view !== "all") h += "&view=" + s.view;
     if (!s.chrome) h += "&chrome=0";
+    if (s.fit) h += "&fit=1";
     return h;
   }
 
@@ -72,9 +75,8 @@
     }
     nodes[0].style.left = "0px"; nodes[0].style.top = "0px";
     stack.replaceChildren(...nodes);
-    const cell = state.view === "all" ? [0, 0, D.width, D.height] : D.panels[state.view];
-    viewport.style.width = cell[2] + "px"; viewport.style.height = cell[3] + "px";
-    stack.style.left = -cell[0] + "px"; stack.style.top = -cell[1] + "px";
+    document.body.classList.toggle("fit", state.fit);
+    layout();
     $("slider").value = state.frame;
     $("where").textContent = `frame ${f.index} of ${N - 1}: O = ${f.O.toFixed(4)}, u = ${f.u.toFixed(4)}`;
     $("slider").setAttribute("aria-valuetext", $("where").textContent);
@@ -89,6 +91,25 @@
     document.body.dataset.view = state.view;
     if (location.hash !== formatHash(state)) history.replaceState(null, "", formatHash(state));
     preload();
+  }
+
+  function shownCell() { return state.view === "all" ? [0, 0, D.width, D.height] : D.panels[state.view]; }
+
+  // The frame (or the panel shown) at 1:1, or in fit mode scaled to the window keeping its aspect.
+  let scale = 1;
+  function layout() {
+    const cell = shownCell();
+    scale = state.fit ? Math.min(window.innerWidth / cell[2], window.innerHeight / cell[3]) : 1;
+    if (!(scale > 0)) scale = 1;
+    viewport.style.width = cell[2] * scale + "px"; viewport.style.height = cell[3] * scale + "px";
+    stack.style.left = -cell[0] * scale + "px"; stack.style.top = -cell[1] * scale + "px";
+    stack.style.transform = scale === 1 ? "" : `scale(${scale})`;
+    document.body.dataset.scale = scale;
+  }
+
+  function setFit(on) {
+    state.fit = on;
+    draw();
   }
 
   function preload() {
@@ -135,6 +156,7 @@
     else if (e.key === "Home") go(0);
     else if (e.key === "End") go(N - 1);
     else if (e.key === " ") setPlaying(!state.playing);
+    else if (e.key.toLowerCase() === FIT_KEY && !e.ctrlKey && !e.metaKey && !e.altKey) setFit(!state.fit);
     else return;
     e.preventDefault();
   }
@@ -143,8 +165,8 @@
     const f = D.frames[state.frame], prim = D.panels.primary;
     if (!prim || !f.rays.length) return null;
     const box = viewport.getBoundingClientRect();
-    const cell = state.view === "all" ? [0, 0] : D.panels[state.view];
-    const x = e.clientX - box.left + cell[0] - prim[0], y = e.clientY - box.top + cell[1] - prim[1];
+    const cell = shownCell();  // pointer to frame pixels: undo the fit mode's scale
+    const x = (e.clientX - box.left) / scale + cell[0] - prim[0], y = (e.clientY - box.top) / scale + cell[1] - prim[1];
     let best = null, bestD = RAY_PICK_PX;
     for (const r of f.rays) {
       const d = Math.hypot(r.pixel[0] - x, r.pixel[1] - y);
@@ -182,6 +204,7 @@
     viewport.addEventListener("mousemove", (e) => { if (!pinned) showRay(pick(e)); });
     viewport.addEventListener("click", (e) => { const r = pick(e); pinned = r !== null; showRay(r); });
     window.addEventListener("hashchange", () => { Object.assign(state, parseHash(location.hash)); draw(); });
+    window.addEventListener("resize", () => { if (state.fit) layout(); });
   }
 
   // ?selftest: drive the controls as a user would and report what the page did (for the tests).
@@ -212,7 +235,7 @@
     document.body.appendChild(pre);
   }
 
-  window.projrenderExplorer = { state, parseHash, formatHash, go, key, draw };
+  window.projrenderExplorer = { state, parseHash, formatHash, go, key, draw, layout };
   build();
   Object.assign(state, parseHash(location.hash));
   draw();

@@ -1,0 +1,117 @@
+"""Where a sweep's corner labels go: chosen once for the whole sweep, so that
+the title, the matrix and the legend keep still in an animation, and put
+where they hide the least of the lesson.
+
+The lesson of a panel is what is not its background: the scene's geometry
+and the overlays' ink. It is measured on a few frames of the sweep rendered
+small without their text (``pipeline.renderer.label_plan`` makes them); each
+corner label (in priority order: the matrix, the legend, the title) gets the
+corner whose box hides the least lesson in the worst of those frames, no two
+labels sharing a corner or overlapping. Ties (within PLAN_TIE_SHARE of the
+panel) go by each label's preference order. A matrix or legend that would
+hide more than MAX_HIDDEN_SHARE of the panel in every corner goes in a strip
+under the frame's panels for the whole sweep. Pure arithmetic on the masks.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: The four corners, and each kind's preference among them (the order the
+#: labels took before the plan: titles top-left first, the matrix bottom-left,
+#: the legend on the right).
+CORNERS = ("lt", "rt", "lb", "rb")
+PREFERENCE = {"matrix": ("lb", "rb", "rt", "lt"), "legend": ("rb", "rt", "lb", "lt"), "title": ("lt", "rt", "lb", "rb")}
+#: The order the plan serves the kinds in: what hides the most first.
+PRIORITY = ("matrix", "legend", "title")
+#: Corners whose worst hidden share differs by less than this count as ties.
+PLAN_TIE_SHARE = 0.02
+#: A label may hide at most this share of the panel's pixels of lesson (the
+#: title excepted: it names the panel); one that would hide more goes in the
+#: frame's label strip, under the panels.
+MAX_HIDDEN_SHARE = 0.05
+
+
+@dataclass
+class PanelPlan:
+    """The corner of each corner label of one panel, the share of the
+    panel's pixels of lesson each hides in the worst sampled frame, and the
+    labels that hide more than MAX_HIDDEN_SHARE anywhere: those go in the
+    frame's label strip instead (``strip``)."""
+
+    corners: dict[str, str] = field(default_factory=dict)
+    hidden: dict[str, float] = field(default_factory=dict)
+    strip: tuple[str, ...] = ()
+
+
+def corner_box(corner: str, size: tuple[int, int], panel: tuple[int, int], margin: int) -> tuple[int, int, int, int]:
+    """(x0, y0, x1, y1) of a (width, height) box in ``corner`` of a (width, height) panel."""
+    w, h = size
+    pw, ph = panel
+    x = margin if corner[0] == "l" else pw - margin - w
+    y = margin if corner[1] == "t" else ph - margin - h
+    return x, y, x + w, y + h
+
+
+def hidden_share(masks: list[np.ndarray], box, panel: tuple[int, int]) -> float:
+    """The largest share of the panel's pixels, over ``masks`` (lesson, (h, w)
+    bool at any resolution), that ``box`` (in full-panel pixels) covers."""
+    worst = 0.0
+    for m in masks:
+        sy, sx = m.shape[0] / panel[1], m.shape[1] / panel[0]
+        x0, y0 = max(0, int(box[0] * sx)), max(0, int(box[1] * sy))
+        x1, y1 = min(m.shape[1], int(np.ceil(box[2] * sx))), min(m.shape[0], int(np.ceil(box[3] * sy)))
+        if x0 < x1 and y0 < y1:
+            worst = max(worst, float(m[y0:y1, x0:x1].sum()) / m.size)
+    return worst
+
+
+def _overlap(a, b) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def plan_panel(masks: list[np.ndarray], panel: tuple[int, int], sizes: dict[str, tuple[int, int]],
+               margin: int) -> PanelPlan:
+    """The corners of the labels ``sizes`` ({kind: (width, height)}) in a
+    (width, height) panel whose lesson in the sampled frames is ``masks``:
+    of every assignment of distinct corners whose boxes do not overlap, the
+    one that hides least, kind by kind in PRIORITY, ties by preference. A
+    label (not the title) that hides more than MAX_HIDDEN_SHARE even so goes
+    to the strip, and the others are planned again without it."""
+    plan = _assign(masks, panel, sizes, margin)
+    strip = tuple(k for k in PRIORITY if k != "title" and plan.hidden.get(k, 0.0) > MAX_HIDDEN_SHARE)
+    if not strip:
+        return plan
+    rest = _assign(masks, panel, {k: v for k, v in sizes.items() if k not in strip}, margin)
+    return PanelPlan(rest.corners, {**rest.hidden, **{k: plan.hidden[k] for k in strip}}, strip)
+
+
+def _assign(masks: list[np.ndarray], panel: tuple[int, int], sizes: dict[str, tuple[int, int]],
+            margin: int) -> PanelPlan:
+    kinds = [k for k in PRIORITY if k in sizes]
+    best = None
+    for chosen in itertools.permutations(CORNERS, len(kinds)):
+        boxes = [corner_box(c, sizes[k], panel, margin) for k, c in zip(kinds, chosen)]
+        if any(_overlap(a, b) for a, b in itertools.combinations(boxes, 2)):
+            continue
+        shares = [hidden_share(masks, b, panel) for b in boxes]
+        key = tuple(x for k, c, s in zip(kinds, chosen, shares)
+                    for x in (round(s / PLAN_TIE_SHARE), PREFERENCE[k].index(c)))
+        if best is None or key < best[0]:
+            best = (key, dict(zip(kinds, chosen)), dict(zip(kinds, shares)))
+    if best is None:  # nothing fits side by side: each its own first choice, the solver decides
+        return PanelPlan({k: PREFERENCE[k][0] for k in kinds}, {})
+    return PanelPlan(best[1], best[2])
+
+
+def corner_order(kind: str, plan: PanelPlan | None) -> str:
+    """The corners a label of ``kind`` tries, its planned one first, as
+    ``labels.corners`` takes them ("lb rb rt lt")."""
+    order = list(PREFERENCE[kind])
+    if plan is not None and kind in plan.corners:
+        order.remove(plan.corners[kind])
+        order.insert(0, plan.corners[kind])
+    return " ".join(order)

@@ -1,0 +1,114 @@
+"""The sweep's label plan: where each panel's corner labels (the title, the
+live matrix, the legend) go, chosen once for the whole sweep so that they
+keep still in an animation, where they hide the least of the lesson.
+
+A few frames of the sweep, evenly spread (first and last included), are
+rendered small without their text; a panel's lesson in each is what is not
+its background (geometry and overlay ink). ``drawing.labelplan`` then picks
+the corners. The plan depends on the config and the scene alone, so every
+process, shard and worker computes the same one; a job that shares another's
+scene (the explorer's layers) uses that job's plan, so its labels do not
+move when an overlay is switched off.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Callable
+
+import numpy as np
+
+from ..drawing import labelboxes
+from ..drawing.labelplan import PanelPlan, plan_panel
+from ..drawing.text import text_size_px
+from ..maths import spaces
+from ..overlay import colours as col
+from ..overlay.draw import corner_margin, title_block
+from ..panels import kind_of, matrix_panel
+from ..schema.config import Config
+from .jobs import Job
+
+#: Frames the plan looks at (evenly spread over the sweep), the scale they
+#: are rendered at (a quarter of each side: a sixteenth of the tracing), and
+#: the smallest side of a sample panel.
+PLAN_FRAMES = 8
+PLAN_SCALE = 0.25
+PLAN_MIN_PX = 48
+#: A pixel is lesson (geometry or ink) when it differs from the panel's
+#: background by more than this (linear).
+LESSON_DELTA = 1e-3
+
+
+def label_plan(job: Job, render: Callable[[Config, int], object]) -> dict[str, PanelPlan]:
+    """The sweep's plan ({panel: PanelPlan}) of ``job`` (or of the job it shares
+    its scene with), computed on first use: ``render(cfg, k)`` renders frame
+    k's config (a Frame), without a plan."""
+    owner = job._plan_of or job
+    if owner._label_plan is None:
+        owner._label_plan = {}  # the sample frames render without one
+        owner._label_plan = _plan(owner, render)
+    return owner._label_plan
+
+
+def _planned_panels(cfg: Config) -> list[str]:
+    return [p for p in cfg.panels if kind_of(cfg, p).corner_labels] if cfg.overlay.labels.show else []
+
+
+def sample_config(cfg: Config) -> Config:
+    """Frame ``cfg`` small (PLAN_SCALE, its lengths scaled alike) and without text."""
+    scale = max(PLAN_SCALE, PLAN_MIN_PX / min(cfg.image.width, cfg.image.height))
+    if scale >= 1.0:
+        scale = 1.0
+    dpi = cfg.image.dpi * scale
+    image = cfg.image.model_copy(update={"width": max(1, round(cfg.image.width * scale)),
+                                         "height": max(1, round(cfg.image.height * scale)), "dpi": dpi})
+    overlay = cfg.overlay.in_px(dpi, cfg.image.dpi)
+    overlay = overlay.model_copy(update={"labels": overlay.labels.model_copy(update={"show": False}),
+                                         "rays": overlay.rays.model_copy(update={"legend": False})})
+    return cfg.model_copy(update={"image": image, "overlay": overlay})
+
+
+def _plan(job: Job, render) -> dict[str, PanelPlan]:
+    names = _planned_panels(job.config)
+    if not names:
+        return {}
+    n = len(job.frames)
+    picks = sorted({int(k) for k in np.round(np.linspace(0, n - 1, min(PLAN_FRAMES, n)))})
+    masks: dict[str, list[np.ndarray]] = {name: [] for name in names}
+    for k in picks:
+        cfg = job.frames[k]
+        frame = render(sample_config(cfg), k)
+        background = spaces.srgb_to_linear(cfg.scene.background)
+        for name in names:
+            masks[name].append(np.abs(frame.panels[name] - background).max(axis=-1) > LESSON_DELTA)
+    cfg = job.frames[0]
+    plan = {name: plan_panel(masks[name], (cfg.image.width, cfg.image.height), _label_sizes(job, cfg, name),
+                             corner_margin(_text_px(cfg))) for name in names}
+    return plan
+
+
+def _text_px(cfg: Config) -> int:
+    labels = cfg.overlay.in_px(cfg.image.dpi).labels
+    return text_size_px(cfg.image.height, labels.size, labels.min_text)
+
+
+def _label_sizes(job: Job, cfg: Config, name: str) -> dict[str, tuple[int, int]]:
+    """{kind: (width, height)} of the corner labels panel ``name`` shows, at full size."""
+    size = _text_px(cfg)
+    labels, rays = cfg.overlay.labels, cfg.overlay.rays
+    colours = col.theme_colours(cfg.theme)
+    sizes = {}
+    if labels.titles:
+        title = getattr(cfg.cameras.get(name), "title", None)
+        block = title_block(name, cfg.cameras["primary"].O, labels, size, colours, title)
+        sizes["title"] = (block.width, block.height)
+    if labels.matrix and matrix_panel(cfg) == name:
+        sizes["matrix"] = labelboxes.matrix_box_size(size, compact=False)
+    scale = rays.range or job.ray_range
+    if rays.show and rays.legend and scale is not None and kind_of(cfg, name).uses_samples and name != "primary":
+        ramp = col.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)
+        box = labelboxes.legend_box(SimpleNamespace(height=cfg.image.height), ramp, scale[0], scale[1],
+                                    rays.color_by, size, colours)
+        if box is not None:
+            sizes["legend"] = (box.width, box.height)
+    return sizes
