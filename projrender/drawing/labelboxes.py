@@ -216,9 +216,11 @@ def legend_bar(target: Target, colors: np.ndarray, lo: float, hi: float, name: s
              for v, x in zip(values, xs)]
     cap_x = half + length + 2 * pad
     texts.append(TextLine(cap_x, pad + bar_h // 2 + (digit[3] - digit[1]) // 2, caption, size, FONT,
-                          colours.text))
+                          colours.text, 1))
     width = cap_x + measure(caption, size)[0] + pad
     height = base + digit[3] + pad
+    # backdrops under the texts only (the tick row, the caption), never over the bar
+    backdrops = [(0, pad + bar_h + tick, cap_x - pad, int(height)), (cap_x - pad, 0, int(width), int(height))]
     k = len(colors)
 
     def marks(box):
@@ -231,7 +233,7 @@ def legend_bar(target: Target, colors: np.ndarray, lo: float, hi: float, name: s
         a = np.array([[box[0] + x + 0.5, y0 + bar_h] for x in xs])
         raster.draw_screen_segments(target, a, a + [0, tick], np.append(colours.text, 1.0), width=1.0)
 
-    return Label("legend", caption, int(width), int(height), texts, [(0, 0, int(width), int(height))], [],
+    return Label("legend", caption, int(width), int(height), texts, backdrops, [],
                  floor=colours.backdrop_opacity, marks=marks)
 
 

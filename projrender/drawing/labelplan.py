@@ -79,18 +79,31 @@ def plan_panel(masks: list[np.ndarray], panel: tuple[int, int], sizes: dict[str,
     (width, height) panel whose lesson in the sampled frames is ``masks``:
     of every assignment of distinct corners whose boxes do not overlap, the
     one that hides least, kind by kind in PRIORITY, ties by preference. A
-    label (not the title) that hides more than MAX_HIDDEN_SHARE even so goes
-    to the strip, and the others are planned again without it."""
-    plan = _assign(masks, panel, sizes, margin)
-    strip = tuple(k for k in PRIORITY if k != "title" and plan.hidden.get(k, 0.0) > MAX_HIDDEN_SHARE)
-    if not strip:
-        return plan
-    rest = _assign(masks, panel, {k: v for k, v in sizes.items() if k not in strip}, margin)
-    return PanelPlan(rest.corners, {**rest.hidden, **{k: plan.hidden[k] for k in strip}}, strip)
+    label (not the title) that hides more than MAX_HIDDEN_SHARE even so, or
+    that leaves no assignment without overlaps (a panel too small for all of
+    them), goes to the strip, and the others are planned again without it."""
+    strip: list[str] = []
+    measured: dict[str, float] = {}
+    while True:
+        rest = {k: v for k, v in sizes.items() if k not in strip}
+        plan = _assign(masks, panel, rest, margin)
+        movable = [k for k in PRIORITY if k in rest and k != "title"]
+        if plan is None:  # no room side by side: the first movable label to the strip
+            if not movable:
+                return PanelPlan({k: PREFERENCE[k][0] for k in rest}, measured, tuple(strip))
+            strip.append(movable[0])
+            continue
+        over = [k for k in movable if plan.hidden[k] > MAX_HIDDEN_SHARE]
+        measured.update({k: plan.hidden[k] for k in over})
+        if not over:
+            return PanelPlan(plan.corners, {**plan.hidden, **measured}, tuple(k for k in PRIORITY if k in strip))
+        strip.extend(over)
 
 
 def _assign(masks: list[np.ndarray], panel: tuple[int, int], sizes: dict[str, tuple[int, int]],
-            margin: int) -> PanelPlan:
+            margin: int) -> PanelPlan | None:
+    """The least-hiding assignment of distinct, non-overlapping corners, or
+    None when there is none."""
     kinds = [k for k in PRIORITY if k in sizes]
     best = None
     for chosen in itertools.permutations(CORNERS, len(kinds)):
@@ -102,9 +115,7 @@ def _assign(masks: list[np.ndarray], panel: tuple[int, int], sizes: dict[str, tu
                     for x in (round(s / PLAN_TIE_SHARE), PREFERENCE[k].index(c)))
         if best is None or key < best[0]:
             best = (key, dict(zip(kinds, chosen)), dict(zip(kinds, shares)))
-    if best is None:  # nothing fits side by side: each its own first choice, the solver decides
-        return PanelPlan({k: PREFERENCE[k][0] for k in kinds}, {})
-    return PanelPlan(best[1], best[2])
+    return None if best is None else PanelPlan(best[1], best[2])
 
 
 def corner_order(kind: str, plan: PanelPlan | None) -> str:

@@ -390,21 +390,40 @@ def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
 
 # ------------------------------------------------------------------ the frame's label strip
 
-#: The strip's legend bar is this many text sizes long.
+#: The strip's legend bar is this many text sizes long, or as long as the
+#: room beside the matrix allows down to STRIP_LEGEND_MIN_EMS.
 STRIP_LEGEND_EMS = 12
+STRIP_LEGEND_MIN_EMS = 4
 
 
-def strip_height(kinds, size: int, colours: Colours) -> int:
-    """The height (px) of a label strip that holds ``kinds`` ("matrix",
-    "legend") at text ``size``: the sweep's plan decides it, whatever a
-    frame (or an explorer layer with one of them off) shows in it."""
-    heights = [0]
-    if "matrix" in kinds:
-        heights.append(labelboxes.matrix_box_size(size, compact=False)[1])
-    if "legend" in kinds:
-        ramp = np.zeros((2, 4))
-        heights.append(labelboxes.legend_bar(None, ramp, 0.0, 1.0, "", size, colours, 8).height)
-    return max(heights) + 2 * labelboxes.pad_for(size)
+def _legend_min_width(color_by: str, size: int, colours: Colours) -> int:
+    """The width of a strip legend at its shortest (STRIP_LEGEND_MIN_EMS), with
+    two-digit ticks: what the strip must hold beside the matrix."""
+    bar = labelboxes.legend_bar(None, np.zeros((2, 4)), 0.0, 10.0, color_by, size, colours,
+                                STRIP_LEGEND_MIN_EMS * size)
+    return bar.width + size  # a text size of room for longer tick labels
+
+
+def strip_stacked(width: int, size: int, colours: Colours, color_by: str) -> bool:
+    """Whether a strip ``width`` px wide holds the legend under the matrix (no
+    room beside it)."""
+    pad = labelboxes.pad_for(size)
+    matrix_w = labelboxes.matrix_box_size(size, compact=False)[0]
+    return matrix_w + pad + _legend_min_width(color_by, size, colours) > width - 2 * pad
+
+
+def strip_height(kinds, size: int, colours: Colours, width: int | None = None, color_by: str = "distance") -> int:
+    """The height (px) of a label strip ``width`` px wide that holds ``kinds``
+    ("matrix", "legend") at text ``size``, side by side or, with no room for
+    that, the legend under the matrix: the sweep's plan decides it, whatever
+    a frame (or an explorer layer with one of them off) shows in it."""
+    pad = labelboxes.pad_for(size)
+    matrix_h = labelboxes.matrix_box_size(size, compact=False)[1] if "matrix" in kinds else 0
+    legend_h = (labelboxes.legend_bar(None, np.zeros((2, 4)), 0.0, 1.0, "", size, colours, 8).height
+                if "legend" in kinds else 0)
+    if matrix_h and legend_h and width is not None and strip_stacked(width, size, colours, color_by):
+        return matrix_h + pad + legend_h + 2 * pad
+    return max(matrix_h, legend_h) + 2 * pad
 
 
 def label_strip(width: int, height: int, matrix: tuple | None, legend: tuple | None, size: int, colours: Colours,
@@ -415,34 +434,43 @@ def label_strip(width: int, height: int, matrix: tuple | None, legend: tuple | N
     previous)) at the left and the legend (``legend``: (colormap, lo, hi,
     color_by)) at the right, on the panels' ``background``. Returns its
     image (height, width, 3) linear and its layout; a legend with no room
-    beside the matrix is dropped, saying why."""
+    beside the matrix goes under it when the strip's height allows (see
+    ``strip_height``), else it is dropped, saying why."""
     pad = labelboxes.pad_for(size)
 
-    def build(target):
-        out = []
-        if matrix is not None:
-            out.append(labelboxes.matrix_box(matrix[0], matrix[1], size, colours))
-        if legend is not None:
-            cmap, lo, hi, by = legend
-            ramp = col.colormap_rgba(cmap, np.linspace(lo, hi, 64), lo, hi, background)
-            out.append(labelboxes.legend_bar(target, ramp, lo, hi, by, size, colours,
-                                             max(8, STRIP_LEGEND_EMS * size)))
-        return out
+    def legend_box(target, length):
+        cmap, lo, hi, by = legend
+        ramp = col.colormap_rgba(cmap, np.linspace(lo, hi, 64), lo, hi, background)
+        return labelboxes.legend_bar(target, ramp, lo, hi, by, size, colours, length)
 
     strip = np.empty((height, width, 3), np.float32)
     strip[:] = background
     record_base(strip)  # the vector files' raster layer: the plain strip, the labels on it as marks
     target = Target.blank(strip, np.eye(4), np.eye(4))
     layout = PanelLayout()
-    x = pad
-    for box in build(target):
+    boxes = [labelboxes.matrix_box(matrix[0], matrix[1], size, colours)] if matrix is not None else []
+    if legend is not None:
+        length = max(8, STRIP_LEGEND_EMS * size)
+        box = legend_box(target, length)
+        room = width - 2 * pad - (boxes[0].width + pad if boxes else 0)
+        if box.width > room and length - (box.width - room) >= STRIP_LEGEND_MIN_EMS * size:
+            length -= box.width - room
+            box = legend_box(target, length)  # shorter, beside the matrix
+        boxes.append(box)
+    x, y = pad, pad
+    for box in boxes:
         if box.kind == "legend":
-            x = max(x, width - pad - box.width)
-        if x + box.width > width - pad or pad + box.height > height:
+            if x + box.width > width - pad and pad + boxes[0].height + pad + box.height <= height - pad:
+                x, y = pad, pad + boxes[0].height + pad  # no room beside the matrix: under it
+                if box.width > width - 2 * pad:
+                    box = legend_box(target, max(STRIP_LEGEND_MIN_EMS * size, length - (box.width - width + 2 * pad)))
+            else:
+                x = max(x, width - pad - box.width)
+        if x + box.width > width - pad or y + box.height > height:
             layout.dropped.append({"text": box.text, "kind": box.kind, "reason": "no room in the label strip"})
             continue
         box.floor = 0.0  # on the strip's own background: a backdrop only where the contrast needs one
-        layout.placed.append(labels.Placed(box, (x, pad, x + box.width, pad + box.height)))
+        layout.placed.append(labels.Placed(box, (x, y, x + box.width, y + box.height)))
         x += box.width + pad
     labelboxes.draw_labels(target, layout, colours)
     return strip, layout

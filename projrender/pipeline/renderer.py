@@ -138,7 +138,8 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
         if strip and any(p.strip for p in corners.values()):
             rec = Recorder() if record else None
             colours = theme_colours(cfg.theme)
-            height = strip_height({kind for p in corners.values() for kind in p.strip}, ctx.size, colours)
+            height = strip_height({kind for p in corners.values() for kind in p.strip}, ctx.size, colours,
+                                  image.shape[1], cfg.overlay.rays.color_by)
             with recording(rec) if rec is not None else nullcontext():
                 picture, layouts["strip"] = label_strip(image.shape[1], height, *_strip_contents(ctx, corners),
                                                         ctx.size, colours, background)

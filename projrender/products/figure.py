@@ -131,13 +131,15 @@ def render_figure(job: Job) -> Figure:
         records.append({"O": float(O), "u": float(u), "frame": k, "dropped_labels": frame.dropped_labels})
     caption_marks = Recorder()  # the captions, matrices and legend, drawn over the sheet
     colours = theme_colours(job.config.theme)
-    strips = _strip_drawer(job, plan, matrices, colours, records, small)
+    dropped = list(plan.dropped)
+    strips = _strip_drawer(job, plan, matrices, colours, records, small, dropped)
     with recording(caption_marks):
         sheet = arrange.figure_sheet(cells, captions, plan.layout, colours, strips)
+    _warn_dropped(records, dropped[len(plan.dropped):], plan)
     path = job.out_dir / FIGURE
     vectors = {fmt: path.with_suffix(VECTORS.get(fmt).suffix) for fmt in fig.vector}
     record = {"file": FIGURE, "width": plan.layout.width, "height": plan.layout.height, "dpi": fig.dpi,
-              "cells": records, "small_text": small, "dropped": list(plan.dropped)}
+              "cells": records, "small_text": small, "dropped": dropped}
     with staged_files([path, *vectors.values()]) as staged:  # the sheet's files replace the old ones together
         write_png(staged[path], encode_srgb8(sheet), {"XResolution": float(fig.dpi), "YResolution": float(fig.dpi),
                                                       "ResolutionUnit": "inch", FIGURE_KEY: figure_digest(job),
@@ -162,10 +164,12 @@ def figure_record(job: Job) -> dict | None:
         return None
 
 
-def _strip_drawer(job: Job, plan: arrange.FigurePlan, matrices: list, colours, records: list, small: list):
+def _strip_drawer(job: Job, plan: arrange.FigurePlan, matrices: list, colours, records: list, small: list,
+                  dropped: list):
     """What figure_sheet calls to draw cell i's matrix in its label strip
-    (i None: the sheet's legend in its strip), noting in ``records`` what
-    found no room and in ``small`` what was drawn below min_text."""
+    (i None: the sheet's legend in its strip), noting what found no room (in
+    the cell's ``records``, the legend in ``dropped``) and in ``small`` what
+    was drawn below min_text."""
     rays = job.config.overlay.rays
     pt = POINTS_PER_INCH / job.config.figure.dpi
 
@@ -189,15 +193,30 @@ def _strip_drawer(job: Job, plan: arrange.FigurePlan, matrices: list, colours, r
                 small.append({"what": f"matrix of cell {i}", "px": size, "pt": round(size * pt, 2)})
             at = (x0 + (x1 - x0 - label.width) // 2, y0 + (y1 - y0 - label.height) // 2)
         if label.width > x1 - x0 or label.height > y1 - y0:
-            where = records[i]["dropped_labels"] if i is not None else {}
-            where.setdefault("sheet", []).append({"text": label.text, "kind": label.kind,
-                                                  "reason": "no room in the figure's label strip"})
+            if i is None:
+                dropped.append("legend")
+            else:
+                records[i]["dropped_labels"].setdefault("sheet", []).append(
+                    {"text": label.text, "kind": label.kind, "reason": "no room in the figure's label strip"})
             return
         label.floor = 0.0  # on the sheet's own background: a backdrop only where the contrast needs one
         placed = Placed(label, (at[0], at[1], at[0] + label.width, at[1] + label.height))
         labelboxes.draw_labels(target, PanelLayout(placed=[placed]), colours)
 
     return draw
+
+
+def _warn_dropped(records: list, dropped: list, plan: arrange.FigurePlan) -> None:
+    """One warning line per kind of label the sheet's strips had no room for."""
+    cells = [i for i, r in enumerate(records) if r["dropped_labels"].get("sheet")]
+    if cells:
+        log.warning(f"figure: no room for the matrix of cell{'s' if len(cells) > 1 else ''} "
+                    f"{', '.join(map(str, cells))} in the label strip ({plan.strip_px} px text, "
+                    f"{plan.layout.width}x{plan.layout.height} px sheet): left out; a larger figure.width, or "
+                    f"fewer frames per row")
+    for what in dropped:
+        log.warning(f"figure: no room for the {what} under the frames ({plan.layout.width}x{plan.layout.height} "
+                    f"px sheet): left out; a larger figure.width, or fewer frames")
 
 
 #: The sheet's colour bar is this many text sizes long.

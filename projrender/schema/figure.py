@@ -80,13 +80,13 @@ class FigureConfig(Strict):
     of ``O`` is taken where the sweep's O comes closest to the value (the
     other varied keys as they are at that moment), then O is set exactly.
 
-    Readable from the back of the hall: the readable minimum is 1/40 of the
-    sheet's height. A sheet that fills the screen, seen from six screen
-    heights away, shows it at 14 arcminutes, about three times what 20/20
-    vision resolves: 29 px on a 2000×1125 slide, 18 px on 1280×720. The
-    summary line says when default panel text is below it (too many frames
-    for the sheet), and a size given below it prints a
-    ``warning: figure.caption_size: ...`` line naming the minimum."""
+    Readable at the size it is shown: no text below ``overlay.labels.min_text``
+    (7 pt by default) at the sheet's ``dpi``, nor under 11 px. A sheet without
+    a ``width`` is taken to fill the screen, and its captions are also at
+    least 1/40 of its height (14 arcminutes from six screen heights away:
+    29 px on a 2000×1125 slide). Where the sheet cannot hold a text at that
+    size, it is drawn smaller with one ``warning: figure: ...`` line naming
+    it and its size, and the manifest's ``figure.small_text`` records it."""
 
     O: Annotated[list[Unit], Field(min_length=1)] | None = Field(
         None, description="The values of the primary camera's O to show, each in [0, 1]: one frame each, in this "

@@ -97,9 +97,12 @@ def config_at(raw: dict, base: Config, u: float, overrides: dict | None = None, 
 
 def _with_values(raw: dict, values: dict) -> dict:
     """A copy of the YAML mapping with each dotted key set to its value (and
-    without the sweep, which the frames do not validate again)."""
+    of the sweep only its frame count, which ``figure.frames`` is checked
+    against: the frames do not validate the sweep again)."""
     data = copy.deepcopy(raw)
-    data.pop("sweep", None)
+    sweep = data.pop("sweep", None)
+    if isinstance(sweep, dict) and "frames" in sweep:
+        data["sweep"] = {"frames": sweep["frames"]}
     for key, value in values.items():
         set_path(data, key, value)
     return data

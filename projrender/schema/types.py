@@ -137,8 +137,6 @@ LENGTH_UNITS = {"in": 1.0, "cm": 1.0 / 2.54, "mm": 1.0 / 25.4, "pt": 1.0 / 72.0}
 LENGTH_RULE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(in|cm|mm|pt|px)\s*$")
 
 
-
-
 def check_length(v: Any) -> Any:
     """A length: a number of pixels, or a string with a unit (13.33in, 33.9cm, 339mm, 24pt, 2000px)."""
     if isinstance(v, bool) or not isinstance(v, (int, float, str)):
