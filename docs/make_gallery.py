@@ -14,6 +14,7 @@ dropped so that the theme's background applies. It writes
     OUT/gallery.md                          per config: its opening comment, its images (light | dark)
     OUT/gallery/NAME-THEME.png              the frame
     OUT/gallery/NAME-THEME-figure.png       the figure sheet
+    OUT/gallery/lecture-slide.png           configs/lecture.yaml's sheet in docs/lecture/slide.tex (pdflatex)
     OUT/gallery/index.json                  per config and theme: the config's sha256, the settings, the files
 
 OUT/gallery/ is this script's: it is replaced as a whole, so no stale image
@@ -41,6 +42,9 @@ import yaml
 import projrender
 from projrender.errors import ConfigError
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import lecture_slide  # noqa: E402  (docs/lecture_slide.py, beside this script)
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
 DOCS = ROOT / "docs"
@@ -54,6 +58,8 @@ FIGURE_WIDTH_PX = 960
 WEB_DPI = 96
 #: zlib level of the gallery's PNGs: they are checked in, so size matters more than speed.
 PNG_COMPRESSION = 9
+#: The lecture slide is drawn at this many pixels per inch (a 16 cm slide: 945 px).
+SLIDE_DPI = 150
 #: What gallery.md and index.json say made them.
 COMMAND = "python3 docs/make_gallery.py"
 
@@ -157,6 +163,40 @@ def render_case(config: Path, theme: str, size: tuple[int, int], figure_width: i
     }
 
 
+def render_slide(images: Path, threads: int | None = None) -> dict:
+    """The lecture slide (docs/lecture_slide.py) drawn into ``images``; its index.json record."""
+    with tempfile.TemporaryDirectory(prefix="slide-") as tmp:
+        sizes = lecture_slide.build_slide(Path(tmp), threads=threads)
+        png = lecture_slide.slide_png(sizes.pop("pdf"), Path(tmp) / "slide.png", SLIDE_DPI)
+        path = images / "lecture-slide.png"
+        write_png(path, read_png(png)[..., :3])
+    return {"config": shown_path(lecture_slide.LECTURE_CONFIG), "theme": "slide",
+            "sha256": sha256(lecture_slide.LECTURE_CONFIG), "slide_sha256": sha256(lecture_slide.SLIDE_TEX),
+            "settings": {**sizes, "slide_dpi": SLIDE_DPI},
+            "files": {"slide": {"path": f"{images.name}/{path.name}", "sha256": sha256(path)}}}
+
+
+def slide_markdown(record: dict) -> list[str]:
+    """gallery.md's lecture page: the slide and the sizes it reports."""
+    sheet, slide = record["settings"]["sheet"], record["settings"]["slide"]
+    return ["## Lecture slide", "",
+            f"`{record['config']}` in the Beamer frame `docs/lecture/slide.tex` (16:9), compiled with pdflatex "
+            "and drawn by poppler's pdftoppm at "
+            f"{record['settings']['slide_dpi']} dpi. The sheet's `figure.pdf` is included at its natural size "
+            "(`\\includegraphics{figure.pdf}`, no scaling), so its text is on the slide at the size the config "
+            "states; `tests/test_lecture_slide.py` checks these sizes in CI.", "",
+            "| | |", "|---|---|",
+            f"| sheet | {sheet['px'][0]}×{sheet['px'][1]} px at {sheet['dpi']:g} dpi = "
+            f"{sheet['cm'][0]:.2f}×{sheet['cm'][1]:.2f} cm |",
+            f"| captions | {sheet['caption_pt']:.1f} pt |",
+            f"| smallest text | {sheet['smallest_pt']:.1f} pt (`overlay.labels.min_text`: 7 pt) |",
+            f"| slide | {slide['paper_mm'][0]:g}×{slide['paper_mm'][1]:g} mm, text width "
+            f"{slide['text_width_cm']:.2f} cm |",
+            f"| sheet on the slide | {slide['figure_cm'][0]:.2f}×{slide['figure_cm'][1]:.2f} cm, "
+            f"{slide['overfull']} overfull boxes |", "",
+            f"![the lecture slide: four values of O on a Beamer frame]({record['files']['slide']['path']})", ""]
+
+
 def gallery_markdown(configs: list[Path], records: list[dict], themes: tuple[str, ...], size: tuple[int, int],
                      figure_width: int) -> str:
     """The text of gallery.md: per config a heading, its opening comment and a table of images."""
@@ -167,6 +207,9 @@ def gallery_markdown(configs: list[Path], records: list[dict], themes: tuple[str
              "`figure` section, its figure sheet, in the light and dark themes (`theme:`; the config's",
              "`scene.background` is left out so that the theme's applies), at a small size: panels of",
              f"{size[0]}×{size[1]} px and sheets {figure_width} px wide.", ""]
+    slide = by_key.get((shown_path(lecture_slide.LECTURE_CONFIG), "slide"))
+    if slide is not None:
+        lines += slide_markdown(slide)
     for config in configs:
         shown = shown_path(config)
         cases = [by_key[(shown, t)] for t in themes]
@@ -213,6 +256,15 @@ def check(out: Path, configs: list[Path], themes: tuple[str, ...] = THEMES, size
             if made != wanted:
                 problems.append(f"gallery/index.json: {name} ({theme}) was made with {made}, the script now uses "
                                 f"{wanted}; {redo}")
+    lecture = shown_path(lecture_slide.LECTURE_CONFIG)
+    if lecture in shown:
+        entry = recorded.get((lecture, "slide"))
+        if entry is None:
+            problems.append(f"gallery/index.json: no lecture slide; {redo}")
+        elif (entry["sha256"], entry.get("slide_sha256")) != (sha256(lecture_slide.LECTURE_CONFIG),
+                                                              sha256(lecture_slide.SLIDE_TEX)):
+            problems.append(f"gallery/index.json: {lecture} or docs/lecture/slide.tex changed since the lecture "
+                            f"slide was made; {redo}")
     problems += [f"gallery/index.json: {name} is not one of the configs any more; {redo}"
                  for name in sorted({e["config"] for e in entries} - set(shown))]
     files = {f["path"]: f["sha256"] for e in entries for f in e["files"].values()}
@@ -274,6 +326,13 @@ def main(argv: list[str] | None = None) -> int:
                     text = str(exc).replace("<mapping>", f"{shown_path(config)} (theme {theme})", 1)
                     print(f"error: {text}", file=sys.stderr)
                     return 2
+        if lecture_slide.LECTURE_CONFIG.resolve() in {c.resolve() for c in configs}:
+            print("lecture slide (pdflatex)", flush=True)
+            try:
+                records.append(render_slide(staged, args.threads))
+            except lecture_slide.SlideError as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
         index = {"made_by": COMMAND, "entries": records}
         (staged / "index.json").write_text(json.dumps(index, indent=1) + "\n")
         (Path(staging) / "gallery.md").write_text(gallery_markdown(configs, records, themes, args.size,

@@ -209,6 +209,7 @@ def test_animations_decode_to_the_right_frame_count_and_size(tmp_path):
     raw = batch_config(frames=5)
     raw["output"].update(animation=["mp4", "gif"], fps=10, gif_width=120)
     raw["image"].update(width=95, height=53)  # odd sizes: H.264 wants even ones
+    raw.setdefault("overlay", {})["labels"] = False  # no label strip under such small panels: 53 px high
     summary = batch_sweep.render_sweep(jobs.job_from_dict(raw, tmp_path))
     mp4, gif = tmp_path / "test.mp4", tmp_path / "test.gif"
     reader = imageio_ffmpeg.read_frames(str(mp4))

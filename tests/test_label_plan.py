@@ -205,3 +205,21 @@ def test_a_sheet_without_room_for_the_legend_records_it_in_dropped(tmp_path, cap
         record = figure_mod.render_figure(job).record
     assert "legend" in record["dropped"], record
     assert any(r.getMessage().startswith("figure: no room for the legend") for r in caplog.records)
+
+
+def test_larger_text_leaves_the_virtual_eye_arrow_where_it_was_and_keeps_its_label(tmp_path):
+    # the arrow's size and place come from virtual_eye.radius and the geometry, never from the text size
+    def observer(size):
+        raw = railway(frames=1, width=480, height=270)
+        raw["cameras"]["primary"]["O"] = 1.0
+        raw["sweep"]["vary"] = {}  # O = 1: the eye at infinity, an arrow at the panel's edge
+        raw["overlay"]["labels"] = {"size": size}
+        job = job_from_dict(raw, tmp_path / f"out{size}")
+        frame = renderer.render_config(job, job.frames[0], 0)
+        arrow = frame.layout["observer"].obstacles  # the box the arrow covers: no label may go there
+        return arrow, {p.label.kind for p in frame.layout["observer"].placed}, frame.dropped_labels
+
+    small, large = observer(11), observer(22)
+    assert len(small[0]) == 1 and small[0] == large[0]  # the same arrow, in the same place
+    for arrow, kinds, dropped in (small, large):
+        assert "virtual_eye" in kinds, dropped

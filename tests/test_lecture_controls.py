@@ -177,3 +177,21 @@ def test_the_legend_bar_in_the_strip_reads_on_both_themes(make_job, theme, backg
     ratio = contrast(box, srgb_to_linear(background))
     # the colour bar: at least a third of the box long and six rows high, at 3:1 or more
     assert (ratio >= NON_TEXT_CONTRAST).sum() >= (x1 - x0) * 2, (theme, float(ratio.max()))
+
+
+def test_the_ndc_and_depth_panels_take_a_title_too(make_job, monkeypatch):
+    from matplotlib.axes import Axes
+
+    titles = []
+    original = Axes.set_title
+
+    def set_title(ax, text, *args, **kw):
+        titles.append(text)
+        return original(ax, text, *args, **kw)
+    monkeypatch.setattr(Axes, "set_title", set_title)
+    raw = scene_dict(width=320, height=180, panels=["primary", "ndc", "depth"],
+                     ndc_panel={"title": "the unit cube"}, depth_panel={"title": "where depth goes"})
+    job = make_job(raw=raw)
+    frame = renderer.render_config(job, job.frames[0], 0)
+    assert any(t.startswith("the unit cube") for t in placed_texts(frame)["ndc"]), placed_texts(frame)
+    assert titles and set(titles) == {"where depth goes"}  # the chart's own title (matplotlib draws it)

@@ -219,7 +219,9 @@ def test_layouts_and_separate_panels(make_job, mode, shape):
     raw["cameras"] = {"primary": PRIMARY, "observer": OBSERVER, "top": {"eye": [0, 12, 0.01], "fov_y": 60}}
     job = make_job(raw=raw)
     frame = renderer.render_frame(job, 0)
-    assert frame.image.shape[:2] == shape
+    strip = frame.strip[1] if frame.strip is not None else 0  # the matrix's strip, when the frame is wide enough
+    assert frame.image.shape[:2] == (shape[0] + strip, shape[1])
+    assert (strip > 0) == (shape[1] >= 320)  # 160x90 panels hold no matrix; a 160-px frame no strip for it
     entry = frame_write.write_frame(job, frame)
     for name in ("primary", "observer", "top"):
         assert (job.out_dir / entry["files"][f"panel_{name}"]).is_file()

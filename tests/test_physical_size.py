@@ -135,7 +135,7 @@ def test_a_4up_sheet_14_cm_wide_has_no_text_under_7pt_by_default(tmp_path, caplo
     record = json.loads((job.out_dir / "manifest.json").read_text())["figure"]
     assert record["small_text"] == []
     sizes = font_sizes(job.out_dir / "figure.svg")
-    assert sizes and min(sizes) * 72 / 300 >= 7 - 72 / 300  # 7 pt, to the whole pixel below
+    assert sizes and min(sizes) * 72 / 300 >= 7  # never below 7 pt
 
 
 def test_a_16_9_frame_full_screen_has_no_text_under_7pt(make_job):

@@ -88,6 +88,13 @@ def changed_entries(m: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
     return np.abs(m - previous) > MATRIX_CHANGE_TOLERANCE * max(1.0, float(np.abs(m).max()))
 
 
+#: A label strip's matrix has columns this many text sizes apart (a panel's,
+#: one) and rows this many text sizes high (a panel's, 1.35): a denser table
+#: under the frame, where nothing else competes with it.
+COMPACT_COLUMN_GAP = 0.6
+COMPACT_LINE = 1.25
+
+
 def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: Colours,
                heading: str = "P(O) = clip_from_eye", compact: bool = False) -> Label:
     """The 4x4 matrix as a table under its heading; entries that changed
@@ -97,7 +104,7 @@ def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: C
     digits = STRIP_MATRIX_DIGITS if compact else MATRIX_DIGITS
     cells = [[format_entry(v, digits) for v in row] for row in m]
     col_w = [max(measure(cells[r][c], size, MONO)[0] for r in range(4)) for c in range(4)]
-    line = int(round(size * 1.35))
+    line = int(round(size * (COMPACT_LINE if compact else 1.35)))
     changed = changed_entries(m, previous)
     if compact:
         name = "P(O) ="
@@ -107,7 +114,8 @@ def matrix_box(m: np.ndarray, previous: np.ndarray | None, size: int, colours: C
     else:
         left, top = 0, line
         texts = [TextLine(0, size, heading, size, FONT, colours.dim)]
-    right = left + np.cumsum(col_w) + size * np.arange(4)
+    gap = int(round(size * (COMPACT_COLUMN_GAP if compact else 1.0)))  # between columns
+    right = left + np.cumsum(col_w) + gap * np.arange(4)
     for r in range(4):
         for c in range(4):
             text = cells[r][c]

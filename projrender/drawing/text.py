@@ -22,9 +22,10 @@ MONO = "DroidSansMono"
 #: Label text height as a share of the panel height (with a floor in pixels).
 TEXT_SCALE = 1 / 30
 MIN_TEXT_PX = 11
-#: A size within this of a whole pixel counts as that pixel (7 pt at 300 dpi
-#: is 29.17 px: 29 px, not 30).
-TEXT_PX_SLACK = 0.25
+#: A size within this of a whole pixel counts as that pixel: float error
+#: only, so text is never below the size asked (7 pt at 300 dpi is 29.17 px:
+#: 30 px, 7.2 pt).
+TEXT_PX_SLACK = 1e-6
 SHADOW = np.array([0.0, 0.0, 0.0])
 
 

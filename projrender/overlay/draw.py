@@ -351,6 +351,11 @@ def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colour
     return label
 
 
+#: The virtual-eye arrow is sized as a marker of this many radii (its length
+#: 2.2 times that): a length of the overlay, so text size never moves it.
+ARROW_RADII = 2.0
+
+
 def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
                  colours: Colours) -> tuple[Label, Box]:
     """A marker on the centre of projection, or an arrow at the edge towards
@@ -373,7 +378,7 @@ def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
     direction = np.array([clip[0] * w, -clip[1] * h])
     centre = np.array([w / 2.0, h / 2.0])
     toward = centre + direction * 1e6 / max(np.hypot(*direction), 1e-300)
-    arrow, d = edge_arrow(target, toward, color, size)
+    arrow, d = edge_arrow(target, toward, color, ARROW_RADII * opts.radius)  # the marker's size, not the text's
     label = _one_line("virtual_eye", text, size, color[:3], colours)
     mid = np.array([(arrow[0] + arrow[2]) / 2, (arrow[1] + arrow[3]) / 2])
     rings = []
@@ -410,6 +415,18 @@ def strip_stacked(width: int, size: int, colours: Colours, color_by: str) -> boo
     pad = labelboxes.pad_for(size)
     matrix_w = labelboxes.matrix_box_size(size, compact=False)[0]
     return matrix_w + pad + _legend_min_width(color_by, size, colours) > width - 2 * pad
+
+
+def strip_fits(kinds, width: int, size: int, colours: Colours, color_by: str = "distance") -> set[str]:
+    """Which of ``kinds`` ("matrix", "legend") a label strip ``width`` px wide
+    can hold at all (a frame narrower than the matrix has no strip for it)."""
+    pad = labelboxes.pad_for(size)
+    fits = set()
+    if "matrix" in kinds and labelboxes.matrix_box_size(size, compact=False)[0] <= width - 2 * pad:
+        fits.add("matrix")
+    if "legend" in kinds and _legend_min_width(color_by, size, colours) <= width - 2 * pad:
+        fits.add("legend")
+    return fits
 
 
 def strip_height(kinds, size: int, colours: Colours, width: int | None = None, color_by: str = "distance") -> int:

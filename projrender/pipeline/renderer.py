@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..drawing import arrange
+from ..drawing.labels import PanelLayout
 from ..drawing.marks import Recorder, recording
 from ..drawing.pixelops import nonfinite_pixels
 from ..drawing.target import use_threads as use_kernel_threads
@@ -24,7 +25,7 @@ from ..maths import spaces
 from ..maths.camera import Camera
 from ..output.images import use_threads as use_writer_threads
 from ..overlay.colours import theme_colours, value_range
-from ..overlay.draw import label_strip, strip_height
+from ..overlay.draw import label_strip, strip_fits, strip_height
 from ..overlay.rays import RaySamples
 from ..overlay.volume import far_depth
 from ..panels import FrameContext, kind_of, matrix_panel
@@ -136,16 +137,29 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
         image = arrange.panel_grid([pictures[p] for p in cfg.panels], cfg.layout)
         below = None
         if strip and any(p.strip for p in corners.values()):
-            rec = Recorder() if record else None
             colours = theme_colours(cfg.theme)
-            height = strip_height({kind for p in corners.values() for kind in p.strip}, ctx.size, colours,
-                                  image.shape[1], cfg.overlay.rays.color_by)
-            with recording(rec) if rec is not None else nullcontext():
-                picture, layouts["strip"] = label_strip(image.shape[1], height, *_strip_contents(ctx, corners),
-                                                        ctx.size, colours, background)
-            image = np.vstack([image, picture])
-            below = (rec, picture.shape[0])
+            taken = {kind for p in corners.values() for kind in p.strip}
+            fits = strip_fits(taken, image.shape[1], ctx.size, colours, cfg.overlay.rays.color_by)
+            contents = _strip_contents(ctx, corners)
+            if fits:
+                rec = Recorder() if record else None
+                height = strip_height(fits, ctx.size, colours, image.shape[1], cfg.overlay.rays.color_by)
+                shown = [c if kind in fits else None for kind, c in zip(("matrix", "legend"), contents)]
+                with recording(rec) if rec is not None else nullcontext():
+                    picture, layouts["strip"] = label_strip(image.shape[1], height, *shown, ctx.size, colours,
+                                                            background)
+                image = np.vstack([image, picture])
+                below = (rec, picture.shape[0])
+            lost = [kind for kind, c in zip(("matrix", "legend"), contents) if c is not None and kind not in fits]
+            if lost:  # a frame narrower than the label: no strip for it, and said so
+                layout = layouts.setdefault("strip", PanelLayout())
+                layout.dropped += [{"text": STRIP_TEXT[kind], "kind": kind,
+                                    "reason": "no room: the frame is narrower than the label"} for kind in lost]
     return Frame(index, image, pictures, views, cameras, ctx.samples, vectors if record else None, layouts, below)
+
+
+#: What a dropped strip label is called in ``dropped_labels`` (as the panels call it).
+STRIP_TEXT = {"matrix": "P(O) matrix", "legend": "colour legend"}
 
 
 def _strip_contents(ctx: FrameContext, corners: dict) -> tuple:

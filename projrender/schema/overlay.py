@@ -139,9 +139,11 @@ class LabelsOverlay(Toggle):
     size: Length | None = Field(None, description="Text size: px, or a length (`12pt`); null: 1/30 of the panel "
                                                   "height. Never below 11 px nor `min_text`.")
     min_text: Length = Field("7pt", description="The smallest text at the frame's (or figure sheet's) physical "
-                                                "size: px, or a length. Text the layout cannot hold at this size "
-                                                "is drawn smaller with a `warning:` line naming it, and recorded "
-                                                "in the sidecar's `small_text`.")
+                                                "size (`image.dpi`, `figure.dpi`): px, or a length; never under "
+                                                "11 px. A frame's text is never smaller; text a figure sheet "
+                                                "cannot hold at this size is drawn smaller with a `warning:` "
+                                                "line naming it, and recorded in the manifest's "
+                                                "`figure.small_text`.")
 
 
 class OverlayConfig(Strict):
