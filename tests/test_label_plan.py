@@ -99,13 +99,19 @@ def unlabelled(cfg):
     return cfg.model_copy(update={"overlay": cfg.overlay.model_copy(update={"labels": labels, "rays": rays})})
 
 
-def place_of(placed, name, width, height) -> str:
+def side(box, anchor) -> str:
+    """Which side of the ``anchor`` box the label ``box`` is on: l/c/r and a/m/b."""
+    cx, cy = (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
+    ax, ay = (anchor[0] + anchor[2]) / 2, (anchor[1] + anchor[3]) / 2
+    return ("l" if cx < ax - 2 else "r" if cx > ax + 2 else "c") + ("a" if cy < ay - 2 else "b" if cy > ay + 2 else "m")
+
+
+def place_of(placed, name, layout, width, height) -> str:
     if name == "strip":
         return "strip"
-    if placed.label.kind == "virtual_eye":
-        return "leader" if placed.leader else "near"
-    cx, cy = (placed.box[0] + placed.box[2]) / 2, (placed.box[1] + placed.box[3]) / 2
-    return ("l" if cx < width / 2 else "r") + ("t" if cy < height / 2 else "b")
+    if placed.label.kind == "virtual_eye":  # beside its marker or arrow (the panel's one obstacle): which side
+        return ("leader " if placed.leader else "") + side(placed.box, layout.obstacles[0])
+    return side(placed.box, (0, 0, width, height)).replace("c", "l").replace("m", "t")  # the corner
 
 
 def railway_large():
@@ -127,7 +133,7 @@ def test_over_a_whole_sweep_labels_move_at_most_once_and_hide_at_most_5_percent(
             for p in layout.placed:
                 if p.label.kind in ("title", "matrix", "legend", "virtual_eye"):
                     history.setdefault((p.label.kind, name if name == "strip" else name), []).append(
-                        (k, place_of(p, name, cfg.image.width, cfg.image.height)))
+                        (k, place_of(p, name, layout, cfg.image.width, cfg.image.height)))
             if name == "strip":
                 continue
             lesson = np.abs(bare.panels[name] - background).max(axis=-1) > DELTA

@@ -65,8 +65,8 @@ def test_the_slide_shows_the_sheet_at_scale_1_inside_the_page(slide):
     assert [w[0] for w in captions].count("0.00") == 1
     out = subprocess.run(["pdfinfo", str(work / "slide.pdf")], check=True, capture_output=True, text=True).stdout
     page_w, page_h = (float(v) for v in re.search(r"Page size:\s+([\d.]+) x ([\d.]+) pts", out).groups())
-    first = next(w for w in page if w[0] == "0.00")
-    dx, dy = first[1] - captions[0][1], first[2] - captions[0][2]  # where the sheet's origin lies on the page
+    first, own = next(w for w in page if w[0] == "0.00"), next(w for w in sheet if w[0] == "0.00")
+    dx, dy = first[1] - own[1], first[2] - own[2]  # where the sheet's origin lies on the page
     assert dx >= 0 and dy >= 0
     for text, x0, y0, x1, y1 in captions + [w for w in sheet if w[0] == "P(O)"]:
         twins = [w for w in page if w[0] == text and all(

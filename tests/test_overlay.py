@@ -10,7 +10,7 @@ from projrender.batch import sweep as batch_sweep
 from projrender.drawing import labelboxes, labels, raster, target as target_mod
 from projrender.maths import projection, spaces
 from projrender.maths.camera import Camera
-from projrender.overlay import colours as colours_mod, draw as overlay_draw, rays as rays_mod, volume
+from projrender.overlay import colours as colours_mod, eye as overlay_eye, rays as rays_mod, volume
 from projrender.pipeline import records as frame_records, renderer, write as frame_write
 
 OBJECTS = [
@@ -204,7 +204,7 @@ def test_edge_arrow_points_where_the_virtual_eye_went():
     for point, side in (([-3.0, 0.0, 2.0], "left"), ([3.0, 0.0, 2.0], "right"), ([-50.0, 0.0, -5.0], "left"),
                         ([0.0, 40.0, -5.0], "top")):
         clip = volume.virtual_eye_direction(cam.clip_from_world, np.array(point), None)
-        tip, d = overlay_draw.arrow_tip(np.array([100, 50]) + 1e6 * np.array([clip[0], -clip[1]]), 200, 100, 10)
+        tip, d = overlay_eye.arrow_tip(np.array([100, 50]) + 1e6 * np.array([clip[0], -clip[1]]), 200, 100, 10)
         expected = {"left": tip[0] == pytest.approx(10), "right": tip[0] == pytest.approx(190),
                     "top": tip[1] == pytest.approx(10)}[side]
         assert expected, (point, tip)

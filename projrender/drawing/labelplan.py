@@ -10,7 +10,9 @@ corner whose box hides the least lesson in the worst of those frames, no two
 labels sharing a corner or overlapping. Ties (within PLAN_TIE_SHARE of the
 panel) go by each label's preference order. A matrix or legend that would
 hide more than MAX_HIDDEN_SHARE of the panel in every corner goes in a strip
-under the frame's panels for the whole sweep. Pure arithmetic on the masks.
+under the frame's panels for the whole sweep. ``plan_side`` does the same
+for a label beside a moving anchor (the virtual eye's): one side for the
+sweep. Pure arithmetic on the masks.
 """
 
 from __future__ import annotations
@@ -27,8 +29,10 @@ CORNERS = ("lt", "rt", "lb", "rb")
 PREFERENCE = {"matrix": ("lb", "rb", "rt", "lt"), "legend": ("rb", "rt", "lb", "lt"), "title": ("lt", "rt", "lb", "rb")}
 #: The order the plan serves the kinds in: what hides the most first.
 PRIORITY = ("matrix", "legend", "title")
-#: Corners whose worst hidden share differs by less than this count as ties.
+#: Corners whose worst hidden share differs by less than this count as ties;
+#: for the sides of a small label (the virtual eye's), a finer tie.
 PLAN_TIE_SHARE = 0.02
+SIDE_TIE_SHARE = 0.002
 #: A label may hide at most this share of the panel's pixels of lesson (the
 #: title excepted: it names the panel); one that would hide more goes in the
 #: frame's label strip, under the panels.
@@ -40,11 +44,13 @@ class PanelPlan:
     """The corner of each corner label of one panel, the share of the
     panel's pixels of lesson each hides in the worst sampled frame, and the
     labels that hide more than MAX_HIDDEN_SHARE anywhere: those go in the
-    frame's label strip instead (``strip``)."""
+    frame's label strip instead (``strip``); ``eye_side``, the side of the
+    virtual eye (``overlay.eye.SIDES``) its label keeps in every frame."""
 
     corners: dict[str, str] = field(default_factory=dict)
     hidden: dict[str, float] = field(default_factory=dict)
     strip: tuple[str, ...] = ()
+    eye_side: int | None = None  # the side of the virtual eye its label keeps (plan_side)
 
 
 def corner_box(corner: str, size: tuple[int, int], panel: tuple[int, int], margin: int) -> tuple[int, int, int, int]:
@@ -126,3 +132,27 @@ def corner_order(kind: str, plan: PanelPlan | None) -> str:
         order.remove(plan.corners[kind])
         order.insert(0, plan.corners[kind])
     return " ".join(order)
+
+
+def plan_side(masks: list[np.ndarray], panel: tuple[int, int], boxes: list[list[tuple[int, int, int, int]]],
+              blocked: list[tuple[int, int, int, int]] = ()) -> tuple[int, float]:
+    """(side, worst share) for a label that goes beside a moving anchor:
+    ``boxes[f][s]`` is its box on side s in sampled frame f (lesson
+    ``masks[f]``). A side whose box leaves the panel or overlaps a ``blocked``
+    box (the planned corner labels) in a frame counts as hiding everything
+    there; of the rest, the side that hides least in its worst frame, ties
+    (within SIDE_TIE_SHARE) by side order."""
+    pw, ph = panel
+    best = None
+    for s in range(len(boxes[0])):
+        worst = 0.0
+        for m, frame in zip(masks, boxes):
+            b = frame[s]
+            if b[0] < 0 or b[1] < 0 or b[2] > pw or b[3] > ph or any(_overlap(b, o) for o in blocked):
+                worst = 1.0
+                break
+            worst = max(worst, hidden_share([m], b, panel))
+        key = (round(worst / SIDE_TIE_SHARE), s)
+        if best is None or key < best[0]:
+            best = (key, s, worst)
+    return best[1], best[2]

@@ -10,7 +10,6 @@ are built by ``drawing.labelboxes`` and placed by ``drawing.labels.solve``.
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 
@@ -22,8 +21,8 @@ from ..drawing.target import Target
 from ..drawing.text import FONT, FONT_BOLD, MIN_TEXT_PX
 from ..maths import clipspace
 from ..maths.camera import Camera
-from ..maths.tolerances import MIN_ARROW_DIRECTION_PX
 from . import colours as col
+from . import eye as eyes
 from . import volume
 from .colours import Colours, linear, ray_colors
 from .rays import RaySamples, extension_rays
@@ -36,36 +35,17 @@ NDC_IMAGE_PLANE_OPACITY = 0.5
 # ------------------------------------------------------------------ arrows
 
 
-def arrow_tip(toward, width: int, height: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Where an edge arrow towards raster position ``toward`` goes: the point
-    where the line from the panel centre to it leaves the rectangle inset by
-    ``margin``, and the unit direction. Returns (tip (2,), direction (2,))."""
-    centre = np.array([width / 2.0, height / 2.0])
-    d = np.asarray(toward, np.float64) - centre
-    if not np.all(np.isfinite(d)) or np.hypot(*d) < MIN_ARROW_DIRECTION_PX:
-        d = np.array([0.0, -1.0])
-    d = d / np.hypot(*d)
-    sx = (width / 2.0 - margin) / abs(d[0]) if d[0] else math.inf
-    sy = (height / 2.0 - margin) / abs(d[1]) if d[1] else math.inf
-    return centre + min(sx, sy) * d, d
-
-
-def edge_arrow(target: Target, toward: np.ndarray, color, size: int) -> tuple[Box, np.ndarray]:
+def edge_arrow(target: Target, toward: np.ndarray, color, size: float) -> tuple[Box, np.ndarray]:
     """An arrow at the panel's edge pointing at the off-panel raster position
-    ``toward``. Returns the box it covers (no label may go there) and its
-    unit direction (2,)."""
-    tip, d = arrow_tip(toward, target.width, target.height, 2.5 * size)
-    length = 2.2 * size
-    tail = tip - length * d
-    normal = np.array([-d[1], d[0]])
-    head = np.array([tip, tip - 0.45 * length * d + 0.3 * length * normal,
-                     tip - 0.45 * length * d - 0.3 * length * normal])
-    width = max(2.0, size / 6)
-    raster.draw_screen_segments(target, tail[None], (tip - 0.3 * length * d)[None], color, width=width)
-    raster.draw_screen_polygon(target, head, color)
-    pts = np.vstack([head, tail[None]])
-    lo, hi = np.floor(pts.min(0) - width), np.ceil(pts.max(0) + width)
-    return (int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])), d
+    ``toward`` (``eyes.arrow_shape``), drawn. Returns the box it covers (no
+    label may go there) and its unit direction (2,)."""
+    return _draw_arrow(target, eyes.arrow_shape(toward, target.width, target.height, size), color)
+
+
+def _draw_arrow(target: Target, arrow: eyes.Arrow, color) -> tuple[Box, np.ndarray]:
+    raster.draw_screen_segments(target, arrow.tail[None], arrow.shaft_end[None], color, width=arrow.width)
+    raster.draw_screen_polygon(target, arrow.head, color)
+    return arrow.box, arrow.direction
 
 
 # ------------------------------------------------------------------ panels
@@ -178,7 +158,8 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
     scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours,
                              background=background)
     cop, _ = volume.virtual_eye(primary)
-    eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours) if opts.virtual_eye.show else None
+    side = plan.eye_side if plan is not None else None  # the sweep's, so the label keeps its side
+    eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours, side) if opts.virtual_eye.show else None
     return _panel_text(target, background, title or name, observer, primary, samples, opts, size, matrix, scale,
                        lambda p: p, colours, eye, plan)
 
@@ -351,46 +332,45 @@ def _anchored(kind: str, text: str, xy, radius: float, size: int, colour, colour
     return label
 
 
-#: The virtual-eye arrow is sized as a marker of this many radii (its length
-#: 2.2 times that): a length of the overlay, so text size never moves it.
-ARROW_RADII = 2.0
-
-
 def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
-                 colours: Colours) -> tuple[Label, Box]:
+                 colours: Colours, side: int | None = None) -> tuple[Label, Box]:
     """A marker on the centre of projection, or an arrow at the edge towards
-    it (drawn now); returns its label to place and the box it covers."""
+    it (``eyes.eye_place``, drawn now); returns its label to place and the box
+    it covers. ``side``: the sweep's plan for the label (``eyes.SIDES``), tried
+    first; without one, of the places beside it the one that hides least."""
     color = np.append(linear(opts.color), 1.0)
-    clip = volume.virtual_eye_direction(target.clip_from_world, primary.center_of_projection_h())
-    w, h = target.width, target.height
-    if cop is not None and clip[3] > 0 and np.all(np.abs(clip[:3]) <= clip[3]):
-        xy = target.to_raster(clip[None])[0]
-        if 0 <= xy[0] < w and 0 <= xy[1] < h:
-            raster.draw_discs(target, cop[None], color, opts.radius, depth_test=False)
-            label = _anchored("virtual_eye", "virtual eye", xy, opts.radius + 1, size, color[:3], colours)
-            label.avoid_markers = False
-            return label, label.keep_out[0]
-    # off the panel: point from the centre towards it. (x_c, y_c) before the
-    # divide keep their sign for points behind the observer too (w_c < 0),
-    # so they say which way to turn; times (W, -H) / 2 they are raster steps.
-    text = (f"virtual eye: {np.linalg.norm(cop - primary.eye):.3g} behind" if cop is not None
-            else "virtual eye: at infinity")
-    direction = np.array([clip[0] * w, -clip[1] * h])
-    centre = np.array([w / 2.0, h / 2.0])
-    toward = centre + direction * 1e6 / max(np.hypot(*direction), 1e-300)
-    arrow, d = edge_arrow(target, toward, color, ARROW_RADII * opts.radius)  # the marker's size, not the text's
-    label = _one_line("virtual_eye", text, size, color[:3], colours)
+    place = eyes.eye_place(target, primary, cop, opts.radius, size)
+    if place.kind == "marker":
+        raster.draw_discs(target, cop[None], color, opts.radius, depth_test=False)
+        label = _anchored("virtual_eye", place.text, place.xy, opts.radius + 1, size, color[:3], colours)
+        label.avoid_markers = False
+        if side is not None:
+            label.candidates = eyes.planned_first(label.candidates, side, len(place.gaps))
+            label.by_cost = False
+        return label, label.keep_out[0]
+    arrow, d = _draw_arrow(target, place.arrow, color)
+    label = _one_line("virtual_eye", place.text, size, color[:3], colours)
     mid = np.array([(arrow[0] + arrow[2]) / 2, (arrow[1] + arrow[3]) / 2])
     rings = []
-    for gap in ((2,), (size,), (3 * size,)):  # inwards first, within each ring
-        ring = labels.around(arrow, label.width, label.height, gap)
-        inward = [-float(np.dot(np.array([x + label.width / 2, y + label.height / 2]) - mid, d)) for x, y in ring]
-        rings += [ring[i] for i in sorted(range(len(ring)), key=lambda i: (-inward[i], i))]
-    label.candidates = rings + labels.corners(w, h, label.width, label.height, 2)
+    for gap in place.gaps:  # inwards first, within each ring
+        ring = labels.around(arrow, label.width, label.height, (gap,))
+        if side is None:
+            inward = [-float(np.dot(np.array([x + label.width / 2, y + label.height / 2]) - mid, d)) for x, y in ring]
+            ring = [ring[i] for i in sorted(range(len(ring)), key=lambda i: (-inward[i], i))]
+        rings += ring
+    if side is not None:
+        rings = eyes.planned_first(rings, side, len(place.gaps))
+    label.candidates = rings + labels.corners(target.width, target.height, label.width, label.height, 2)
     label.anchor = (float(mid[0]), float(mid[1]))
-    label.leader_from = 16
-    label.by_cost = True  # of the places beside the arrow, the one that hides the least
+    label.leader_from = 2 * eyes.SIDES
+    label.by_cost = side is None  # of the places beside the arrow, the one that hides the least
     return label, arrow
+
+
+def eye_label_size(text: str, size: int, colours: Colours) -> tuple[int, int]:
+    """(width, height) px of the virtual eye's label box for ``text``."""
+    label = _one_line("virtual_eye", text, size, colours.text, colours)
+    return label.width, label.height
 
 
 # ------------------------------------------------------------------ the frame's label strip

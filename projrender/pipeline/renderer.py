@@ -87,7 +87,8 @@ def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -
 
 def render_config(job: Job, cfg: Config, index: int, previous: Config | None = None,
                   timings: dict | None = None, record: bool = False,
-                  views: dict[str, View] | None = None, plan: bool = True, strip: bool = True) -> Frame:
+                  views: dict[str, View] | None = None, plan: bool = True, strip: bool = True,
+                  corners: dict | None = None) -> Frame:
     """Render one frame's config with the job's scene. ``previous`` (the
     config of the frame before, if any) decides which matrix entries are
     highlighted as changed. The panels' marks are recorded for vector output
@@ -95,11 +96,12 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     gives for a config with the same scene, cameras and image (one that
     differs only in what is drawn over them), else traced here. The
     panels' corner labels go where the sweep's label plan puts them
-    (``sweepplan``; not with ``plan`` False), and what it takes out of
-    them into a strip under the panels (not with ``strip`` False: a figure
-    has strips of its own)."""
+    (``sweepplan``; not with ``plan`` False; ``corners``: another plan, a
+    figure's), and what it takes out of them into a strip under the panels
+    (not with ``strip`` False: a figure has strips of its own)."""
     tracer = job.tracer()
-    corners = label_plan(job, lambda c, k: render_config(job, c, k, plan=False)) if plan else {}
+    if corners is None:
+        corners = label_plan(job, lambda c, k: render_config(job, c, k, plan=False)) if plan else {}
     overlay = cfg.overlay.in_px(cfg.image.dpi)  # the drawing takes every length in pixels
     if job.ray_range is not None and cfg.overlay.rays.range is None:  # the sweep's colour scale
         overlay = overlay.model_copy(update={"rays": overlay.rays.model_copy(update={"range": job.ray_range})})

@@ -5,7 +5,8 @@ keep still in an animation, where they hide the least of the lesson.
 A few frames of the sweep, evenly spread (first and last included), are
 rendered small without their text; a panel's lesson in each is what is not
 its background (geometry and overlay ink). ``drawing.labelplan`` then picks
-the corners. The plan depends on the config and the scene alone, so every
+the corners, and for an observer the side of the virtual eye its label keeps
+(from the boxes ``overlay.eye`` gives at full size in the sampled frames). The plan depends on the config and the scene alone, so every
 process, shard and worker computes the same one; a job that shares another's
 scene (the explorer's layers) uses that job's plan, so its labels do not
 move when an overlay is switched off.
@@ -19,14 +20,19 @@ from typing import Callable
 import numpy as np
 
 from ..drawing import labelboxes
-from ..drawing.labelplan import PanelPlan, plan_panel
+from ..drawing.labelplan import PanelPlan, corner_box, plan_panel, plan_side
+from ..drawing.target import Target
 from ..drawing.text import text_size_px
 from ..maths import spaces
 from ..overlay import colours as col
-from ..overlay.draw import corner_margin, title_block
+from ..overlay import eye as eyes
+from ..overlay import volume
+from ..overlay.draw import corner_margin, eye_label_size, title_block
 from ..panels import kind_of, matrix_panel
+from ..panels.camera import OBSERVER
 from ..schema.config import Config
 from .jobs import Job
+from .records import frame_cameras
 
 #: Frames the plan looks at (evenly spread over the sweep), the scale they
 #: are rendered at (a quarter of each side: a sixteenth of the tracing), and
@@ -46,8 +52,15 @@ def label_plan(job: Job, render: Callable[[Config, int], object]) -> dict[str, P
     owner = job._plan_of or job
     if owner._label_plan is None:
         owner._label_plan = {}  # the sample frames render without one
-        owner._label_plan = _plan(owner, render)
+        owner._label_plan = _plan(owner, owner.frames, render)
     return owner._label_plan
+
+
+def frames_plan(job: Job, frames: list[Config], render: Callable[[Config, int], object]) -> dict[str, PanelPlan]:
+    """The plan of a set of frames of ``job`` that is not its sweep (a figure
+    sheet's cells, at their size and text): ``render(cfg, k)`` renders the
+    k-th without a plan. Every cell keeps the same corners and sides."""
+    return _plan(job, frames, render)
 
 
 def _planned_panels(cfg: Config) -> list[str]:
@@ -68,23 +81,45 @@ def sample_config(cfg: Config) -> Config:
     return cfg.model_copy(update={"image": image, "overlay": overlay})
 
 
-def _plan(job: Job, render) -> dict[str, PanelPlan]:
-    names = _planned_panels(job.config)
+def _plan(job: Job, frames: list[Config], render) -> dict[str, PanelPlan]:
+    names = _planned_panels(frames[0])
     if not names:
         return {}
-    n = len(job.frames)
+    n = len(frames)
     picks = sorted({int(k) for k in np.round(np.linspace(0, n - 1, min(PLAN_FRAMES, n)))})
     masks: dict[str, list[np.ndarray]] = {name: [] for name in names}
     for k in picks:
-        cfg = job.frames[k]
+        cfg = frames[k]
         frame = render(sample_config(cfg), k)
         background = spaces.srgb_to_linear(cfg.scene.background)
         for name in names:
             masks[name].append(np.abs(frame.panels[name] - background).max(axis=-1) > LESSON_DELTA)
-    cfg = job.frames[0]
-    plan = {name: plan_panel(masks[name], (cfg.image.width, cfg.image.height), _label_sizes(job, cfg, name),
-                             corner_margin(_text_px(cfg))) for name in names}
+    cfg = frames[0]
+    panel = (cfg.image.width, cfg.image.height)
+    plan = {name: plan_panel(masks[name], panel, _label_sizes(job, cfg, name), corner_margin(_text_px(cfg)))
+            for name in names}
+    for name in names:
+        if kind_of(cfg, name) is OBSERVER and cfg.overlay.virtual_eye.show:
+            sizes = _label_sizes(job, cfg, name)
+            blocked = [corner_box(c, sizes[k], panel, corner_margin(_text_px(cfg)))
+                       for k, c in plan[name].corners.items()]
+            boxes = [_eye_boxes(frames[k], name) for k in picks]
+            plan[name].eye_side, _ = plan_side(masks[name], panel, boxes, blocked)
     return plan
+
+
+def _eye_boxes(cfg: Config, name: str) -> list:
+    """The virtual eye's label box on each side (eye.SIDES) in panel
+    ``name`` of frame ``cfg``, at full size: where the frame will put it."""
+    cameras = frame_cameras(cfg)
+    primary, observer = cameras["primary"], cameras[name]
+    canvas = np.empty((cfg.image.height, cfg.image.width, 3), np.float32)
+    target = Target.blank(canvas, observer.clip_from_eye, observer.eye_from_world)
+    size = _text_px(cfg)
+    cop, _ = volume.virtual_eye(primary)
+    place = eyes.eye_place(target, primary, cop, cfg.overlay.in_px(cfg.image.dpi).virtual_eye.radius, size)
+    label = eye_label_size(place.text, size, col.theme_colours(cfg.theme))
+    return [eyes.side_box(place, label, s) for s in range(eyes.SIDES)]
 
 
 def _text_px(cfg: Config) -> int:

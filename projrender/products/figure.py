@@ -23,6 +23,7 @@ from ..drawing.text import MIN_TEXT_PX
 from ..maths.spaces import POINTS_PER_INCH
 from ..pipeline.jobs import Job
 from ..pipeline.renderer import render_config
+from ..pipeline.sweepplan import frames_plan
 from ..output.document import figure_document
 from ..output.formats import VECTORS
 from ..output.images import decodes, encode_srgb8, read_attributes, write_png
@@ -120,9 +121,12 @@ def render_figure(job: Job) -> Figure:
                     f"overlay.labels.min_text")
     cells, captions, recorded, matrices, records = [], [], [], [], []
     n = len(job.frames)
-    for cfg, O, u in figure_configs(job):
-        cfg = figure_cell_config(cfg, plan)
-        frame = render_config(job, cfg, index=-1, record=bool(fig.vector), strip=False)
+    chosen = figure_configs(job)
+    cell_configs = [figure_cell_config(cfg, plan) for cfg, _, _ in chosen]
+    # the cells' own label plan, at their size and text: every cell keeps the same corners and sides
+    corners = frames_plan(job, cell_configs, lambda c, k: render_config(job, c, -1, plan=False, strip=False))
+    for cfg, (_, O, u) in zip(cell_configs, chosen):
+        frame = render_config(job, cfg, index=-1, record=bool(fig.vector), strip=False, corners=corners)
         cells.append(frame.image)
         recorded.append(frame.vectors)
         matrices.append(frame.cameras["primary"].clip_from_eye)
