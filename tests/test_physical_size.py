@@ -139,14 +139,19 @@ def test_a_4up_sheet_14_cm_wide_has_no_text_under_7pt_by_default(tmp_path, caplo
 
 
 def test_a_16_9_frame_full_screen_has_no_text_under_7pt(make_job):
-    raw = scene_dict(width=1920, height=1080, panels=["primary", "observer"], output={"vector": "svg"},
-                     overlay={"rays": {"grid": [3, 2], "labels": True}})
-    raw["image"]["samples"] = 1
+    # four 960x540 panels in a grid: a 1920x1080 frame, every kind of text (titles, matrix, legend, the
+    # virtual eye's label, ray labels)
+    raw = scene_dict(width=960, height=540, panels=["primary", "observer", "side", "ndc"], layout="grid",
+                     output={"vector": "svg"},
+                     overlay={"rays": {"grid": [3, 2], "labels": True, "color_by": "distance"}})
     raw["cameras"]["observer"] = {"eye": [6, 3, 6], "target": [0, 0, 0], "fov_y": 50}
+    raw["cameras"]["side"] = {"eye": [8, 1, 0], "target": [0, 0, 0], "fov_y": 50}
     job = make_job(raw=raw)
     batch_sweep.render_sweep(job)
+    root = ElementTree.parse(job.out_dir / "vector" / "frame_0000.svg").getroot()
+    assert [int(v) for v in root.get("viewBox").split()][2:] == [1920, 1080]
     sizes = font_sizes(job.out_dir / "vector" / "frame_0000.svg")
-    assert sizes and min(sizes) * 72 / 96 >= 7
+    assert len(sizes) > 20 and min(sizes) * 72 / 96 >= 7
 
 
 def test_a_sheet_too_small_for_7pt_says_so_once_per_text_and_records_it(tmp_path, caplog):
