@@ -309,10 +309,11 @@ def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(
 
 
 @serialised
-def draw_screen_segments(target: Target, a, b, color, width=2.0) -> None:
+def draw_screen_segments(target: Target, a, b, color, width=2.0, dash=(0.0, 0.0)) -> None:
     """Antialiased segments given in raster coordinates (no depth test): arrows, frames.
 
-    a, b : (n, 2) raster (column, row); color : (4,) or (n, 4) linear RGBA.
+    a, b : (n, 2) raster (column, row); color : (4,) or (n, 4) linear RGBA;
+    dash : (on, off) px, (0, 0) for solid (the pattern starts at ``a``).
     """
     a = np.asarray(a, np.float64).reshape(-1, 2)
     b = np.asarray(b, np.float64).reshape(-1, 2)
@@ -326,9 +327,10 @@ def draw_screen_segments(target: Target, a, b, color, width=2.0) -> None:
     with drawing(target.image, bool((c[:, 3] < 1).any()), region) as rec:
         if rec is not None:
             for k in range(m):
-                rec.add(Line(*a2[k], *b2[k], c[k], float(widths[k])))
+                rec.add(Line(*a2[k], *b2[k], c[k], float(widths[k]), tuple(float(v) for v in dash)))
+        dashes = np.tile(np.asarray(dash, np.float64), (m, 1))
         _segments_kernel(target.image, target.visible_to, np.column_stack([a2, b2]), np.ones((m, 2)),
-                         np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c, widths.copy(), np.zeros((m, 2)),
+                         np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c, widths.copy(), dashes,
                          False, MIN_SEGMENT_PX)
 
 

@@ -85,3 +85,11 @@ MATRIX_CHANGE_TOLERANCE = 1e-9
 #: absolute floor), so that lo < hi and the colormap does not divide by zero.
 RANGE_MIN_SPREAD = 1e-6
 RANGE_MIN_SPREAD_ABS = 1e-9
+#: A vanishing point (x, y, w) is at infinity when |w| is within this of its
+#: size, and a vanishing line (a, b, c) is the line at infinity when |(a, b)|
+#: is: the float rounding of an exact zero (O = 1 gives w = 0 exactly; at
+#: O = 1 - 1e-9 w is about 1e-9 of the size and the point is finite).
+VANISHING_INFINITY_RTOL = 1e-13
+#: Scene edges within this angle (degrees) of a vanishing direction belong to
+#: its family; ``auto`` merges edge directions within it into one.
+VANISHING_FAMILY_DEG = 2.0

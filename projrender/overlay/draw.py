@@ -54,11 +54,12 @@ def _draw_arrow(target: Target, arrow: eyes.Arrow, color) -> tuple[Box, np.ndarr
 
 def primary_panel(image: np.ndarray, primary: Camera, samples: RaySamples | None, opts, bounds,
                   size: int, matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
-                  title: str | None = None, background=None) -> PanelLayout:
+                  title: str | None = None, background=None, extra=None) -> PanelLayout:
     """Decorate the primary panel in place: sampled pixels, title, O, matrix
     (in the corners of ``plan``, the sweep's). ``background``: the panel's
-    (linear), against which what a label would hide is counted. Returns
-    where its text went."""
+    (linear), against which what a label would hide is counted; ``extra``:
+    called with the panel's target, draws more (the vanishing points) and
+    returns their labels, placed with the rest. Returns where its text went."""
     record_base(image)
     discs = samples is not None and opts.rays.show and opts.rays.pixels
     target = Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
@@ -70,8 +71,11 @@ def primary_panel(image: np.ndarray, primary: Camera, samples: RaySamples | None
                                  ring + 1.0)
         raster.draw_screen_discs(target, samples.pixel[m], colors[m], ring)
     colours = col.theme_colours(theme)
+    more = extra(target) if extra is not None else []
     texts = _headline(target, "primary", primary, opts.labels, size, matrix, colours, plan, title)
-    return _place_and_draw(target, background, texts, [], colours)
+    if not opts.labels.show:
+        more = []
+    return _place_and_draw(target, background, texts + more, [k for lb in more for k in lb.keep_out], colours)
 
 
 def title_block(name: str, O: float, shown, size: int, colours: Colours, title: str | None = None) -> Label:

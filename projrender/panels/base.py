@@ -66,6 +66,7 @@ class FrameContext:
     matrix: tuple[np.ndarray, np.ndarray | None]
     matrix_panel: str | None
     plan: dict = field(default_factory=dict)  # panel -> drawing.labelplan.PanelPlan: the sweep's corners
+    extensions: list = field(default_factory=list)  # the vanishing extensions drawn ({family, a, b} px)
 
     @property
     def primary(self) -> Camera:

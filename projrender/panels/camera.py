@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..drawing.labels import PanelLayout
-from ..overlay import draw
+from ..overlay import draw, vanishing
+from ..overlay.colours import theme_colours
 from .base import FrameContext, PanelKind, register_camera
 
 
@@ -30,9 +31,17 @@ class PrimaryPanel(CameraPanel):
     def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, PanelLayout]:
         cfg = ctx.cfg
         img = ctx.primary_image.copy() if len(cfg.panels) > 1 else ctx.primary_image  # the texture stays clean
+        extra = None
+        if cfg.overlay.vanishing.show:
+            def extra(target):  # the vanishing points, drawn before the text is placed
+                found, drawn = vanishing.draw(target, ctx.views["primary"].depth, ctx.job.edge_sets,
+                                                       ctx.job.vanishing_directions(cfg), cfg.overlay.vanishing,
+                                                       ctx.size, theme_colours(cfg.theme))
+                ctx.extensions[:] = drawn
+                return found
         layout = draw.primary_panel(img, ctx.primary, ctx.samples, cfg.overlay, ctx.bounds, ctx.size,
                                     ctx.matrix_in(name), cfg.theme, ctx.plan.get(name),
-                                    cfg.cameras["primary"].title, ctx.background)
+                                    cfg.cameras["primary"].title, ctx.background, extra)
         return img, layout
 
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..drawing import arrange
 from ..errors import ConfigError
+from ..geometry.edges import CREASE_ANGLE_DEG, dominant_directions, edge_set
 from ..geometry.frame32 import float32_frame
 from ..geometry.meshfile import SceneError, mesh_file_problem
 from ..geometry.scene import SceneGeometry, build_scene
@@ -52,6 +53,7 @@ class Job:
     _tracer: Tracer | None = field(default=None, repr=False)
     #: the sweep's label plan (pipeline.renderer.label_plan), or the job whose plan this one uses
     _label_plan: dict | None = field(default=None, repr=False)
+    _auto_directions: list | None = field(default=None, repr=False)
     _plan_of: "Job | None" = field(default=None, repr=False)
 
     @cached_property
@@ -103,6 +105,21 @@ class Job:
         other.geometry()
         self._geometry, self._tracer = other._geometry, other.tracer()
         self._plan_of = other._plan_of or other
+
+    @cached_property
+    def edge_sets(self) -> list:
+        """Every object's edges with their creases (``geometry.edges``), once per process."""
+        return [edge_set(o.vertices, o.faces, CREASE_ANGLE_DEG) for o in self.geometry().objects]
+
+    def vanishing_directions(self, cfg: Config) -> list[np.ndarray]:
+        """The unit world directions ``overlay.vanishing`` shows: as listed, or
+        ``auto``, the scene's dominant edge directions (at most three)."""
+        asked = cfg.overlay.vanishing.directions
+        if asked == "auto":
+            if self._auto_directions is None:
+                self._auto_directions = dominant_directions(self.edge_sets)
+            return self._auto_directions
+        return [np.asarray(d, np.float64) / np.linalg.norm(d) for d in asked]
 
     @cached_property
     def bounds(self) -> tuple[np.ndarray, float]:

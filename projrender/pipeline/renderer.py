@@ -48,6 +48,7 @@ class Frame:
     vectors: list | None = None  # per panel, what was drawn (marks.Recorder), for output.vector
     layout: dict = field(default_factory=dict)  # panel name -> labels.PanelLayout: where its text went
     strip: tuple | None = None  # the label strip under the panels: (its Recorder or None, its height px)
+    extensions: list = field(default_factory=list)  # the vanishing extensions drawn ({family, a, b} px)
 
     @property
     def dropped_labels(self) -> dict[str, list[dict]]:
@@ -74,7 +75,8 @@ def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -
     options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
                    refine=cfg.trace.refine, object_index=object_index, timings=timings)
     palette = job.palette()
-    views = {"primary": render_view(tracer, cameras["primary"], palette, aovs=aovs, **options)}
+    seen = {"depth"} if cfg.overlay.vanishing.show else set()  # which edge ends the primary camera sees
+    views = {"primary": render_view(tracer, cameras["primary"], palette, aovs=aovs | seen, **options)}
     for name in cfg.panels:
         if name in cfg.cameras and name != "primary":
             views[name] = render_view(tracer, cameras[name], palette, aovs=aovs | {"depth"}, **options)
@@ -157,7 +159,8 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
                 layout = layouts.setdefault("strip", PanelLayout())
                 layout.dropped += [{"text": STRIP_TEXT[kind], "kind": kind,
                                     "reason": "no room: the frame is narrower than the label"} for kind in lost]
-    return Frame(index, image, pictures, views, cameras, ctx.samples, vectors if record else None, layouts, below)
+    return Frame(index, image, pictures, views, cameras, ctx.samples, vectors if record else None, layouts, below,
+                 ctx.extensions)
 
 
 #: What a dropped strip label is called in ``dropped_labels`` (as the panels call it).

@@ -17,6 +17,7 @@ from ..overlay.colours import RANGE_PERCENTILES, readable_stretch
 from ..panels import kind_of
 from ..views.view import Clock, View
 from ..schema.config import Config
+from ..overlay.vanishing import records as vanishing_records
 from .jobs import Job
 from .records import CAMERA_KEY, DIGEST_KEY, RECORD_KEY, camera_records, frame_files
 from .renderer import Frame, check_finite
@@ -27,6 +28,14 @@ def frame_record(job: Job, frame: Frame) -> dict:
     record = {"index": frame.index, "O": frame.cameras["primary"].O,
               "files": frame_files(job.config, len(job.frames), frame.index),
               "cameras": camera_records(frame.cameras), "dropped_labels": frame.dropped_labels}
+    cfg = job.frames[frame.index]
+    if cfg.overlay.vanishing.show:  # every camera's vanishing points and horizon, exact
+        directions = job.vanishing_directions(cfg)
+        for name, cam in frame.cameras.items():
+            record["cameras"][name].update(vanishing_records(cam.clip_from_world, directions,
+                                                             cfg.overlay.vanishing.horizon_normal,
+                                                             cam.width, cam.height))
+        record["vanishing_extensions"] = frame.extensions
     empty = [name for name in job.frames[frame.index].panels
              if name in frame.views and not frame.views[name].alpha.any()]
     if empty:

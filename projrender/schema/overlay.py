@@ -9,7 +9,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
-from .types import POINTS_PER_INCH, Color, Finite, Length, Positive, PositiveInt, Strict, Unit, excerpt, length_pt
+from .types import (POINTS_PER_INCH, Color, Finite, Length, Positive, PositiveInt, Strict, Unit, Vec3, excerpt,
+                    length_pt)
 
 class Toggle(Strict):
     """An overlay element; ``false`` (or ``true``) stands for {show: false}."""
@@ -108,6 +109,55 @@ class VirtualEyeOverlay(Toggle):
     radius: Length = Field(6.0, description="Radius of the marker: px, or a length (`4pt`).")
 
 
+def check_direction(v):
+    if not any(abs(c) > 0 for c in v):
+        raise ValueError("must be a direction: not (0, 0, 0)")
+    return v
+
+
+Direction = Annotated[Vec3, AfterValidator(check_direction)]
+#: The most vanishing directions a panel shows (a family each).
+MAX_VANISHING_DIRECTIONS = 6
+
+
+class HorizonSpec(Strict):
+    """The planes whose vanishing line is drawn: those with this normal."""
+
+    normal: Direction = Field((0.0, 1.0, 0.0), description="World normal of the planes (default: up).")
+
+
+class VanishingOverlay(Toggle):
+    """Vanishing points in the primary panel: for each family of parallel
+    scene edges of world direction d, the image of its point at infinity
+    v = clip_from_world @ (d, 0), exact under P(O); the dashed extensions of
+    the family's edges meet there. A point off the panel gets an arrow at the
+    border with its distance in panel widths; a point at infinity (every one
+    at O = 1) says so, and its extensions stay parallel. The horizon is the
+    vanishing line of the planes with the given normal. Off by default."""
+
+    show: bool = Field(False, description="Draw the vanishing points (`true` or a mapping turns them on).")
+    directions: Literal["auto"] | Annotated[list[Direction], Field(min_length=1,
+                                                                   max_length=MAX_VANISHING_DIRECTIONS)] = Field(
+        "auto", description="World directions, or `auto`: the scene's dominant edge directions (length-weighted "
+                            "clusters of its crease edges, at most three), listed in the manifest.")
+    horizon: bool | HorizonSpec = Field(True, description="Draw the horizon: `true` (the planes normal to the "
+                                                          "world's up axis), `{normal: [x, y, z]}`, or `false`.")
+    width: Length = Field(1.0, description="Width of the extensions and the horizon: px, or a length.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _on_when_given(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data and "show" not in data:
+            return {**data, "show": True}  # a mapping with keys asks for it
+        return data
+
+    @property
+    def horizon_normal(self) -> tuple | None:
+        if self.horizon is False:
+            return None
+        return (0.0, 1.0, 0.0) if self.horizon is True else self.horizon.normal
+
+
 class LabelsOverlay(Toggle):
     """The panel text. One solver (``projrender/drawing/labels.py``) places
     every text box of a panel, in priority order: the title block (name, O),
@@ -159,6 +209,7 @@ class OverlayConfig(Strict):
                                                                             "picture.")
     rays: RaysOverlay = Field(RaysOverlay(), description="The sampled projection rays.")
     virtual_eye: VirtualEyeOverlay = Field(VirtualEyeOverlay(), description="The centre of projection.")
+    vanishing: VanishingOverlay = Field(VanishingOverlay(), description="Vanishing points and the horizon.")
     labels: LabelsOverlay = Field(LabelsOverlay(), description="The panel text.")
 
     def in_px(self, dpi: float, frame_dpi: float | None = None) -> "OverlayConfig":
@@ -178,4 +229,4 @@ class OverlayConfig(Strict):
 
 #: The overlay's lengths, as (section, key): pixels or physical lengths.
 LENGTHS = (("view_volume", "width"), ("rays", "marker_radius"), ("rays", "width"), ("virtual_eye", "radius"),
-           ("labels", "size"), ("labels", "min_text"))
+           ("labels", "size"), ("labels", "min_text"), ("vanishing", "width"))

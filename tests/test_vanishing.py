@@ -1,0 +1,126 @@
+"""Vanishing points and the horizon against the analytic maths: a pinhole's
+closed form at O = 0, clip_from_world @ (d, 0) up to scale for any pose, O,
+oblique shear and off-axis screen, horizons through their planes' points,
+drawn extensions through their point, 1 / (1 - O) growth, and the limits
+O = 1 - 1e-9 (finite, huge, exact) and O = 1 (at infinity)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import scene_dict
+from projrender.maths.camera import Camera
+from projrender.pipeline import renderer, write
+from projrender.pipeline.jobs import job_from_dict
+
+#: Relative agreement of two exact computations in float64.
+EXACT_RTOL = 1e-9
+#: A drawn extension's supporting line passes this close to its point (px).
+THROUGH_PX = 0.05
+W, H = 320, 180
+
+
+def record_of(tmp_path, camera, directions, O=None, normal=(0, 1, 0), objects=None):
+    raw = scene_dict(objects or [{"shape": "box", "size": [1, 1, 1], "center": [0, 0.5, -2], "color": [1, 1, 1]}],
+                     camera, width=W, height=H, overlay={"vanishing": {"directions": directions,
+                                                                       "horizon": {"normal": list(normal)}}})
+    if O is not None:
+        raw["cameras"]["primary"]["O"] = O
+    job = job_from_dict(raw, tmp_path / "out")
+    frame = renderer.render_frame(job, 0)
+    return write.frame_record(job, frame), frame
+
+
+def clip_from_world(record) -> np.ndarray:
+    cam = record["cameras"]["primary"]
+    return np.array(cam["clip_from_eye"]) @ np.array(cam["eye_from_world"])
+
+
+def test_a_pinhole_at_O0_matches_the_closed_form(tmp_path):
+    # camera at the origin looking down -z: a direction d vanishes at the principal point plus
+    # f * (d_x, d_y) / -d_z, with f = (H / 2) / tan(fov_y / 2) pixels (square pixels), y up
+    fov = 50.0
+    dirs = [[0.3, 0.1, -1.0], [-0.5, 0.2, -0.7], [0.0, -0.4, -1.0]]
+    rec, _ = record_of(tmp_path, {"eye": [0, 0, 0], "target": [0, 0, -1], "fov_y": fov, "near": 0.1, "far": 50}, dirs)
+    f = (H / 2) / math.tan(math.radians(fov) / 2)
+    for d, got in zip(dirs, rec["cameras"]["primary"]["vanishing"]):
+        expected = (W / 2 + f * d[0] / -d[2], H / 2 - f * d[1] / -d[2])
+        assert got["pixel"] == pytest.approx(expected, rel=EXACT_RTOL, abs=1e-9)
+        assert got["in_panel"] == (0 <= expected[0] < W and 0 <= expected[1] < H)
+
+
+CAMERAS = [
+    {"eye": [3, 2, 5], "target": [0, 0, -1], "fov_y": 40, "near": 0.5, "far": 30},
+    {"eye": [-4, 1, 2], "target": [1, 0.5, -3], "fov_y": 65, "near": 0.3, "far": 80,
+     "projection": {"oblique": {"angle": 30, "factor": 0.7}}},
+    {"eye": [0.5, 1.5, 6], "near": 1, "far": 40,
+     "screen": {"lower_left": [-1, 0, 0], "lower_right": [1, 0, 0], "upper_left": [-1, 1.2, 0]}},
+]
+
+
+@pytest.mark.parametrize("camera", CAMERAS, ids=["blend", "oblique", "off-axis"])
+@pytest.mark.parametrize("O", [0.0, 0.37, 0.93])
+def test_point_h_is_clip_from_world_of_the_point_at_infinity_and_the_horizon_holds_its_plane(tmp_path, camera, O):
+    rng = np.random.default_rng(7)
+    dirs = [list(v) for v in rng.normal(size=(3, 3))]
+    rec, _ = record_of(tmp_path, camera | {"O": O}, dirs, normal=(0.2, 1.0, 0.1))
+    m = clip_from_world(rec)
+    for d, got in zip(dirs, rec["cameras"]["primary"]["vanishing"]):
+        unit = np.array(d) / np.linalg.norm(d)
+        assert got["direction"] == pytest.approx(unit.tolist(), rel=EXACT_RTOL)
+        expected = (m @ np.append(unit, 0.0))[[0, 1, 3]]  # rows x, y, w of the point at infinity's image
+        h = np.array(got["point_h"])
+        assert np.linalg.norm(np.cross(h, expected)) <= EXACT_RTOL * np.linalg.norm(h) * np.linalg.norm(expected)
+        x, y = expected[0] / expected[2], expected[1] / expected[2]
+        assert got["pixel"] == pytest.approx([(x + 1) * W / 2, (1 - y) * H / 2], rel=EXACT_RTOL)
+    # directions in the plane with that normal vanish on its horizon
+    a, b, c = rec["cameras"]["primary"]["horizon"]
+    n = np.array([0.2, 1.0, 0.1])
+    for d in np.cross(n, rng.normal(size=(4, 3))):
+        v = (m @ np.append(d, 0.0))[[0, 1, 3]]
+        px, py = ((v[0] / v[2]) + 1) * W / 2, (1 - v[1] / v[2]) * H / 2
+        assert abs(a * px + b * py + c) <= EXACT_RTOL * max(1.0, abs(px), abs(py), abs(c))
+
+
+def test_drawn_extensions_are_their_edges_lines_through_the_point(tmp_path):
+    objects = [{"shape": "box", "size": [1, 0.6, 2], "center": [x, 0.3, z], "rotate": [0, 20, 0],
+                "color": [0.8, 0.5, 0.3]} for x, z in ((-1.2, -2), (1.2, -4), (0, -7))]
+    rec, frame = record_of(tmp_path, {"eye": [0.5, 1.8, 4], "target": [0, 0.3, -4], "fov_y": 55, "near": 0.5,
+                                      "far": 40, "O": 0.3}, "auto", objects=objects)
+    points = rec["cameras"]["primary"]["vanishing"]
+    assert len(points) == 3  # a box's three axes, turned by 20 degrees about y
+    axes = {tuple(np.round(np.abs(p["direction"]), 6)) for p in points}
+    c, s = math.cos(math.radians(20)), math.sin(math.radians(20))
+    assert axes == {tuple(np.round(np.abs(v), 6)) for v in ([c, 0, -s], [0, 1, 0], [s, 0, c])}
+    assert frame.extensions
+    for e in frame.extensions:
+        p = points[e["family"]]["pixel"]
+        if p is None:
+            continue
+        (x0, y0), (x1, y1) = e["edge"]  # the edge's own picture: its line must pass through the point
+        dist = abs((x1 - x0) * (y0 - p[1]) - (x0 - p[0]) * (y1 - y0)) / math.hypot(x1 - x0, y1 - y0)
+        assert dist <= THROUGH_PX, (e, p)
+        assert math.dist(e["b"], p) <= THROUGH_PX  # the dashes run to the point
+        assert min(math.dist(e["a"], q) for q in e["edge"]) <= THROUGH_PX  # from the edge's end
+
+
+def test_the_point_runs_off_like_1_over_1_minus_O_and_is_at_infinity_at_O1(tmp_path):
+    cam = {"eye": [0.5, 1.0, 4], "target": [0, 0.5, -4], "fov_y": 50, "near": 0.5, "far": 40, "near_scale": "none"}
+    d = [0.2, 0.0, -1.0]
+    runs = []
+    for O in (0.9, 0.99, 0.999, 1 - 1e-9):
+        rec, _ = record_of(tmp_path / str(O), cam | {"O": O}, [d])
+        got = rec["cameras"]["primary"]["vanishing"][0]
+        m = clip_from_world(rec)
+        v = (m @ np.append(np.array(d) / np.linalg.norm(d), 0.0))[[0, 1, 3]]
+        assert got["pixel"] is not None and np.isfinite(got["pixel"]).all()
+        expected = [(v[0] / v[2] + 1) * W / 2, (1 - v[1] / v[2]) * H / 2]
+        assert got["pixel"] == pytest.approx(expected, rel=EXACT_RTOL)  # finite, huge and exact near O = 1
+        runs.append(math.hypot(got["pixel"][0] - W / 2, got["pixel"][1] - H / 2) * (1 - O))
+    # distance x (1 - O) settles to a limit: the point runs off like 1 / (1 - O)
+    assert max(runs[1:]) / min(runs[1:]) < 1 + 1e-2 and abs(runs[-1] - runs[-2]) < 1e-3 * runs[-1]
+    rec, _ = record_of(tmp_path / "1", cam | {"O": 1.0}, [d])
+    got = rec["cameras"]["primary"]["vanishing"][0]
+    assert got["pixel"] is None and got["point_h"][2] == 0.0 and not got["in_panel"]
+    assert rec["cameras"]["primary"]["horizon"] is None  # the line at infinity
