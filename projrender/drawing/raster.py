@@ -142,8 +142,10 @@ def _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, te
                 continue
             sc = min(max(along / length, 0.0), 1.0)
             tw = t0 + dt * perspective_parameter(sc, iw0, iw1)  # world parameter
-            if test and eye_z[k, 0] + (eye_z[k, 1] - eye_z[k, 0]) * tw > visible_to[py, px]:
-                continue
+            if test != 0:  # 1: only where seen, 2: only where hidden (an edge's hidden part, dashed)
+                behind = eye_z[k, 0] + (eye_z[k, 1] - eye_z[k, 0]) * tw > visible_to[py, px]
+                if behind == (test == 1):
+                    continue
             a = (c0[k, 3] + (c1[k, 3] - c0[k, 3]) * tw) * cover
             _composite(image, py, px, c0[k, 0] + (c1[k, 0] - c0[k, 0]) * tw,
                        c0[k, 1] + (c1[k, 1] - c0[k, 1]) * tw, c0[k, 2] + (c1[k, 2] - c0[k, 2]) * tw, a)
@@ -271,15 +273,21 @@ def _rgba(colour, n) -> np.ndarray:
     return np.ascontiguousarray(c, np.float64)
 
 
+#: draw_segments' depth tests, as the kernel takes them.
+DEPTH_TESTS = {False: 0, True: 1, "hidden": 2}
+
+
 @serialised
 def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(0.0, 0.0),
-                  depth_test: bool = True) -> int:
+                  depth_test: bool | str = True) -> int:
     """Antialiased world-space segments, composited over the target.
 
     p0, p1 : (n, 3) world; color0, color1 : (n, 4) or (4,) linear RGBA at each end
     (color1 defaults to color0); width : px, scalar or (n,); dash : (on, off) px,
-    (2,) or (n, 2), (0, 0) for solid. Returns the number of segments drawn.
+    (2,) or (n, 2), (0, 0) for solid; depth_test : True (where seen), False,
+    or "hidden" (only where a surface is in front). Returns the number drawn.
     """
+    depth_test = DEPTH_TESTS[depth_test]
     p0 = np.asarray(p0, np.float64).reshape(-1, 3)
     p1 = np.asarray(p1, np.float64).reshape(-1, 3)
     n = len(p0)
@@ -331,7 +339,7 @@ def draw_screen_segments(target: Target, a, b, color, width=2.0, dash=(0.0, 0.0)
         dashes = np.tile(np.asarray(dash, np.float64), (m, 1))
         _segments_kernel(target.image, target.visible_to, np.column_stack([a2, b2]), np.ones((m, 2)),
                          np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c, widths.copy(), dashes,
-                         False, MIN_SEGMENT_PX)
+                         0, MIN_SEGMENT_PX)
 
 
 def project_points(target: Target, points):

@@ -66,7 +66,7 @@ def visible_runs(target, screen, inv_w, t, eye_z, test):
         length = math.hypot(bx - ax, by - ay)
         if length < MIN_SEGMENT_PX:
             continue
-        if not test:
+        if test == 0:
             runs.append((k, 0.0, 1.0))
             continue
         s = np.linspace(0.0, 1.0, max(2, int(math.ceil(length / RUN_STEP_PX)) + 1))
@@ -74,7 +74,7 @@ def visible_runs(target, screen, inv_w, t, eye_z, test):
         z = eye_z[k, 0] + (eye_z[k, 1] - eye_z[k, 0]) * tw
         px = np.clip(np.floor(ax + s * (bx - ax)).astype(int), 0, target.width - 1)
         py = np.clip(np.floor(ay + s * (by - ay)).astype(int), 0, target.height - 1)
-        vis = z <= target.visible_to[py, px]
+        vis = (z <= target.visible_to[py, px]) == (test == 1)  # test 2: the hidden runs
         edges = np.flatnonzero(np.diff(np.concatenate([[False], vis, [False]]).astype(int)))
         for a, b in zip(edges[::2], edges[1::2] - 1):
             if b > a:

@@ -68,6 +68,15 @@ def edge_set(vertices: np.ndarray, faces: np.ndarray, crease_angle: float) -> Ed
     return EdgeSet(v, edges, side, crease, n)
 
 
+def creases(edges: EdgeSet, crease_angle: float) -> np.ndarray:
+    """(e,) bool: the crease edges at ``crease_angle`` degrees (boundaries included)."""
+    out = edges.faces[:, 1] < 0
+    two = ~out
+    cos_crease = math.cos(math.radians(crease_angle))
+    out[two] = np.einsum("ij,ij->i", edges.normals[edges.faces[two, 0]], edges.normals[edges.faces[two, 1]]) < cos_crease
+    return out
+
+
 def silhouette(edges: EdgeSet, eye: np.ndarray | None, back: np.ndarray | None = None) -> np.ndarray:
     """(e,) bool: the edges between a face turned towards the camera and one
     turned away, for a camera at world point ``eye`` (or, parallel, looking

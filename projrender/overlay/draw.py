@@ -153,14 +153,18 @@ def _place_and_draw(target, background, texts: list[Label], obstacles, colours: 
 def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name: str, primary: Camera,
                    primary_image: np.ndarray, samples: RaySamples | None, opts, bounds, size: int,
                    matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
-                   title: str | None = None, background=None) -> PanelLayout:
+                   title: str | None = None, background=None, before=None) -> PanelLayout:
     """Draw the primary camera at work, seen from ``observer``, into ``image``
-    (in place). depth : (H, W) float32, the observer's traced eye depth (inf = nothing).
+    (in place). depth : (H, W) float32, the observer's traced eye depth (inf = nothing);
+    ``before``: called with the panel's target after the overlays, before
+    the virtual eye and the text (the feature edges).
     Returns where its text went."""
     colours = col.theme_colours(theme)
     target = Target(image, depth, observer.clip_from_eye, observer.eye_from_world)
     scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours,
                              background=background)
+    if before is not None:
+        before(target)
     cop, _ = volume.virtual_eye(primary)
     side = plan.eye_side if plan is not None else None  # the sweep's, so the label keeps its side
     eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours, side) if opts.virtual_eye.show else None

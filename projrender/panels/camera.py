@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..drawing.labels import PanelLayout
-from ..overlay import draw, vanishing
+from ..drawing.target import Target
+from ..overlay import draw, edgelines, vanishing
 from ..overlay.colours import theme_colours
 from .base import FrameContext, PanelKind, register_camera
 
@@ -31,18 +32,28 @@ class PrimaryPanel(CameraPanel):
     def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, PanelLayout]:
         cfg = ctx.cfg
         img = ctx.primary_image.copy() if len(cfg.panels) > 1 else ctx.primary_image  # the texture stays clean
-        extra = None
-        if cfg.overlay.vanishing.show:
-            def extra(target):  # the vanishing points, drawn before the text is placed
-                found, drawn = vanishing.draw(target, ctx.views["primary"].depth, ctx.job.edge_sets,
-                                                       ctx.job.vanishing_directions(cfg), cfg.overlay.vanishing,
-                                                       ctx.size, theme_colours(cfg.theme))
-                ctx.extensions[:] = drawn
-                return found
+        shown = cfg.overlay.vanishing.show or cfg.overlay.edges.show
+        extra = (lambda target: self._lesson_lines(ctx, target)) if shown else None
         layout = draw.primary_panel(img, ctx.primary, ctx.samples, cfg.overlay, ctx.bounds, ctx.size,
                                     ctx.matrix_in(name), cfg.theme, ctx.plan.get(name),
                                     cfg.cameras["primary"].title, ctx.background, extra)
         return img, layout
+
+
+    @staticmethod
+    def _lesson_lines(ctx: FrameContext, target: Target) -> list:
+        """The feature edges and vanishing points, drawn before the text is
+        placed; returns the vanishing points' labels (their extensions go to
+        ``ctx.extensions``)."""
+        cfg, depth = ctx.cfg, ctx.views["primary"].depth
+        if cfg.overlay.edges.show:
+            _edges(Target(target.image, depth, target.clip_from_eye, target.eye_from_world), ctx, ctx.primary)
+        if not cfg.overlay.vanishing.show:
+            return []
+        found, drawn = vanishing.draw(target, depth, ctx.job.edge_sets, ctx.job.vanishing_directions(cfg),
+                                      cfg.overlay.vanishing, ctx.size, theme_colours(cfg.theme))
+        ctx.extensions[:] = drawn
+        return found
 
 
 class ObserverPanel(CameraPanel):
@@ -54,10 +65,18 @@ class ObserverPanel(CameraPanel):
     def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, PanelLayout]:
         cfg, view = ctx.cfg, ctx.views[name]
         img = view.over(ctx.background)
+        before = (lambda target: _edges(target, ctx, ctx.cameras[name])) if cfg.overlay.edges.show else None
         layout = draw.observer_panel(img, view.depth, ctx.cameras[name], name, ctx.primary, ctx.primary_image,
                                      ctx.samples, cfg.overlay, ctx.bounds, ctx.size, ctx.matrix_in(name),
-                                     cfg.theme, ctx.plan.get(name), cfg.cameras[name].title, ctx.background)
+                                     cfg.theme, ctx.plan.get(name), cfg.cameras[name].title, ctx.background,
+                                     before)
         return img, layout
+
+
+def _edges(target: Target, ctx: FrameContext, camera) -> None:
+    """The scene's feature edges as ``camera`` sees them (``overlay.edges``)."""
+    colours = theme_colours(ctx.cfg.theme)
+    edgelines.draw(target, ctx.job.edge_sets, camera, ctx.cfg.overlay.edges, colours.text, colours.dim)
 
 
 PRIMARY = register_camera("primary", PrimaryPanel())

@@ -75,7 +75,7 @@ def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -
     options = dict(samples=cfg.image.samples, seed=cfg.image.seed, ambient=cfg.scene.ambient,
                    refine=cfg.trace.refine, object_index=object_index, timings=timings)
     palette = job.palette()
-    seen = {"depth"} if cfg.overlay.vanishing.show else set()  # which edge ends the primary camera sees
+    seen = {"depth"} if cfg.overlay.vanishing.show or cfg.overlay.edges.show else set()  # what the primary sees
     views = {"primary": render_view(tracer, cameras["primary"], palette, aovs=aovs | seen, **options)}
     for name in cfg.panels:
         if name in cfg.cameras and name != "primary":

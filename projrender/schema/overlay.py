@@ -158,6 +158,29 @@ class VanishingOverlay(Toggle):
         return (0.0, 1.0, 0.0) if self.horizon is True else self.horizon.normal
 
 
+class EdgesOverlay(Toggle):
+    """Feature edges in every camera panel, as an engineering drawing draws
+    them: the scene's crease edges (faces meeting at more than
+    ``crease_angle``, and boundaries) and each camera's silhouette, visible
+    parts solid, hidden parts dashed, decided against the traced depth.
+    Tessellation edges of smooth surfaces are not drawn. Off by default."""
+
+    show: bool = Field(False, description="Draw the edges (`true` or a mapping turns them on).")
+    visible: bool = Field(True, description="Draw the visible parts (solid).")
+    hidden: Literal["dashed"] | Literal[False] = Field("dashed", description="`dashed`: draw the hidden parts "
+                                                                             "dashed; `false`: leave them out.")
+    crease_angle: Annotated[float, Field(gt=0, lt=180)] = Field(30.0, description="Faces meeting at more than "
+                                                                                  "this (degrees) make an edge.")
+    width: Length = Field(1.0, description="Width of the lines: px, or a length.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _on_when_given(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data and "show" not in data:
+            return {**data, "show": True}  # a mapping with keys asks for it
+        return data
+
+
 class LabelsOverlay(Toggle):
     """The panel text. One solver (``projrender/drawing/labels.py``) places
     every text box of a panel, in priority order: the title block (name, O),
@@ -210,6 +233,7 @@ class OverlayConfig(Strict):
     rays: RaysOverlay = Field(RaysOverlay(), description="The sampled projection rays.")
     virtual_eye: VirtualEyeOverlay = Field(VirtualEyeOverlay(), description="The centre of projection.")
     vanishing: VanishingOverlay = Field(VanishingOverlay(), description="Vanishing points and the horizon.")
+    edges: EdgesOverlay = Field(EdgesOverlay(), description="Feature edges: creases and silhouettes.")
     labels: LabelsOverlay = Field(LabelsOverlay(), description="The panel text.")
 
     def in_px(self, dpi: float, frame_dpi: float | None = None) -> "OverlayConfig":
@@ -229,4 +253,5 @@ class OverlayConfig(Strict):
 
 #: The overlay's lengths, as (section, key): pixels or physical lengths.
 LENGTHS = (("view_volume", "width"), ("rays", "marker_radius"), ("rays", "width"), ("virtual_eye", "radius"),
-           ("labels", "size"), ("labels", "min_text"), ("vanishing", "width"))
+           ("labels", "size"), ("labels", "min_text"), ("vanishing", "width"),
+           ("edges", "width"))
