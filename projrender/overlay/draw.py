@@ -168,8 +168,9 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
     cop, _ = volume.virtual_eye(primary)
     side = plan.eye_side if plan is not None else None  # the sweep's, so the label keeps its side
     eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours, side) if opts.virtual_eye.show else None
+    real = _real_eye(target, primary, cop, opts.virtual_eye, size, colours, bounds) if opts.virtual_eye.camera else []
     return _panel_text(target, background, title or name, observer, primary, samples, opts, size, matrix, scale,
-                       lambda p: p, colours, eye, plan)
+                       lambda p: p, colours, eye, plan, real)
 
 
 def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Camera, primary_image: np.ndarray,
@@ -274,7 +275,8 @@ def _ink_alphas(rgb: np.ndarray, against, alpha: float) -> np.ndarray:
 
 
 def _panel_text(target: Target, background, name: str, cam: Camera, primary: Camera, samples, opts, size: int,
-                matrix, scale, space, colours: Colours, eye=None, plan: PanelPlan | None = None) -> PanelLayout:
+                matrix, scale, space, colours: Colours, eye=None, plan: PanelPlan | None = None,
+                more: list | None = None) -> PanelLayout:
     """Titles, matrix, legend, the virtual-eye, screen and per-ray labels,
     placed together on top of the geometry. ``eye``: the virtual eye's
     (Label, the marker's or arrow's box), drawn already. With a ``plan``
@@ -297,6 +299,9 @@ def _panel_text(target: Target, background, name: str, cam: Camera, primary: Cam
         else:
             texts.append(eye[0])
         obstacles.append(eye[1])
+    if more and opts.labels.show:  # the real camera's marker and the distance to the virtual eye
+        texts += more
+        obstacles += [k for lb in more for k in lb.keep_out]
     small = max(MIN_TEXT_PX, int(size * 0.8))
     if primary.screen is not None and opts.labels.show:
         _, xy, _ = raster.project_points(target, space(primary.screen[:1]))
@@ -373,6 +378,54 @@ def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
     label.leader_from = 2 * eyes.SIDES
     label.by_cost = side is None  # of the places beside the arrow, the one that hides the least
     return label, arrow
+
+
+#: The real camera's ring: outer and inner radii in virtual-eye radii.
+CAMERA_RING = (0.85, 0.45)
+#: The segment from the real eye to the virtual one: dash (on, off) px and width.
+EYE_SEGMENT_DASH = (5.0, 3.0)
+EYE_SEGMENT_WIDTH = 1.5
+#: The two eyes count as one point closer than this (share of the scene's radius): float noise at O = 0.
+EYES_APART_RTOL = 1e-9
+
+
+def _real_eye(target: Target, primary: Camera, cop, opts, size: int, colours: Colours, bounds) -> list[Label]:
+    """The primary camera's real eye (the frustum's apex at O = 0), a ring
+    unlike the virtual eye's disc, and the dashed segment from it to the
+    virtual eye, d O / (1 - O) behind it (at O = 1 on along the direction of
+    projection, to infinity). Returns their labels ("camera", the distance)."""
+    eye = np.asarray(primary.eye, np.float64)
+    ok, xy, z = raster.project_points(target, eye[None])
+    if not (ok[0] and np.isfinite(xy).all()):
+        return []
+    w, h = target.width, target.height
+    c = primary.center_of_projection_h()
+    if cop is not None:
+        end = np.asarray(cop, np.float64)
+        apart = np.linalg.norm(end - eye) > EYES_APART_RTOL * bounds[1]  # at O = 0 the two are one point
+        end, text = (end, f"d O/(1-O) = {np.linalg.norm(end - eye):.3g}") if apart else (eye, None)
+    else:  # the virtual eye at infinity: the segment runs on along the direction of projection
+        end, text = eye + c[:3] / np.linalg.norm(c[:3]) * 1e3 * bounds[1], "to infinity"
+    seg = np.append(linear(opts.color), 0.9)
+    if np.linalg.norm(end - eye) > 0:
+        raster.draw_segments(target, eye[None], end[None], seg, width=EYE_SEGMENT_WIDTH, dash=EYE_SEGMENT_DASH,
+                             depth_test=False)
+    out = []
+    inside = 0 <= xy[0, 0] < w and 0 <= xy[0, 1] < h
+    if inside:
+        r = opts.radius
+        raster.draw_discs(target, eye[None], np.append(colours.text, 1.0), CAMERA_RING[0] * r, depth_test=False)
+        raster.draw_discs(target, eye[None], np.append(colours.backdrop, 1.0), CAMERA_RING[1] * r, depth_test=False)
+        label = _anchored("camera", "camera", xy[0], r + 1, size, colours.text, colours)
+        label.avoid_markers = False
+        out.append(label)
+        okm, mid, _ = raster.project_points(target, (eye + 0.5 * (end - eye))[None] if cop is not None
+                                            else (eye + c[:3] / np.linalg.norm(c[:3]) * bounds[1])[None])
+        if text and okm[0] and np.isfinite(mid).all() and 0 <= mid[0, 0] < w and 0 <= mid[0, 1] < h:
+            dist = _anchored("eye_distance", text, mid[0], 2.0, max(MIN_TEXT_PX, int(size * 0.8)), seg[:3], colours)
+            dist.keep_out = []
+            out.append(dist)
+    return out
 
 
 def eye_label_size(text: str, size: int, colours: Colours) -> tuple[int, int]:

@@ -107,6 +107,10 @@ class VirtualEyeOverlay(Toggle):
 
     color: Color = Field((1.0, 0.4, 0.4), description="Colour of the marker or arrow.")
     radius: Length = Field(6.0, description="Radius of the marker: px, or a length (`4pt`).")
+    camera: bool = Field(False, description="Also mark the primary camera's real eye (a ring: the frustum's apex "
+                                           "at O = 0) and join it to the virtual eye with a dashed segment "
+                                           "labelled with their distance d O / (1 - O) (at O = 1 running on to "
+                                           "infinity along the direction of projection).")
 
 
 def check_direction(v):
