@@ -236,3 +236,21 @@ def test_far_plane_sampling_has_a_probes_layer(tmp_path):
     composed = frame.astype(int).copy()
     composed[y:y + h, x:x + w][on] = rgba[..., :3][on]
     assert (composed == np.asarray(projrender.frame(explorer.config_without(far, "probes"), 0))).all()
+
+
+@pytest.mark.parametrize("layer", ["vanishing", "edges"])
+def test_the_vanishing_points_and_the_edges_are_layers_of_their_own(tmp_path, layer):
+    lesson = dict(CONFIG, sweep={"frames": 1}, overlay={"rays": False, "vanishing": {"directions": "auto"},
+                                                        "edges": {"hidden": "dashed"}})
+    projrender.render(lesson, tmp_path / "out")
+    data = json.loads((tmp_path / "out" / "explorer" / "data.js").read_text().split("=", 1)[1].rstrip(";\n"))
+    assert {"vanishing", "edges"} <= set(data["layers"])
+    file, x, y, w, h = data["frames"][0]["patches"][layer]
+    frame, _ = images.read_image(tmp_path / "out" / "frames" / "frame_0000.png")
+    rgba, _ = images.read_image(tmp_path / "out" / "explorer" / file)
+    on = rgba[..., 3] == 255
+    composed = frame.astype(int).copy()
+    composed[y:y + h, x:x + w][on] = rgba[..., :3][on]
+    render = jobs.job_from_dict(lesson)  # the layer keeps the render's label plan
+    off = jobs.job_from_dict(explorer.config_without(lesson, layer), scene_of=render)
+    assert (composed == images.encode_srgb(renderer.render_frame(off, 0).image).astype(int)).all()

@@ -38,7 +38,6 @@ def test_the_ring_sits_on_the_real_eye_and_the_label_gives_d_O_over_1_minus_O(tm
     # the ring: between its radii (0.45 and 0.85 of the eye's 6 px) the theme's text colour, inside the backdrop's
     panel = frame.panels["observer"]
     around = [panel[int(ring[1] + 4.0 * np.sin(a)), int(ring[0] + 4.0 * np.cos(a))] for a in np.linspace(0, 6, 8)]
-    text = np.array(job.config.theme.text if hasattr(job.config.theme, "text") else (0.92, 0.92, 0.92))
     assert sum(np.abs(np.array(p) - 0.85).max() < 0.2 for p in around) >= 6, around
     assert panel[int(ring[1]), int(ring[0])].max() < 0.2  # the dark centre (the dark theme's backdrop)
 

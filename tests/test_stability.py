@@ -320,3 +320,29 @@ def test_S17_visible_geometry_float32_cannot_place_is_named_in_a_warning(make_jo
     job = make_job(raw=_far_box_scene([3e6, 0, -1e7], camera))
     warnings = [w for w in job.scene()[0].warnings if "float32" in w]
     assert len(warnings) == 1 and warnings[0].startswith("objects[0] (sphere): float32 resolves it only to")
+
+
+def test_S18_a_vanishing_point_near_O1_is_finite_huge_and_exact_and_at_O1_at_infinity(make_job):
+    """The point is the image of (d, 0), kept homogeneous: at O = 1 - 1e-9 it
+    is about 1e9 principal distances out and exact; at O = 1 it is at
+    infinity (w = 0 exactly). Control: projecting a far point p + t d instead
+    (t = 1e6 scene units) puts it at the wrong pixel as O -> 1, where the far
+    point's own picture is nowhere near the lines' meeting point."""
+    from projrender.maths import vanishing
+
+    d = np.array([0.2, 0.0, -1.0]) / math.hypot(0.2, 1.0)
+    for O in (1 - 1e-9, 1.0):
+        job = make_job(raw=moved([0, 0, 0], O=O))
+        cam = frame_records.frame_cameras(job.frames[0])["primary"]
+        h = vanishing.vanishing_point_h(cam.clip_from_world, d)
+        px = vanishing.point_pixel(h, cam.width, cam.height)
+        exact = (cam.clip_from_world @ np.append(d, 0.0).astype(np.longdouble))[[0, 1, 3]]
+        if O == 1.0:
+            assert px is None and h[2] == 0.0
+            continue
+        ndc = exact[:2] / exact[2]
+        expected = [(float(ndc[0]) + 1) * cam.width / 2, (1 - float(ndc[1])) * cam.height / 2]
+        assert px.tolist() == pytest.approx(expected, rel=1e-9)
+        assert math.hypot(px[0] - cam.width / 2, px[1] - cam.height / 2) > 1e6  # huge, yet finite
+        far = cam.project((cam.eye + 1e6 * d)[None])[0]  # the control: a far point's picture
+        assert math.hypot(*(far - px)) > 1e3 * cam.width

@@ -124,3 +124,19 @@ def test_the_point_runs_off_like_1_over_1_minus_O_and_is_at_infinity_at_O1(tmp_p
     got = rec["cameras"]["primary"]["vanishing"][0]
     assert got["pixel"] is None and got["point_h"][2] == 0.0 and not got["in_panel"]
     assert rec["cameras"]["primary"]["horizon"] is None  # the line at infinity
+
+
+def test_the_ndc_panel_shows_the_finite_points_where_the_pixel_and_the_far_limit_put_them(tmp_path):
+    from projrender.overlay import vanishing as overlay_vanishing
+
+    cam = {"eye": [0.5, 1.0, 4], "target": [0, 0.5, -4], "fov_y": 50, "near": 0.5, "far": 40, "O": 0.4}
+    d = [0.1, 0.0, -1.0]
+    rec, _ = record_of(tmp_path, cam, [d])
+    got = rec["cameras"]["primary"]["vanishing"][0]
+    p = np.array(rec["cameras"]["primary"]["clip_from_eye"])
+    (i, point), = overlay_vanishing.ndc_marks(clip_from_world(rec), [np.array(d)], None)[0]
+    # x_n, y_n: the recorded pixel in ndc; z_n: where depth -> infinity sends it, P[2,2] / P[3,2]
+    assert point[:2] == pytest.approx([2 * got["pixel"][0] / W - 1, 1 - 2 * got["pixel"][1] / H], rel=EXACT_RTOL)
+    assert -point[2] == pytest.approx(p[2, 2] / p[3, 2], rel=EXACT_RTOL)
+    rec1, _ = record_of(tmp_path / "1", cam | {"O": 1.0}, [d])
+    assert overlay_vanishing.ndc_marks(clip_from_world(rec1), [np.array(d)], (0, 1, 0)) == ([], None)

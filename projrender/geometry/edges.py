@@ -19,7 +19,7 @@ import numpy as np
 from ..maths.tolerances import VANISHING_FAMILY_DEG
 
 #: A family weighing less than this share of the heaviest is not dominant.
-MIN_FAMILY_SHARE = 0.1
+MIN_FAMILY_SHARE = 0.02
 #: Faces meeting at more than this (degrees) make a crease edge: a box's 90,
 #: not a tessellated cylinder's 360 / segments.
 CREASE_ANGLE_DEG = 30.0

@@ -176,10 +176,12 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
 def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Camera, primary_image: np.ndarray,
               samples: RaySamples | None, opts, bounds, size: int, divide: float,
               matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
-              title: str | None = None, background=None) -> PanelLayout:
+              title: str | None = None, background=None, before=None) -> PanelLayout:
     """The same overlays in display space (x_n, y_n, -z_n) / w^divide: the view
     volume is the cube at divide 1, every projection ray is parallel to z,
-    and the centre of projection has gone to infinity. Returns where its text went."""
+    and the centre of projection has gone to infinity. ``before``: called
+    with the panel's target after the overlays (the vanishing points in ndc).
+    Returns where its text went."""
     colours = col.theme_colours(theme)
     target = Target(image, depth, viewer.clip_from_eye, viewer.eye_from_world)
 
@@ -188,6 +190,8 @@ def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Cam
 
     scale = _primary_at_work(target, space, primary, primary_image, samples, opts, bounds, size, colours,
                              extend=False, image_opacity=NDC_IMAGE_PLANE_OPACITY, background=background)
+    if before is not None:
+        before(target)
     name = title or ("ndc" if divide == 1.0 else ("clip space" if divide == 0.0 else f"divide^{divide:.2f}"))
     return _panel_text(target, background, name, viewer, primary, samples, opts, size, matrix, scale, space,
                        colours, plan=plan)

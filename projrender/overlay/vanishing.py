@@ -24,6 +24,8 @@ from ..drawing.labels import Label
 from ..drawing.target import Target
 from ..geometry.edges import EdgeSet
 from ..maths import vanishing as vp
+from ..maths.clipspace import display_from_clip
+from ..maths.spaces import srgb_to_linear
 from ..maths.tolerances import VANISHING_FAMILY_DEG
 from . import eye as eyes
 from .colours import Colours
@@ -36,7 +38,7 @@ DASH_WIDTHS = (6.0, 4.0)
 
 
 def family_colour(i: int) -> np.ndarray:
-    from ..maths.spaces import srgb_to_linear
+    """Family i's colour, linear RGB (3,)."""
     return srgb_to_linear(np.array(FAMILY_SRGB[i % len(FAMILY_SRGB)]))
 
 
@@ -200,3 +202,35 @@ def _across(line, w: int, h: int):
     i, j = max(((i, j) for i in range(len(pts)) for j in range(len(pts))),
                key=lambda ij: np.linalg.norm(pts[ij[0]] - pts[ij[1]]))
     return pts[i], pts[j]
+
+
+def ndc_marks(clip_from_world: np.ndarray, directions: list[np.ndarray], normal) -> tuple[list, np.ndarray | None]:
+    """The vanishing points in display space at divide 1 (ndc: x_n, y_n,
+    -z_n), where they are finite: [(family, (3,) point)], each direction
+    taken the way it recedes (w > 0); and the horizon there as a (2, 3)
+    segment across the cube (x_n from -1 to 1), or None. A point at
+    infinity (w = 0) has no place in ndc."""
+    points = []
+    for i, d in enumerate(directions):
+        d = np.asarray(d, np.float64) / np.linalg.norm(d)
+        clip = np.asarray(clip_from_world, np.float64) @ np.append(d, 0.0)
+        if vp.at_infinity(clip[[0, 1, 3]]):
+            continue
+        if clip[3] < 0:
+            clip = -clip  # the receding direction: in front of the eye
+        points.append((i, display_from_clip(clip[None], 1.0)[0]))
+    horizon = None
+    if normal is not None:
+        n = np.asarray(normal, np.float64) / np.linalg.norm(normal)
+        d1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 0.0, 1.0])
+        ends = []
+        for d in (d1, np.cross(n, d1)):
+            clip = np.asarray(clip_from_world, np.float64) @ np.append(d / np.linalg.norm(d), 0.0)
+            if vp.at_infinity(clip[[0, 1, 3]]):
+                break
+            ends.append(display_from_clip((clip if clip[3] > 0 else -clip)[None], 1.0)[0])
+        if len(ends) == 2 and abs(ends[1][0] - ends[0][0]) > 0:
+            a, b = ends
+            t0, t1 = ((-1.0 - a[0]) / (b[0] - a[0]), (1.0 - a[0]) / (b[0] - a[0]))
+            horizon = np.array([a + t0 * (b - a), a + t1 * (b - a)])
+    return points, horizon

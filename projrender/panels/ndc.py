@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..drawing import raster
 from ..drawing.labels import PanelLayout
 from ..maths import clipspace
 from ..maths.camera import Camera
-from ..overlay import draw
+from ..overlay import draw, vanishing
+from ..overlay.colours import theme_colours
 from ..views.view import render_view
 from ..schema.config import Config
 from ..tracing import make_tracer
@@ -50,10 +52,25 @@ class NdcPanel(PanelKind):
         """The warped scene (``trace``'s view) with the primary camera's overlays mapped the same way."""
         cfg, view = ctx.cfg, ctx.views[name]
         img = view.over(ctx.background)
+        shown = cfg.overlay.vanishing.show and cfg.ndc_panel.divide == 1.0
+        before = (lambda target: _vanishing_in_ndc(target, ctx)) if shown else None
         layout = draw.ndc_panel(img, view.depth, ndc_viewer(cfg), ctx.primary, ctx.primary_image, ctx.samples,
                                 cfg.overlay, ctx.bounds, ctx.size, cfg.ndc_panel.divide, ctx.matrix_in(name),
-                                cfg.theme, ctx.plan.get(name), cfg.ndc_panel.title, ctx.background)
+                                cfg.theme, ctx.plan.get(name), cfg.ndc_panel.title, ctx.background, before)
         return img, layout
+
+
+def _vanishing_in_ndc(target, ctx: FrameContext) -> None:
+    """The finite vanishing points, as discs at their ndc places (beyond the
+    far face: z_n of an infinite depth), and the horizon through them."""
+    cfg = ctx.cfg
+    points, horizon = vanishing.ndc_marks(ctx.primary.clip_from_world, ctx.job.vanishing_directions(cfg),
+                                          cfg.overlay.vanishing.horizon_normal)
+    if horizon is not None:
+        raster.draw_segments(target, horizon[:1], horizon[1:], np.append(theme_colours(cfg.theme).dim, 1.0),
+                             width=float(cfg.overlay.vanishing.width), depth_test=False)
+    for i, p in points:
+        raster.draw_discs(target, p[None], np.append(vanishing.family_colour(i), 1.0), 4.0, depth_test=False)
 
 
 NDC = register(NdcPanel())

@@ -51,6 +51,8 @@ LAYERS = {
     "view_volume": ("overlay", "view_volume", "show"),
     "image_plane": ("overlay", "image_plane", "show"),
     "virtual_eye": ("overlay", "virtual_eye", "show"),
+    "vanishing": ("overlay", "vanishing", "show"),
+    "edges": ("overlay", "edges", "show"),
     "labels": ("overlay", "labels", "titles"),
     "matrix": ("overlay", "labels", "matrix"),
 }
