@@ -140,3 +140,14 @@ def test_the_ndc_panel_shows_the_finite_points_where_the_pixel_and_the_far_limit
     assert -point[2] == pytest.approx(p[2, 2] / p[3, 2], rel=EXACT_RTOL)
     rec1, _ = record_of(tmp_path / "1", cam | {"O": 1.0}, [d])
     assert overlay_vanishing.ndc_marks(clip_from_world(rec1), [np.array(d)], (0, 1, 0)) == ([], None)
+
+
+def test_auto_takes_a_turned_cylinders_axis_too(tmp_path):
+    # a cylinder has no crease edge along its axis (only its rims): auto adds the axis, turned by rotate
+    objects = [{"shape": "cylinder", "radius": 0.3, "height": 3.0, "center": [0, 1, -3], "rotate": [30, 0, 0],
+                "color": [0.8, 0.8, 0.8]}]
+    rec, _ = record_of(tmp_path, {"eye": [2, 1.5, 4], "target": [0, 1, -3], "fov_y": 50, "near": 0.5, "far": 40},
+                       "auto", objects=objects)
+    dirs = [np.array(p["direction"]) for p in rec["cameras"]["primary"]["vanishing"]]
+    axis = np.array([0.0, math.cos(math.radians(30)), math.sin(math.radians(30))])  # y turned 30 degrees about x
+    assert any(abs(abs(d @ axis) - 1) < 1e-9 for d in dirs), dirs

@@ -94,11 +94,17 @@ def silhouette(edges: EdgeSet, eye: np.ndarray | None, back: np.ndarray | None =
     return out
 
 
-def dominant_directions(edge_sets: list[EdgeSet], most: int = 3) -> list[np.ndarray]:
+def dominant_directions(edge_sets: list[EdgeSet], most: int = 3, axes=()) -> list[np.ndarray]:
     """Up to ``most`` unit directions of the scene's crease edges, heaviest
     first: the length-weighted direction clusters (sign-free, within
-    VANISHING_FAMILY_DEG), each at least MIN_FAMILY_SHARE of the first."""
+    VANISHING_FAMILY_DEG), each at least MIN_FAMILY_SHARE of the first.
+    ``axes``: (direction (3,), weight) of lines that are no crease edges (a
+    cylinder's or cone's axis, weighted by its two outlines' length)."""
     dirs, weights = [], []
+    for axis, weight in axes:
+        a = np.asarray(axis, np.float64)
+        dirs.append((a / np.linalg.norm(a))[None])
+        weights.append(np.array([float(weight)]))
     for es in edge_sets:
         e = es.edges[es.crease]
         d = es.vertices[e[:, 1]] - es.vertices[e[:, 0]]

@@ -18,7 +18,7 @@ from ..errors import ConfigError
 from ..geometry.edges import CREASE_ANGLE_DEG, dominant_directions, edge_set
 from ..geometry.frame32 import float32_frame
 from ..geometry.meshfile import SceneError, mesh_file_problem
-from ..geometry.scene import SceneGeometry, build_scene
+from ..geometry.scene import SceneGeometry, build_scene, world_from_object
 from ..maths.camera import Camera
 from ..overlay.colours import ray_values, sampled_range, value_range
 from ..overlay.rays import RaySamples, grid_pixels, trace_far_plane, trace_pixels
@@ -36,6 +36,10 @@ log = logging.getLogger("projrender")
 
 #: Frames sampled (evenly spread) for the sweep's default ray colour scale.
 RANGE_FRAMES = 64
+
+
+#: Shapes with a round side along their local y axis: ``auto`` adds that axis to the edge directions.
+ROUND_SHAPES = ("cylinder", "cone", "capsule")
 
 
 @dataclass
@@ -117,9 +121,21 @@ class Job:
         asked = cfg.overlay.vanishing.directions
         if asked == "auto":
             if self._auto_directions is None:
-                self._auto_directions = dominant_directions(self.edge_sets)
+                self._auto_directions = dominant_directions(self.edge_sets, axes=self._round_axes())
             return self._auto_directions
         return [np.asarray(d, np.float64) / np.linalg.norm(d) for d in asked]
+
+    def _round_axes(self) -> list:
+        """(axis, weight) of every cylinder, cone and capsule: their local y
+        axis turned by ``rotate``, weighted by twice their height (the two
+        outlines along it)."""
+        out = []
+        for obj in self.config.scene.objects:
+            o = obj.model_dump()
+            if o.get("shape") in ROUND_SHAPES:
+                turn = world_from_object((0.0, 0.0, 0.0), o.get("rotate") or (0, 0, 0), o.get("scale") or 1.0)
+                out.append((turn[:3, :3] @ np.array([0.0, 1.0, 0.0]), 2.0 * float(o.get("height") or 1.0)))
+        return out
 
     @cached_property
     def bounds(self) -> tuple[np.ndarray, float]:
