@@ -97,3 +97,25 @@ def test_a_cylinder_shows_rims_and_outline_never_its_seams(make_job):
         assert any(abs(ln.x0 - side) < 4 and abs(ln.x1 - side) < 4 and abs(ln.y1 - ln.y0) > 0.5 * (bottom - top)
                    for ln in solid), side
     assert centre[0] == pytest.approx(160, abs=1)
+
+
+def test_the_ndc_panel_draws_the_edges_warped_with_the_scene(make_job):
+    from projrender.panels.ndc import ndc_viewer
+
+    raw = scene_dict([{"shape": "box", "size": [1, 1, 1], "center": [0, 0, 0], "color": [0.7, 0.5, 0.3]}],
+                     {"eye": [3, 2.5, 3.5], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 30},
+                     width=320, height=240, panels=["primary", "ndc"],
+                     overlay={"edges": {"hidden": "dashed"}, "labels": False, "rays": False})
+    job = make_job(raw=raw)
+    frame = renderer.render_config(job, job.frames[0], 0, record=True)
+    lines = [m for m in frame.vectors[1].marks if type(m).__name__ == "Line"]
+    m = frame.cameras["primary"].clip_from_eye @ frame.cameras["primary"].eye_from_world
+    viewer = ndc_viewer(job.frames[0])
+    corners = []
+    for s in itertools.product((-0.5, 0.5), repeat=3):  # each corner in ndc (x_n, y_n, -z_n), then on the panel
+        c = m @ np.append(s, 1.0)
+        corners.append(viewer.project(np.array([[c[0] / c[3], c[1] / c[3], -c[2] / c[3]]]))[0])
+    ends = [np.array(p) for ln in lines for p in ((ln.x0, ln.y0), (ln.x1, ln.y1))]
+    assert len(lines) >= 12
+    for corner in corners:  # every corner of the warped box is an end of a drawn edge
+        assert min(np.linalg.norm(e - corner) for e in ends) <= ON_EDGE_PX

@@ -47,3 +47,20 @@ def test_at_O1_the_segment_runs_to_infinity_and_no_distance_is_given(tmp_path):
     kinds = {p.label.kind: p.label.text for p in frame.layout["observer"].placed}
     assert "camera" in kinds and kinds.get("eye_distance", "to infinity") == "to infinity"
     assert kinds["virtual_eye"] == "virtual eye: at infinity"
+
+
+def test_a_key_names_the_two_eyes_and_keeps_its_corner_over_the_sweep(tmp_path):
+    raw = scene_dict(camera={"eye": [0, 0.5, 5], "target": [0, 0, 0], "fov_y": 40, "near": 0.5, "far": 30},
+                     width=480, height=270, panels=["primary", "observer"], frames=6,
+                     vary={"cameras.primary.O": {"from": 0.0, "to": 1.0}},
+                     overlay={"virtual_eye": {"camera": True}, "rays": {"grid": [3, 2]}})
+    raw["cameras"]["observer"] = {"eye": [14, 4, 12], "target": [0, 0, 4], "fov_y": 50, "near": 0.5, "far": 100}
+    job = job_from_dict(raw, tmp_path / "out")
+    boxes = []
+    for k in range(6):
+        frame = renderer.render_frame(job, k)
+        keys = [p for p in frame.layout["observer"].placed if p.label.kind == "key"]
+        assert len(keys) == 1 and [t.text for t in keys[0].label.texts] == [
+            "o  camera: the real eye", "\u2022  virtual eye: the centre of projection"]
+        boxes.append(keys[0].box)
+    assert len(set(boxes)) == 1  # one corner for the whole sweep

@@ -151,3 +151,22 @@ def test_auto_takes_a_turned_cylinders_axis_too(tmp_path):
     dirs = [np.array(p["direction"]) for p in rec["cameras"]["primary"]["vanishing"]]
     axis = np.array([0.0, math.cos(math.radians(30)), math.sin(math.radians(30))])  # y turned 30 degrees about x
     assert any(abs(abs(d @ axis) - 1) < 1e-9 for d in dirs), dirs
+
+
+def test_the_sidecar_lists_every_drawn_extension_with_its_family(tmp_path):
+    import json
+
+    from projrender.batch import sweep as batch_sweep
+
+    objects = [{"shape": "box", "size": [1, 0.6, 2], "center": [0, 0.3, -3], "color": [0.8, 0.5, 0.3]}]
+    raw = scene_dict(objects, {"eye": [0.5, 1.8, 4], "target": [0, 0.3, -3], "fov_y": 55, "near": 0.5, "far": 40},
+                     width=W, height=H, overlay={"vanishing": {"directions": [[0, 0, 1]]}})
+    job = job_from_dict(raw, tmp_path / "out")
+    batch_sweep.render_sweep(job)
+    manifest = json.loads((job.out_dir / "manifest.json").read_text())
+    entry = manifest["frames"][0]
+    sidecar = json.loads((job.out_dir / entry["files"]["sidecar"]).read_text())
+    ext = sidecar["vanishing_extensions"]
+    point = entry["cameras"]["primary"]["vanishing"][0]["pixel"]
+    assert len(ext) >= 3 and {e["family"] for e in ext} == {0}  # the box's visible edges along z
+    assert all(math.dist(e["b"], point) <= THROUGH_PX for e in ext)

@@ -26,9 +26,11 @@ import numpy as np
 #: labels took before the plan: titles top-left first, the matrix bottom-left,
 #: the legend on the right).
 CORNERS = ("lt", "rt", "lb", "rb")
-PREFERENCE = {"matrix": ("lb", "rb", "rt", "lt"), "legend": ("rb", "rt", "lb", "lt"), "title": ("lt", "rt", "lb", "rb")}
-#: The order the plan serves the kinds in: what hides the most first.
-PRIORITY = ("matrix", "legend", "title")
+PREFERENCE = {"matrix": ("lb", "rb", "rt", "lt"), "legend": ("rb", "rt", "lb", "lt"), "title": ("lt", "rt", "lb", "rb"),
+              "key": ("rt", "rb", "lt", "lb")}
+#: The order the plan serves the kinds in: what hides the most first (the
+#: key, which names the real camera and the virtual eye, is small).
+PRIORITY = ("matrix", "legend", "key", "title")
 #: Corners whose worst hidden share differs by less than this count as ties;
 #: for the sides of a small label (the virtual eye's), a finer tie.
 PLAN_TIE_SHARE = 0.02

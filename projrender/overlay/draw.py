@@ -304,6 +304,11 @@ def _panel_text(target: Target, background, name: str, cam: Camera, primary: Cam
             texts.append(eye[0])
         obstacles.append(eye[1])
     if more and opts.labels.show:  # the real camera's marker and the distance to the virtual eye
+        if not (plan is not None and "key" in plan.strip):
+            key = eyes_key(opts.virtual_eye, size, colours)
+            key.candidates = labels.corners(w, h, key.width, key.height, corner_margin(size),
+                                            labelplan.corner_order("key", plan))
+            texts.append(key)
         texts += more
         obstacles += [k for lb in more for k in lb.keep_out]
     small = max(MIN_TEXT_PX, int(size * 0.8))
@@ -430,6 +435,15 @@ def _real_eye(target: Target, primary: Camera, cop, opts, size: int, colours: Co
             dist.keep_out = []
             out.append(dist)
     return out
+
+
+def eyes_key(opts, size: int, colours: Colours) -> Label:
+    """The key of the two eyes: the ring, the real camera; the disc, the
+    virtual eye (the centre of projection), each line in its marker's colour."""
+    lines = [("o  camera: the real eye", size, FONT, colours.text),
+             ("\u2022  virtual eye: the centre of projection", size, FONT, linear(opts.color))]
+    return labelboxes.block("key", "key: camera, virtual eye", lines, labelboxes.pad_for(size),
+                            colours.backdrop_opacity)
 
 
 def eye_label_size(text: str, size: int, colours: Colours) -> tuple[int, int]:

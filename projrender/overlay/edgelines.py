@@ -36,11 +36,16 @@ def panel_edges(edge_sets: list[EdgeSet], camera: Camera, crease_angle: float) -
     return np.concatenate(out) if out else np.zeros((0, 2, 3))
 
 
-def draw(target: Target, edge_sets: list[EdgeSet], camera: Camera, opts, colour, dim) -> int:
+def draw(target: Target, edge_sets: list[EdgeSet], camera: Camera, opts, colour, dim, space=None) -> int:
     """Draw the feature edges seen by ``camera`` into ``target`` (its traced
     depth decides what is hidden): visible solid in ``colour``, hidden dashed
-    in ``dim`` (linear RGB), each as ``opts`` asks. Returns the edges drawn."""
+    in ``dim`` (linear RGB), each as ``opts`` asks. ``space``: maps world
+    points (n, 3) to the panel's space (the ndc panel's warp: lines stay
+    lines; NaN behind the eye, left out). Returns the edges drawn."""
     edges = panel_edges(edge_sets, camera, opts.crease_angle)
+    if space is not None and len(edges):
+        edges = space(edges.reshape(-1, 3)).reshape(-1, 2, 3)
+        edges = edges[np.isfinite(edges).all(axis=(1, 2))]
     if not len(edges):
         return 0
     width = float(opts.width)

@@ -29,6 +29,9 @@ class PrimaryPanel(CameraPanel):
     matrix_priority = 2  # only when no observer or ndc panel shows it
     uses_samples = False  # its sampled pixels are drawn only when another panel samples the rays
 
+    def writes_sidecar(self, cfg) -> bool:
+        return cfg.overlay.vanishing.show  # the vanishing extensions it draws
+
     def draw(self, ctx: FrameContext, name: str) -> tuple[np.ndarray, PanelLayout]:
         cfg = ctx.cfg
         img = ctx.primary_image.copy() if len(cfg.panels) > 1 else ctx.primary_image  # the texture stays clean

@@ -9,7 +9,7 @@ from ..drawing import raster
 from ..drawing.labels import PanelLayout
 from ..maths import clipspace
 from ..maths.camera import Camera
-from ..overlay import draw, vanishing
+from ..overlay import draw, edgelines, vanishing
 from ..overlay.colours import theme_colours
 from ..views.view import render_view
 from ..schema.config import Config
@@ -53,11 +53,24 @@ class NdcPanel(PanelKind):
         cfg, view = ctx.cfg, ctx.views[name]
         img = view.over(ctx.background)
         shown = cfg.overlay.vanishing.show and cfg.ndc_panel.divide == 1.0
-        before = (lambda target: _vanishing_in_ndc(target, ctx)) if shown else None
+        before = (lambda target: _lesson_lines(target, ctx)) if shown or cfg.overlay.edges.show else None
         layout = draw.ndc_panel(img, view.depth, ndc_viewer(cfg), ctx.primary, ctx.primary_image, ctx.samples,
                                 cfg.overlay, ctx.bounds, ctx.size, cfg.ndc_panel.divide, ctx.matrix_in(name),
                                 cfg.theme, ctx.plan.get(name), cfg.ndc_panel.title, ctx.background, before)
         return img, layout
+
+
+def _lesson_lines(target, ctx: FrameContext) -> None:
+    """The feature edges as the primary camera sees them, warped with the
+    scene (``overlay.edges``), and in ndc the vanishing points."""
+    cfg = ctx.cfg
+    if cfg.overlay.edges.show:
+        colours = theme_colours(cfg.theme)
+        divide = cfg.ndc_panel.divide
+        edgelines.draw(target, ctx.job.edge_sets, ctx.primary, cfg.overlay.edges, colours.text, colours.dim,
+                       space=lambda p: clipspace.display_from_world(p, ctx.primary.clip_from_world, divide))
+    if cfg.overlay.vanishing.show and cfg.ndc_panel.divide == 1.0:
+        _vanishing_in_ndc(target, ctx)
 
 
 def _vanishing_in_ndc(target, ctx: FrameContext) -> None:

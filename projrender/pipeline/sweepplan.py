@@ -27,7 +27,7 @@ from ..maths import spaces
 from ..overlay import colours as col
 from ..overlay import eye as eyes
 from ..overlay import volume
-from ..overlay.draw import corner_margin, eye_label_size, title_block
+from ..overlay.draw import corner_margin, eye_label_size, eyes_key, title_block
 from ..panels import kind_of, matrix_panel
 from ..panels.camera import OBSERVER
 from ..schema.config import Config
@@ -139,6 +139,9 @@ def _label_sizes(job: Job, cfg: Config, name: str) -> dict[str, tuple[int, int]]
         sizes["title"] = (block.width, block.height)
     if labels.matrix and matrix_panel(cfg) == name:
         sizes["matrix"] = labelboxes.matrix_box_size(size, compact=False)
+    if cfg.overlay.virtual_eye.camera and kind_of(cfg, name) is OBSERVER and labels.show:
+        key = eyes_key(cfg.overlay.virtual_eye, size, colours)
+        sizes["key"] = (key.width, key.height)
     scale = rays.range or job.ray_range
     if rays.show and rays.legend and scale is not None and kind_of(cfg, name).uses_samples and name != "primary":
         ramp = col.colormap_rgba(rays.colormap, np.linspace(scale[0], scale[1], 64), *scale)

@@ -35,7 +35,6 @@ def frame_record(job: Job, frame: Frame) -> dict:
             record["cameras"][name].update(vanishing_records(cam.clip_from_world, directions,
                                                              cfg.overlay.vanishing.horizon_normal,
                                                              cam.width, cam.height))
-        record["vanishing_extensions"] = frame.extensions
     empty = [name for name in job.frames[frame.index].panels
              if name in frame.views and not frame.views[name].alpha.any()]
     if empty:
@@ -87,6 +86,7 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                 "color": _color_record(job, frame_cfg),
                 "rays": [] if frame.samples is None else frame.samples.records([o.name for o in geometry.objects]),
                 "dropped_labels": frame.dropped_labels,
+                **({"vanishing_extensions": frame.extensions} if frame_cfg.overlay.vanishing.show else {}),
                 **extra,
             })
         if frame.vectors is not None and job.config.output.vector:
