@@ -130,7 +130,19 @@ class HorizonSpec(Strict):
     normal: Direction = Field((0.0, 1.0, 0.0), description="World normal of the planes (default: up).")
 
 
-class VanishingOverlay(Toggle):
+class OptIn(Toggle):
+    """An overlay element that is off unless asked for: ``true``, or a
+    mapping with any of its keys, turns it on."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _on_when_given(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data and "show" not in data:
+            return {**data, "show": True}  # a mapping with keys asks for it
+        return data
+
+
+class VanishingOverlay(OptIn):
     """Vanishing points in the primary panel: for each family of parallel
     scene edges of world direction d, the image of its point at infinity
     v = clip_from_world @ (d, 0), exact under P(O); the dashed extensions of
@@ -148,13 +160,6 @@ class VanishingOverlay(Toggle):
                                                           "world's up axis), `{normal: [x, y, z]}`, or `false`.")
     width: Length = Field(1.0, description="Width of the extensions and the horizon: px, or a length.")
 
-    @model_validator(mode="before")
-    @classmethod
-    def _on_when_given(cls, data: Any) -> Any:
-        if isinstance(data, dict) and data and "show" not in data:
-            return {**data, "show": True}  # a mapping with keys asks for it
-        return data
-
     @property
     def horizon_normal(self) -> tuple | None:
         if self.horizon is False:
@@ -162,7 +167,7 @@ class VanishingOverlay(Toggle):
         return (0.0, 1.0, 0.0) if self.horizon is True else self.horizon.normal
 
 
-class EdgesOverlay(Toggle):
+class EdgesOverlay(OptIn):
     """Feature edges in every camera panel, as an engineering drawing draws
     them: the scene's crease edges (faces meeting at more than
     ``crease_angle``, and boundaries) and each camera's silhouette, visible
@@ -176,13 +181,6 @@ class EdgesOverlay(Toggle):
     crease_angle: Annotated[float, Field(gt=0, lt=180)] = Field(30.0, description="Faces meeting at more than "
                                                                                   "this (degrees) make an edge.")
     width: Length = Field(1.0, description="Width of the lines: px, or a length.")
-
-    @model_validator(mode="before")
-    @classmethod
-    def _on_when_given(cls, data: Any) -> Any:
-        if isinstance(data, dict) and data and "show" not in data:
-            return {**data, "show": True}  # a mapping with keys asks for it
-        return data
 
 
 class LabelsOverlay(Toggle):
