@@ -43,7 +43,8 @@ class EdgeSet:
 
 def edge_set(vertices: np.ndarray, faces: np.ndarray, crease_angle: float) -> EdgeSet:
     """The edges of a triangle mesh (vertices (v, 3), faces (f, 3)), each
-    with its faces and whether it is a crease at ``crease_angle`` degrees."""
+    with its faces (the second -1 for a boundary, or an edge of more than
+    two faces) and whether it is a crease at ``crease_angle`` degrees."""
     v = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64)
     n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
@@ -59,13 +60,11 @@ def edge_set(vertices: np.ndarray, faces: np.ndarray, crease_angle: float) -> Ed
     edges = key[starts]
     side = np.full((len(edges), 2), -1, np.int64)
     side[:, 0] = owner[starts]
-    two = counts >= 2
-    side[two, 1] = owner[starts[two] + 1]
-    cos_crease = math.cos(math.radians(crease_angle))
-    crease = np.ones(len(edges), bool)  # boundaries (and edges of more than two faces) are creases
-    pair = two & (counts == 2)
-    crease[pair] = np.einsum("ij,ij->i", n[side[pair, 0]], n[side[pair, 1]]) < cos_crease
-    return EdgeSet(v, edges, side, crease, n)
+    pair = counts == 2  # an edge of more than two faces counts as a boundary, as one of a single face does
+    side[pair, 1] = owner[starts[pair] + 1]
+    out = EdgeSet(v, edges, side, np.zeros(len(edges), bool), n)
+    out.crease = creases(out, crease_angle)
+    return out
 
 
 def creases(edges: EdgeSet, crease_angle: float) -> np.ndarray:

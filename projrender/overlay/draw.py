@@ -32,24 +32,7 @@ from .rays import RaySamples, extension_rays
 NDC_IMAGE_PLANE_OPACITY = 0.5
 
 
-# ------------------------------------------------------------------ arrows
-
-
-def edge_arrow(target: Target, toward: np.ndarray, color, size: float) -> tuple[Box, np.ndarray]:
-    """An arrow at the panel's edge pointing at the off-panel raster position
-    ``toward`` (``eyes.arrow_shape``), drawn. Returns the box it covers (no
-    label may go there) and its unit direction (2,)."""
-    return _draw_arrow(target, eyes.arrow_shape(toward, target.width, target.height, size), color)
-
-
-def _draw_arrow(target: Target, arrow: eyes.Arrow, color) -> tuple[Box, np.ndarray]:
-    raster.draw_screen_segments(target, arrow.tail[None], arrow.shaft_end[None], color, width=arrow.width)
-    raster.draw_screen_polygon(target, arrow.head, color)
-    return arrow.box, arrow.direction
-
-
 # ------------------------------------------------------------------ panels
-
 
 
 def primary_panel(image: np.ndarray, primary: Camera, samples: RaySamples | None, opts, bounds,
@@ -370,7 +353,7 @@ def _virtual_eye(target: Target, primary: Camera, cop, opts, size: int,
             label.candidates = eyes.planned_first(label.candidates, side, len(place.gaps))
             label.by_cost = False
         return label, label.keep_out[0]
-    arrow, d = _draw_arrow(target, place.arrow, color)
+    arrow, d = eyes.draw_arrow(target, place.arrow, color)
     label = _one_line("virtual_eye", place.text, size, color[:3], colours)
     mid = np.array([(arrow[0] + arrow[2]) / 2, (arrow[1] + arrow[3]) / 2])
     rings = []
@@ -404,33 +387,33 @@ def _real_eye(target: Target, primary: Camera, cop, opts, size: int, colours: Co
     virtual eye, d O / (1 - O) behind it (at O = 1 on along the direction of
     projection, to infinity). Returns their labels ("camera", the distance)."""
     eye = np.asarray(primary.eye, np.float64)
-    ok, xy, z = raster.project_points(target, eye[None])
+    ok, xy, _ = raster.project_points(target, eye[None])
     if not (ok[0] and np.isfinite(xy).all()):
         return []
-    w, h = target.width, target.height
-    c = primary.center_of_projection_h()
-    if cop is not None:
+    text = None
+    if cop is not None:  # the segment ends at the virtual eye; its label at the middle
         end = np.asarray(cop, np.float64)
-        apart = np.linalg.norm(end - eye) > EYES_APART_RTOL * bounds[1]  # at O = 0 the two are one point
-        end, text = (end, f"d O/(1-O) = {np.linalg.norm(end - eye):.3g}") if apart else (eye, None)
-    else:  # the virtual eye at infinity: the segment runs on along the direction of projection
-        end, text = eye + c[:3] / np.linalg.norm(c[:3]) * 1e3 * bounds[1], "to infinity"
+        if np.linalg.norm(end - eye) > EYES_APART_RTOL * bounds[1]:  # at O = 0 the two are one point
+            text, at = f"d O/(1-O) = {np.linalg.norm(end - eye):.3g}", 0.5 * (eye + end)
+    else:  # the virtual eye at infinity: on along the direction of projection; the label a scene radius out
+        c = primary.center_of_projection_h()
+        along = c[:3] / np.linalg.norm(c[:3])
+        end, text, at = eye + along * 1e3 * bounds[1], "to infinity", eye + along * bounds[1]
     seg = np.append(linear(opts.color), 0.9)
-    if np.linalg.norm(end - eye) > 0:
+    if text is not None:
         raster.draw_segments(target, eye[None], end[None], seg, width=EYE_SEGMENT_WIDTH, dash=EYE_SEGMENT_DASH,
                              depth_test=False)
-    out = []
-    inside = 0 <= xy[0, 0] < w and 0 <= xy[0, 1] < h
-    if inside:
-        r = opts.radius
-        raster.draw_discs(target, eye[None], np.append(colours.text, 1.0), CAMERA_RING[0] * r, depth_test=False)
-        raster.draw_discs(target, eye[None], np.append(colours.backdrop, 1.0), CAMERA_RING[1] * r, depth_test=False)
-        label = _anchored("camera", "camera", xy[0], r + 1, size, colours.text, colours)
-        label.avoid_markers = False
-        out.append(label)
-        okm, mid, _ = raster.project_points(target, (eye + 0.5 * (end - eye))[None] if cop is not None
-                                            else (eye + c[:3] / np.linalg.norm(c[:3]) * bounds[1])[None])
-        if text and okm[0] and np.isfinite(mid).all() and 0 <= mid[0, 0] < w and 0 <= mid[0, 1] < h:
+    if not (0 <= xy[0, 0] < target.width and 0 <= xy[0, 1] < target.height):
+        return []
+    r = opts.radius
+    raster.draw_discs(target, eye[None], np.append(colours.text, 1.0), CAMERA_RING[0] * r, depth_test=False)
+    raster.draw_discs(target, eye[None], np.append(colours.backdrop, 1.0), CAMERA_RING[1] * r, depth_test=False)
+    label = _anchored("camera", "camera", xy[0], r + 1, size, colours.text, colours)
+    label.avoid_markers = False
+    out = [label]
+    if text is not None:
+        okm, mid, _ = raster.project_points(target, at[None])
+        if okm[0] and np.isfinite(mid).all() and 0 <= mid[0, 0] < target.width and 0 <= mid[0, 1] < target.height:
             dist = _anchored("eye_distance", text, mid[0], 2.0, max(MIN_TEXT_PX, int(size * 0.8)), seg[:3], colours)
             dist.keep_out = []
             out.append(dist)

@@ -1,9 +1,11 @@
 """Where the virtual eye goes in an observer panel, and its label's places:
 a marker on the centre of projection when it is on the panel, else an arrow
-at the panel's edge pointing the way the rays run towards it. Geometry only
-(raster pixels of the panel): ``overlay.draw`` draws it, and the sweep's
-label plan (``pipeline.sweepplan``) uses the same boxes to pick the side of
-the marker or arrow that the label keeps for the whole sweep.
+at the panel's edge pointing the way the rays run towards it. Geometry
+(raster pixels of the panel) and the one way an edge arrow is drawn
+(``draw_arrow``, which the vanishing points' arrows use too): ``overlay.draw``
+draws the eye, and the sweep's label plan (``pipeline.sweepplan``) uses the
+same boxes to pick the side of the marker or arrow that the label keeps for
+the whole sweep.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..drawing import labels
+from ..drawing import labels, raster
 from ..drawing.labels import Box
 from ..drawing.target import Target
 from ..maths.camera import Camera
@@ -68,6 +70,14 @@ def arrow_shape(toward, width: int, height: int, size: float) -> Arrow:
     pts = np.vstack([head, tail[None]])
     lo, hi = np.floor(pts.min(0) - stroke), np.ceil(pts.max(0) + stroke)
     return Arrow(tail, tip - 0.3 * length * d, head, stroke, d, (int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])))
+
+
+def draw_arrow(target: Target, arrow: Arrow, color) -> tuple[Box, np.ndarray]:
+    """Draw ``arrow`` (shaft and head) in ``color`` (4,) linear RGBA; returns
+    the box it covers and its unit direction."""
+    raster.draw_screen_segments(target, arrow.tail[None], arrow.shaft_end[None], color, width=arrow.width)
+    raster.draw_screen_polygon(target, arrow.head, color)
+    return arrow.box, arrow.direction
 
 
 @dataclass

@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from ..drawing import labelboxes, labels, raster
+from ..drawing.clip import liang_barsky
 from ..drawing.labels import Label
 from ..drawing.target import Target
 from ..geometry.edges import EdgeSet
@@ -77,14 +78,13 @@ def family_edges(edge_sets: list[EdgeSet], d: np.ndarray) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros((0, 2, 3))
 
 
-def draw(target: Target, depth: np.ndarray, edge_sets: list[EdgeSet], directions: list[np.ndarray], opts,
+def draw(target: Target, edge_sets: list[EdgeSet], directions: list[np.ndarray], opts,
          size: int, colours: Colours) -> tuple[list[Label], list[dict]]:
-    """Draw the vanishing overlay into the primary panel ``target``; ``depth``
-    (H, W) the panel's traced eye depth, deciding which edge ends are seen.
-    Returns the labels to place (a point's name, an arrow's distance) and the
-    drawn extensions ({family, a, b} raster pixels)."""
+    """Draw the vanishing overlay into the primary panel ``target``, whose
+    traced depth decides which edge ends are seen. Returns the labels to
+    place (a point's name, an arrow's distance) and the drawn extensions
+    ({family, a, b, edge} raster pixels)."""
     w, h = target.width, target.height
-    seen = Target(target.image, depth, target.clip_from_eye, target.eye_from_world)
     width = float(opts.width)
     dash = (DASH_WIDTHS[0] * max(width, 1.0), DASH_WIDTHS[1] * max(width, 1.0))
     out_labels, drawn = [], []
@@ -93,7 +93,7 @@ def draw(target: Target, depth: np.ndarray, edge_sets: list[EdgeSet], directions
         line = vp.horizon_h(target.clip_from_world, normal)
         if not vp.line_at_infinity(line):
             a, b = _across(vp.line_in_pixels(line, w, h), w, h)
-            if a is not None:
+            if a is not None and np.hypot(*(b - a)) > 0:
                 raster.draw_screen_segments(target, a[None], b[None], np.append(colours.dim, 1.0), width=width)
                 label = labelboxes.block("horizon", "horizon", [("horizon", size, labelboxes.FONT, colours.dim)],
                                          labelboxes.pad_for(size), colours.backdrop_opacity)
@@ -111,7 +111,7 @@ def draw(target: Target, depth: np.ndarray, edge_sets: list[EdgeSet], directions
             continue  # a parallel camera looking along d: its lines are points, they meet nowhere
         pix = vp.point_pixel(point, w, h)
         ends = family_edges(edge_sets, d)
-        starts, ends_px, edges_px = _extensions(seen, ends, pix, point, w, h)
+        starts, ends_px, edges_px = _extensions(target, ends, pix, point, w, h)
         if len(starts):
             raster.draw_screen_segments(target, starts, ends_px, colour, width=width, dash=dash)
             drawn += [{"family": i, "a": s.tolist(), "b": e.tolist(), "edge": g.tolist()}
@@ -173,8 +173,7 @@ def _point_label(target: Target, i: int, point, pix, colour, size: int, colours:
         toward = centre + 1e6 * vp.image_direction(point, w, h)
         text = "vanishing point: at infinity"
     arrow = eyes.arrow_shape(toward, w, h, max(6.0, size * 0.6))
-    raster.draw_screen_segments(target, arrow.tail[None], arrow.shaft_end[None], colour, width=arrow.width)
-    raster.draw_screen_polygon(target, arrow.head, colour)
+    eyes.draw_arrow(target, arrow, colour)
     label = labelboxes.block("vanishing", text, [(text, size, labelboxes.FONT, text_colour)],
                              labelboxes.pad_for(size), colours.backdrop_opacity)
     label.keep_out = [arrow.box]
@@ -183,25 +182,17 @@ def _point_label(target: Target, i: int, point, pix, colour, size: int, colours:
 
 
 def _across(line, w: int, h: int):
-    """Where the pixel line a*x + b*y + c = 0 crosses the panel: (a, b) ends, or (None, None)."""
+    """Where the pixel line a*x + b*y + c = 0 (unit (a, b)) crosses the
+    panel: its ends (2,) each, or (None, None); the shared Liang-Barsky clip
+    of a segment longer than the panel laid along it."""
     a, b, c = line
-    pts = []
-    for x in (0.0, float(w)):
-        if abs(b) > 1e-12:
-            y = -(a * x + c) / b
-            if 0 <= y <= h:
-                pts.append((x, y))
-    for y in (0.0, float(h)):
-        if abs(a) > 1e-12:
-            x = -(b * y + c) / a
-            if 0 <= x <= w:
-                pts.append((x, y))
-    if len(pts) < 2:
+    foot, along = -c * np.array([a, b]), np.array([-b, a])  # the line's point nearest the origin, its direction
+    reach = abs(c) + math.hypot(w, h)
+    p, q = (foot - reach * along)[None], (foot + reach * along)[None]
+    s0, s1, ok = liang_barsky(p, q, 0.0, float(w), 0.0, float(h))
+    if not ok[0]:
         return None, None
-    pts = np.array(pts)
-    i, j = max(((i, j) for i in range(len(pts)) for j in range(len(pts))),
-               key=lambda ij: np.linalg.norm(pts[ij[0]] - pts[ij[1]]))
-    return pts[i], pts[j]
+    return p[0] + s0[0] * (q[0] - p[0]), p[0] + s1[0] * (q[0] - p[0])
 
 
 def ndc_marks(clip_from_world: np.ndarray, directions: list[np.ndarray], normal) -> tuple[list, np.ndarray | None]:

@@ -48,12 +48,13 @@ class PrimaryPanel(CameraPanel):
         """The feature edges and vanishing points, drawn before the text is
         placed; returns the vanishing points' labels (their extensions go to
         ``ctx.extensions``)."""
-        cfg, depth = ctx.cfg, ctx.views["primary"].depth
+        cfg = ctx.cfg
+        seen = Target(target.image, ctx.views["primary"].depth, target.clip_from_eye, target.eye_from_world)
         if cfg.overlay.edges.show:
-            _edges(Target(target.image, depth, target.clip_from_eye, target.eye_from_world), ctx, ctx.primary)
+            _edges(seen, ctx, ctx.primary)
         if not cfg.overlay.vanishing.show:
             return []
-        found, drawn = vanishing.draw(target, depth, ctx.job.edge_sets, ctx.job.vanishing_directions(cfg),
+        found, drawn = vanishing.draw(seen, ctx.job.edge_sets, ctx.job.vanishing_directions(cfg),
                                       cfg.overlay.vanishing, ctx.size, theme_colours(cfg.theme))
         ctx.extensions[:] = drawn
         return found

@@ -113,7 +113,7 @@ class Job:
     @cached_property
     def edge_sets(self) -> list:
         """Every object's edges with their creases (``geometry.edges``), once per process."""
-        return [edge_set(o.vertices, o.faces, CREASE_ANGLE_DEG) for o in self.geometry().objects]  # noqa: E501
+        return [edge_set(o.vertices, o.faces, CREASE_ANGLE_DEG) for o in self.geometry().objects]
 
     def vanishing_directions(self, cfg: Config) -> list[np.ndarray]:
         """The unit world directions ``overlay.vanishing`` shows: as listed, or
