@@ -8,6 +8,11 @@
    and every overlay, against the same frame with every overlay switched
    off, both rendered and written; interleaved rounds, median ratio. Goal:
    at most 1.3x.
+3. The lesson overlays (vanishing points and horizon, feature edges visible
+   and hidden, the real camera) on configs/vanishing.yaml against the same
+   frames without them; interleaved rounds, median ratio. Goal: at most 1.5x.
+4. The sweep's label plan (8 frames at a quarter size) against the sweep's
+   frames, on configs/transition.yaml (120 frames). Goal: at most 5 %.
 
     python3 -m benchmarks.bench_overlay [--rounds R] [--out benchmarks/results/overlay.json]
 """
@@ -73,14 +78,16 @@ def main_job(out: Path, overlays: bool) -> jobs.Job:
     return jobs.job_from_dict(raw, out, base_dir=ROOT / "configs")
 
 
-def bench_frame(rounds: int, out: Path) -> dict:
-    jobs = {"with": main_job(out / "with", True), "without": main_job(out / "without", False)}
-    for job in jobs.values():
+def interleaved(pair: dict, rounds: int) -> tuple[dict, list]:
+    """Seconds per frame of each job of ``pair`` ("with", "without"), their
+    frames rendered and written in turn for ``rounds`` rounds after a
+    warm-up, and the "with" job's overlay stage per frame."""
+    for job in pair.values():
         frame_write.write_frame(job, renderer.render_frame(job, 0))  # warm-up
-    times = {"with": [], "without": []}
+    times = {name: [] for name in pair}
     overlay_s = []
     for _ in range(rounds):
-        for name, job in jobs.items():
+        for name, job in pair.items():
             t0 = time.perf_counter()
             timings = {}
             for k in range(len(job.frames)):
@@ -88,11 +95,58 @@ def bench_frame(rounds: int, out: Path) -> dict:
             times[name].append((time.perf_counter() - t0) / len(job.frames))
             if name == "with":
                 overlay_s.append(timings["overlay"] / len(job.frames))
+    return times, overlay_s
+
+
+def bench_frame(rounds: int, out: Path) -> dict:
+    times, overlay_s = interleaved({"with": main_job(out / "with", True), "without": main_job(out / "without", False)},
+                                   rounds)
     ratios = [a / b for a, b in zip(times["with"], times["without"])]
     return {"panels": 2, "panel_resolution": [960, 540], "rays": 500,
             "with_overlays_s_per_frame": times["with"], "without_overlays_s_per_frame": times["without"],
             "overlay_stage_s_per_frame": overlay_s, "ratio_per_round": ratios,
             "ratio_median": float(np.median(ratios)), "goal_ratio": GOAL_RATIO}
+
+
+GOAL_LESSON_RATIO, GOAL_PLAN_SHARE = 1.5, 0.05
+
+
+def lesson_job(out: Path, lesson: bool) -> jobs.Job:
+    raw = copy.deepcopy(read_yaml(ROOT / "configs" / "vanishing.yaml"))
+    raw["output"] = {"aovs": []}
+    raw["sweep"] = {"frames": 4, "vary": raw["sweep"]["vary"]}
+    if not lesson:
+        raw["overlay"].update(vanishing=False, edges=False, virtual_eye={"camera": False})
+    return jobs.job_from_dict(raw, out, base_dir=ROOT / "configs")
+
+
+def bench_lesson(rounds: int, out: Path) -> dict:
+    times, _ = interleaved({"with": lesson_job(out / "with", True), "without": lesson_job(out / "without", False)},
+                           rounds)
+    ratios = [a / b for a, b in zip(times["with"], times["without"])]
+    return {"config": "configs/vanishing.yaml", "panel_resolution": [640, 360], "with_s_per_frame": times["with"],
+            "without_s_per_frame": times["without"], "ratio_per_round": ratios,
+            "ratio_median": float(np.median(ratios)), "goal_ratio": GOAL_LESSON_RATIO}
+
+
+def bench_plan(rounds: int, out: Path) -> dict:
+    from projrender.pipeline.sweepplan import label_plan
+
+    raw = copy.deepcopy(read_yaml(ROOT / "configs" / "transition.yaml"))
+    plans, frames = [], []
+    for r in range(rounds):
+        job = jobs.job_from_dict(raw, out / f"plan{r}", base_dir=ROOT / "configs")
+        renderer.render_config(job, job.frames[0], 0, plan=False)  # the scene built, the kernels loaded
+        t0 = time.perf_counter()
+        label_plan(job, lambda c, k: renderer.render_config(job, c, k, plan=False))
+        plans.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        for k in (1, 2, 3):
+            renderer.render_frame(job, k)
+        frames.append((time.perf_counter() - t0) / 3)
+    shares = [p / (f * len(job.frames)) for p, f in zip(plans, frames)]
+    return {"config": "configs/transition.yaml", "frames": len(job.frames), "plan_s": plans, "frame_s": frames,
+            "share_per_round": shares, "share_median": float(np.median(shares)), "goal_share": GOAL_PLAN_SHARE}
 
 
 def main():
@@ -104,8 +158,10 @@ def main():
     r = bench_raster(args.runs)
     with tempfile.TemporaryDirectory() as tmp:
         f = bench_frame(args.rounds, Path(tmp))
+        lesson = bench_lesson(args.rounds, Path(tmp))
+        plan = bench_plan(args.rounds, Path(tmp))
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"raster": r, "frame": f}, indent=2) + "\n")
+    args.out.write_text(json.dumps({"raster": r, "frame": f, "lesson": lesson, "plan": plan}, indent=2) + "\n")
     print(f"raster: {SEGMENTS} segments of {SEGMENT_PX:g} px x {WIDTH_PX:g} px at 1920x1080, depth-tested: "
           f"{r['draw_s_best'] * 1e3:.1f} ms best, {r['draw_s_median'] * 1e3:.1f} ms median "
           f"(goal <= {GOAL_RASTER_S * 1e3:.0f} ms); bias map {r['target_bias_s_best'] * 1e3:.1f} ms per panel")
@@ -113,6 +169,11 @@ def main():
           f"overlays (overlay stage {np.median(f['overlay_stage_s_per_frame']) * 1e3:.0f} ms), "
           f"{np.median(f['without_overlays_s_per_frame']) * 1e3:.0f} ms without; ratio {f['ratio_median']:.2f}x "
           f"median of {args.rounds} rounds (goal <= {GOAL_RATIO}x)")
+    print(f"lesson overlays (vanishing.yaml, two 640x360 panels): {np.median(lesson['with_s_per_frame']) * 1e3:.0f} ms "
+          f"with, {np.median(lesson['without_s_per_frame']) * 1e3:.0f} ms without; ratio {lesson['ratio_median']:.2f}x "
+          f"(goal <= {GOAL_LESSON_RATIO}x)")
+    print(f"label plan (transition.yaml, {plan['frames']} frames): {np.median(plan['plan_s']) * 1e3:.0f} ms, "
+          f"{plan['share_median'] * 100:.1f}% of the sweep's frames (goal <= {GOAL_PLAN_SHARE * 100:.0f}%)")
 
 
 if __name__ == "__main__":
