@@ -120,7 +120,8 @@ def text_boxes(svg_path, pad: int = TEXT_PAD) -> np.ndarray:
         ox, oy = (float(v) for v in re.fullmatch(r"translate\((\S+) (\S+)\)", g.get("transform")).groups())
         for t in g.findall("s:text", SVG_NS):
             x, y = ox + float(t.get("x")), oy + float(t.get("y"))
-            w, ascent, descent = text.measure(t.text, int(t.get("font-size")), fonts[t.get("font-family")])
+            family = t.get("font-family").split(",")[0].strip().strip('"')  # the embedded face, then fallbacks
+            w, ascent, descent = text.measure(t.text, int(t.get("font-size")), fonts[family])
             inside[max(0, int(y) - ascent - pad):int(y) + descent + pad + 1,
                    max(0, int(x) - pad):int(x) + w + pad + 1] = True
     return inside
@@ -290,7 +291,8 @@ def test_svg_structure_text_and_embedded_fonts(grid):
     texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
     assert {"primary", "side", "top", "ndc", "P(O) = clip_from_eye", "virtual eye: 1.73 behind"} <= set(texts)
     # fonts: the raster's own TTFs, as data, subset; nothing refers outside the file
-    faces = re.findall(r'@font-face\{font-family:"([^"]+)";src:url\(data:font/ttf;base64,([^)]+)\)', source)
+    faces = re.findall(r'@font-face\{font-family:"([^"]+)";font-weight:\w+;src:url\(data:font/ttf;base64,([^)]+)\)',
+                       source)
     assert {f for f, _ in faces} == {"projrender-DroidSans", "projrender-DroidSans-Bold", "projrender-DroidSansMono"}
     import base64
     for family, data in faces:
@@ -298,7 +300,8 @@ def test_svg_structure_text_and_embedded_fonts(grid):
         assert len(base64.b64decode(data)) < document.font_file(font).stat().st_size / 2
     assert re.findall(r'(?:href|url\()\s*"?([a-z]+):', source) and \
         set(re.findall(r'(?:href="|url\()([a-z]+):', source)) == {"data"}
-    assert "http" not in source.replace('xmlns="http://www.w3.org/2000/svg"', "")
+    assert "http" not in source.replace('xmlns="http://www.w3.org/2000/svg"', "").replace(
+        'xmlns:xlink="http://www.w3.org/1999/xlink"', "")
 
 
 def test_pdf_fonts_are_embedded_and_its_text_is_extractable(grid):

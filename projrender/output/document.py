@@ -34,6 +34,12 @@ from .images import encode_srgb8
 #: Font family names in the documents: not a system font's name, so the
 #: embedded face is the one used.
 FAMILIES = {FONT: "projrender-DroidSans", FONT_BOLD: "projrender-DroidSans-Bold", MONO: "projrender-DroidSansMono"}
+#: Per font, the families a viewer that does not read the embedded face
+#: (librsvg, Inkscape: no @font-face) falls back to, closest widths first,
+#: ending with a generic family, and the weight it asks for.
+FALLBACKS = {FONT: ('"Droid Sans", "Open Sans", "Noto Sans", Arial, "Liberation Sans", sans-serif', "normal"),
+             FONT_BOLD: ('"Droid Sans", "Open Sans", "Noto Sans", Arial, "Liberation Sans", sans-serif', "bold"),
+             MONO: ('"Droid Sans Mono", "DejaVu Sans Mono", "Liberation Mono", monospace', "normal")}
 #: How translucent marks are written: "raster" (the rasteriser's pixels, as
 #: images: right) or "vector" (their marks with opacity, blended by the
 #: viewer in sRGB: kept to measure against).
@@ -170,6 +176,25 @@ def font_subset(font: str, chars: str) -> bytes:
     out = io.BytesIO()
     tt.save(out)
     return out.getvalue()
+
+
+@lru_cache(maxsize=8)
+def _advances(font: str) -> tuple[dict, dict, int]:
+    """``font``'s (character -> glyph name, glyph name -> advance, units per em)."""
+    from fontTools.ttLib import TTFont
+
+    tt = TTFont(font_file(font), lazy=True)
+    return tt.getBestCmap(), {name: adv for name, (adv, _) in tt["hmtx"].metrics.items()}, tt["head"].unitsPerEm
+
+
+@lru_cache(maxsize=4096)
+def advance_width(text: str, size: int, font: str) -> float:
+    """The width (px) ``text`` takes set in ``font`` at ``size`` px without
+    kerning: the sum of its glyphs' advances (what a viewer with the
+    embedded face lays out; a viewer with another face is held to it)."""
+    cmap, advance, em = _advances(font)
+    notdef = advance.get(".notdef", 0)
+    return sum(advance.get(cmap.get(ord(c), ".notdef"), notdef) for c in text) * size / em
 
 
 def texts_by_font(doc: Document, translucency: str = "raster") -> dict[str, str]:

@@ -12,8 +12,11 @@ import numpy as np
 
 from ...drawing.marks import Disc, Line, Polygon, Text
 from ..atomic import write_text
-from ..document import FAMILIES, TRANSLUCENCY, Document, font_subset, hex_colour, layers, png_bytes, texts_by_font
+from ..document import (FALLBACKS, FAMILIES, TRANSLUCENCY, Document, advance_width, font_subset, hex_colour, layers,
+                        png_bytes, texts_by_font)
 
+#: The namespace of SVG 1.1's ``xlink:href`` (an image's data).
+XLINK = "http://www.w3.org/1999/xlink"
 #: The root attribute of an SVG that carries the config digest.
 SVG_DIGEST = "data-projrender-digest"
 
@@ -37,7 +40,7 @@ def _svg_mark(m) -> str:
         _, x, y, px = m
         data = base64.b64encode(png_bytes(px)).decode()
         return (f'<image x="{x}" y="{y}" width="{px.shape[1]}" height="{px.shape[0]}" '
-                f'href="data:image/png;base64,{data}"/>')
+                f'xlink:href="data:image/png;base64,{data}"/>')  # SVG 1.1's attribute: Inkscape 1.2 reads no other
     if isinstance(m, Line):
         on, off = m.dash
         dash = (f' stroke-dasharray="{_f(on)} {_f(off)}" stroke-dashoffset="{_f(m.phase)}"'
@@ -51,7 +54,11 @@ def _svg_mark(m) -> str:
         pts = " ".join(f"{_f(x)},{_f(y)}" for x, y in m.points)
         return f'<polygon points="{pts}" fill="{hex_colour(m.rgba)}"{_opacity("fill", m.rgba)}/>'
     if isinstance(m, Text):
-        return (f'<text x="{_f(m.x)}" y="{_f(m.y)}" font-family="{FAMILIES[m.font]}" font-size="{m.size}" '
+        fallback, weight = FALLBACKS[m.font]
+        family = html.escape(f'"{FAMILIES[m.font]}", {fallback}')
+        length = advance_width(m.text, m.size, m.font)
+        return (f'<text x="{_f(m.x)}" y="{_f(m.y)}" font-family="{family}" font-weight="{weight}" '
+                f'font-size="{m.size}" textLength="{_f(length)}" lengthAdjust="spacingAndGlyphs" '
                 f'fill="{hex_colour(m.rgba)}"{_opacity("fill", m.rgba)}>{html.escape(m.text, quote=False)}</text>')
     raise TypeError(f"no SVG form for {type(m).__name__}")
 
@@ -72,10 +79,10 @@ def render(doc: Document, translucency: str = "raster") -> str:
     faces = []
     for font, chars in sorted(texts_by_font(doc, translucency).items()):
         data = base64.b64encode(font_subset(font, chars)).decode()
-        faces.append(f'@font-face{{font-family:"{FAMILIES[font]}";src:url(data:font/ttf;base64,{data}) '
-                     f'format("truetype")}}')
+        faces.append(f'@font-face{{font-family:"{FAMILIES[font]}";font-weight:{FALLBACKS[font][1]};'
+                     f'src:url(data:font/ttf;base64,{data}) format("truetype")}}')
     page = f'width="{_f(doc.width * doc.pt_per_px)}pt" height="{_f(doc.height * doc.pt_per_px)}pt"'  # its physical size
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" {page} '
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="{XLINK}" version="1.1" {page} '
            f'viewBox="0 0 {doc.width} {doc.height}" {SVG_DIGEST}="{doc.digest}">',
            "<defs>", "<style>", *faces,
            "text{white-space:pre;font-kerning:none}", "line{stroke-linecap:butt}", "</style>"]
