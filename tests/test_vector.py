@@ -40,9 +40,11 @@ TEXT_MEAN = 18.0
 WHOLE_SHARE = 0.035
 #: Text boxes grow by this (px) for the measure: antialiasing and the shadow.
 TEXT_PAD = 2
-#: poppler's Splash resamples (smooths) images drawn at less than 4x their
-#: size, so the PDF is rendered at 4x and box-filtered down in linear light
-#: (which is also the raster's area coverage for vector edges).
+#: The PDF is drawn by pdftoppm at its own dpi, as a viewer at 100 % shows
+#: it: its images on the PNG's pixel grid (``pdf.image_box``; before, Splash
+#: resampled every image a pixel wider: 2.5 % of the grid's pixels outside
+#: text past DIFF_LEVEL, now 0.3 %). PDF_SUPERSAMPLE x that dpi, box-filtered
+#: down in linear light, is the control that does not depend on it.
 PDF_SUPERSAMPLE = 4
 #: Chromium's headless window needs room beyond the page; the screenshot is cropped.
 WINDOW_SLACK_PX = 200
@@ -95,15 +97,16 @@ def chromium_pixels(svg_path, width: int, height: int, tmp) -> np.ndarray:
     return pixels[:height]
 
 
-def poppler_pixels(pdf_path, width: int, height: int, tmp, dpi: int = 96) -> np.ndarray:
-    """The PDF as poppler's pdftoppm draws it, at PDF_SUPERSAMPLE x ``dpi``
-    (the document's) and box-filtered to the page's pixel size in linear
-    light, (height, width, 3) 8-bit sRGB."""
-    out = tmp / f"{pdf_path.stem}.poppler"
-    subprocess.run(["pdftoppm", "-r", str(dpi * PDF_SUPERSAMPLE), "-png", "-singlefile",
+def poppler_pixels(pdf_path, width: int, height: int, tmp, dpi: int = 96, k: int = 1) -> np.ndarray:
+    """The PDF as poppler's pdftoppm draws it at ``k`` x ``dpi`` (the
+    document's), box-filtered to the page's pixel size in linear light when
+    ``k`` > 1, (height, width, 3) 8-bit sRGB."""
+    out = tmp / f"{pdf_path.stem}.poppler{k}"
+    subprocess.run(["pdftoppm", "-r", str(dpi * k), "-png", "-singlefile",
                     str(pdf_path), str(out)], check=True, capture_output=True, timeout=120)
+    if k == 1:
+        return iio.imread(f"{out}.png")[..., :3].astype(int)
     big = iio.imread(f"{out}.png")[..., :3] / 255.0
-    k = PDF_SUPERSAMPLE
     assert big.shape[:2] == (height * k, width * k)
     linear = spaces.srgb_to_linear(big).reshape(height, k, width, k, 3).mean(axis=(1, 3))
     return np.round(spaces.linear_to_srgb(linear) * 255).astype(int)
@@ -196,9 +199,12 @@ def test_pdf_drawn_by_poppler_matches_the_png(grid, tmp_path):
     job, frame, record, doc = grid
     png = png_pixels(job.out_dir / record["files"]["frame"])
     h, w = png.shape[:2]
-    ours = agreement(poppler_pixels(job.out_dir / record["files"]["vector_pdf"], w, h, tmp_path), png,
-                     text_boxes(job.out_dir / record["files"]["vector"]))
-    assert within(ours), ours
+    text = text_boxes(job.out_dir / record["files"]["vector"])
+    pdf = job.out_dir / record["files"]["vector_pdf"]
+    # at the page's dpi (a viewer at 100 %), and at 4x box-filtered down: the images on the PNG's grid either way
+    for k in (1, PDF_SUPERSAMPLE):
+        ours = agreement(poppler_pixels(pdf, w, h, tmp_path, k=k), png, text)
+        assert within(ours), (k, ours)
 
 
 def two_panels(clip: bool = True) -> tuple:

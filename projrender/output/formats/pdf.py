@@ -43,6 +43,31 @@ def page_px(px: int, pt_per_px: float) -> float:
     return written / pt_per_px
 
 
+#: fpdf2 writes an image's placement to 0.01 pt; images are drawn this
+#: much (pt) inside their pixels' edges at least (see ``image_box``).
+IMAGE_INSET_PT = 0.001
+PLACEMENT_STEP_PT = 0.01
+
+
+def image_box(x: int, y: int, w: int, h: int, pt_per_px: float, page_h: float) -> tuple[float, float, float, float]:
+    """Where to place (fpdf2's x, y, w, h in pixel units) a ``w`` x ``h``
+    image whose top-left pixel is (x, y), on a page ``page_h`` pixels high
+    (``page_px``'s), so that a viewer at the document's dpi draws it on the
+    PNG's pixel grid. poppler's Splash covers device pixels floor(left) to
+    floor(right) + 1: an image whose edges fall exactly on pixel boundaries
+    comes out a pixel wider and tall and is resampled (blurred: 2.5-3.2 %
+    of the grid's pixels off). Its edges are written just inside (at least
+    IMAGE_INSET_PT, at most 0.011 pt: 0.015 px at 96 dpi, 0.046 px at 300),
+    on the 0.01 pt steps fpdf2 writes, so it covers exactly its pixels."""
+    step = PLACEMENT_STEP_PT
+    left = math.ceil((x * pt_per_px + IMAGE_INSET_PT) / step) * step
+    right = math.floor(((x + w) * pt_per_px - IMAGE_INSET_PT) / step) * step
+    page = round(page_h * pt_per_px, PAGE_DECIMALS)  # the MediaBox's height, as written
+    top = math.floor((page - y * pt_per_px - IMAGE_INSET_PT) / step) * step  # PDF's y runs up from the bottom
+    bottom = math.ceil((page - (y + h) * pt_per_px + IMAGE_INSET_PT) / step) * step
+    return left / pt_per_px, (page - top) / pt_per_px, (right - left) / pt_per_px, (top - bottom) / pt_per_px
+
+
 def render(doc: Document) -> bytes:
     """The document as a one-page PDF (fpdf2): the same layers as the SVG,
     fonts embedded as TrueType subsets, the digest in its Keywords. The
@@ -53,7 +78,8 @@ def render(doc: Document) -> bytes:
     from PIL import Image
 
     logging.getLogger("fontTools.subset").setLevel(logging.ERROR)
-    pdf = FPDF(unit=doc.pt_per_px, format=(page_px(doc.width, doc.pt_per_px), page_px(doc.height, doc.pt_per_px)))
+    page_h = page_px(doc.height, doc.pt_per_px)
+    pdf = FPDF(unit=doc.pt_per_px, format=(page_px(doc.width, doc.pt_per_px), page_h))
     pdf.set_auto_page_break(False)
     pdf.set_margin(0)
     pdf.set_creation_date(PDF_DATE)
@@ -71,7 +97,8 @@ def render(doc: Document) -> bytes:
             for m in layers(p.rec, "raster"):
                 if isinstance(m, tuple):
                     _, x, y, px = m
-                    pdf.image(Image.fromarray(px), p.x + x, p.y + y, px.shape[1], px.shape[0])
+                    pdf.image(Image.fromarray(px), *image_box(p.x + x, p.y + y, px.shape[1], px.shape[0],
+                                                              doc.pt_per_px, page_h))
                     continue
                 colour = [int(v) for v in srgb8(np.asarray(m.rgba)[:3])]
                 if isinstance(m, Line):
