@@ -10,13 +10,17 @@ A config is a path to a YAML file or a mapping holding what such a file
 holds (mesh paths then start at the working directory). ``render`` writes
 exactly what ``projrender render`` writes (the CLI is a thin layer over it);
 ``frame`` renders one frame in memory, equal to the PNG ``render`` would
-write. In Jupyter both results display themselves: a frame as a PNG, a
-render as its animation (an HTML5 video) or its first frame.
+write. In Jupyter both results display themselves: a frame (and a crop of
+it) as a PNG, while what is computed from a frame is a plain numpy array
+(FrameImage); a render as its animation (an HTML5 video), figure or first
+frame, with a caption, and as a few lines of text (Rendered).
 """
 
 from __future__ import annotations
 
 import base64
+import functools
+import html
 import json
 import numbers
 import os
@@ -145,21 +149,65 @@ class Rendered:
     figure: Path | None = None
     animations: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        """A few lines: the folder, the frames on disk, the products and this
+        run's counts (the manifest, config and summary are attributes)."""
+        lines = [f"Rendered({self.out_dir.as_posix()!r})", f"  frames: {self._frames_text()}"]
+        products = self._products()
+        lines.append("  products: " + (", ".join(self._name(p) for p in products) if products else "none"))
+        s = self.summary
+        if s is not None:
+            warned = f"; {len(s.warnings)} warning{'s' if len(s.warnings) != 1 else ''} (.summary.warnings)" \
+                if s.warnings else ""
+            lines.append(f"  this run: {s.rendered} rendered, {s.skipped} already done, in {s.seconds:.1f} s{warned}")
+        return "\n".join(lines)
+
     def _repr_html_(self) -> str:
+        """The animation as an HTML5 video (embedded up to MAX_EMBEDDED_VIDEO_BYTES,
+        else linked by path), or else the figure sheet or the first frame, then a
+        line naming the folder, the frames and the products."""
+        products = ", ".join(self._name(p) for p in self._products()) or "none"
+        caption = (f"<p><code>{html.escape(self.out_dir.as_posix())}</code>: frames "
+                   f"{html.escape(self._frames_text())}; products {html.escape(products)}</p>")
         mp4 = self.animations.get("mp4")
-        if mp4 is not None:
-            path = self.out_dir / mp4["file"]
-            if path.stat().st_size <= MAX_EMBEDDED_VIDEO_BYTES:
-                src = "data:video/mp4;base64," + base64.b64encode(path.read_bytes()).decode()
+        video = self.out_dir / mp4["file"] if mp4 is not None else None
+        if video is not None and video.is_file():
+            if video.stat().st_size <= MAX_EMBEDDED_VIDEO_BYTES:
+                src = "data:video/mp4;base64," + base64.b64encode(video.read_bytes()).decode()
             else:
-                src = path.as_posix()
-            return (f"<video controls loop width='{mp4['width']}' src='{src}'>"
-                    f"{len(self.frames)} frames in {self.out_dir}</video>")
-        shown = self.figure or (self.frames[0] if self.frames else None)
+                src = video.as_posix()
+            return (f"<video controls loop width='{mp4['width']}' src='{html.escape(src)}'>"
+                    f"{len(self.frames)} frames in {html.escape(self.out_dir.as_posix())}</video>" + caption)
+        shown = next((p for p in (self.figure, *self.frames[:1]) if p is not None and p.is_file()), None)
         if shown is None:
-            return f"<p>nothing rendered in {self.out_dir}</p>"
+            return caption
         data = base64.b64encode(shown.read_bytes()).decode()
-        return f"<img src='data:image/png;base64,{data}' alt='{shown.name}'>"
+        return f"<img src='data:image/png;base64,{data}' alt='{html.escape(shown.name)}'>" + caption
+
+    def _frames_text(self) -> str:
+        """The frames on disk: '3 of 6 on disk (frames/frame_0000.png ... frames/frame_0002.png)'."""
+        total = self.manifest.get("frame_count")
+        if total is None and not self.frames:
+            return "none (a figure-only run)" if self.summary is None else "none"
+        text = f"{len(self.frames)} of {total} on disk" if total is not None else f"{len(self.frames)} on disk"
+        if self.frames:
+            first, last = self._name(self.frames[0]), self._name(self.frames[-1])
+            text += f" ({first})" if len(self.frames) == 1 else f" ({first} ... {last})"
+        return text
+
+    def _products(self) -> list[Path]:
+        """The run's product files as the CLI lists them (animations, the figure
+        and its vector files, the explorer page, the manifest); a figure-only run's figure."""
+        if self.summary is not None:
+            return list(self.summary.products)
+        return [self.figure] if self.figure is not None else []
+
+    def _name(self, path: Path) -> str:
+        """``path`` from the output folder (as given when it is outside it)."""
+        try:
+            return path.relative_to(self.out_dir).as_posix()
+        except ValueError:
+            return path.as_posix()
 
 
 def render(config: str | Path | Mapping, out: str | Path | None = None, frames=None, workers: int | None = None,
@@ -202,17 +250,107 @@ def render(config: str | Path | Mapping, out: str | Path | None = None, frames=N
     return Rendered(job.out_dir, manifest, paths, job.config, summary, summary.figure, summary.animations)
 
 
+#: What a FrameImage holds while it is a picture, and so while it stays one:
+#: (height, width, channels), at least one pixel, RGB or RGBA, in one of the
+#: PNG sample types (uint16: a frame of ``output.bit_depth: 16``).
+PICTURE_CHANNELS = (3, 4)
+PICTURE_DTYPES = (np.dtype(np.uint8), np.dtype(np.uint16))
+
+#: The ndarray methods that make an array out of a frame without a ufunc (views,
+#: reorderings, index and dtype changes): what they return stays a FrameImage
+#: only while it is a picture of the frame's dtype (FrameImage's docstring).
+ARRAY_METHODS = ("astype", "view", "reshape", "ravel", "flatten", "squeeze", "transpose", "swapaxes",
+                 "repeat", "take", "compress", "choose", "diagonal", "dot", "trace",
+                 "argmax", "argmin", "argsort", "argpartition")
+
+
+def is_picture(array: np.ndarray) -> bool:
+    """Whether ``array`` is an image a notebook can show as it is: (H, W, 3|4)
+    with H, W >= 1, uint8 or uint16 (PICTURE_CHANNELS, PICTURE_DTYPES)."""
+    return (array.ndim == 3 and array.shape[0] > 0 and array.shape[1] > 0
+            and array.shape[2] in PICTURE_CHANNELS and array.dtype in PICTURE_DTYPES)
+
+
 class FrameImage(np.ndarray):
     """An (H, W, 3) sRGB image (uint8, or uint16 for ``output.bit_depth: 16``)
-    that shows itself in Jupyter (``_repr_png_``); otherwise a plain array."""
+    that shows itself in Jupyter (``_repr_png_``); otherwise a plain array.
 
-    def _repr_png_(self) -> bytes:
+    It stays a FrameImage only while it is still the picture: what moves or
+    copies whole pixels without computing them (a crop, ``image[::2, ::2]``,
+    a flip, ``np.rot90``, ``image.transpose(1, 0, 2)``, ``image.copy()``) is
+    a FrameImage when it is (h, w, 3|4), h, w >= 1, of the frame's dtype, and
+    so is the frame after an in-place change (``image //= 2``). Everything
+    else is a plain ``numpy.ndarray`` or numpy scalar, which a notebook shows
+    as text: arithmetic, comparisons and reductions (every ufunc:
+    ``image.mean()``, ``image // 2``, ``image > 0``), dtype changes
+    (``image.astype(int)``) and any other shape (``image[..., 0]``,
+    ``image.mean(axis=2)``, ``np.stack([image, image])``). A uint8 array of
+    that shape shows as a picture through ``array.view(FrameImage)``."""
+
+    def __array_ufunc__(self, ufunc, method, *inputs, out=None, **kwargs):
+        """Every ufunc computes on plain arrays (NEP 13) and so returns them;
+        an in-place operation (``out=``) returns its own outputs (``image += 1``
+        leaves ``image`` a FrameImage)."""
+        inputs = tuple(np.asarray(x) if isinstance(x, FrameImage) else x for x in inputs)
+        if out is not None:
+            kwargs["out"] = tuple(np.asarray(o) if isinstance(o, FrameImage) else o for o in out)
+        results = getattr(ufunc, method)(*inputs, **kwargs)
+        if out is None or method == "at":
+            return results
+        results = results if isinstance(results, tuple) else (results,)
+        kept = tuple(r if o is None else o for r, o in zip(results, out))
+        return kept[0] if len(kept) == 1 else kept
+
+    def __array_function__(self, func, types, args, kwargs):
+        """numpy's functions as for any array (NEP 18), then the rule above on
+        what they return (a flip is a picture, a stack is not)."""
+        return _kept(super().__array_function__(func, types, args, kwargs), self)
+
+    def __getitem__(self, key):
+        return _kept(super().__getitem__(key), self)
+
+    @property
+    def T(self):
+        return _kept(super().T, self)
+
+    if hasattr(np.ndarray, "mT"):  # numpy 2
+        @property
+        def mT(self):
+            return _kept(super().mT, self)
+
+    def _repr_png_(self) -> bytes | None:
+        """The picture as PNG bytes; None (no picture: the notebook shows the
+        text) for an array that is not one (``is_picture``)."""
         import tempfile
 
+        if not is_picture(self):
+            return None
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "frame.png"
-            write_png(path, np.asarray(self))
+            write_png(path, np.ascontiguousarray(self))
             return path.read_bytes()
+
+
+def _kept(result, like: FrameImage):
+    """``result`` of an operation on ``like``: a FrameImage only if it is one
+    and still a picture of ``like``'s dtype, else the same data as a plain array."""
+    if isinstance(result, FrameImage) and not (result.dtype == like.dtype and is_picture(result)):
+        return np.asarray(result)
+    return result
+
+
+def _keeping_pictures(name: str):
+    """ndarray's method ``name``, its result passed through ``_kept``."""
+    method = getattr(np.ndarray, name)
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        return _kept(method(self, *args, **kwargs), self)
+    return wrapper
+
+
+for _name in ARRAY_METHODS:
+    setattr(FrameImage, _name, _keeping_pictures(_name))
 
 
 def frame(config: str | Path | Mapping, k: int = 0, panel: str | None = None,
