@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import sys
 import time
 import warnings
@@ -19,7 +20,7 @@ import numpy as np
 from ..batch.assemble import assemble as assemble_folder
 from ..batch.finish import figure_files
 from ..errors import ConfigError, Interrupted, NonFiniteColour, WorkerDied
-from ..pipeline.jobs import Job, load_frames
+from ..pipeline.jobs import load_frames
 from ..pipeline.records import frame_matrices, projection_record
 from ..maths import projection
 from ..output.formats import ANIMATIONS
@@ -36,6 +37,8 @@ EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
 #: Stopped by SIGINT (Ctrl-C), as shells report it (128 + 2).
 EXIT_INTERRUPTED = 130
+#: The files shell completion offers for a config argument (and folders).
+CONFIG_SUFFIXES = (".yaml", ".yml")
 
 
 class _Warnings(logging.Handler):
@@ -70,22 +73,41 @@ class Number(click.ParamType):
             self.fail(str(exc).split(": ", 1)[-1], param, ctx)
 
 
-def _fail(message: str, status: int = EXIT_BAD_INPUT) -> None:
-    """Each line of ``message`` as an ``error:`` line; exit with ``status``."""
+def _errors(message: str) -> None:
+    """Each line of ``message`` as an ``error:`` line on stderr."""
     for line in str(message).splitlines() or [""]:
         click.echo(f"error: {line}", err=True)
+
+
+def _fail(message: str, status: int = EXIT_BAD_INPUT) -> None:
+    """Each line of ``message`` as an ``error:`` line; exit with ``status``."""
+    _errors(message)
     sys.exit(status)
 
 
-def _load(config: Path, out: Path | None, threads: int | None = None) -> Job:
+def _complete_config(ctx, param, incomplete: str) -> list:
+    """Shell completion of a config argument: the YAML files and the folders
+    whose path starts with ``incomplete`` (folders end in ``/``, hidden ones
+    only after a typed dot); when no YAML file matches, the shell's own
+    completion of folders."""
+    from click.shell_completion import CompletionItem
+
+    head, start = os.path.split(incomplete)
     try:
-        return api.load(config, out, threads)
-    except ConfigError as exc:
-        _fail(str(exc))
+        entries = sorted(os.scandir(os.path.expanduser(head) or "."), key=lambda e: e.name)
+    except OSError:
+        entries = []
+    shown = [e for e in entries if e.name.startswith(start) and (start.startswith(".") or not e.name.startswith("."))]
+    files = [os.path.join(head, e.name) for e in shown
+             if e.name.lower().endswith(CONFIG_SUFFIXES) and not e.is_dir()]
+    if not files:
+        return [CompletionItem(incomplete, type="dir")]
+    return [CompletionItem(path) for path in files] + [CompletionItem(os.path.join(head, e.name) + "/")
+                                                       for e in shown if e.is_dir()]
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="projrender")
+@click.version_option(__version__, "-V", "--version", prog_name="projrender")
 def main():
     """Render figures and animations that explain camera projection."""
     warnings.showwarning = _one_line_warning
@@ -98,7 +120,7 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 
 
 @main.command()
-@click.argument("config", type=click.Path(path_type=Path))
+@click.argument("config", type=click.Path(path_type=Path), shell_complete=_complete_config)
 @click.option("--out", type=click.Path(path_type=Path), help="Output folder (default: output.dir, or outputs/<name>).")
 @click.option("--frames", "frames", metavar="A:B[:S]", help="Render only these frames (a Python slice, or one frame).")
 @click.option("--shard", metavar="K/N", help="Render every N-th frame starting at the K-th (K from 1), for job arrays.")
@@ -290,16 +312,30 @@ def compare(reference, result, fail_, failpercent, hardfail, warn, warnpercent, 
 
 
 @main.command()
-@click.argument("config", type=click.Path(path_type=Path))
-def validate(config: Path):
-    """Check CONFIG (every frame, every mesh file) without rendering."""
+@click.argument("configs", metavar="CONFIG...", nargs=-1, required=True, type=click.Path(path_type=Path),
+                shell_complete=_complete_config)
+def validate(configs: tuple[Path, ...]):
+    """Check each CONFIG (every frame, every mesh file) without rendering.
+
+    Exit status: 0 every CONFIG is valid, 2 one or more is not (each problem
+    an error: line naming its file; the others are still checked)."""
     _setup_logging()
-    job = _load(config, None)
-    geometry = job.geometry()
-    cfg = job.config
-    click.echo(f"{config}: ok ({len(job.frames)} frames, {len(cfg.cameras)} cameras, "
-               f"{len(geometry.objects)} objects, {geometry.triangle_count} triangles, "
-               f"{cfg.image.width}x{cfg.image.height} x {len(cfg.panels)} panels)")
+    bad = False
+    for config in configs:
+        try:
+            job = api.load(config, None)
+        except ConfigError as exc:
+            named = f"{config}: "  # several files: every line says which one it is about
+            _errors("\n".join(line if line.startswith(named) else named + line for line in str(exc).splitlines()))
+            bad = True
+            continue
+        geometry = job.geometry()
+        cfg = job.config
+        click.echo(f"{config}: ok ({len(job.frames)} frames, {len(cfg.cameras)} cameras, "
+                   f"{len(geometry.objects)} objects, {geometry.triangle_count} triangles, "
+                   f"{cfg.image.width}x{cfg.image.height} x {len(cfg.panels)} panels)")
+    if bad:
+        sys.exit(EXIT_BAD_INPUT)
 
 
 def _frustum_option(ctx, param, value):
@@ -320,7 +356,7 @@ FOCUS_NOTE_DEFAULT = ("focus d = {d}, the report's blend (no --config, no --focu
 
 
 @main.command()
-@click.option("--config", "config", type=click.Path(path_type=Path),
+@click.option("--config", "config", type=click.Path(path_type=Path), shell_complete=_complete_config,
               help="Print a frame's clip_from_eye as the manifest lists it (focus, near-scale, oblique, screen).")
 @click.option("--frame", "frame", type=int, default=0, show_default=True, help="With --config: the frame.")
 @click.option("--camera", "camera", default="primary", show_default=True, help="With --config: the camera.")
