@@ -39,6 +39,14 @@ mp4               x264's presets on a short sweep: file size against encode
                   time (the decoded frames' RMS error in the labels, CPU
                   time in the data); the default (output.formats.mp4.PRESET) is chosen
                   from this chart
+mp4 colour        the MP4's colour pipelines (output.formats.mp4.COLOURS) on
+                  two 320x180 panels of the main job: the decoded frames'
+                  RMS error against the frame PNGs (decoded as players do,
+                  and as they guess an untagged stream) against encode
+                  time, with the 4:2:0 limit (x264 lossless); per channel
+                  RMS and bias, the stream's tags and a colour chart's
+                  errors in the data; the default (output.formats.mp4.COLOUR)
+                  is the pipeline whose stream says how to decode it
 
 Times are the best of a few repeats (this kind of machine drifts); errors are
 deterministic. ``--quick`` keeps every category small enough for CI.
@@ -54,7 +62,7 @@ from pathlib import Path
 
 
 from benchmarks.accuracy import (cost_growth, growth_chart, hit_precision, line_antialiasing, samples_per_pixel, tessellation)
-from benchmarks.choices import exr_formats, mp4_presets, png_levels, throughput, tracers
+from benchmarks.choices import exr_formats, mp4_colours, mp4_presets, png_levels, throughput, tracers
 from benchmarks.harness import chart, CHARTS, pareto
 
 from projrender.version import __version__
@@ -68,7 +76,7 @@ def run(quick: bool, out: Path) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         points = tessellation(quick) + samples_per_pixel(quick, Path(tmp)) + hit_precision(quick) \
             + line_antialiasing(quick) + tracers(quick) + png_levels(quick, Path(tmp)) \
-            + exr_formats(quick, Path(tmp)) + mp4_presets(quick, Path(tmp))
+            + exr_formats(quick, Path(tmp)) + mp4_presets(quick, Path(tmp)) + mp4_colours(quick, Path(tmp))
     growth, slopes = cost_growth(quick)
     categories = {}
     for p in points + growth:

@@ -37,6 +37,25 @@ class Point:
     pareto: bool = False
 
 
+def cpu_record() -> dict:
+    """The machine a measurement ran on: the CPU's model name (lscpu's), its
+    AVX-512 flags (none on an empty list), logical cores."""
+    import os
+
+    model, flags = "", []
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                key, _, value = line.partition(":")
+                if key.strip() == "model name" and not model:
+                    model = value.strip()
+                elif key.strip() == "flags" and not flags:
+                    flags = sorted(f for f in value.split() if f.startswith("avx512"))
+    except OSError:
+        pass
+    return {"model": model, "avx512": flags, "cores": os.cpu_count()}
+
+
 def best_time(fn, repeats: int) -> tuple[float, object]:
     best, out = math.inf, None
     for _ in range(repeats):
@@ -190,6 +209,7 @@ CHARTS = {
     "png": "png_levels.png",
     "exr": "exr_formats.png",
     "mp4": "mp4_presets.png",
+    "mp4 colour": "mp4_colour.png",
 }
 
 

@@ -277,9 +277,9 @@ def test_formats_and_metadata(tmp_path):
     assert record["cameras"]["primary"]["O"] == 1.0 and len(record["cameras"]["primary"]["clip_from_eye"]) == 4
     exr, spec = images.read_image(tmp_path / "aov" / "primary_0001.exr")
     names = list(spec.channelnames)  # EXR orders channels its own way
-    assert sorted(names) == sorted(["R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "id"])
+    assert sorted(names) == sorted(["R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "id", "objectid"])
     formats = {n: str(spec.channelformat(i)) for i, n in enumerate(names)}
-    assert formats == {n: "float" if n in ("Z", "id") else "half" for n in names}
+    assert formats == {n: "float" if n in ("Z", "id") else "uint" if n == "objectid" else "half" for n in names}
     camera = json.loads(spec.getattribute(frame_records.CAMERA_KEY))
     assert camera["O"] == 1.0
     ids = exr[..., names.index("id")]
@@ -476,4 +476,5 @@ def test_animations_are_kept_until_their_encoder_settings_change(tmp_path, monke
     batch_sweep.render_sweep(jobs.job_from_dict(raw, tmp_path))
     assert mp4.stat().st_mtime_ns != made and _x264_options(mp4) != options
     manifest = json.loads((tmp_path / "manifest.json").read_text())
-    assert manifest["animations"]["mp4"]["settings"]["mp4"] == {"crf": mp4_format.CRF, "preset": "medium"}
+    assert manifest["animations"]["mp4"]["settings"]["mp4"] == {"crf": mp4_format.CRF, "preset": "medium",
+                                                                "colour": mp4_format.COLOUR}

@@ -116,10 +116,12 @@ EXR_COMPRESSIONS = {"zip": OpenEXR.ZIP_COMPRESSION, "rle": OpenEXR.RLE_COMPRESSI
 
 def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | None = None,
               half: tuple[str, ...] = (), compression: str = "zip") -> None:
-    """Write named (H, W) float channels as a scanline EXR, atomically; the
-    channels named in ``half`` are stored as 16-bit floats, the rest as 32-bit.
+    """Write named (H, W) channels as a scanline EXR, atomically: uint32
+    arrays as OpenEXR's UINT pixel type, the rest as floats, 16-bit for the
+    channels named in ``half`` and 32-bit otherwise.
 
-    attributes : header entries; str, int and float values are stored as such.
+    attributes : header entries; str, int and float values are stored as such,
+    (4, 4) arrays as M44f (float32, element [i][j] as Imath's ``x[i][j]``).
     compression : one of EXR_COMPRESSIONS (lossless; zip unless told).
 
     Written with OpenEXR's own binding, each channel from its own array:
@@ -127,8 +129,8 @@ def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | No
     one strided channel at a time (70 ms for a 960x540 RGBA half + Z float
     file, against 35 ms here; the compressed bytes are the same size).
     """
-    data = {name: np.ascontiguousarray(values, np.float16 if name in half else np.float32)
-            for name, values in channels.items()}  # a new dict: the binding replaces its values
+    # a new dict: the binding replaces its values
+    data = {name: _exr_pixels(name, values, half) for name, values in channels.items()}
     header = {**_exr_attributes(path, attributes or {}), "compression": EXR_COMPRESSIONS[compression],
               "type": OpenEXR.scanlineimage}
     with atomic_path(path) as tmp:
@@ -139,15 +141,37 @@ def write_exr(path: Path, channels: dict[str, np.ndarray], attributes: dict | No
             raise write_error(path, reason=str(exc) or "write failed") from exc
 
 
+def _exr_pixels(name: str, values: np.ndarray, half: tuple[str, ...]) -> np.ndarray:
+    """A channel's (H, W) array in the type the binding stores it as: uint32
+    for UINT, float16 for the ``half`` channels, float32 for the rest."""
+    values = np.asarray(values)
+    if values.dtype == np.uint32:
+        return np.ascontiguousarray(values)
+    return np.ascontiguousarray(values, np.float16 if name in half else np.float32)
+
+
+#: The shape of a matrix header entry (OpenEXR's M44f).
+EXR_MATRIX_SHAPE = (4, 4)
+
+
 def _exr_attributes(path: Path, attributes: dict) -> dict:
     """The header entries as the binding stores them: str, int and float
-    (numpy scalars as Python numbers); anything else is a TypeError naming
-    the key (the binding would drop or refuse it while writing)."""
+    (numpy scalars as Python numbers) and finite (4, 4) matrices as float32
+    arrays (M44f: the binding writes a float64 array as M44d, which readers
+    of the standard attributes do not expect); anything else is a TypeError
+    naming the key (the binding would drop or refuse it while writing)."""
     out = {}
     for key, value in attributes.items():
+        if isinstance(value, np.ndarray):
+            if value.shape != EXR_MATRIX_SHAPE or not np.isfinite(value).all():
+                raise TypeError(f"{path}: EXR attribute {key!r}: an array must be a finite 4x4 matrix, "
+                                f"not {value.shape}")
+            out[key] = np.ascontiguousarray(value, np.float32)
+            continue
         value = value.item() if isinstance(value, np.generic) else value
         if isinstance(value, bool) or not isinstance(value, (str, int, float)):
-            raise TypeError(f"{path}: EXR attribute {key!r}: {type(value).__name__} is not str, int or float")
+            raise TypeError(f"{path}: EXR attribute {key!r}: {type(value).__name__} is not str, int, float "
+                            f"or a 4x4 matrix")
         out[key] = value
     return out
 

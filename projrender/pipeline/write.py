@@ -22,6 +22,23 @@ from .jobs import Job
 from .records import CAMERA_KEY, DIGEST_KEY, RECORD_KEY, camera_records, frame_files
 from .renderer import Frame, check_finite
 
+#: OpenEXR's camera space (ImfStandardAttributes.h, as RenderMan's) from
+#: projrender's eye space: OpenEXR's is left-handed, x right, y up and +z
+#: the viewing direction (points in front have z > 0), projrender's looks
+#: down -z, so only z changes sign.
+EXR_CAMERA_FROM_EYE = np.diag([1.0, 1.0, -1.0, 1.0])
+#: OpenEXR's NDC (RenderMan's) from projrender's clip space: after the divide
+#: by w, x runs from 0 at the picture's left edge to 1 at its right, y from 0
+#: at the top edge to 1 at the bottom (x = (x_n + 1) / 2, y = (1 - y_n) / 2,
+#: so raster column = x W, row = y H); z = (z_n + 1) / 2, 0 on the near plane
+#: and 1 on the far plane (OpenEXR discards z); w is clip space's w.
+EXR_NDC_FROM_CLIP = np.array([[0.5, 0.0, 0.0, 0.5],
+                              [0.0, -0.5, 0.0, 0.5],
+                              [0.0, 0.0, 0.5, 0.5],
+                              [0.0, 0.0, 0.0, 1.0]])
+#: The UINT object id of a pixel where nothing was hit: -1 as 32 bits.
+OBJECT_ID_NONE = 0xFFFFFFFF
+
 def frame_record(job: Job, frame: Frame) -> dict:
     """The frame's manifest entry: index, O, files, every camera (the files'
     sha256 are added by write_frame)."""
@@ -64,7 +81,9 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                 channels, half = aov_channels(view, cfg.exr == "half")
                 write_exr(out / files[f"aov_{name}"], channels,
                              {DIGEST_KEY: digest, CAMERA_KEY: _dumps(record["cameras"][name]),
-                              "projrender:O": float(frame.cameras[name].O), "projrender:frame": frame.index},
+                              "projrender:O": float(frame.cameras[name].O), "projrender:frame": frame.index,
+                              **exr_camera_attributes(frame.cameras[name].eye_from_world,
+                                                      frame.cameras[name].clip_from_eye)},
                              half=half)
         if "sidecar" in files:
             geometry = job.geometry()
@@ -121,9 +140,27 @@ def _color_record(job: Job, cfg: Config) -> dict:
             "range_from": rule, "colormap_stretch": [float(stretch[0]), float(stretch[1])]}
 
 
+def exr_camera_attributes(eye_from_world: np.ndarray, clip_from_eye: np.ndarray) -> dict[str, np.ndarray]:
+    """OpenEXR's standard ``worldToCamera`` and ``worldToNDC`` of a camera from
+    its (4, 4) float64 matrices, as (4, 4) float32 arrays (M44f) in OpenEXR's
+    convention: a world point as the row [x y z 1] times the matrix (Imath's
+    ``V3f * M44f``), so each is the transpose of a column-vector matrix:
+    worldToCamera = (EXR_CAMERA_FROM_EYE @ eye_from_world).T and
+    worldToNDC = (EXR_NDC_FROM_CLIP @ clip_from_eye @ eye_from_world).T, whose
+    product is divided by its w (docs/reference/outputs.md)."""
+    exr_camera_from_world = EXR_CAMERA_FROM_EYE @ eye_from_world
+    exr_ndc_from_world = EXR_NDC_FROM_CLIP @ clip_from_eye @ eye_from_world
+    return {"worldToCamera": exr_camera_from_world.T.astype(np.float32),
+            "worldToNDC": exr_ndc_from_world.T.astype(np.float32)}
+
+
 def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[str, ...]]:
     """EXR channels of a view: R G B A always (A is the coverage AOV), Z, N.X N.Y N.Z
-    and id as computed (Z is 0 where nothing was hit); with ``half`` the colour and normals are 16-bit."""
+    and the object ids as computed (Z is 0 where nothing was hit), each (H, W); with
+    ``half`` the colour and normals are 16-bit. The ids twice: ``id`` as float
+    (-1 where nothing was hit) and ``objectid`` as uint32, OpenEXR's UINT pixel
+    type under the Deep IDs specification's name for an object identifier
+    (OBJECT_ID_NONE where nothing was hit: the 32 bits of the int32 -1)."""
     r, g, b = np.moveaxis(view.rgb, -1, 0)
     channels = {"R": r, "G": g, "B": b, "A": view.alpha}
     if view.depth is not None:
@@ -132,6 +169,8 @@ def aov_channels(view: View, half: bool) -> tuple[dict[str, np.ndarray], tuple[s
         channels.update({"N.X": view.normal[..., 0], "N.Y": view.normal[..., 1], "N.Z": view.normal[..., 2]})
     if view.object_id is not None:
         channels["id"] = view.object_id.astype(np.float32)
+        channels["objectid"] = np.where(view.object_id < 0, np.uint32(OBJECT_ID_NONE),
+                                        np.maximum(view.object_id, 0).astype(np.uint32))
     return channels, (("R", "G", "B", "A", "N.X", "N.Y", "N.Z") if half else ())
 
 
