@@ -248,7 +248,9 @@ def legend_bar(target: Target, colors: np.ndarray, lo: float, hi: float, name: s
 def draw_labels(target: Target, layout: PanelLayout, colours: Colours) -> None:
     """Draw what the solver placed: leader lines and marks first, then each
     backdrop at the opacity its texts need against the pixels under it, then
-    the texts. Fills ``layout.records``."""
+    the texts; a label that carries its decisions (``Placed.decided``, from
+    the layout it follows) keeps them. Fills ``layout.records`` and the
+    decisions."""
     image = target.image
     for p in layout.placed:
         if p.leader is not None:
@@ -260,10 +262,17 @@ def draw_labels(target: Target, layout: PanelLayout, colours: Colours) -> None:
         ox, oy = p.box[0], p.box[1]
         record = {"kind": p.label.kind, "text": p.label.text, "box": list(p.box), "leader": p.leader is not None,
                   "texts": []}
+        decided = []
         for g, (bx0, by0, bx1, by1) in enumerate(p.label.backdrops):
             box = (ox + bx0, oy + by0, ox + bx1, oy + by1)
             group = [t for t in p.label.texts if t.backdrop == g]
-            colour, alpha = _backdrop(image, box, group, colours, p.label.floor)
+            if p.decided is not None and g < len(p.decided):
+                colour, alpha, inks = p.decided[g]
+                for t, ink in zip(group, inks):
+                    t.color = np.array(ink, np.float64)
+            else:
+                colour, alpha = _backdrop(image, box, group, colours, p.label.floor)
+            decided.append((colour, alpha, [np.array(t.color, np.float64) for t in group]))
             if alpha > 0:
                 fill_rect(image, *box, colour, alpha)
             for t in group:
@@ -271,6 +280,7 @@ def draw_labels(target: Target, layout: PanelLayout, colours: Colours) -> None:
                 record["texts"].append({"text": t.text, "origin": [ox + t.x, oy + t.y], "size": t.size,
                                         "font": t.font, "bold": t.bold, "color": [float(c) for c in t.color],
                                         "backdrop": list(box), "opacity": alpha})
+        p.decided = decided
         layout.records.append(record)
 
 

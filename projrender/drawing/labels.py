@@ -129,9 +129,14 @@ class Label:
 
 @dataclass
 class Placed:
+    """A placed label: its box, its leader line, and once drawn what its
+    backdrops were decided to be (per backdrop: colour (3,), opacity, and
+    the colour of each of its texts), which a layout that follows it keeps."""
+
     label: Label
     box: Box
     leader: tuple[tuple[float, float], tuple[float, float]] | None = None
+    decided: list | None = None
 
 
 @dataclass
@@ -280,6 +285,42 @@ def solve(labels: list[Label], width: int, height: int, obstacles: list[Box] = (
                 continue
         layout.dropped.append({"text": label.text, "kind": label.kind,
                                "reason": _why_not(label, layout.placed, markers, width, height)})
+    order = {id(lab): i for i, lab in enumerate(labels)}
+    layout.placed.sort(key=lambda p: order[id(p.label)])
+    return layout
+
+
+def follow(given: PanelLayout, labels: list[Label], width: int, height: int, obstacles: list[Box] = (),
+           cost: np.ndarray | None = None) -> PanelLayout:
+    """The layout of ``labels`` that keeps ``given`` (the same panel's, laid
+    out with every layer drawn: ``OverlayConfig.for_layout``): a label found
+    there (same kind and text, the n-th of them) takes its box, leader and
+    backdrop decisions, or stays dropped; any other is placed by ``solve``
+    around them. So no label moves when a layer is switched off."""
+
+    def keyed(items):
+        seen: dict = {}
+        for kind, text, item in items:
+            n = seen[kind, text] = seen.get((kind, text), -1) + 1
+            yield (kind, text, n), item
+
+    placed = dict(keyed((p.label.kind, p.label.text, p) for p in given.placed))
+    dropped = dict(keyed((d["kind"], d["text"], d) for d in given.dropped))
+    layout = PanelLayout(obstacles=[tuple(int(v) for v in b) for b in obstacles])
+    rest = []
+    for key, label in keyed((lab.kind, lab.text, lab) for lab in labels):
+        if key in placed:
+            p = placed[key]
+            layout.placed.append(Placed(label, p.box, p.leader, p.decided))
+        elif key in dropped:
+            layout.dropped.append(dict(dropped[key]))
+        else:
+            rest.append(label)
+    if rest:
+        kept = [p.box for p in layout.placed] + [b for p in layout.placed for b in p.label.keep_out]
+        more = solve(rest, width, height, list(layout.obstacles) + kept, cost)
+        layout.placed += more.placed
+        layout.dropped += more.dropped
     order = {id(lab): i for i, lab in enumerate(labels)}
     layout.placed.sort(key=lambda p: order[id(p.label)])
     return layout

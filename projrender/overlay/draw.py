@@ -37,12 +37,14 @@ NDC_IMAGE_PLANE_OPACITY = 0.5
 
 def primary_panel(image: np.ndarray, primary: Camera, samples: RaySamples | None, opts, bounds,
                   size: int, matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
-                  title: str | None = None, background=None, extra=None) -> PanelLayout:
+                  title: str | None = None, background=None, extra=None,
+                  given: PanelLayout | None = None) -> PanelLayout:
     """Decorate the primary panel in place: sampled pixels, title, O, matrix
     (in the corners of ``plan``, the sweep's). ``background``: the panel's
     (linear), against which what a label would hide is counted; ``extra``:
     called with the panel's target, draws more (the vanishing points) and
-    returns their labels, placed with the rest. Returns where its text went."""
+    returns their labels, placed with the rest. ``given``: the layout the
+    text follows (``_place_and_draw``). Returns where its text went."""
     record_base(image)
     discs = samples is not None and opts.rays.show and opts.rays.pixels
     target = Target.blank(image, primary.clip_from_eye, primary.eye_from_world)
@@ -58,7 +60,8 @@ def primary_panel(image: np.ndarray, primary: Camera, samples: RaySamples | None
     texts = _headline(target, "primary", primary, opts.labels, size, matrix, colours, plan, title)
     if not opts.labels.show:
         more = []
-    return _place_and_draw(target, background, texts + more, [k for lb in more for k in lb.keep_out], colours)
+    return _place_and_draw(target, background, texts + more, [k for lb in more for k in lb.keep_out], colours,
+                           given)
 
 
 def title_block(name: str, O: float, shown, size: int, colours: Colours, title: str | None = None) -> Label:
@@ -113,10 +116,13 @@ def _shows_matrix(matrix, shown) -> bool:
     return matrix is not None and shown.show and shown.matrix
 
 
-def _place_and_draw(target, background, texts: list[Label], obstacles, colours: Colours) -> PanelLayout:
+def _place_and_draw(target, background, texts: list[Label], obstacles, colours: Colours,
+                    given: PanelLayout | None = None) -> PanelLayout:
     """Solve the panel's layout (the ``by_cost`` labels ranked by the lesson
     pixels, those differing from ``background``, their box would hide) and
-    draw it."""
+    draw it. With ``given`` (the panel laid out with every layer drawn,
+    ``OverlayConfig.for_layout``) the labels keep its places, backdrops and
+    colours: no label depends on which layers are shown."""
     h, w = target.image.shape[:2]
 
     @functools.lru_cache(maxsize=None)  # the search asks again for the same few boxes
@@ -128,7 +134,11 @@ def _place_and_draw(target, background, texts: list[Label], obstacles, colours: 
         lesson = np.abs(target.image[rows, cols] - background).max(-1) > LESSON_DELTA
         return int(lesson.sum()) * COST_STRIDE * COST_STRIDE
 
-    layout = labels.solve(texts, target.width, target.height, obstacles, cost if background is not None else None)
+    ranked = cost if background is not None else None
+    if given is None:
+        layout = labels.solve(texts, target.width, target.height, obstacles, ranked)
+    else:
+        layout = labels.follow(given, texts, target.width, target.height, obstacles, ranked)
     labelboxes.draw_labels(target, layout, colours)
     return layout
 
@@ -136,12 +146,13 @@ def _place_and_draw(target, background, texts: list[Label], obstacles, colours: 
 def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name: str, primary: Camera,
                    primary_image: np.ndarray, samples: RaySamples | None, opts, bounds, size: int,
                    matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
-                   title: str | None = None, background=None, before=None) -> PanelLayout:
+                   title: str | None = None, background=None, before=None,
+                   given: PanelLayout | None = None) -> PanelLayout:
     """Draw the primary camera at work, seen from ``observer``, into ``image``
     (in place). depth : (H, W) float32, the observer's traced eye depth (inf = nothing);
     ``before``: called with the panel's target after the overlays, before
-    the virtual eye and the text (the feature edges).
-    Returns where its text went."""
+    the virtual eye and the text (the feature edges); ``given``: as
+    ``primary_panel``'s. Returns where its text went."""
     colours = col.theme_colours(theme)
     target = Target(image, depth, observer.clip_from_eye, observer.eye_from_world)
     scale = _primary_at_work(target, lambda p: p, primary, primary_image, samples, opts, bounds, size, colours,
@@ -153,13 +164,14 @@ def observer_panel(image: np.ndarray, depth: np.ndarray, observer: Camera, name:
     eye = _virtual_eye(target, primary, cop, opts.virtual_eye, size, colours, side) if opts.virtual_eye.show else None
     real = _real_eye(target, primary, cop, opts.virtual_eye, size, colours, bounds) if opts.virtual_eye.camera else []
     return _panel_text(target, background, title or name, observer, primary, samples, opts, size, matrix, scale,
-                       lambda p: p, colours, eye, plan, real)
+                       lambda p: p, colours, eye, plan, real, given)
 
 
 def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Camera, primary_image: np.ndarray,
               samples: RaySamples | None, opts, bounds, size: int, divide: float,
               matrix: tuple | None = None, theme=None, plan: PanelPlan | None = None,
-              title: str | None = None, background=None, before=None) -> PanelLayout:
+              title: str | None = None, background=None, before=None,
+              given: PanelLayout | None = None) -> PanelLayout:
     """The same overlays in display space (x_n, y_n, -z_n) / w^divide: the view
     volume is the cube at divide 1, every projection ray is parallel to z,
     and the centre of projection has gone to infinity. ``before``: called
@@ -177,7 +189,7 @@ def ndc_panel(image: np.ndarray, depth: np.ndarray, viewer: Camera, primary: Cam
         before(target)
     name = title or ("ndc" if divide == 1.0 else ("clip space" if divide == 0.0 else f"divide^{divide:.2f}"))
     return _panel_text(target, background, name, viewer, primary, samples, opts, size, matrix, scale, space,
-                       colours, plan=plan)
+                       colours, plan=plan, given=given)
 
 
 #: Dashed extensions to the centre of projection: opacity at the near plane
@@ -263,7 +275,7 @@ def _ink_alphas(rgb: np.ndarray, against, alpha: float) -> np.ndarray:
 
 def _panel_text(target: Target, background, name: str, cam: Camera, primary: Camera, samples, opts, size: int,
                 matrix, scale, space, colours: Colours, eye=None, plan: PanelPlan | None = None,
-                more: list | None = None) -> PanelLayout:
+                more: list | None = None, given: PanelLayout | None = None) -> PanelLayout:
     """Titles, matrix, legend, the virtual-eye, screen and per-ray labels,
     placed together on top of the geometry. ``eye``: the virtual eye's
     (Label, the marker's or arrow's box), drawn already. With a ``plan``
@@ -312,7 +324,7 @@ def _panel_text(target: Target, background, name: str, cam: Camera, primary: Cam
         for i in labels.spread_order(xy):
             ray_labels.append(_anchored("ray", f"{samples.distance[i]:.2f}", xy[i], rays.marker_radius + 1, small,
                                         colours.text, colours))
-    layout = _place_and_draw(target, background, texts + ray_labels, obstacles, colours)
+    layout = _place_and_draw(target, background, texts + ray_labels, obstacles, colours, given)
     layout.dropped.extend(dropped)
     return layout
 

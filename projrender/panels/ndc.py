@@ -56,7 +56,8 @@ class NdcPanel(PanelKind):
         before = (lambda target: _lesson_lines(target, ctx)) if shown or cfg.overlay.edges.show else None
         layout = draw.ndc_panel(img, view.depth, ndc_viewer(cfg), ctx.primary, ctx.primary_image, ctx.samples,
                                 cfg.overlay, ctx.bounds, ctx.size, cfg.ndc_panel.divide, ctx.matrix_in(name),
-                                cfg.theme, ctx.plan.get(name), cfg.ndc_panel.title, ctx.background, before)
+                                cfg.theme, ctx.plan.get(name), cfg.ndc_panel.title, ctx.background, before,
+                                **ctx.text_layout(name))
         return img, layout
 
 

@@ -31,6 +31,7 @@ from ..overlay.volume import far_depth
 from ..panels import FrameContext, kind_of, matrix_panel
 from ..views.view import Clock, View, render_view
 from ..schema.config import Config
+from ..schema.overlay import drawn_layers
 from .jobs import Job, sample_rays
 from .records import frame_cameras
 from .sweepplan import label_plan
@@ -90,7 +91,7 @@ def trace_views(job: Job, cfg: Config, timings: dict | None = None, aovs=None) -
 def render_config(job: Job, cfg: Config, index: int, previous: Config | None = None,
                   timings: dict | None = None, record: bool = False,
                   views: dict[str, View] | None = None, plan: bool = True, strip: bool = True,
-                  corners: dict | None = None) -> Frame:
+                  corners: dict | None = None, given: dict | None = None) -> Frame:
     """Render one frame's config with the job's scene. ``previous`` (the
     config of the frame before, if any) decides which matrix entries are
     highlighted as changed. The panels' marks are recorded for vector output
@@ -100,10 +101,21 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     panels' corner labels go where the sweep's label plan puts them
     (``sweepplan``; not with ``plan`` False; ``corners``: another plan, a
     figure's), and what it takes out of them into a strip under the panels
-    (not with ``strip`` False: a figure has strips of its own)."""
+    (not with ``strip`` False: a figure has strips of its own).
+
+    The text is laid out on the frame with every layer drawn
+    (``OverlayConfig.for_layout``): a config that draws fewer is first drawn
+    that way and its layouts followed, unless ``given``
+    (panel -> PanelLayout, of such a frame) brings them."""
     tracer = job.tracer()
     if corners is None:
         corners = label_plan(job, lambda c, k: render_config(job, c, k, plan=False)) if plan else {}
+    if given is None and drawn_layers(cfg.overlay) != drawn_layers(cfg.overlay.for_layout()):
+        if views is None:
+            views = trace_views(job, cfg, timings)
+        lesson = cfg.model_copy(update={"overlay": cfg.overlay.for_layout()})
+        given = render_config(job, lesson, index, previous, timings, views=views, strip=False,
+                              corners=corners).layout
     overlay = cfg.overlay.in_px(cfg.image.dpi)  # the drawing takes every length in pixels
     if job.ray_range is not None and cfg.overlay.rays.range is None:  # the sweep's colour scale
         overlay = overlay.model_copy(update={"rays": overlay.rays.model_copy(update={"range": job.ray_range})})
@@ -127,7 +139,7 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
             size=text_size_px(cfg.image.height, cfg.overlay.labels.size, cfg.overlay.labels.min_text),
             bounds=job.bounds,
             far_depth=far_depth(primary, cfg.overlay.view_volume.far, job.bounds),
-            matrix=(primary.clip_from_eye, before), matrix_panel=matrix_panel(cfg), plan=corners)
+            matrix=(primary.clip_from_eye, before), matrix_panel=matrix_panel(cfg), plan=corners, given=given)
         pictures, vectors, layouts = {}, [], {}
         record = record or bool(cfg.output.vector)
         for name in cfg.panels:

@@ -82,6 +82,8 @@ def sample_config(cfg: Config) -> Config:
 
 
 def _plan(job: Job, frames: list[Config], render) -> dict[str, PanelPlan]:
+    # what the text is laid out for: every layer drawn (a frame with one off keeps the same corners)
+    frames = [cfg.model_copy(update={"overlay": cfg.overlay.for_layout()}) for cfg in frames]
     names = _planned_panels(frames[0])
     if not names:
         return {}

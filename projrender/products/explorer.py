@@ -27,35 +27,28 @@ from ..drawing.labelboxes import changed_entries
 from ..errors import ConfigError
 from ..pipeline.jobs import Job, job_from_dict
 from ..pipeline.records import DIGEST_KEY
-from ..pipeline.renderer import check_finite, render_frame, trace_views
+from ..pipeline.renderer import check_finite, render_config, trace_views
 from ..output import manifest
 from ..output.atomic import write_text
 from ..output.folder import inside, output_lock
 from ..output.images import decode_problem, encode_srgb, read_attributes, read_image, write_png
 from ..output.staging import remove_stale_staging, staged_folder
+from ..schema import overlay
 from ..schema.config import Config
 from ..schema.schedule import frame_parameter, set_path
+from . import layermix
 
 EXPLORER_DIR = "explorer"
 ASSETS = Path(__file__).with_name("explorer_assets")
 #: The page's static files, copied as they are.
 STATIC_FILES = ("explorer.js", "explorer.css")
 
-#: Layer name -> the overlay setting (a path into config_data) that draws it;
-#: the layer's patch is the frame rendered with it off. The title block
-#: ("labels") carries O too.
-LAYERS = {
-    "rays": ("overlay", "rays", "show"),
-    "markers": ("overlay", "rays", "markers"),
-    "probes": ("overlay", "rays", "probes"),
-    "view_volume": ("overlay", "view_volume", "show"),
-    "image_plane": ("overlay", "image_plane", "show"),
-    "virtual_eye": ("overlay", "virtual_eye", "show"),
-    "vanishing": ("overlay", "vanishing", "show"),
-    "edges": ("overlay", "edges", "show"),
-    "labels": ("overlay", "labels", "titles"),
-    "matrix": ("overlay", "labels", "matrix"),
-}
+#: Layer name -> the overlay setting (a path into config_data) that draws it
+#: (the schema's layers and the opt-in overlays), in the page's order: the
+#: first on top when patches overlap. The title block ("labels") carries O too.
+LAYERS = {name: ("overlay", *overlay.LAYERS[name]) if name in overlay.LAYERS else ("overlay", name, "show")
+          for name in ("rays", "markers", "probes", "view_volume", "image_plane", "virtual_eye", *overlay.OPT_IN,
+                       "labels", "matrix")}
 #: What data.js begins with (the numbers follow as JSON).
 DATA_PREFIX = "window.PROJRENDER_EXPLORER = "
 #: Ray record keys the page shows (the sidecar's, see README "Outputs").
@@ -90,10 +83,11 @@ def present_layers(config_data: dict) -> list[str]:
     return found
 
 
-def config_without(config_data: dict, layer: str) -> dict:
-    """config_data with ``layer``'s overlay setting off (a deep copy)."""
+def config_without(config_data: dict, *layers: str) -> dict:
+    """config_data with the overlay setting of each of ``layers`` off (a deep copy)."""
     data = copy.deepcopy(config_data)
-    set_path(data, ".".join(LAYERS[layer]), False)
+    for layer in layers:
+        set_path(data, ".".join(LAYERS[layer]), False)
     return data
 
 
@@ -181,25 +175,62 @@ def _panel_cells(cfg: Config) -> dict:
     return {n: [x, y, w, h] for n, (x, y) in zip(cfg.panels, origins)}
 
 
+class _Variants:
+    """The render's frames with any set of its layers off (a bit mask over
+    ``layers``), one job per set (sharing the render's scene and plan), the
+    text of each laid out as ``render_config`` lays it out."""
+
+    def __init__(self, data: dict, layers: list[str], full: Job, base: Path, source: str, threads: int | None):
+        self.data, self.layers, self.full, self.args = data, layers, full, (base, source, threads)
+        self.jobs: dict[int, Job] = {}
+
+    def job(self, hidden: int) -> Job:
+        if hidden not in self.jobs:
+            names = [name for i, name in enumerate(self.layers) if hidden >> i & 1]
+            base, source, threads = self.args
+            self.jobs[hidden] = job_from_dict(config_without(self.data, *names), None, base, source, threads,
+                                              scene_of=self.full)
+        return self.jobs[hidden]
+
+    def frame(self, k: int, views: dict, given: dict):
+        """A function of a hidden set giving its frame k (encoded as the frames
+        are), for ``layermix``; ``given``: the text's layouts by opt-in
+        state, filled as they are made."""
+        def render(hidden: int) -> np.ndarray:
+            job = self.job(hidden)
+            cfg = job.frames[k]
+            key = tuple(getattr(cfg.overlay, name).show for name in overlay.OPT_IN)
+            if key not in given:  # the text's layout: the frame with every layer drawn (render_config's)
+                lesson = cfg.model_copy(update={"overlay": cfg.overlay.for_layout()})
+                given[key] = render_config(job, lesson, k, job.frames[k - 1] if k else None, views=views).layout
+            rendered = render_config(job, cfg, k, job.frames[k - 1] if k else None, views=views, given=given[key])
+            check_finite(rendered)
+            return encode_srgb(rendered.image, job.config.output.bit_depth)
+        return render
+
+
+def _write_png(root: Path, rel: str, pixels: np.ndarray, unassociated: bool = True) -> None:
+    write_png(root / rel, pixels, {"oiio:UnassociatedAlpha": 1} if unassociated else {})
+
+
 def explorer_data(out_dir: Path, root: Path, manifest: dict, cfg: Config, rays: dict[int, list],
                   threads: int | None = None, scene_of: Job | None = None) -> dict:
-    """Write the frames and the layer patches under ``root`` (the explorer
-    being built); return what data.js holds. ``rays``: each frame's, from
-    check_inputs. ``scene_of``: the render's job, whose scene (the same
-    geometry) the layers reuse instead of building their own."""
+    """Write the frames, the layer patches and the fixes (``layermix``)
+    under ``root`` (the explorer being built); return what data.js holds.
+    ``rays``: each frame's, from check_inputs. ``scene_of``: the render's
+    job, whose scene (the same geometry) the layers reuse instead of
+    building their own."""
     data = manifest["config_data"]
     layers = present_layers(data)
+    n = len(layers)
     base = _base_dir(manifest)
     source = manifest.get("config", "")
-    full = scene_of  # the render's job: its scene, and its label plan, which the layers keep
-    if full is None and layers:
-        full = job_from_dict(data, None, base, source, threads)
-    jobs = {}
-    for name in layers:  # the geometry is the same whatever is drawn over it: one scene, built once
-        jobs[name] = job_from_dict(config_without(data, name), None, base, source, threads, scene_of=full)
-    first = next(iter(jobs.values()), None)
+    job = scene_of  # the render's job: its scene, and its label plan, which the layers keep
+    if job is None and layers:
+        job = job_from_dict(data, None, base, source, threads)
+    variants = _Variants(data, layers, job, base, source, threads) if layers else None
     count = int(manifest.get("frame_count") or len(manifest["frames"]))
-    frames, previous = [], None
+    frames, previous, shape = [], None, None
     for e in sorted(manifest["frames"], key=lambda e: e["index"]):
         k = e["index"]
         src = out_dir / e["files"]["frame"]
@@ -209,30 +240,41 @@ def explorer_data(out_dir: Path, root: Path, manifest: dict, cfg: Config, rays: 
             full, _ = read_image(src)
         except OSError as exc:
             raise ConfigError(f"{exc}; render the config again") from None
-        patches = {}
-        # the layers differ only in what is drawn over the views: trace them once (no AOVs are written here)
-        views = trace_views(first, first.frames[k], aovs=()) if first is not None else None
-        for name, job in jobs.items():
-            rendered = render_frame(job, k, views=views)
-            check_finite(rendered)
-            off = encode_srgb(rendered.image, job.config.output.bit_depth)
-            found = patch(full, off)
-            if found is not None:
-                rgba, (x, y) = found
-                rel = f"layers/{name}/{src.name}"
-                write_png(root / rel, rgba, {"oiio:UnassociatedAlpha": 1})
-                patches[name] = [rel, x, y, int(rgba.shape[1]), int(rgba.shape[0])]
+        shape = full.shape
+        patches, fix = {}, None
+        if variants is not None:
+            # the layers differ only in what is drawn over the views: trace them once (no AOVs are written here)
+            views = trace_views(variants.job(0), variants.job(0).frames[k], aovs=())
+            render = variants.frame(k, views, {})
+            paired = [i for i, name in enumerate(layers) if name in layermix.PAIRED]
+            parents = {i: layers.index(overlay.DRAWN_WITH[name]) for i, name in enumerate(layers)
+                       if overlay.DRAWN_WITH.get(name) in layers}
+            renders = {0: full, **{mask: render(mask) for mask in layermix.first_renders(n, paired, parents)}}
+            g = layermix.touching(renders, n, paired, parents)
+            renders.update({mask: render(mask) for mask in layermix.needed(renders, g)})
+            for i, name in enumerate(layers):
+                found = patch(full, renders[1 << i])
+                if found is not None:
+                    rgba, (x, y) = found
+                    rel = f"layers/{name}/{src.name}"
+                    _write_png(root, rel, rgba)
+                    patches[name] = [rel, x, y, int(rgba.shape[1]), int(rgba.shape[0])]
+            atlas, tiles = layermix.fixes(renders, g, n)
+            if atlas is not None:
+                rel = f"layers/fixes/{src.name}"
+                _write_png(root, rel, atlas, unassociated=False)
+                fix = {"atlas": rel, "tiles": tiles}
         primary = (e.get("cameras") or {}).get("primary") or {}
         m = np.array(primary.get("clip_from_eye", np.eye(4)), float)
         changed = changed_entries(m, previous)
         previous = m
         frames.append({"index": k, "O": e.get("O", primary.get("O")), "u": frame_parameter(k, count),
                        "file": frame_file, "matrix": m.tolist(), "changed": changed.tolist(),
-                       "rays": rays[k], "patches": patches})
+                       "rays": rays[k], "patches": patches, "fixes": fix})
     return {"name": manifest.get("name", ""), "digest": manifest["config_digest"],
-            "width": int(full.shape[1]), "height": int(full.shape[0]),
+            "width": int(shape[1]), "height": int(shape[0]),
             "fps": float(cfg.output.fps), "layers": layers, "panels": _panel_cells(cfg), "theme": cfg.theme.name,
-            "frames": frames}
+            "tile": layermix.TILE, "atlas_columns": layermix.ATLAS_COLUMNS, "frames": frames}
 
 
 def explore(out_dir: str | Path, threads: int | None = None, wait: bool = False) -> Path:

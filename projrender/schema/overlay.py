@@ -238,6 +238,17 @@ class OverlayConfig(Strict):
     edges: EdgesOverlay = Field(EdgesOverlay(), description="Feature edges: creases and silhouettes.")
     labels: LabelsOverlay = Field(LabelsOverlay(), description="The panel text.")
 
+    def for_layout(self) -> "OverlayConfig":
+        """The overlay the panels' text is laid out for (``drawing.labels``):
+        every layer of LAYERS drawn (the opt-in ones, OPT_IN, as they are), so
+        that where a label goes, its backdrop and its colour do not depend on
+        which of them are shown: switching one off (a slide build, the
+        explorer) moves no other label."""
+        data = {}
+        for section, key in LAYERS.values():
+            data[section] = data.get(section, getattr(self, section)).model_copy(update={key: True})
+        return self.model_copy(update=data)
+
     def in_px(self, dpi: float, frame_dpi: float | None = None) -> "OverlayConfig":
         """A copy with every length (LENGTHS) in pixels at ``dpi``: a physical
         length converted, a number (pixels of a frame at ``frame_dpi``, by
@@ -257,3 +268,44 @@ class OverlayConfig(Strict):
 LENGTHS = (("view_volume", "width"), ("rays", "marker_radius"), ("rays", "width"), ("virtual_eye", "radius"),
            ("labels", "size"), ("labels", "min_text"), ("vanishing", "width"),
            ("edges", "width"))
+
+
+#: The overlay's layers, each switched on and off by one setting
+#: (section, key): what the explorer toggles, and what the panels' text is
+#: laid out as if drawn (``OverlayConfig.for_layout``). "labels" is the
+#: titles (with O); markers and probes are drawn only with the rays, probes
+#: only with far-plane sampling.
+LAYERS = {
+    "rays": ("rays", "show"),
+    "markers": ("rays", "markers"),
+    "probes": ("rays", "probes"),
+    "view_volume": ("view_volume", "show"),
+    "image_plane": ("image_plane", "show"),
+    "virtual_eye": ("virtual_eye", "show"),
+    "labels": ("labels", "titles"),
+    "matrix": ("labels", "matrix"),
+}
+#: Layers drawn only with another one (markers and probes only with the rays).
+DRAWN_WITH = {"markers": "rays", "probes": "rays"}
+#: Overlays off unless asked for (``OptIn``): also switched by the explorer;
+#: what they draw is part of the text's layout when they are shown (their
+#: lines under a label need its backdrop), so switching one moves labels.
+OPT_IN = ("vanishing", "edges")
+
+
+def drawn_layers(overlay: OverlayConfig) -> frozenset[str]:
+    """The layers (LAYERS, OPT_IN) ``overlay`` draws."""
+    rays, labels = overlay.rays, overlay.labels
+    found = set()
+    for name, (section, key) in LAYERS.items():
+        if not getattr(getattr(overlay, section), key):
+            continue
+        if name in DRAWN_WITH and not getattr(getattr(overlay, LAYERS[DRAWN_WITH[name]][0]),
+                                             LAYERS[DRAWN_WITH[name]][1]):
+            continue
+        if name == "probes" and rays.sampling != "far-plane":
+            continue
+        if name in ("labels", "matrix") and not labels.show:
+            continue
+        found.add(name)
+    return frozenset(found | {name for name in OPT_IN if getattr(overlay, name).show})

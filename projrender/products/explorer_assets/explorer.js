@@ -1,4 +1,4 @@
-// projrender explorer: scrub the sweep, switch overlays off (exact patches), read the numbers.
+// projrender explorer: scrub the sweep, switch any set of overlays off (exact patches and fixes), read the numbers.
 "use strict";
 (function () {
   const D = window.PROJRENDER_EXPLORER;
@@ -74,7 +74,8 @@
       nodes.push(img);
     }
     nodes[0].style.left = "0px"; nodes[0].style.top = "0px";
-    stack.replaceChildren(...nodes);
+    stack.replaceChildren(...nodes, fixCanvas);
+    drawFixes(f);
     document.body.classList.toggle("fit", state.fit);
     layout();
     $("slider").value = state.frame;
@@ -91,6 +92,39 @@
     document.body.dataset.view = state.view;
     if (location.hash !== formatHash(state)) history.replaceState(null, "", formatHash(state));
     preload();
+  }
+
+  // Where two or more hidden layers touch a tile, the patches alone are not the render: the tile's
+  // exact pixels for that hidden set are drawn from the frame's atlas (docs/explorer.md, "Layers").
+  const fixCanvas = document.createElement("canvas");
+  fixCanvas.id = "fixes";
+  function hiddenMask() { let m = 0; D.layers.forEach((x, i) => { if (state.hidden.has(x)) m |= 1 << i; }); return m; }
+  function popcount(m) { let c = 0; for (; m; m &= m - 1) c++; return c; }
+  function drawFixes(f) {
+    const mask = hiddenMask();
+    fixCanvas.width = D.width; fixCanvas.height = D.height;  // cleared
+    fixCanvas.dataset.cells = "0";
+    if (!f.fixes || popcount(mask) < 2) return;
+    const atlas = image(f.fixes.atlas);
+    const paint = () => {
+      if (D.frames[state.frame] !== f || hiddenMask() !== mask) return;  // the state moved on
+      const ctx = fixCanvas.getContext("2d");
+      ctx.imageSmoothingEnabled = false;
+      let cells = 0;
+      for (const t of f.fixes.tiles) {  // [x, y, w, h, touching layers, hidden set, cell, hidden set, cell, ...]
+        const hidden = mask & t[4];
+        if (popcount(hidden) < 2) continue;
+        for (let j = 5; j < t.length; j += 2) {
+          if (t[j] !== hidden) continue;
+          const sx = (t[j + 1] % D.atlas_columns) * D.tile, sy = Math.floor(t[j + 1] / D.atlas_columns) * D.tile;
+          ctx.drawImage(atlas, sx, sy, t[2], t[3], t[0], t[1], t[2], t[3]);
+          cells++;
+          break;
+        }
+      }
+      fixCanvas.dataset.cells = String(cells);
+    };
+    if (atlas.complete && atlas.naturalWidth) paint(); else atlas.addEventListener("load", paint, { once: true });
   }
 
   function shownCell() { return state.view === "all" ? [0, 0, D.width, D.height] : D.panels[state.view]; }
@@ -119,6 +153,7 @@
       const f = D.frames[k];
       image(f.file);
       for (const name of state.hidden) if (f.patches[name]) image(f.patches[name][0]);
+      if (f.fixes && state.hidden.size > 1) image(f.fixes.atlas);
     }
   }
 
