@@ -213,6 +213,10 @@ CHARTS = {
 }
 
 
+#: An axis whose values span this factor or more is drawn in log scale (less: linear, readable ticks).
+LOG_AXIS_SPAN = 10.0
+
+
 def chart(points: list[Point], path: Path, title: str) -> None:
     import matplotlib
 
@@ -230,8 +234,10 @@ def chart(points: list[Point], path: Path, title: str) -> None:
         if p.default:
             ax.scatter([p.time_s], [max(p.error, 1e-16)], marker="*", s=260, color="#c44e52", zorder=4,
                        label="projrender's default")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
+    for axis, values in ((ax.xaxis, [p.time_s for p in points]), (ax.yaxis, [p.error for p in points])):
+        positive = [v for v in values if v > 0]
+        if positive and max(positive) / min(positive) >= LOG_AXIS_SPAN:  # a decade or more: log
+            (ax.set_xscale if axis is ax.xaxis else ax.set_yscale)("log")
     ax.set_xlabel(f"time ({points[0].time_unit})")
     ax.set_ylabel(f"error ({points[0].error_unit})")
     ax.set_title(title)
