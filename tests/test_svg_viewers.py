@@ -88,13 +88,17 @@ def text_marks(svg: Path) -> list[tuple[ElementTree.Element, float, float]]:
     return found
 
 
+def written(grid) -> tuple[Path, np.ndarray, int, int]:
+    """The grid frame's SVG, its PNG's pixels and their height and width."""
+    job, frame, record, doc = grid
+    png = png_pixels(job.out_dir / record["files"]["frame"])
+    return job.out_dir / record["files"]["vector"], png, png.shape[0], png.shape[1]
+
+
 @pytest.mark.browser
 @pytest.mark.parametrize("tool", ["rsvg", "inkscape"])
 def test_svg_viewers_draw_the_png_with_the_fonts_installed(grid, tool, tmp_path):
-    job, frame, record, doc = grid
-    svg = job.out_dir / record["files"]["vector"]
-    png = png_pixels(job.out_dir / record["files"]["frame"])
-    h, w = png.shape[:2]
+    svg, png, h, w = written(grid)
     a = agreement(drawn_by(tool, svg, w, h, tmp_path, installed=True), png, text_boxes(svg))
     assert within(a) and a["whole_share"] <= INSTALLED_WHOLE_SHARE, a
 
@@ -102,10 +106,7 @@ def test_svg_viewers_draw_the_png_with_the_fonts_installed(grid, tool, tmp_path)
 @pytest.mark.browser
 @pytest.mark.parametrize("tool", ["rsvg", "inkscape"])
 def test_svg_viewers_with_system_fonts_keep_the_raster_bold_titles_and_label_widths(grid, tool, tmp_path):
-    job, frame, record, doc = grid
-    svg = job.out_dir / record["files"]["vector"]
-    png = png_pixels(job.out_dir / record["files"]["frame"])
-    h, w = png.shape[:2]
+    svg, png, h, w = written(grid)
     drawn = drawn_by(tool, svg, w, h, tmp_path, installed=False)
     a = agreement(drawn, png, text_boxes(svg))
     # every raster layer and vector line is drawn (Inkscape 1.2 read no <image href>: 98.8 % was blank)
