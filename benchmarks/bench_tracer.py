@@ -10,13 +10,16 @@ Three tracers in interleaved rounds (this machine's speed drifts by
 2-3x over seconds, so ratios are taken within a round):
 
 * packets: projrender's default backend (rays built per lane in numba, Embree's
-  rtcIntersect16 through the library embreex ships);
+  rtcIntersect4/8/16 at the widest width the CPU traces natively, through the
+  library embreex ships);
 * embree: the one-ray backend (rays built by numpy, embreex's run);
-* native: the same scene, rays, tiles and rtcIntersect16 calls from C
-  (benchmarks/native/packets16.c, compiled here with gcc against the same
-  library; skipped, and said so, where there is no C compiler).
+* native W: the same scene, rays and tiles, rtcIntersectW from C at each
+  packet width W (benchmarks/native/packets.c, compiled here with gcc against
+  the same library; skipped, and said so, where there is no C compiler).
 
-Goal (issue 14): packets >= 45 Mrays/s.
+Goals: packets >= 45 Mrays/s (issue 14, on an AVX-512 Xeon); packets at
+least 0.9 of the fastest native width (issue 24). The CPU (model, AVX-512 /
+AVX2, vector width) is recorded with the numbers.
 
     python3 -m benchmarks.bench_tracer [--rounds R] [--out benchmarks/results/tracer.json]
 """
@@ -41,18 +44,20 @@ from projrender.tracing.packets import PacketTracer
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_MRAYS = 45.0
+GOAL_OF_NATIVE = 0.9
 WIDTH, HEIGHT, THREADS = 1920, 1080, 2
 REPEATS = 5  # per round, best taken
 
 
 def build_native(tmp: Path, tracer: PacketTracer, camera) -> list[str] | None:
-    """Compile packets16.c and write its scene file; None without a compiler."""
+    """Compile packets.c and write its scene file; the command without its
+    packet width (append 4, 8 or 16), or None without a compiler."""
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         return None
     lib = packets.library().path
-    exe = tmp / "packets16"
-    subprocess.run([cc, "-O2", "-o", str(exe), str(ROOT / "benchmarks" / "native" / "packets16.c"),
+    exe = tmp / "packets"
+    subprocess.run([cc, "-O2", "-o", str(exe), str(ROOT / "benchmarks" / "native" / "packets.c"),
                     str(lib), f"-Wl,-rpath,{lib.parent}", "-lpthread"], check=True)
     with open(tmp / "scene.bin", "wb") as fh:
         fh.write(np.int32(len(tracer.local_meshes)).tobytes())
@@ -79,37 +84,48 @@ def main():
     for name, tracer in tracers.items():  # warm-up: compile, commit
         hits[name] = int((harness.trace_camera(tracer, camera)[1] >= 0).sum())
     assert hits["packets"] == hits["embree"]
-    mrays = {name: [] for name in (*tracers, "native")}
+    widths = [f"native {w}" for w in packets.WIDTHS]
+    mrays = {name: [] for name in (*tracers, *widths)}
     with tempfile.TemporaryDirectory() as tmp:
         native = build_native(Path(tmp), tracers["packets"], camera)
         for _ in range(args.rounds):
             for name, tracer in tracers.items():
                 seconds, _ = harness.best_time(lambda: harness.trace_camera(tracer, camera), REPEATS)
                 mrays[name].append(rays / seconds / 1e6)
-            if native is not None:
-                seconds, native_hits = subprocess.run(native, check=True, capture_output=True,
+            for w, name in zip(packets.WIDTHS, widths) if native is not None else ():
+                seconds, native_hits = subprocess.run(native + [str(w)], check=True, capture_output=True,
                                                       text=True).stdout.split()
                 assert int(native_hits) == hits["packets"], "the C loop traced other rays"
-                mrays["native"].append(rays / float(seconds) / 1e6)
+                mrays[name].append(rays / float(seconds) / 1e6)
     if native is None:
-        del mrays["native"]
+        for name in widths:
+            del mrays[name]
+    else:  # per round, the fastest native width
+        mrays["native"] = [max(mrays[name][r] for name in widths) for r in range(args.rounds)]
     median = {k: float(np.median(v)) for k, v in mrays.items()}
     result = {
         "scene": "W: icosphere of 20,480 triangles over a ground quad", "resolution": [WIDTH, HEIGHT],
         "threads": THREADS, "cores": os.cpu_count(), "machine": f"{platform.machine()}, {platform.processor() or ''}"
-        .strip(", "), "embree": packets.library().version, "native_ray16": packets.library().native_ray16,
+        .strip(", "), "cpu": harness.cpu_record(), "embree": packets.library().version,
+        "native_widths": packets.library().native_widths, "packet_width": tracers["packets"].width,
         "rounds": args.rounds, "mrays_per_s": mrays, "mrays_per_s_median": median,
         "hit_fraction": hits["packets"] / rays, "goal_mrays_per_s": GOAL_MRAYS,
         "packets_over_embree": [a / b for a, b in zip(mrays["packets"], mrays["embree"])],
     }
     if "native" in mrays:
         result["packets_over_native"] = [a / b for a, b in zip(mrays["packets"], mrays["native"])]
+        result["goal_of_native"] = GOAL_OF_NATIVE
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     for k, v in mrays.items():
         print(f"{k:8s} {median[k]:6.1f} Mrays/s median, {max(v):6.1f} best ({args.rounds} rounds, {THREADS} threads)")
+    cpu = result["cpu"]
+    print(f"CPU {cpu['model']} ({cpu['vector_bits']}-bit vectors, AVX2 {cpu['avx2']}, AVX-512 "
+          f"{'yes' if cpu['avx512'] else 'no'}); native packet widths {result['native_widths']}, "
+          f"packets traces {result['packet_width']} wide")
     print(f"packets / embree {np.median(result['packets_over_embree']):.2f}x median"
-          + (f"; packets / native {np.median(result['packets_over_native']):.2f} median" if "native" in mrays else
+          + (f"; packets / fastest native {np.median(result['packets_over_native']):.2f} median "
+             f"(goal >= {GOAL_OF_NATIVE})" if "native" in mrays else
              "; no C compiler: the native limit was not measured")
           + f"; goal >= {GOAL_MRAYS:g} Mrays/s")
 

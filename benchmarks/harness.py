@@ -39,10 +39,11 @@ class Point:
 
 def cpu_record() -> dict:
     """The machine a measurement ran on: the CPU's model name (lscpu's), its
-    AVX-512 flags (none on an empty list), logical cores."""
+    AVX-512 flags (none on an empty list), whether it has AVX2, its widest
+    vector unit (bits: 512 with AVX-512F, 256 with AVX, else 128), logical cores."""
     import os
 
-    model, flags = "", []
+    model, flags = "", set()
     try:
         with open("/proc/cpuinfo") as fh:
             for line in fh:
@@ -50,10 +51,12 @@ def cpu_record() -> dict:
                 if key.strip() == "model name" and not model:
                     model = value.strip()
                 elif key.strip() == "flags" and not flags:
-                    flags = sorted(f for f in value.split() if f.startswith("avx512"))
+                    flags = set(value.split())
     except OSError:
         pass
-    return {"model": model, "avx512": flags, "cores": os.cpu_count()}
+    vector = 512 if "avx512f" in flags else 256 if "avx" in flags else 128
+    return {"model": model, "avx512": sorted(f for f in flags if f.startswith("avx512")), "avx2": "avx2" in flags,
+            "vector_bits": vector, "cores": os.cpu_count()}
 
 
 def best_time(fn, repeats: int) -> tuple[float, object]:

@@ -67,6 +67,60 @@ def test_the_wheel_ships_an_embree_4_library_that_loads_and_is_checked():
     assert "embree4" in lib.path.name
 
 
+#: RTC_DEVICE_PROPERTY_NATIVE_RAY{4,8,16}_SUPPORTED, written out from Embree 4's rtcore_device.h.
+NATIVE_PROPERTY = {4: 32, 8: 33, 16: 34}
+
+
+def test_the_packet_width_is_the_widest_the_cpu_traces_natively(monkeypatch):
+    lib = packets.library()
+    native = [w for w, prop in NATIVE_PROPERTY.items() if lib.GetDeviceProperty(lib.device, prop)]
+    assert native, "Embree reports no native packet width"
+    monkeypatch.delenv(packets.WIDTH_ENV, raising=False)
+    assert lib.width == max(native)
+    assert PacketTracer(harness.w_scene(1)).width == max(native)
+    cpuinfo = Path("/proc/cpuinfo")  # what the CPU has decides it, never what one machine had (Linux: flags)
+    if cpuinfo.is_file():
+        flags = set(next(line for line in cpuinfo.read_text().splitlines() if line.startswith("flags")).split())
+        assert (16 not in native or "avx512f" in flags) and (8 not in native or "avx" in flags)
+        assert "avx2" not in flags or 8 in native
+    monkeypatch.setenv(packets.WIDTH_ENV, "4")
+    assert PacketTracer(harness.w_scene(1)).width == 4
+    monkeypatch.setenv(packets.WIDTH_ENV, "32")
+    with pytest.raises(PacketsUnavailable, match="not one of 4, 8, 16"):
+        _ = lib.width
+
+
+@pytest.mark.parametrize("width", packets.WIDTHS)
+def test_every_packet_width_traces_the_same_hits_bit_for_bit(width):
+    """Forced to each width (its own tiles), the same rays give the same hits as the 16-wide packets and the
+    one-ray API, partial tiles and jitter included."""
+    meshes = harness.w_scene(3)
+    wide = PacketTracer(meshes, width=16)
+    forced = PacketTracer(meshes, width=width, origin=wide.origin)
+    one = EmbreeTracer(meshes, origin=wide.origin)
+    cam = Camera.look_at([0.3, 0.7, 3.5], [0, 0, 0], width=37, height=23, near=0.5, far=12.0, O=0.3)
+    for offsets in (None, stratified_offsets(1, 3, 7, 37, 23)):
+        a, da = trace_image(forced, cam, offsets)
+        b, db = trace_image(wide, cam, offsets)
+        for field in a:
+            np.testing.assert_array_equal(a[field], b[field], err_msg=f"{field} at width {width}")
+        np.testing.assert_array_equal(da, db)
+        assert_same_hits(a, trace_image(one, cam, offsets)[0], f"width {width}")
+        o, d = cam.pixel_rays(wide.origin, offsets)
+        c = forced.cast(o, d)
+        for field in a:
+            np.testing.assert_array_equal(getattr(c, field), b[field], err_msg=f"cast {field} at width {width}")
+    assert (a["geom_id"] >= 0).any() and (a["geom_id"] < 0).any()
+    # rays through every vertex and edge: the lanes that may tie are traced again one by one
+    v, f, start, targets = edge_and_vertex_rays()
+    tied = PacketTracer([(v, f)], width=width)
+    one = EmbreeTracer([(v, f)], origin=tied.origin)
+    o, d = (start - tied.origin).astype(np.float32), ((targets - start) * 2.0).astype(np.float32)
+    a, b = tied.intersect(o, d), one.intersect(o, d)
+    assert a.mask.all()
+    assert_same_hits(vars(a), vars(b), f"edges and vertices at width {width}")
+
+
 def test_a_library_that_is_not_embree_is_refused_with_the_reason(monkeypatch):
     libs = packets.library_candidates()[0].parent
     other = sorted(libs.glob("libtbb*"))  # a real shared library without Embree's API

@@ -52,10 +52,11 @@ class TraceConfig(Strict):
     """How rays are intersected with the triangles. Three backends take the
     same rays in the same rebased frame:
 
-    - ``packets``: Embree's 16-ray packets (``rtcIntersect16``), called
+    - ``packets``: Embree's ray packets at the widest width the CPU traces
+      natively (16 with AVX-512, 8 with AVX2, 4 with SSE), called
       through ctypes from numba kernels on the Embree library that the
       embreex wheel ships (no compiler needed); each pixel's ray is built in
-      its lane, a packet is a tile of 4×4 pixels: the fastest here (its
+      its lane, a packet is a tile of pixels (4×4, 4×2, 2×2): the fastest here (its
       speed against the others: docs/bench/README.md). Where that library
       cannot be loaded (not found, not Embree 4) it falls back to ``embree``
       with one line, ``warning: TracerFallback: packets tracing unavailable (...)``;
