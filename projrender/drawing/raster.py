@@ -35,7 +35,7 @@ import numpy as np
 from ..maths.tolerances import MIN_SEGMENT_PX, MIN_TRIANGLE_AREA_PX2
 from .clip import clip_polygon, clip_segments, liang_barsky, perspective_parameter
 from .marks import Disc, Line, Polygon, changed_box, drawing
-from .target import Target, serialised, visible_runs
+from .target import Target, over_bands, serialised, visible_runs
 
 # ------------------------------------------------------------------- kernels
 
@@ -76,11 +76,13 @@ def _composite(image, y, x, r, g, b, a):
 ROW_BANDS = 8
 
 
-@numba.njit(cache=True, error_model="numpy", parallel=True)
-def _segments_kernel(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test, min_length):
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _segments_kernel(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test, min_length,
+                     first, stop):
+    """Every segment, in order, into row bands [first, stop) of ROW_BANDS (``over_bands``)."""
     h, w = visible_to.shape
     band_rows = (h + ROW_BANDS - 1) // ROW_BANDS
-    for band in numba.prange(ROW_BANDS):
+    for band in range(first, stop):
         row0, row1 = band * band_rows, min(h, (band + 1) * band_rows)
         for k in range(screen.shape[0]):
             _segment(image, visible_to, screen, inv_w, t, eye_z, c0, c1, width, dash, test, k, row0, row1, w,
@@ -178,14 +180,15 @@ def _edge(ax, ay, bx, by, px, py):
     return (bx - ax) * (py - ay) - (by - ay) * (px - ax)
 
 
-@numba.njit(cache=True, error_model="numpy", parallel=True)
-def _triangles_kernel(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, textured, test, min_area):
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _triangles_kernel(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, textured, test, min_area,
+                      first, stop):
     """Triangles with perspective-correct depth (z_w = eye depth / w) and, when
     ``textured``, texture coordinates (uv_w = uv / w) sampled bilinearly.
-    Row bands on threads, as for segments: each pixel sees the triangles in order."""
+    Row bands [first, stop) on threads, as for segments: each pixel sees the triangles in order."""
     h = visible_to.shape[0]
     band_rows = (h + ROW_BANDS - 1) // ROW_BANDS
-    for band in numba.prange(ROW_BANDS):
+    for band in range(first, stop):
         _triangles_band(image, visible_to, xy, inv_w, z_w, uv_w, colour, texture, textured, test,
                         band * band_rows, min(h, (band + 1) * band_rows), min_area)
 
@@ -311,8 +314,8 @@ def draw_segments(target: Target, p0, p1, color0, color1=None, width=2.0, dash=(
                 rgba = c0[k] + (c1[k] - c0[k]) * tw
                 rec.add(Line(*(a + s0 * (b - a)), *(a + s1 * (b - a)), rgba, float(width[idx[k]]),
                              tuple(float(v) for v in dash[idx[k]]), s0 * float(np.hypot(*(b - a)))))
-        _segments_kernel(target.image, target.visible_to, screen, inv_w, t, eye_z, c0, c1,
-                         np.ascontiguousarray(width[idx]), np.ascontiguousarray(dash[idx]), depth_test, MIN_SEGMENT_PX)
+        over_bands(_segments_kernel, ROW_BANDS, target.image, target.visible_to, screen, inv_w, t, eye_z, c0, c1,
+                   np.ascontiguousarray(width[idx]), np.ascontiguousarray(dash[idx]), depth_test, MIN_SEGMENT_PX)
     return len(idx)
 
 
@@ -337,9 +340,9 @@ def draw_screen_segments(target: Target, a, b, color, width=2.0, dash=(0.0, 0.0)
             for k in range(m):
                 rec.add(Line(*a2[k], *b2[k], c[k], float(widths[k]), tuple(float(v) for v in dash)))
         dashes = np.tile(np.asarray(dash, np.float64), (m, 1))
-        _segments_kernel(target.image, target.visible_to, np.column_stack([a2, b2]), np.ones((m, 2)),
-                         np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c, widths.copy(), dashes,
-                         0, MIN_SEGMENT_PX)
+        over_bands(_segments_kernel, ROW_BANDS, target.image, target.visible_to, np.column_stack([a2, b2]),
+                   np.ones((m, 2)), np.tile([0.0, 1.0], (m, 1)), np.zeros((m, 2)), c, c, widths.copy(), dashes,
+                   0, MIN_SEGMENT_PX)
 
 
 def project_points(target: Target, points):
@@ -408,9 +411,9 @@ def draw_polygon(target: Target, points, color, texture=None, uv=None, depth_tes
         extent = np.hypot(np.ptp(np.clip(xy[:, 0], 0, target.width)), np.ptp(np.clip(xy[:, 1], 0, target.height)))
         tex = prefilter(np.ascontiguousarray(texture, np.float32), extent)
     with drawing(target.image, True, changed_box(xy)):  # textured or depth-tested: no vector form, a Patch
-        _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]),
-                          np.ascontiguousarray(inv_w[fan]), np.ascontiguousarray(z_w[fan]),
-                          np.ascontiguousarray(uv_w), colour, tex, texture is not None, depth_test, MIN_TRIANGLE_AREA_PX2)
+        over_bands(_triangles_kernel, ROW_BANDS, target.image, target.visible_to, np.ascontiguousarray(xy[fan]),
+                   np.ascontiguousarray(inv_w[fan]), np.ascontiguousarray(z_w[fan]),
+                   np.ascontiguousarray(uv_w), colour, tex, texture is not None, depth_test, MIN_TRIANGLE_AREA_PX2)
 
 
 @serialised
@@ -423,9 +426,9 @@ def draw_screen_polygon(target: Target, xy, color) -> None:
     with drawing(target.image, bool(rgba[3] < 1), changed_box(xy)) as rec:
         if rec is not None:
             rec.add(Polygon(xy.copy(), rgba))
-        _triangles_kernel(target.image, target.visible_to, np.ascontiguousarray(xy[fan]), np.ones((n, 3)),
-                          np.zeros((n, 3)), np.zeros((n, 3, 2)), np.repeat(rgba[None], n, axis=0),
-                          _NO_TEXTURE, False, False, MIN_TRIANGLE_AREA_PX2)
+        over_bands(_triangles_kernel, ROW_BANDS, target.image, target.visible_to, np.ascontiguousarray(xy[fan]),
+                   np.ones((n, 3)), np.zeros((n, 3)), np.zeros((n, 3, 2)), np.repeat(rgba[None], n, axis=0),
+                   _NO_TEXTURE, False, False, MIN_TRIANGLE_AREA_PX2)
 
 
 def prefilter(texture: np.ndarray, screen_extent: float) -> np.ndarray:
@@ -437,15 +440,18 @@ def prefilter(texture: np.ndarray, screen_extent: float) -> np.ndarray:
     k = min(k, texture.shape[0], texture.shape[1])  # a wide, short image keeps at least one row
     if k < 2:
         return texture
-    return _box_down(np.ascontiguousarray(texture, np.float32), k)
+    texture = np.ascontiguousarray(texture, np.float32)
+    out = np.zeros((texture.shape[0] // k, texture.shape[1] // k, texture.shape[2]), np.float32)
+    over_bands(_box_down, out.shape[0], texture, k, out)
+    return out
 
 
-@numba.njit(cache=True, error_model="numpy", parallel=True)
-def _box_down(texture, k):
-    h, w = texture.shape[0] // k, texture.shape[1] // k
-    out = np.zeros((h, w, texture.shape[2]), np.float32)
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _box_down(texture, k, out, row0, row1):
+    """Rows [row0, row1) of ``texture`` box-filtered by k x k into ``out``."""
+    h, w = out.shape[0], out.shape[1]
     scale = 1.0 / (k * k)
-    for y in numba.prange(h):
+    for y in range(row0, row1):
         for x in range(w):
             for c in range(texture.shape[2]):
                 total = 0.0
@@ -453,4 +459,3 @@ def _box_down(texture, k):
                     for dx in range(k):
                         total += texture[y * k + dy, x * k + dx, c]
                 out[y, x, c] = total * scale
-    return out

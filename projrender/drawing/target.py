@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import threading
 from dataclasses import dataclass
 
@@ -33,14 +34,42 @@ DEPTH_BIAS_PX = 1.5
 MAX_SLOPE = 8.0
 
 
-#: numba's default threading layer (workqueue) must not be entered by two
-#: threads of one process at once; drawing is serialised per process.
+#: Drawing is serialised per process: one panel's kernels at a time, each
+#: spread over the band threads (``over_bands``).
 _KERNEL_LOCK = threading.RLock()
+#: The band threads: a pool per process, and how many of them this (calling) thread's draws use.
+_BANDS = threading.local()
+_POOL: list = []
 
 
 def use_threads(n: int) -> None:
     """Threads the kernels may use in this (calling) thread: at most ``n``."""
-    numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    _BANDS.threads = max(1, int(n))
+    numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))  # the reference tracer's prange
+
+
+def over_bands(kernel, count: int, *args) -> None:
+    """``kernel(*args, first, stop)`` over [0, count) (row bands, rows) cut
+    into one contiguous run per thread of ``use_threads``, the last run on the
+    calling thread. The kernels are numba's with ``nogil``: threads of a
+    Python pool, not numba's ``parallel`` (which costs about two seconds of
+    compilation per kernel on the first run, issue 24). Each run writes its
+    own rows, so the result is the same whatever the thread count."""
+    threads = min(getattr(_BANDS, "threads", numba.config.NUMBA_NUM_THREADS), count)  # numba's default: every core
+    if threads <= 1:
+        kernel(*args, 0, count)
+        return
+    if not _POOL:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL.append(ThreadPoolExecutor(max_workers=max(1, (os.cpu_count() or 2) - 1),
+                                        thread_name_prefix="projrender-bands"))
+    cuts = [count * i // threads for i in range(threads + 1)]
+    runs = [(a, b) for a, b in zip(cuts, cuts[1:]) if b > a]
+    futures = [_POOL[0].submit(kernel, *args, a, b) for a, b in runs[:-1]]
+    kernel(*args, *runs[-1])
+    for future in futures:
+        future.result()
 
 
 def serialised(fn):
@@ -150,15 +179,18 @@ def depth_bias(depth: np.ndarray, clip_from_eye: np.ndarray, width: int, height:
     the largest depth step to a 4-neighbour that is also a surface."""
     p = clip_from_eye
     per_w = 1.0 / projection.pixels_per_unit_w(p, width, height)  # footprint = per_w * w_c
-    return _bias_kernel(np.ascontiguousarray(depth, np.float32), float(p[3, 2]), float(p[3, 3]), per_w,
-                        DEPTH_BIAS_PX, MAX_SLOPE)
+    depth = np.ascontiguousarray(depth, np.float32)
+    out = np.zeros(depth.shape, np.float32)
+    over_bands(_bias_kernel, depth.shape[0], depth, float(p[3, 2]), float(p[3, 3]), per_w, DEPTH_BIAS_PX, MAX_SLOPE,
+               out)
+    return out
 
 
-@numba.njit(cache=True, error_model="numpy", parallel=True)
-def _bias_kernel(depth, w_z, w_1, per_w, bias_px, max_slope):
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _bias_kernel(depth, w_z, w_1, per_w, bias_px, max_slope, out, row0, row1):
+    """Rows [row0, row1) of the bias into ``out`` (H, W) float32."""
     h, w = depth.shape
-    out = np.zeros((h, w), np.float32)
-    for y in numba.prange(h):
+    for y in range(row0, row1):
         for x in range(w):
             z = depth[y, x]
             if not np.isfinite(z):
@@ -175,4 +207,3 @@ def _bias_kernel(depth, w_z, w_1, per_w, bias_px, max_slope):
             fp = per_w * (w_z * (-z) + w_1)  # world size of a pixel at this depth
             slope = step / fp if fp > 0 else 0.0
             out[y, x] = bias_px * fp * (1.0 + min(slope, max_slope))
-    return out
