@@ -14,7 +14,11 @@ The packet width is the widest the library's CPU code path traces natively
 with AVX2, 4 with SSE): a wider packet than the hardware's is split by
 Embree into narrower ones, at a cost (on AVX2, rtcIntersect8 is 1.4-2.1x
 rtcIntersect16, issue 24). ``PacketTracer(width=...)`` or
-``PROJRENDER_PACKET_WIDTH`` forces one; hits are the same at every width.
+``PROJRENDER_PACKET_WIDTH`` forces one. Hits are the same at every width
+(t, ids and normals bit for bit) except where two surfaces coincide to
+float32 rounding (a box standing on the ground: z-fighting): Embree's 4-,
+8- and 16-wide kernels may round such a t a unit apart and pick the other
+surface, as two CPUs could before (lecture.yaml: 10 of 518,400 rays).
 
 Two kernels: ``_cast`` takes rays already built (the Tracer protocol's
 ``cast``), W consecutive rays a packet; ``_trace_pixels`` builds each lane's
