@@ -97,18 +97,24 @@ def write(root, files):
         path.write_text(text)
 
 
+def updated_then_passes(pytester, monkeypatch, reference: str, wheres) -> None:
+    """``pytest --projrender-update`` started in tests/ writes ``reference``'s
+    first frame; then pytest started in each of ``wheres`` passes against it."""
+    monkeypatch.chdir(pytester.path / "tests")
+    pytester.runpytest("--projrender-update").assert_outcomes(passed=1)
+    assert (pytester.path / reference / "frames/frame_0000.png").is_file()
+    for where in wheres:
+        monkeypatch.chdir(pytester.path / where)
+        pytester.runpytest(str(pytester.path / "tests")).assert_outcomes(passed=1)
+
+
 def test_paths_start_at_the_rootdir_wherever_pytest_starts(pytester, monkeypatch):
     """The README's example: a project with a configuration file (here an
     empty pyproject.toml) has its rootdir at its root, and the test finds
     configs/ there when pytest is started in tests/ or in a folder below."""
     write(pytester.path, {"pyproject.toml": "", "configs/lesson.yaml": CONFIG, "tests/test_rooted.py": ROOTED,
                           "tests/deeper/.keep": ""})
-    monkeypatch.chdir(pytester.path / "tests")
-    pytester.runpytest("--projrender-update").assert_outcomes(passed=1)
-    assert (pytester.path / "tests/golden/lesson/frames/frame_0000.png").is_file()
-    for where in ("tests", "tests/deeper", "."):
-        monkeypatch.chdir(pytester.path / where)
-        pytester.runpytest(str(pytester.path / "tests")).assert_outcomes(passed=1)
+    updated_then_passes(pytester, monkeypatch, "tests/golden/lesson", ("tests", "tests/deeper", "."))
 
 
 def test_without_a_configuration_file_paths_start_at_the_test_file(pytester, monkeypatch):
@@ -116,12 +122,7 @@ def test_without_a_configuration_file_paths_start_at_the_test_file(pytester, mon
     paths start at the test file's folder instead; today `pytest` started
     in tests/ (or at the root) fails with "cannot read config"."""
     write(pytester.path, {"tests/figures/lesson.yaml": CONFIG, "tests/figures/test_beside.py": BESIDE})
-    monkeypatch.chdir(pytester.path / "tests")
-    pytester.runpytest("--projrender-update").assert_outcomes(passed=1)
-    assert (pytester.path / "tests/figures/golden/lesson/frames/frame_0000.png").is_file()
-    for where in ("tests", "tests/figures", "."):
-        monkeypatch.chdir(pytester.path / where)
-        pytester.runpytest(str(pytester.path / "tests")).assert_outcomes(passed=1)
+    updated_then_passes(pytester, monkeypatch, "tests/figures/golden/lesson", ("tests", "tests/figures", "."))
     # a path that is not there says where relative paths start, and why
     write(pytester.path, {"tests/figures/test_rooted.py": ROOTED})
     r = pytester.runpytest(str(pytester.path / "tests/figures/test_rooted.py"))

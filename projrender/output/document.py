@@ -37,8 +37,8 @@ FAMILIES = {FONT: "projrender-DroidSans", FONT_BOLD: "projrender-DroidSans-Bold"
 #: Per font, the families a viewer that does not read the embedded face
 #: (librsvg, Inkscape: no @font-face) falls back to, closest widths first,
 #: ending with a generic family, and the weight it asks for.
-FALLBACKS = {FONT: ('"Droid Sans", "Open Sans", "Noto Sans", Arial, "Liberation Sans", sans-serif', "normal"),
-             FONT_BOLD: ('"Droid Sans", "Open Sans", "Noto Sans", Arial, "Liberation Sans", sans-serif', "bold"),
+_SANS = '"Droid Sans", "Open Sans", "Noto Sans", Arial, "Liberation Sans", sans-serif'
+FALLBACKS = {FONT: (_SANS, "normal"), FONT_BOLD: (_SANS, "bold"),
              MONO: ('"Droid Sans Mono", "DejaVu Sans Mono", "Liberation Mono", monospace', "normal")}
 #: How translucent marks are written: "raster" (the rasteriser's pixels, as
 #: images: right) or "vector" (their marks with opacity, blended by the

@@ -67,12 +67,7 @@ class FrameContext:
     matrix_panel: str | None
     plan: dict = field(default_factory=dict)  # panel -> drawing.labelplan.PanelPlan: the sweep's corners
     extensions: list = field(default_factory=list)  # the vanishing extensions drawn ({family, a, b} px)
-    given: dict | None = None  # panel -> labels.PanelLayout the text follows (the frame with every layer drawn)
-
-    def text_layout(self, name: str) -> dict:
-        """How panel ``name``'s text is laid out: the ``given`` argument of
-        ``overlay.draw``'s panels."""
-        return {"given": (self.given or {}).get(name)}
+    given: dict = field(default_factory=dict)  # panel -> labels.PanelLayout the text follows (renderer.text_layouts)
 
     @property
     def primary(self) -> Camera:

@@ -39,7 +39,7 @@ class PrimaryPanel(CameraPanel):
         extra = (lambda target: self._lesson_lines(ctx, target)) if shown else None
         layout = draw.primary_panel(img, ctx.primary, ctx.samples, cfg.overlay, ctx.bounds, ctx.size,
                                     ctx.matrix_in(name), cfg.theme, ctx.plan.get(name),
-                                    cfg.cameras["primary"].title, ctx.background, extra, **ctx.text_layout(name))
+                                    cfg.cameras["primary"].title, ctx.background, extra, ctx.given.get(name))
         return img, layout
 
 
@@ -73,7 +73,7 @@ class ObserverPanel(CameraPanel):
         layout = draw.observer_panel(img, view.depth, ctx.cameras[name], name, ctx.primary, ctx.primary_image,
                                      ctx.samples, cfg.overlay, ctx.bounds, ctx.size, ctx.matrix_in(name),
                                      cfg.theme, ctx.plan.get(name), cfg.cameras[name].title, ctx.background,
-                                     before, **ctx.text_layout(name))
+                                     before, ctx.given.get(name))
         return img, layout
 
 

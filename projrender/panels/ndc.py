@@ -57,7 +57,7 @@ class NdcPanel(PanelKind):
         layout = draw.ndc_panel(img, view.depth, ndc_viewer(cfg), ctx.primary, ctx.primary_image, ctx.samples,
                                 cfg.overlay, ctx.bounds, ctx.size, cfg.ndc_panel.divide, ctx.matrix_in(name),
                                 cfg.theme, ctx.plan.get(name), cfg.ndc_panel.title, ctx.background, before,
-                                **ctx.text_layout(name))
+                                ctx.given.get(name))
         return img, layout
 
 

@@ -113,9 +113,7 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     if given is None and drawn_layers(cfg.overlay) != drawn_layers(cfg.overlay.for_layout()):
         if views is None:
             views = trace_views(job, cfg, timings)
-        lesson = cfg.model_copy(update={"overlay": cfg.overlay.for_layout()})
-        given = render_config(job, lesson, index, previous, timings, views=views, strip=False,
-                              corners=corners).layout
+        given = text_layouts(job, cfg, index, previous, timings, views, corners)
     overlay = cfg.overlay.in_px(cfg.image.dpi)  # the drawing takes every length in pixels
     if job.ray_range is not None and cfg.overlay.rays.range is None:  # the sweep's colour scale
         overlay = overlay.model_copy(update={"rays": overlay.rays.model_copy(update={"range": job.ray_range})})
@@ -139,7 +137,7 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
             size=text_size_px(cfg.image.height, cfg.overlay.labels.size, cfg.overlay.labels.min_text),
             bounds=job.bounds,
             far_depth=far_depth(primary, cfg.overlay.view_volume.far, job.bounds),
-            matrix=(primary.clip_from_eye, before), matrix_panel=matrix_panel(cfg), plan=corners, given=given)
+            matrix=(primary.clip_from_eye, before), matrix_panel=matrix_panel(cfg), plan=corners, given=given or {})
         pictures, vectors, layouts = {}, [], {}
         record = record or bool(cfg.output.vector)
         for name in cfg.panels:
@@ -173,6 +171,15 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
                                     "reason": "no room: the frame is narrower than the label"} for kind in lost]
     return Frame(index, image, pictures, views, cameras, ctx.samples, vectors if record else None, layouts, below,
                  ctx.extensions)
+
+
+def text_layouts(job: Job, cfg: Config, index: int, previous: Config | None = None, timings: dict | None = None,
+                 views: dict[str, View] | None = None, corners: dict | None = None) -> dict:
+    """Panel -> PanelLayout: where the text of frame ``cfg`` goes, its
+    backdrops and colours, as laid out on the frame drawn with every layer
+    (``OverlayConfig.for_layout``); what ``render_config``'s ``given`` takes."""
+    lesson = cfg.model_copy(update={"overlay": cfg.overlay.for_layout()})
+    return render_config(job, lesson, index, previous, timings, views=views, strip=False, corners=corners).layout
 
 
 #: What a dropped strip label is called in ``dropped_labels`` (as the panels call it).

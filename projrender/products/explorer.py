@@ -27,7 +27,7 @@ from ..drawing.labelboxes import changed_entries
 from ..errors import ConfigError
 from ..pipeline.jobs import Job, job_from_dict
 from ..pipeline.records import DIGEST_KEY
-from ..pipeline.renderer import check_finite, render_config, trace_views
+from ..pipeline.renderer import check_finite, render_config, text_layouts, trace_views
 from ..output import manifest
 from ..output.atomic import write_text
 from ..output.folder import inside, output_lock
@@ -55,32 +55,13 @@ DATA_PREFIX = "window.PROJRENDER_EXPLORER = "
 RAY_KEYS = ("pixel", "ndc", "hit", "distance", "depth", "object")
 
 
-def _get(data: dict, path: tuple) -> object:
-    for key in path:
-        if not isinstance(data, dict) or key not in data:
-            return None
-        data = data[key]
-    return data
-
-
 def present_layers(config_data: dict) -> list[str]:
-    """The layers a render has: each overlay that was drawn (markers and
-    probes only with the rays, probes only with far-plane sampling, titles
-    and matrix only with labels shown)."""
-    rays = _get(config_data, ("overlay", "rays")) or {}
-    labels_shown = _get(config_data, ("overlay", "labels", "show"))
-    found = []
-    for name, path in LAYERS.items():
-        if not _get(config_data, path):
-            continue
-        if name in ("markers", "probes") and not rays.get("show"):
-            continue
-        if name == "probes" and rays.get("sampling") != "far-plane":
-            continue
-        if name in ("labels", "matrix") and not labels_shown:
-            continue
-        found.append(name)
-    return found
+    """The layers a render has, in LAYERS' order: each overlay it drew
+    (``schema.overlay.drawn_layers``: markers and probes only with the rays,
+    probes only with far-plane sampling, titles and matrix only with labels
+    shown)."""
+    drawn = overlay.drawn_layers(Config.model_validate(config_data).overlay)
+    return [name for name in LAYERS if name in drawn]
 
 
 def config_without(config_data: dict, *layers: str) -> dict:
@@ -185,6 +166,8 @@ class _Variants:
         self.jobs: dict[int, Job] = {}
 
     def job(self, hidden: int) -> Job:
+        if hidden == 0:
+            return self.full
         if hidden not in self.jobs:
             names = [name for i, name in enumerate(self.layers) if hidden >> i & 1]
             base, source, threads = self.args
@@ -192,18 +175,21 @@ class _Variants:
                                               scene_of=self.full)
         return self.jobs[hidden]
 
-    def frame(self, k: int, views: dict, given: dict):
+    def frame(self, k: int, views: dict):
         """A function of a hidden set giving its frame k (encoded as the frames
-        are), for ``layermix``; ``given``: the text's layouts by opt-in
-        state, filled as they are made."""
+        are), for ``layermix``. The text's layouts are made once for each
+        overlay they are laid out for (those differ only in the opt-in layers)."""
+        layouts: list[tuple] = []  # (OverlayConfig.for_layout(), its layouts)
+
         def render(hidden: int) -> np.ndarray:
             job = self.job(hidden)
-            cfg = job.frames[k]
-            key = tuple(getattr(cfg.overlay, name).show for name in overlay.OPT_IN)
-            if key not in given:  # the text's layout: the frame with every layer drawn (render_config's)
-                lesson = cfg.model_copy(update={"overlay": cfg.overlay.for_layout()})
-                given[key] = render_config(job, lesson, k, job.frames[k - 1] if k else None, views=views).layout
-            rendered = render_config(job, cfg, k, job.frames[k - 1] if k else None, views=views, given=given[key])
+            cfg, previous = job.frames[k], job.frames[k - 1] if k else None
+            target = cfg.overlay.for_layout()
+            given = next((found for overlay_for, found in layouts if overlay_for == target), None)
+            if given is None:
+                given = text_layouts(job, cfg, k, previous, views=views)
+                layouts.append((target, given))
+            rendered = render_config(job, cfg, k, previous, views=views, given=given)
             check_finite(rendered)
             return encode_srgb(rendered.image, job.config.output.bit_depth)
         return render
@@ -229,6 +215,9 @@ def explorer_data(out_dir: Path, root: Path, manifest: dict, cfg: Config, rays: 
     if job is None and layers:
         job = job_from_dict(data, None, base, source, threads)
     variants = _Variants(data, layers, job, base, source, threads) if layers else None
+    paired = [i for i, name in enumerate(layers) if name in layermix.PAIRED]
+    parents = {i: layers.index(overlay.DRAWN_WITH[name]) for i, name in enumerate(layers)
+               if overlay.DRAWN_WITH.get(name) in layers}  # a layer drawn only with another one
     count = int(manifest.get("frame_count") or len(manifest["frames"]))
     frames, previous, shape = [], None, None
     for e in sorted(manifest["frames"], key=lambda e: e["index"]):
@@ -244,11 +233,8 @@ def explorer_data(out_dir: Path, root: Path, manifest: dict, cfg: Config, rays: 
         patches, fix = {}, None
         if variants is not None:
             # the layers differ only in what is drawn over the views: trace them once (no AOVs are written here)
-            views = trace_views(variants.job(0), variants.job(0).frames[k], aovs=())
-            render = variants.frame(k, views, {})
-            paired = [i for i, name in enumerate(layers) if name in layermix.PAIRED]
-            parents = {i: layers.index(overlay.DRAWN_WITH[name]) for i, name in enumerate(layers)
-                       if overlay.DRAWN_WITH.get(name) in layers}
+            views = trace_views(job, job.frames[k], aovs=())
+            render = variants.frame(k, views)
             renders = {0: full, **{mask: render(mask) for mask in layermix.first_renders(n, paired, parents)}}
             g = layermix.touching(renders, n, paired, parents)
             renders.update({mask: render(mask) for mask in layermix.needed(renders, g)})

@@ -107,20 +107,14 @@ def needed(renders: dict[int, np.ndarray], g: np.ndarray) -> list[int]:
     return more
 
 
-def _gather(renders: dict[int, np.ndarray], hidden: np.ndarray, g: np.ndarray, sl=np.s_[:, :]) -> np.ndarray:
-    """Per pixel of ``g[sl]``, its value in a render meeting its touching layers in ``hidden``."""
-    masks = list(renders)
-    keys, inverse = np.unique(np.stack([hidden.ravel(), g[sl].ravel()]), axis=1, return_inverse=True)
+def _gather(masks: list[int], flat: np.ndarray, hidden: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Per pixel of ``g`` (h, w), its value in a render meeting its touching
+    layers in ``hidden`` (h, w): ``flat`` (renders, h * w, C) holds the
+    renders of ``masks`` over those pixels."""
+    keys, inverse = np.unique(np.stack([hidden.ravel(), g.ravel()]), axis=1, return_inverse=True)
     pick = np.array([masks.index(_cover(masks, int(h), int(grp))) for h, grp in keys.T], np.int64)
-    stack = np.stack([renders[m][sl] for m in masks])
-    flat = stack.reshape(stack.shape[0], -1, stack.shape[-1])
     rows = pick[inverse.ravel()]
-    return flat[rows, np.arange(rows.size)].reshape(hidden.shape + stack.shape[-1:])
-
-
-def exact(renders: dict[int, np.ndarray], g: np.ndarray, hidden: int) -> np.ndarray:
-    """The frame with the layers of ``hidden`` off, (H, W, C), pixel by pixel from the renders."""
-    return _gather(renders, g & hidden, g)
+    return flat[rows, np.arange(rows.size)].reshape(hidden.shape + flat.shape[-1:])
 
 
 def patched(renders: dict[int, np.ndarray], hidden: int, n: int, sl=np.s_[:, :]) -> np.ndarray:
@@ -144,22 +138,22 @@ def fixes(renders: dict[int, np.ndarray], g: np.ndarray, n: int) -> tuple[np.nda
     touching layers G and, per hidden set S (S ⊆ G, two or more layers)
     that needs it, the atlas cell to draw; identical cells are stored once."""
     height, width = g.shape
-    multi = np.zeros(g.shape, bool)
-    for i in range(n):  # pixels two or more layers touch
-        multi |= (g >> i & 1).astype(bool) & ((g & ~(1 << i)) != 0)
+    multi = (g & (g - 1)) != 0  # pixels two or more layers touch
+    masks = list(renders)
     tiles_y, tiles_x = np.nonzero(np.add.reduceat(np.add.reduceat(multi.astype(np.int64), np.arange(0, height, TILE),
                                                                   0), np.arange(0, width, TILE), 1))
     cells, seen, tiles = [], {}, []
     for y0, x0 in zip((tiles_y * TILE).tolist(), (tiles_x * TILE).tolist()):
         sl = np.s_[y0:min(y0 + TILE, height), x0:min(x0 + TILE, width)]
         gt = g[sl]
+        flat = np.stack([renders[m][sl] for m in masks]).reshape(len(masks), gt.size, -1)
         group = int(np.bitwise_or.reduce(gt.ravel()))
         bits = [i for i in range(group.bit_length()) if group >> i & 1]
         entry = [x0, y0, gt.shape[1], gt.shape[0], group]
         for k in range(2, len(bits) + 1):
             for subset in combinations(bits, k):
                 hidden = sum(1 << i for i in subset)
-                right = _gather(renders, gt & hidden, g, sl)
+                right = _gather(masks, flat, gt & hidden, gt)
                 if np.array_equal(right, patched(renders, hidden, n, sl)):
                     continue
                 key = right.tobytes() + bytes(right.shape[:2])

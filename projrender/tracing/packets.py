@@ -181,7 +181,6 @@ class Library:
             raise PacketsUnavailable(f"{path} was built without triangle geometry")
         #: the packet widths the library's code path for this CPU traces natively, narrowest first
         self.native_widths = [w for w in WIDTHS if self.GetDeviceProperty(self.device, _DEVICE_PROPERTY_NATIVE[w])]
-        self.native_ray16 = 16 in self.native_widths
 
     @property
     def width(self) -> int:
