@@ -37,9 +37,9 @@ from ..batch.selection import parse_frames, parse_shard
 from ..batch.sweep import Summary, render_sweep
 from ..errors import ConfigError
 from ..output.folder import output_lock, prepare_output
-from ..output.images import encode_srgb, write_png
+from ..output.images import write_png
 from ..pipeline.jobs import Job, job_from_dict, load_job
-from ..pipeline.renderer import check_finite, render_frame
+from ..pipeline.renderer import encode_frame, panel_pixels, render_frame
 from ..products.figure import render_figure
 from ..schema.config import Config
 
@@ -365,12 +365,10 @@ def frame(config: str | Path | Mapping, k: int = 0, panel: str | None = None,
     job = load(config, None, threads)
     (k,) = _selection(int(k), len(job.frames))
     rendered = render_frame(job, k)
-    check_finite(rendered)
-    if panel is None:
-        pixels = rendered.image
-    elif panel in rendered.panels:
-        pixels = rendered.panels[panel]
-    else:
+    if panel is not None and panel not in rendered.panels:
         raise ConfigError(f"panel: no panel named {panel!r} (panels: {', '.join(rendered.panels)})")
-    return encode_srgb(pixels, job.config.output.bit_depth).view(FrameImage)
+    pixels = encode_frame(rendered, job.config.output.bit_depth)
+    if panel is not None:
+        pixels = np.ascontiguousarray(panel_pixels(rendered, pixels, panel))
+    return pixels.view(FrameImage)
 

@@ -1,7 +1,7 @@
 """Where panels go: a frame's panel grid and the figure sheet of several frames.
 
 A frame's panels (equal size) are laid out as a row, a column or a grid
-(``grid_shape``, ``panel_grid``); a figure sheet places whole frames with a
+(``grid_shape``, ``panel_origins``; ``pixelops.compose`` lays them out); a figure sheet places whole frames with a
 caption under each, fitted to an aspect ratio and, optionally, a width
 (``figure_plan``, ``sheet_layout``, ``figure_sheet``).
 """
@@ -31,18 +31,6 @@ def panel_origins(n: int, mode: str, size: tuple[int, int]) -> tuple[list[tuple[
     h, w = size
     rows, cols = grid_shape(n, mode)
     return [((i % cols) * w, (i // cols) * h) for i in range(n)], (rows * h, cols * w)
-
-
-def panel_grid(panels: list[np.ndarray], mode: str = "row") -> np.ndarray:
-    """Place equally sized panels (H, W, 3) by ``panel_origins``, empty cells black."""
-    if len(panels) == 1:
-        return panels[0]
-    h, w = panels[0].shape[:2]
-    origins, frame = panel_origins(len(panels), mode, (h, w))
-    out = np.zeros(frame + (3,), np.float32)
-    for (x, y), p in zip(origins, panels):
-        out[y:y + h, x:x + w] = p
-    return out
 
 
 # ------------------------------------------------------------ figure sheets

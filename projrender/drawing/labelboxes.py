@@ -293,7 +293,9 @@ def _backdrop(image: np.ndarray, box, texts: list[TextLine], colours: Colours,
     (a mid-grey) take the theme's text colour, then black (in place)."""
     h, w = image.shape[:2]
     x0, y0, x1, y1 = max(0, box[0]), max(0, box[1]), min(w, box[2]), min(h, box[3])
-    under = luminance(image[y0:y1, x0:x1].reshape(-1, 3))
+    # each distinct luminance once: the opacities are per-pixel maxima, so the same (and the texts of a
+    # label ask about the same pixels many times: a matrix's sixteen entries over a plain strip)
+    under = np.unique(luminance(image[y0:y1, x0:x1].reshape(-1, 3)))
     for fallback in (None, colours.text, np.zeros(3)):
         if fallback is not None:
             for t in texts:

@@ -47,6 +47,19 @@ def encode_srgb(linear: np.ndarray, bit_depth: int = 8) -> np.ndarray:
     return encode_srgb16(linear) if bit_depth == 16 else encode_srgb8(linear)
 
 
+def encode_parts(parts, size: tuple[int, int], bit_depth: int = 8) -> tuple[np.ndarray, list[int]]:
+    """A frame of ``size`` (height, width) made of ``parts`` [(x, y, (h, w, 3)
+    float32 linear)], black between them, encoded as ``encode_srgb`` encodes
+    it, and the indices of the parts with a NaN or inf. At 8 bits one pass
+    per part lays it in, encodes and checks it (``pixelops.encode_into``).
+    Returns ((height, width, 3) uint8 or uint16, [part index, ...])."""
+    if bit_depth != 16:
+        out = np.zeros(tuple(size) + (3,), np.uint8)
+        return out, [i for i, (x, y, part) in enumerate(parts) if pixelops.encode_into(part, _SRGB8_LUT, out, x, y)]
+    bad = [i for i, (_, _, part) in enumerate(parts) if pixelops.nonfinite_pixels(part)]
+    return encode_srgb16(pixelops.compose(parts, size)), bad
+
+
 def use_threads(n: int) -> None:
     """Threads OpenImageIO and OpenEXR (its process-wide pool, which
     compresses an EXR's blocks) may use in this process. The EXR bytes do

@@ -11,19 +11,20 @@ from __future__ import annotations
 
 from contextlib import nullcontext
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
 from ..drawing import arrange
 from ..drawing.labels import PanelLayout
 from ..drawing.marks import Recorder, recording
-from ..drawing.pixelops import nonfinite_pixels
+from ..drawing.pixelops import compose, nonfinite_pixels
 from ..drawing.target import use_threads as use_kernel_threads
 from ..drawing.text import text_size_px
 from ..errors import NonFiniteColour
 from ..maths import spaces
 from ..maths.camera import Camera
-from ..output.images import use_threads as use_writer_threads
+from ..output.images import encode_parts, use_threads as use_writer_threads
 from ..overlay.colours import theme_colours, value_range
 from ..overlay.draw import label_strip, strip_fits, strip_height
 from ..overlay.rays import RaySamples
@@ -38,11 +39,15 @@ from .sweepplan import label_plan
 
 @dataclass
 class Frame:
-    """A rendered frame: the composed image (linear), the panels, what each camera saw."""
+    """A rendered frame: its parts (the panels laid out, the label strip under
+    them), the panels, what each camera saw. The composed ``image`` is made
+    only when asked for: the writer lays the parts straight into the encoded
+    frame (``encode_frame``)."""
 
     index: int
-    image: np.ndarray  # (rows * H, cols * W, 3) float32 linear, panels laid out
-    panels: dict[str, np.ndarray]  # name -> (H, W, 3) float32 linear
+    parts: list  # [(x, y, (h, w, 3) float32 linear)]: the panels in order, then the label strip
+    size: tuple  # the frame's (height, width)
+    panels: dict[str, np.ndarray]  # name -> (H, W, 3) float32 linear (the parts' own arrays)
     views: dict[str, View]
     cameras: dict[str, Camera]  # every camera of the frame
     samples: RaySamples | None = None  # the primary camera's sampled rays, if any panel shows them
@@ -50,6 +55,11 @@ class Frame:
     layout: dict = field(default_factory=dict)  # panel name -> labels.PanelLayout: where its text went
     strip: tuple | None = None  # the label strip under the panels: (its Recorder or None, its height px)
     extensions: list = field(default_factory=list)  # the vanishing extensions drawn ({family, a, b} px)
+
+    @cached_property
+    def image(self) -> np.ndarray:
+        """(height, width, 3) float32 linear: the parts laid out, black between them."""
+        return compose(self.parts, self.size)
 
     @property
     def dropped_labels(self) -> dict[str, list[dict]]:
@@ -148,29 +158,31 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
                 rec.finish(img)
                 vectors.append(rec)
             pictures[name] = img
-        image = arrange.panel_grid([pictures[p] for p in cfg.panels], cfg.layout)
+        origins, size = arrange.panel_origins(len(cfg.panels), cfg.layout, pictures[cfg.panels[0]].shape[:2])
+        parts = [(x, y, pictures[p]) for (x, y), p in zip(origins, cfg.panels)]
         below = None
         if strip and any(p.strip for p in corners.values()):
             colours = theme_colours(cfg.theme)
             taken = {kind for p in corners.values() for kind in p.strip}
-            fits = strip_fits(taken, image.shape[1], ctx.size, colours, cfg.overlay.rays.color_by)
+            fits = strip_fits(taken, size[1], ctx.size, colours, cfg.overlay.rays.color_by)
             contents = _strip_contents(ctx, corners)
             if fits:
                 rec = Recorder() if record else None
-                height = strip_height(fits, ctx.size, colours, image.shape[1], cfg.overlay.rays.color_by)
+                height = strip_height(fits, ctx.size, colours, size[1], cfg.overlay.rays.color_by)
                 shown = [c if kind in fits else None for kind, c in zip(("matrix", "legend"), contents)]
                 with recording(rec) if rec is not None else nullcontext():
-                    picture, layouts["strip"] = label_strip(image.shape[1], height, *shown, ctx.size, colours,
+                    picture, layouts["strip"] = label_strip(size[1], height, *shown, ctx.size, colours,
                                                             background)
-                image = np.vstack([image, picture])
+                parts.append((0, size[0], picture))
+                size = (size[0] + picture.shape[0], size[1])
                 below = (rec, picture.shape[0])
             lost = [kind for kind, c in zip(("matrix", "legend"), contents) if c is not None and kind not in fits]
             if lost:  # a frame narrower than the label: no strip for it, and said so
                 layout = layouts.setdefault("strip", PanelLayout())
                 layout.dropped += [{"text": STRIP_TEXT[kind], "kind": kind,
                                     "reason": "no room: the frame is narrower than the label"} for kind in lost]
-    return Frame(index, image, pictures, views, cameras, ctx.samples, vectors if record else None, layouts, below,
-                 ctx.extensions)
+    return Frame(index, parts, size, pictures, views, cameras, ctx.samples, vectors if record else None, layouts,
+                 below, ctx.extensions)
 
 
 def text_layouts(job: Job, cfg: Config, index: int, previous: Config | None = None, timings: dict | None = None,
@@ -199,12 +211,24 @@ def _strip_contents(ctx: FrameContext, corners: dict) -> tuple:
     return matrix, legend
 
 
-def check_finite(frame: Frame) -> None:
-    """Raise NonFiniteColour, naming the frame and panel, if any panel of
-    ``frame`` has a NaN or inf (the composed image is copies of the panels
-    on black: it holds nothing they do not)."""
-    for name, pixels in frame.panels.items():
-        bad = nonfinite_pixels(pixels)
-        if bad:
-            raise NonFiniteColour(f"frame {frame.index}, panel {name}: {bad} non-finite pixels (NaN or inf) "
-                                  f"in the colour buffer")
+def encode_frame(frame: Frame, bit_depth: int = 8) -> np.ndarray:
+    """The frame's picture in sRGB, (height, width, 3) uint8 (``bit_depth`` 8)
+    or uint16 (16). At 8 bits each part is laid into the encoded frame by the
+    pass that encodes it and checks it for NaN and inf (``encode_parts``): no
+    composed float image, no separate check. Raises NonFiniteColour naming
+    the frame and the first part (panel, or the label strip) that has any."""
+    encoded, bad = encode_parts(frame.parts, frame.size, bit_depth)
+    if bad:
+        names = [*frame.panels, "label strip"]
+        part = frame.parts[bad[0]][2]
+        what = f"panel {names[bad[0]]}" if bad[0] < len(frame.panels) else names[-1]
+        raise NonFiniteColour(f"frame {frame.index}, {what}: {nonfinite_pixels(part)} non-finite pixels "
+                              f"(NaN or inf) in the colour buffer")
+    return encoded
+
+
+def panel_pixels(frame: Frame, encoded: np.ndarray, name: str) -> np.ndarray:
+    """Panel ``name``'s pixels in ``encode_frame``'s picture (a view): the
+    panel encoded, bit for bit, since every pixel is encoded on its own."""
+    x, y, part = frame.parts[list(frame.panels).index(name)]
+    return encoded[y:y + part.shape[0], x:x + part.shape[1]]

@@ -10,7 +10,7 @@ import numpy as np
 from ..output.atomic import sha256_file
 from ..output.document import frame_document
 from ..output.formats import VECTORS
-from ..output.images import encode_srgb, write_exr, write_png
+from ..output.images import write_exr, write_png
 from ..output.jsonfile import dumps, write_json
 from ..maths import spaces
 from ..overlay.colours import RANGE_PERCENTILES, readable_stretch
@@ -20,7 +20,7 @@ from ..schema.config import Config
 from ..overlay.vanishing import records as vanishing_records
 from .jobs import Job
 from .records import CAMERA_KEY, DIGEST_KEY, RECORD_KEY, camera_records, frame_files
-from .renderer import Frame, check_finite
+from .renderer import Frame, encode_frame, panel_pixels
 
 #: OpenEXR's camera space (ImfStandardAttributes.h, as RenderMan's) from
 #: projrender's eye space: OpenEXR's is left-handed, x right, y up and +z
@@ -62,7 +62,6 @@ def frame_record(job: Job, frame: Frame) -> dict:
 def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
     """Write the frame's files atomically, the frame PNG (which carries the
     record and marks the frame done) last. Returns the manifest entry."""
-    check_finite(frame)
     clock = Clock(timings)
     record = frame_record(job, frame)
     files = record["files"]
@@ -70,12 +69,13 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
     cfg = job.config.output
     digest = job.digest
     with clock("write"):
-        for name, panel in frame.panels.items():
+        encoded = encode_frame(frame, cfg.bit_depth)  # checks every part first: a NaN stops the frame here
+        for name in frame.panels:
             if f"panel_{name}" in files:
                 head = {DIGEST_KEY: digest}
                 if name in record["cameras"]:  # camera panels; ndc and depth panels have no camera of their own
                     head[CAMERA_KEY] = _dumps(record["cameras"][name])
-                write_png(out / files[f"panel_{name}"], encode_srgb(panel, cfg.bit_depth), head)
+                write_png(out / files[f"panel_{name}"], panel_pixels(frame, encoded, name), head)
         for name, view in frame.views.items():
             if f"aov_{name}" in files:
                 channels, half = aov_channels(view, cfg.exr == "half")
@@ -116,7 +116,7 @@ def write_frame(job: Job, frame: Frame, timings: dict | None = None) -> dict:
                 vector.write(out / files[vector.record_key], doc)
         # every file but the frame PNG, as written: a file changed later no longer matches
         record["sha256"] = {key: sha256_file(out / rel) for key, rel in files.items() if key != "frame"}
-        write_png(out / files["frame"], encode_srgb(frame.image, cfg.bit_depth),
+        write_png(out / files["frame"], encoded,
                      {DIGEST_KEY: digest, RECORD_KEY: _dumps(record)})
     return record
 

@@ -27,11 +27,11 @@ from ..drawing.labelboxes import changed_entries
 from ..errors import ConfigError
 from ..pipeline.jobs import Job, job_from_dict
 from ..pipeline.records import DIGEST_KEY
-from ..pipeline.renderer import check_finite, render_config, text_layouts, trace_views
+from ..pipeline.renderer import encode_frame, render_config, text_layouts, trace_views
 from ..output import manifest
 from ..output.atomic import write_text
 from ..output.folder import inside, output_lock
-from ..output.images import decode_problem, encode_srgb, read_attributes, read_image, write_png
+from ..output.images import decode_problem, read_attributes, read_image, write_png
 from ..output.staging import remove_stale_staging, staged_folder
 from ..schema import overlay
 from ..schema.config import Config
@@ -190,8 +190,7 @@ class _Variants:
                 given = text_layouts(job, cfg, k, previous, views=views)
                 layouts.append((target, given))
             rendered = render_config(job, cfg, k, previous, views=views, given=given)
-            check_finite(rendered)
-            return encode_srgb(rendered.image, job.config.output.bit_depth)
+            return encode_frame(rendered, job.config.output.bit_depth)
         return render
 
 
