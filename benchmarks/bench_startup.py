@@ -7,8 +7,12 @@ start meets), then again with that cache filled. Each run reports its
 import time, the time until the first ray is traced, the whole process, and
 (cold) each kernel's compilation, from numba's event API (``numba:compile``,
 top-level events only: a kernel's inlined helpers count in its own time).
-Rounds interleave cold and warm runs (this kind of machine drifts); the
-chart is each kernel's cold compile time and the cold and warm totals.
+A cold render starts a process that compiles the drawing kernels beside it
+(``projrender.drawing.warm``); the bench also runs it cold without that
+process (``PROJRENDER_WARM_KERNELS=0``: every kernel compiles in the render,
+which is where the per-kernel times are taken). Rounds interleave the three
+runs (this kind of machine drifts); the chart is each kernel's cold compile
+time and the three totals.
 
 Goals: cold at most 2.5x warm; at most 0.6 s before the first ray (warm).
 
@@ -74,8 +78,8 @@ print(json.dumps({"import_s": imported - start, "first_ray_s": (first[0] if firs
 """
 
 
-def run(cache: Path, out: Path) -> dict:
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+def run(cache: Path, out: Path, helper: bool = True) -> dict:
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PROJRENDER_WARM_KERNELS": "1" if helper else "0"}
     done = subprocess.run([sys.executable, "-c", PROBE, json.dumps(CONFIG), str(out)], env=env, check=True,
                           capture_output=True, text=True, cwd=ROOT)
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -87,18 +91,20 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "startup.json")
     ap.add_argument("--chart", type=Path, default=None)
     args = ap.parse_args(argv)
-    cold, warm = [], []
+    cold, alone, warm = [], [], []
     for r in range(args.rounds):
         with tempfile.TemporaryDirectory() as tmp:
+            alone.append(run(Path(tmp) / "numba_alone", Path(tmp) / "alone", helper=False))
             cache = Path(tmp) / "numba"
             cold.append(run(cache, Path(tmp) / "cold"))
             warm.append(run(cache, Path(tmp) / "warm"))
-    kernels = {k: float(np.median([c["kernels"].get(k, 0.0) for c in cold])) for k in cold[0]["kernels"]}
+    kernels = {k: float(np.median([c["kernels"].get(k, 0.0) for c in alone])) for k in alone[0]["kernels"]}
     median = {f"{phase}_{key}": float(np.median([x[key] for x in runs])) for phase, runs in (("cold", cold),
-              ("warm", warm)) for key in ("import_s", "first_ray_s", "total_s")}
-    result = {"config": CONFIG, "cpu": cpu_record(), "rounds": args.rounds, "cold": cold, "warm": warm,
-              "median": median, "cold_compile_s_per_kernel": kernels,
+              ("cold_alone", alone), ("warm", warm)) for key in ("import_s", "first_ray_s", "total_s")}
+    result = {"config": CONFIG, "cpu": cpu_record(), "rounds": args.rounds, "cold": cold, "cold_alone": alone,
+              "warm": warm, "median": median, "cold_compile_s_per_kernel": kernels,
               "cold_compile_s": float(sum(kernels.values())),
+              "cold_alone_over_warm": median["cold_alone_total_s"] / median["warm_total_s"],
               "cold_over_warm": median["cold_total_s"] / median["warm_total_s"],
               "goal_cold_over_warm": GOAL_COLD_OVER_WARM, "goal_first_ray_s": GOAL_FIRST_RAY_S}
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -107,11 +113,14 @@ def main(argv=None) -> dict:
         chart(result, args.chart)
     cpu = result["cpu"]
     print(f"CPU {cpu['model']} ({cpu['vector_bits']}-bit vectors), {args.rounds} rounds, medians:")
-    print(f"cold {median['cold_total_s']:.2f} s (import {median['cold_import_s']:.2f}, first ray at "
-          f"{median['cold_first_ray_s']:.2f}, compiling {result['cold_compile_s']:.2f} in {len(kernels)} kernels); "
+    print(f"cold {median['cold_total_s']:.2f} s (the drawing kernels compiled beside it); without that, "
+          f"{median['cold_alone_total_s']:.2f} s (import {median['cold_alone_import_s']:.2f}, first ray at "
+          f"{median['cold_alone_first_ray_s']:.2f}, compiling {result['cold_compile_s']:.2f} in {len(kernels)} "
+          f"kernels); "
           f"warm {median['warm_total_s']:.2f} s (import {median['warm_import_s']:.2f}, first ray at "
           f"{median['warm_first_ray_s']:.2f})")
-    print(f"cold / warm {result['cold_over_warm']:.1f}x (goal <= {GOAL_COLD_OVER_WARM}); warm first ray at "
+    print(f"cold / warm {result['cold_over_warm']:.1f}x (goal <= {GOAL_COLD_OVER_WARM}; without the process "
+          f"{result['cold_alone_over_warm']:.1f}x); warm first ray at "
           f"{median['warm_first_ray_s']:.2f} s (goal <= {GOAL_FIRST_RAY_S})")
     for name, seconds in sorted(kernels.items(), key=lambda kv: -kv[1]):
         print(f"  {seconds:6.2f} s  {name}")
@@ -128,15 +137,17 @@ def chart(result: dict, path: Path) -> None:
     m = result["median"]
     fig, (left, right) = plt.subplots(1, 2, figsize=(9, 4.2), dpi=110, gridspec_kw={"width_ratios": [3, 1.3]})
     left.barh([k for k, _ in kernels], [v for _, v in kernels], color="#4c72b0")
-    left.set_xlabel("cold compile time (s, median); warm: loaded from the cache")
+    left.set_xlabel("cold compile time, all in one process (s, median); warm: loaded from the cache")
     left.tick_params(axis="y", labelsize=7)
-    phases = ["cold", "warm"]
+    phases = ["cold_alone", "cold", "warm"]
     imports = [m[f"{p}_import_s"] for p in phases]
     rays = [m[f"{p}_first_ray_s"] - m[f"{p}_import_s"] for p in phases]
     rest = [m[f"{p}_total_s"] - m[f"{p}_first_ray_s"] for p in phases]
-    right.bar(phases, imports, color="#8172b3", label="imports")
-    right.bar(phases, rays, bottom=imports, color="#dd8452", label="until the first ray")
-    right.bar(phases, rest, bottom=np.add(imports, rays), color="#55a868", label="the rest")
+    names = ["cold, alone", "cold", "warm"]
+    right.bar(names, imports, color="#8172b3", label="imports")
+    right.bar(names, rays, bottom=imports, color="#dd8452", label="until the first ray")
+    right.bar(names, rest, bottom=np.add(imports, rays), color="#55a868", label="the rest")
+    right.tick_params(axis="x", labelsize=7)
     right.set_ylabel("seconds (median)")
     right.legend(fontsize=7)
     fig.suptitle(f"a first render, 2 frames 320x180 ({result['cpu']['model']})", fontsize=10)

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Callable
 
 from .. import faults
+from ..drawing import warm
 from ..errors import ConfigError, Interrupted, WorkerDied
 from ..options import env_threads
 from ..pipeline.jobs import Job, frame_ranges
@@ -159,6 +160,8 @@ def _sweep(job: Job, frames, shard, workers, executor, scheduler, threads, force
             per_process = _threads_per_worker(workers, threads)
             peak = run_processes(job, todo, workers, per_process, finished)
         else:
+            if todo:
+                warm.start()  # a cold kernel cache: the drawing kernels compile beside the tracing
             per_process = job.tracer().threads
             peak = run_here(job, todo, timings, finished)
         summary = Summary(total, len(todo), skipped, 0.0, job.out_dir, None, job.geometry().warnings, timings,

@@ -273,7 +273,7 @@ def _rgba(colour, n) -> np.ndarray:
         c = np.broadcast_to(c, (n, c.shape[0]))
     if c.shape[1] == 3:
         c = np.column_stack([c, np.ones(len(c))])
-    return np.ascontiguousarray(c, np.float64)
+    return np.array(c, np.float64, order="C")  # a writable copy: a read-only broadcast is another kernel type
 
 
 #: draw_segments' depth tests, as the kernel takes them.

@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..drawing import arrange
+from ..drawing import arrange, warm
 from ..drawing.labels import PanelLayout
 from ..drawing.marks import Recorder, recording
 from ..drawing.pixelops import compose, nonfinite_pixels
@@ -138,11 +138,13 @@ def render_config(job: Job, cfg: Config, index: int, previous: Config | None = N
     clock = Clock(timings)
     with clock("overlay"):
         sampled = any(kind_of(cfg, p).uses_samples for p in cfg.panels) and cfg.overlay.rays.show
+        samples = sample_rays(job, cfg, primary) if sampled else None  # traced: before the wait below
+        warm.ready()  # the drawing kernels, if a process of their own compiles them (``drawing.warm``)
         before = (previous.cameras["primary"].camera(cfg.image.width, cfg.image.height).clip_from_eye
                   if previous is not None else None)
         ctx = FrameContext(
             job=job, cfg=cfg, cameras=cameras, views=views,
-            samples=sample_rays(job, cfg, primary) if sampled else None,
+            samples=samples,
             primary_image=views["primary"].over(background), background=background,
             size=text_size_px(cfg.image.height, cfg.overlay.labels.size, cfg.overlay.labels.min_text),
             bounds=job.bounds,

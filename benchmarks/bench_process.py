@@ -1,0 +1,182 @@
+"""End to end, as whole processes: ``projrender render`` of 16 primary-only 1080p frames against a minimal embreex loop.
+
+* projrender: ``python -m projrender render CONFIG --out DIR -q`` of the
+  main job's scene (configs/transition.yaml) at 1920x1080, primary panel
+  only, 16 frames of the O sweep, no AOVs, no animations, no figure: the
+  wall time of the whole process (interpreter start, imports, the config,
+  the scene, numba's cached kernels, the label plan, the frames, the
+  manifest), numba's cache warm (what every render after the first meets).
+* baseline: ``python -m benchmarks.bench_process --baseline SCENE.npz DIR``,
+  a minimal loop a user could write with embreex alone: the same vertices
+  and per-frame camera (exported before the clock starts), numpy rays
+  from the camera's affine unprojection, embreex's one-ray API on two
+  threads over 64 K-ray chunks, Lambert with a headlight, 8-bit
+  quantisation and a PNG per frame through the same writer: its whole
+  process too (interpreter start and imports included).
+
+Rounds interleave the two (this kind of machine drifts); the ratio is the
+median of the per-round ratios. Goal (issue 24): projrender at most 0.5x.
+
+    python3 -m benchmarks.bench_process [--rounds R] [--frames N] [--out benchmarks/results/process.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+GOAL_RATIO = 0.5
+WIDTH, HEIGHT, CHUNK = 1920, 1080, 1 << 16
+
+
+def config(frames: int) -> dict:
+    """The main job at 1080p, primary panel only, nothing but the frames."""
+    from projrender.schema.yamlfile import read_yaml
+
+    raw = copy.deepcopy(read_yaml(ROOT / "configs" / "transition.yaml"))
+    raw["image"] = {"width": WIDTH, "height": HEIGHT, "samples": 1}
+    raw["output"] = {"aovs": [], "animation": []}
+    raw["panels"] = ["primary"]
+    raw["workers"] = 1
+    raw.pop("figure", None)
+    raw["sweep"] = {"frames": frames, "vary": {"cameras.primary.O": {"from": 0.0, "to": 1.0}}}
+    for obj in raw["scene"]["objects"]:  # meshes by absolute path: the config is written elsewhere
+        if "path" in obj:
+            obj["path"] = str((ROOT / "configs" / obj["path"]).resolve())
+    return raw
+
+
+def export_scene(raw: dict, path: Path) -> None:
+    """What the baseline needs, from projrender's own job: rebased float32
+    vertices and faces per object, their linear colours, and per frame the
+    primary camera's ray bases and the pixel centres' ndc (1-D)."""
+    import numpy as np
+
+    from projrender.pipeline import jobs, records
+
+    job = jobs.job_from_dict(raw, path.parent / "unused", base_dir=ROOT / "configs")
+    geometry, tracer = job.scene()
+    arrays = {"colors": np.array([o.color for o in geometry.objects], np.float32)}
+    for i, o in enumerate(geometry.objects):
+        arrays[f"v{i}"] = (o.vertices - tracer.origin).astype(np.float32)
+        arrays[f"f{i}"] = o.faces.astype(np.int32)
+    cams = [records.frame_cameras(cfg)["primary"] for cfg in job.frames]
+    arrays["bases"] = np.stack([c.ray_bases(tracer.origin, np.float32) for c in cams])
+    x_n, y_n = cams[0].sample_ndc((0, HEIGHT), None, np.float32)  # a (1, W) row and an (H, 1) column
+    arrays["x"], arrays["y"] = x_n.ravel(), y_n.ravel()
+    np.savez(path, **arrays)
+
+
+def baseline(scene: Path, out: Path) -> None:
+    """The minimal loop (run as its own process)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import numpy as np
+    import OpenImageIO as oiio
+    from embreex import mesh_construction, rtcore_scene
+
+    data = np.load(scene)
+    emb = rtcore_scene.EmbreeScene(robust=True)
+    k = 0
+    while f"v{k}" in data:
+        mesh_construction.TriangleMesh(emb, data[f"v{k}"], data[f"f{k}"])
+        k += 1
+    colors, xs, ys = data["colors"], data["x"], data["y"]
+    background = np.array([0.005, 0.006, 0.008], np.float32)
+    pool = ThreadPoolExecutor(2)
+    x = np.tile(xs, HEIGHT)[:, None]
+    y = np.repeat(ys, WIDTH)[:, None]
+    out.mkdir(parents=True, exist_ok=True)
+    for f, b in enumerate(data["bases"]):
+        o = (b[0] + x * b[1] + y * b[2]).astype(np.float32)
+        d = (b[3] + x * b[4] + y * b[5]).astype(np.float32)
+        n = len(o)
+        geom = np.empty(n, np.int32)
+        ng = np.empty((n, 3), np.float32)
+
+        def run(s):
+            r = emb.run(o[s:s + CHUNK], d[s:s + CHUNK], dists=1.0, output=1)
+            geom[s:s + CHUNK] = r["geomID"]
+            ng[s:s + CHUNK] = r["Ng"]
+
+        list(pool.map(run, range(0, n, CHUNK)))
+        hit = geom >= 0
+        nn = ng[hit] / np.linalg.norm(ng[hit], axis=1)[:, None]
+        dd = d[hit] / np.linalg.norm(d[hit], axis=1)[:, None]
+        lam = np.abs(np.einsum("ij,ij->i", nn, dd))
+        rgb = np.tile(background, (n, 1))
+        rgb[hit] = colors[geom[hit]] * (0.2 + 0.8 * lam)[:, None]
+        png = (np.clip(rgb, 0, 1) * 255 + 0.5).astype(np.uint8).reshape(HEIGHT, WIDTH, 3)
+        image = oiio.ImageOutput.create(str(out / f"frame_{f:04d}.png"))
+        image.open(str(out / f"frame_{f:04d}.png"), oiio.ImageSpec(WIDTH, HEIGHT, 3, "uint8"))
+        image.write_image(png)
+        image.close()
+    pool.shutdown()
+
+
+def timed(argv: list[str], env: dict) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(argv, check=True, env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    return time.perf_counter() - t0
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--frames", type=int, default=16)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "process.json")
+    ap.add_argument("--baseline", nargs=2, type=Path, metavar=("SCENE", "DIR"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.baseline:
+        baseline(*args.baseline)
+        return {}
+    import numpy as np
+    import yaml
+
+    from benchmarks.harness import cpu_record
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    ours, theirs = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        raw = config(args.frames)
+        cfg = tmp / "process.yaml"
+        cfg.write_text(yaml.safe_dump(raw))
+        export_scene(raw, tmp / "scene.npz")
+        render = [sys.executable, "-m", "projrender", "render", str(cfg), "-q", "--force", "--out"]
+        minimal = [sys.executable, "-m", "benchmarks.bench_process", "--baseline", str(tmp / "scene.npz")]
+        timed(render + [str(tmp / "warm")], env)  # numba's cache, the page cache
+        timed(minimal + [str(tmp / "warm_base")], env)
+        for r in range(args.rounds):
+            ours.append(timed(render + [str(tmp / f"ours{r}")], env))
+            theirs.append(timed(minimal + [str(tmp / f"base{r}")], env))
+        frames = sorted((tmp / "ours0").rglob("frame_*.png"))
+        assert len(frames) == args.frames, f"projrender wrote {len(frames)} frames"
+        assert len(list((tmp / "base0").glob("frame_*.png"))) == args.frames
+    ratios = [a / b for a, b in zip(ours, theirs)]
+    result = {"cpu": cpu_record(), "resolution": [WIDTH, HEIGHT], "frames": args.frames, "rounds": args.rounds,
+              "projrender_s": ours, "baseline_s": theirs, "ratio_per_round": ratios,
+              "ratio_median": float(np.median(ratios)), "goal_ratio": GOAL_RATIO,
+              "note": "whole processes, interpreter start included; numba's kernel cache warm"}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    cpu = result["cpu"]
+    print(f"CPU {cpu['model']} ({cpu['vector_bits']}-bit vectors, {cpu['cores']} cores), {args.frames} frames "
+          f"{WIDTH}x{HEIGHT}, whole processes:")
+    print(f"projrender {np.median(ours):.2f} s median ({min(ours):.2f}-{max(ours):.2f}); "
+          f"minimal embreex loop {np.median(theirs):.2f} s ({min(theirs):.2f}-{max(theirs):.2f})")
+    print(f"ratio {np.median(ratios):.2f}x median of {args.rounds} interleaved rounds "
+          f"(range {min(ratios):.2f}-{max(ratios):.2f}; goal <= {GOAL_RATIO}x)")
+    return result
+
+
+if __name__ == "__main__":
+    main()
