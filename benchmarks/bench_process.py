@@ -11,8 +11,9 @@
   and per-frame camera (exported before the clock starts), numpy rays
   from the camera's affine unprojection, embreex's one-ray API on two
   threads over 64 K-ray chunks, Lambert with a headlight, 8-bit
-  quantisation and a PNG per frame through the same writer: its whole
-  process too (interpreter start and imports included).
+  quantisation (``benchmarks.minimal``, as bench_spine's baseline) and a PNG
+  per frame through OpenImageIO at projrender's zlib level and row filter:
+  its whole process too (interpreter start and imports included).
 
 Rounds interleave the two (this kind of machine drifts); the ratio is the
 median of the per-round ratios. Goal (issue 24): projrender at most 0.5x.
@@ -34,7 +35,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_RATIO = 0.5
-WIDTH, HEIGHT, CHUNK = 1920, 1080, 1 << 16
+WIDTH, HEIGHT = 1920, 1080
 
 
 def config(frames: int) -> dict:
@@ -75,48 +76,33 @@ def export_scene(raw: dict, path: Path) -> None:
     np.savez(path, **arrays)
 
 
-def baseline(scene: Path, out: Path) -> None:
-    """The minimal loop (run as its own process)."""
+def baseline(scene: Path, out: Path, level: int, row_filter: int) -> None:
+    """The minimal loop (``benchmarks.minimal``), run as its own process; PNGs
+    at projrender's zlib ``level`` and ``row_filter``."""
     from concurrent.futures import ThreadPoolExecutor
 
     import numpy as np
     import OpenImageIO as oiio
-    from embreex import mesh_construction, rtcore_scene
+
+    from benchmarks import minimal
 
     data = np.load(scene)
-    emb = rtcore_scene.EmbreeScene(robust=True)
-    k = 0
-    while f"v{k}" in data:
-        mesh_construction.TriangleMesh(emb, data[f"v{k}"], data[f"f{k}"])
-        k += 1
-    colors, xs, ys = data["colors"], data["x"], data["y"]
-    background = np.array([0.005, 0.006, 0.008], np.float32)
+    count = sum(1 for key in data.files if key.startswith("v"))
+    emb = minimal.embree_scene([(data[f"v{k}"], data[f"f{k}"]) for k in range(count)])
     pool = ThreadPoolExecutor(2)
-    x = np.tile(xs, HEIGHT)[:, None]
-    y = np.repeat(ys, WIDTH)[:, None]
+    x = np.tile(data["x"], HEIGHT)[:, None]
+    y = np.repeat(data["y"], WIDTH)[:, None]
     out.mkdir(parents=True, exist_ok=True)
     for f, b in enumerate(data["bases"]):
         o = (b[0] + x * b[1] + y * b[2]).astype(np.float32)
         d = (b[3] + x * b[4] + y * b[5]).astype(np.float32)
-        n = len(o)
-        geom = np.empty(n, np.int32)
-        ng = np.empty((n, 3), np.float32)
-
-        def run(s):
-            r = emb.run(o[s:s + CHUNK], d[s:s + CHUNK], dists=1.0, output=1)
-            geom[s:s + CHUNK] = r["geomID"]
-            ng[s:s + CHUNK] = r["Ng"]
-
-        list(pool.map(run, range(0, n, CHUNK)))
-        hit = geom >= 0
-        nn = ng[hit] / np.linalg.norm(ng[hit], axis=1)[:, None]
-        dd = d[hit] / np.linalg.norm(d[hit], axis=1)[:, None]
-        lam = np.abs(np.einsum("ij,ij->i", nn, dd))
-        rgb = np.tile(background, (n, 1))
-        rgb[hit] = colors[geom[hit]] * (0.2 + 0.8 * lam)[:, None]
-        png = (np.clip(rgb, 0, 1) * 255 + 0.5).astype(np.uint8).reshape(HEIGHT, WIDTH, 3)
-        image = oiio.ImageOutput.create(str(out / f"frame_{f:04d}.png"))
-        image.open(str(out / f"frame_{f:04d}.png"), oiio.ImageSpec(WIDTH, HEIGHT, 3, "uint8"))
+        png = minimal.shade(emb, pool, o, d, data["colors"], (WIDTH, HEIGHT))
+        path = str(out / f"frame_{f:04d}.png")
+        spec = oiio.ImageSpec(WIDTH, HEIGHT, 3, "uint8")
+        spec.attribute("png:compressionLevel", level)
+        spec.attribute("png:filter", row_filter)
+        image = oiio.ImageOutput.create(path)
+        image.open(path, spec)
         image.write_image(png)
         image.close()
     pool.shutdown()
@@ -133,15 +119,17 @@ def main(argv=None) -> dict:
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--frames", type=int, default=16)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "process.json")
-    ap.add_argument("--baseline", nargs=2, type=Path, metavar=("SCENE", "DIR"), help=argparse.SUPPRESS)
+    ap.add_argument("--baseline", nargs=4, metavar=("SCENE", "DIR", "LEVEL", "FILTER"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.baseline:
-        baseline(*args.baseline)
+        scene, out, level, row_filter = args.baseline
+        baseline(Path(scene), Path(out), int(level), int(row_filter))
         return {}
     import numpy as np
     import yaml
 
     from benchmarks.harness import cpu_record
+    from projrender.output import images
 
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     ours, theirs = [], []
@@ -153,11 +141,12 @@ def main(argv=None) -> dict:
         export_scene(raw, tmp / "scene.npz")
         render = [sys.executable, "-m", "projrender", "render", str(cfg), "-q", "--force", "--out"]
         minimal = [sys.executable, "-m", "benchmarks.bench_process", "--baseline", str(tmp / "scene.npz")]
+        png = [str(images.PNG_COMPRESSION), str(images.PNG_FILTER_UP)]  # projrender's PNG settings
         timed(render + [str(tmp / "warm")], env)  # numba's cache, the page cache
-        timed(minimal + [str(tmp / "warm_base")], env)
+        timed(minimal + [str(tmp / "warm_base")] + png, env)
         for r in range(args.rounds):
             ours.append(timed(render + [str(tmp / f"ours{r}")], env))
-            theirs.append(timed(minimal + [str(tmp / f"base{r}")], env))
+            theirs.append(timed(minimal + [str(tmp / f"base{r}")] + png, env))
         frames = sorted((tmp / "ours0").rglob("frame_*.png"))
         assert len(frames) == args.frames, f"projrender wrote {len(frames)} frames"
         assert len(list((tmp / "base0").glob("frame_*.png"))) == args.frames

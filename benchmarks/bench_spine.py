@@ -35,8 +35,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
-from embreex import mesh_construction, rtcore_scene
 
+from benchmarks import minimal
 from projrender.batch import sweep as batch_sweep
 from projrender.output import images
 from projrender.pipeline import jobs, records as frame_records, renderer
@@ -60,39 +60,19 @@ def job_at_1080p(frames: int, out: Path) -> jobs.Job:
 
 
 class Baseline:
-    """The minimal loop: its own Embree scene over the same rebased vertices."""
+    """The minimal loop (``benchmarks.minimal``): its own Embree scene over the same rebased vertices."""
 
     def __init__(self, job: jobs.Job, out: Path):
         geometry, tracer = job.scene()
-        self.scene = rtcore_scene.EmbreeScene(robust=True)
-        for o in geometry.objects:
-            mesh_construction.TriangleMesh(self.scene, (o.vertices - tracer.origin).astype(np.float32),
-                                           o.faces.astype(np.int32))
+        self.scene = minimal.embree_scene([((o.vertices - tracer.origin).astype(np.float32), o.faces.astype(np.int32))
+                                           for o in geometry.objects])
         self.colors = np.array([o.color for o in geometry.objects], np.float32)
-        self.background = np.array([0.005, 0.006, 0.008], np.float32)
         self.size = job.config.image.width, job.config.image.height
         self.pool = ThreadPoolExecutor(2)
         self.out = out
 
     def frame(self, k: int, o: np.ndarray, d: np.ndarray) -> None:
-        n, chunk = len(o), 1 << 16
-        geom = np.empty(n, np.int32)
-        ng = np.empty((n, 3), np.float32)
-
-        def run(s):
-            r = self.scene.run(o[s:s + chunk], d[s:s + chunk], dists=1.0, output=1)
-            geom[s:s + chunk] = r["geomID"]
-            ng[s:s + chunk] = r["Ng"]
-
-        list(self.pool.map(run, range(0, n, chunk)))
-        hit = geom >= 0
-        nn = ng[hit] / np.linalg.norm(ng[hit], axis=1)[:, None]
-        dd = d[hit] / np.linalg.norm(d[hit], axis=1)[:, None]
-        lam = np.abs(np.einsum("ij,ij->i", nn, dd))
-        rgb = np.tile(self.background, (n, 1))
-        rgb[hit] = self.colors[geom[hit]] * (0.2 + 0.8 * lam)[:, None]
-        w, h = self.size
-        png = (np.clip(rgb, 0, 1) * 255 + 0.5).astype(np.uint8).reshape(h, w, 3)  # no transfer curve: minimal
+        png = minimal.shade(self.scene, self.pool, o, d, self.colors, self.size)
         images.write_png(self.out / f"base_{k:04d}.png", png)
 
 

@@ -58,23 +58,12 @@ def nonfinite_pixels(image: np.ndarray) -> int:
     return int((~np.isfinite(image)).any(axis=-1).sum())
 
 
-@numba.njit(nogil=True, cache=True)
-def _encode_lut(linear, scale, lut, out):
-    for i in range(linear.shape[0]):
-        x = linear[i]
-        if not x > 0.0:  # negative, zero or NaN
-            x = np.float32(0.0)
-        elif x > 1.0:
-            x = np.float32(1.0)
-        out[i] = lut[np.uint16(x * scale + np.float32(0.5))]
-
-
 def encode_lut(linear: np.ndarray, lut: np.ndarray) -> np.ndarray:
     """lut[uint16(clip(x, 0, 1) (len(lut) - 1) + 0.5)] of every value of a
     float32 array (any shape; NaN as 0). Returns ``lut``'s dtype, same shape."""
-    flat = np.ascontiguousarray(linear, np.float32).reshape(-1)
+    flat = np.ascontiguousarray(linear, np.float32).reshape(1, -1)  # one row: ``encode_into``'s kernel
     out = np.empty(flat.shape, lut.dtype)
-    _encode_lut(flat, np.float32(len(lut) - 1), lut, out)
+    _encode_into(flat, np.float32(len(lut) - 1), lut, out, 0, 0)
     return out.reshape(np.shape(linear))
 
 
@@ -92,8 +81,9 @@ def compose(parts: list, size: tuple[int, int]) -> np.ndarray:
 
 @numba.njit(nogil=True, cache=True)
 def _encode_into(linear, scale, lut, out, y0, x0):
-    """_encode_lut of the rows of ``linear`` into ``out[y0 + r, x0 + j]``;
-    returns whether any value was NaN or inf (x - x is 0 only for finite x)."""
+    """lut[uint16(clip(x, 0, 1) scale + 0.5)] (NaN as 0) of the rows of
+    ``linear`` into ``out[y0 + r, x0 + j]``; returns whether any value was
+    NaN or inf (x - x is 0 only for finite x)."""
     found = False
     for r in range(linear.shape[0]):
         row = out[y0 + r]

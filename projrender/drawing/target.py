@@ -37,9 +37,8 @@ MAX_SLOPE = 8.0
 #: Drawing is serialised per process: one panel's kernels at a time, each
 #: spread over the band threads (``over_bands``).
 _KERNEL_LOCK = threading.RLock()
-#: The band threads: a pool per process, and how many of them this (calling) thread's draws use.
+#: How many band threads this (calling) thread's draws use.
 _BANDS = threading.local()
-_POOL: list = []
 
 
 def use_threads(n: int) -> None:
@@ -59,17 +58,20 @@ def over_bands(kernel, count: int, *args) -> None:
     if threads <= 1:
         kernel(*args, 0, count)
         return
-    if not _POOL:
-        from concurrent.futures import ThreadPoolExecutor
-
-        _POOL.append(ThreadPoolExecutor(max_workers=max(1, (os.cpu_count() or 2) - 1),
-                                        thread_name_prefix="projrender-bands"))
     cuts = [count * i // threads for i in range(threads + 1)]
     runs = [(a, b) for a, b in zip(cuts, cuts[1:]) if b > a]
-    futures = [_POOL[0].submit(kernel, *args, a, b) for a, b in runs[:-1]]
+    futures = [_band_pool().submit(kernel, *args, a, b) for a, b in runs[:-1]]
     kernel(*args, *runs[-1])
     for future in futures:
         future.result()
+
+
+@functools.lru_cache(maxsize=1)
+def _band_pool():
+    """The band threads, one pool per process (the calling thread is the last band's)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    return ThreadPoolExecutor(max_workers=max(1, (os.cpu_count() or 2) - 1), thread_name_prefix="projrender-bands")
 
 
 def serialised(fn):

@@ -30,17 +30,12 @@ import numpy as np
 
 from ..maths.camera import Camera
 from . import pixelops, raster
-from .clip import perspective_parameter
-from .target import Target, _bias_kernel
+from .target import Target
 
 #: Set to 0 to never start the process (every kernel compiles in the render itself).
 WARM_ENV = "PROJRENDER_WARM_KERNELS"
-#: The kernels ``exercise`` compiles.
-KERNELS = (raster._triangles_kernel, raster._segments_kernel, raster._discs_kernel, raster._box_down, _bias_kernel,
-           perspective_parameter, pixelops._over, pixelops._encode_lut, pixelops._encode_into,
-           pixelops._any_nonfinite)
 #: While these (the two largest, which nearly every frame's overlays use) have no cache index, the cache
-#: is cold. Not every kernel: a render that never made a figure has no ``_encode_lut`` and is not cold.
+#: is cold. Not every kernel: a render that never shrank a texture has no ``_box_down`` and is not cold.
 COLD_WHEN_MISSING = (raster._segments_kernel, raster._triangles_kernel)
 #: How long ``ready`` waits for the process at most (s): a stalled compile costs the render this, no more.
 READY_TIMEOUT_S = 120.0
@@ -72,9 +67,7 @@ def exercise() -> None:
     rgb, alpha = np.zeros((12, 16, 3), np.float32), np.zeros((12, 16), np.float32)
     image = pixelops.over(rgb, alpha, np.zeros(3, np.float32))
     pixelops.nonfinite_pixels(image)
-    lut = np.zeros(1 << 16, np.uint8)
-    pixelops.encode_lut(image, lut)
-    pixelops.encode_into(image, lut, np.zeros((12, 16, 3), np.uint8), 0, 0)
+    pixelops.encode_into(image, np.zeros(1 << 16, np.uint8), np.zeros((12, 16, 3), np.uint8), 0, 0)
 
 
 def cold() -> bool:

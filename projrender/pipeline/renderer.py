@@ -221,11 +221,10 @@ def encode_frame(frame: Frame, bit_depth: int = 8) -> np.ndarray:
     the frame and the first part (panel, or the label strip) that has any."""
     encoded, bad = encode_parts(frame.parts, frame.size, bit_depth)
     if bad:
-        names = [*frame.panels, "label strip"]
-        part = frame.parts[bad[0]][2]
-        what = f"panel {names[bad[0]]}" if bad[0] < len(frame.panels) else names[-1]
-        raise NonFiniteColour(f"frame {frame.index}, {what}: {nonfinite_pixels(part)} non-finite pixels "
-                              f"(NaN or inf) in the colour buffer")
+        i = bad[0]
+        what = f"panel {list(frame.panels)[i]}" if i < len(frame.panels) else "label strip"  # the parts' order
+        raise NonFiniteColour(f"frame {frame.index}, {what}: {nonfinite_pixels(frame.parts[i][2])} non-finite "
+                              f"pixels (NaN or inf) in the colour buffer")
     return encoded
 
 
