@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import copy
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -128,10 +127,10 @@ def main(argv=None) -> dict:
     import numpy as np
     import yaml
 
-    from benchmarks.harness import cpu_record
+    from benchmarks.harness import cpu_record, process_env
     from projrender.output import images
 
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env = process_env(PYTHONPATH=str(ROOT))
     ours, theirs = [], []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

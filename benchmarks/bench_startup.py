@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -31,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.harness import cpu_record
+from benchmarks.harness import cpu_record, process_env
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_COLD_OVER_WARM, GOAL_FIRST_RAY_S = 2.5, 0.6
@@ -79,7 +78,7 @@ print(json.dumps({"import_s": imported - start, "first_ray_s": (first[0] if firs
 
 
 def run(cache: Path, out: Path, helper: bool = True) -> dict:
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PROJRENDER_WARM_KERNELS": "1" if helper else "0"}
+    env = process_env(NUMBA_CACHE_DIR=str(cache), PROJRENDER_WARM_KERNELS="1" if helper else "0")
     done = subprocess.run([sys.executable, "-c", PROBE, json.dumps(CONFIG), str(out)], env=env, check=True,
                           capture_output=True, text=True, cwd=ROOT)
     return json.loads(done.stdout.strip().splitlines()[-1])

@@ -15,11 +15,18 @@ Three tracers in interleaved rounds (this machine's speed drifts by
 * embree: the one-ray backend (rays built by numpy, embreex's run);
 * native W: the same scene, rays and tiles, rtcIntersectW from C at each
   packet width W (benchmarks/native/packets.c, compiled here with gcc against
-  the same library; skipped, and said so, where there is no C compiler).
+  the same library; skipped, and said so, where there is no C compiler),
+  intersecting and counting hits only: the library's limit;
+* native W work: the same C loop doing the work packets does with each ray
+  as well (directions kept, edge ties traced again one ray at a time, t, ids
+  and Ng written per band, the band's t and ids copied into frame arrays):
+  the limit of the backend's job, so packets over it is what Python and
+  numba cost.
 
 Goals: packets >= 45 Mrays/s (issue 14, on an AVX-512 Xeon); packets at
-least 0.9 of the fastest native width (issue 24). The CPU (model, AVX-512 /
-AVX2, vector width) is recorded with the numbers.
+least 0.9 of the fastest native width doing the same work (issue 24). Both
+ratios are recorded. The CPU (model, AVX-512 / AVX2, vector width) is
+recorded with the numbers.
 
     python3 -m benchmarks.bench_tracer [--rounds R] [--out benchmarks/results/tracer.json]
 """
@@ -51,7 +58,9 @@ REPEATS = 5  # per round, best taken
 
 def build_native(tmp: Path, tracer: PacketTracer, camera) -> list[str] | None:
     """Compile packets.c and write its scene file; the command without its
-    packet width (append 4, 8 or 16), or None without a compiler."""
+    packet width and loop (append 4, 8 or 16, then 0 to intersect only or 1
+    for the backend's work, then optionally a file for the frame's hits), or
+    None without a compiler."""
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         return None
@@ -68,7 +77,7 @@ def build_native(tmp: Path, tracer: PacketTracer, camera) -> list[str] | None:
         fh.write(camera.ray_bases(tracer.origin, np.float32).tobytes())
         xs, ys = camera.sample_ndc(None, None, np.float32)
         fh.write(np.ascontiguousarray(xs.ravel()).tobytes() + np.ascontiguousarray(ys.ravel()).tobytes())
-    return [str(exe), str(tmp / "scene.bin"), str(WIDTH), str(HEIGHT), str(THREADS), str(REPEATS)]
+    return [str(exe), str(tmp / "scene.bin"), str(camera.width), str(camera.height), str(THREADS), str(REPEATS)]
 
 
 def main():
@@ -84,7 +93,8 @@ def main():
     for name, tracer in tracers.items():  # warm-up: compile, commit
         hits[name] = int((harness.trace_camera(tracer, camera)[1] >= 0).sum())
     assert hits["packets"] == hits["embree"]
-    widths = [f"native {w}" for w in packets.WIDTHS]
+    loops = [(f"native {w}{' work' if work else ''}", w, work) for work in (0, 1) for w in packets.WIDTHS]
+    widths = [name for name, _, _ in loops]
     mrays = {name: [] for name in (*tracers, *widths)}
     with tempfile.TemporaryDirectory() as tmp:
         native = build_native(Path(tmp), tracers["packets"], camera)
@@ -92,16 +102,17 @@ def main():
             for name, tracer in tracers.items():
                 seconds, _ = harness.best_time(lambda: harness.trace_camera(tracer, camera), REPEATS)
                 mrays[name].append(rays / seconds / 1e6)
-            for w, name in zip(packets.WIDTHS, widths) if native is not None else ():
-                seconds, native_hits = subprocess.run(native + [str(w)], check=True, capture_output=True,
-                                                      text=True).stdout.split()
+            for name, w, work in loops if native is not None else ():
+                seconds, native_hits = subprocess.run(native + [str(w), str(work)], check=True,
+                                                      capture_output=True, text=True).stdout.split()
                 assert int(native_hits) == hits["packets"], "the C loop traced other rays"
                 mrays[name].append(rays / float(seconds) / 1e6)
     if native is None:
         for name in widths:
             del mrays[name]
-    else:  # per round, the fastest native width
-        mrays["native"] = [max(mrays[name][r] for name in widths) for r in range(args.rounds)]
+    else:  # per round, the fastest native width, of each loop
+        for key, work in (("native", 0), ("native work", 1)):
+            mrays[key] = [max(mrays[name][r] for name, _, w in loops if w == work) for r in range(args.rounds)]
     median = {k: float(np.median(v)) for k, v in mrays.items()}
     result = {
         "scene": "W: icosphere of 20,480 triangles over a ground quad", "resolution": [WIDTH, HEIGHT],
@@ -114,18 +125,20 @@ def main():
     }
     if "native" in mrays:
         result["packets_over_native"] = [a / b for a, b in zip(mrays["packets"], mrays["native"])]
-        result["goal_of_native"] = GOAL_OF_NATIVE
+        result["packets_over_native_work"] = [a / b for a, b in zip(mrays["packets"], mrays["native work"])]
+        result["goal_of_native_work"] = GOAL_OF_NATIVE
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     for k, v in mrays.items():
-        print(f"{k:8s} {median[k]:6.1f} Mrays/s median, {max(v):6.1f} best ({args.rounds} rounds, {THREADS} threads)")
+        print(f"{k:14s} {median[k]:6.1f} Mrays/s median, {max(v):6.1f} best ({args.rounds} rounds, {THREADS} threads)")
     cpu = result["cpu"]
     print(f"CPU {cpu['model']} ({cpu['vector_bits']}-bit vectors, AVX2 {cpu['avx2']}, AVX-512 "
           f"{'yes' if cpu['avx512'] else 'no'}); native packet widths {result['native_widths']}, "
           f"packets traces {result['packet_width']} wide")
     print(f"packets / embree {np.median(result['packets_over_embree']):.2f}x median"
-          + (f"; packets / fastest native {np.median(result['packets_over_native']):.2f} median "
-             f"(goal >= {GOAL_OF_NATIVE})" if "native" in mrays else
+          + (f"; packets / fastest native doing the same work {np.median(result['packets_over_native_work']):.2f}"
+             f" median (goal >= {GOAL_OF_NATIVE}); / fastest native intersecting only "
+             f"{np.median(result['packets_over_native']):.2f}" if "native" in mrays else
              "; no C compiler: the native limit was not measured")
           + f"; goal >= {GOAL_MRAYS:g} Mrays/s")
 

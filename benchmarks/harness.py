@@ -6,6 +6,7 @@ benchmarks.bench`` runs every category (``bench.py`` lists them); the
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +36,17 @@ class Point:
     default: bool = False
     extra: dict = field(default_factory=dict)
     pareto: bool = False
+
+
+def process_env(**extra: str) -> dict:
+    """The environment for a measured process: this one's, with ``extra``,
+    and with Python's bytecode cache on (PYTHONDONTWRITEBYTECODE removed: a
+    sandbox or CI may set it, a user's install has its .pyc files, and
+    without them every import compiles projrender's modules from source,
+    about 0.3 s a process here)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(extra)
+    return env
 
 
 def cpu_record() -> dict:

@@ -1,13 +1,18 @@
-"""The benchmark harness (python3 -m benchmarks.bench --quick), and the tessellation rule's accuracy claim."""
+"""The benchmark harness (python3 -m benchmarks.bench --quick), the tracer bench's
+native C loops, and the tessellation rule's accuracy claim."""
 
 import csv
 import json
 import math
+import shutil
+import subprocess
 
+import numpy as np
 import pytest
 
-from benchmarks import bench, harness
+from benchmarks import bench, bench_tracer, harness
 from projrender.output.formats import mp4 as mp4_format
+from projrender.tracing.packets import PacketTracer, library
 
 CATEGORIES = ("tessellation", "samples", "hit precision", "antialiasing", "cost growth: rays",
               "cost growth: triangles", "tracer", "png", "exr", "mp4")
@@ -75,3 +80,29 @@ def test_automatic_tessellation_keeps_the_silhouette_within_a_quarter_pixel():
     cam = harness.sphere_camera(1920, 1080)
     tracer, _, _ = harness.sphere_tracer(32, cam)
     assert harness.silhouette_error_px(tracer, cam, 1.0) > 1.0
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
+                    reason="no C compiler: the bench measures no native loop either (.ci/run installs gcc)")
+def test_native_work_loop_writes_the_hits_the_packets_backend_writes(tmp_path):
+    """bench_tracer's "native W work" loop is packets' job done in C: its
+    frame arrays (t as float64, geometry and triangle ids, misses inf and -1)
+    equal the harness's from the packets backend bit for bit, at every
+    native width, so the ratio against it measures what Python and numba
+    cost and nothing else."""
+    meshes, camera = harness.w_scene(), harness.w_camera(96, 54)
+    n = camera.width * camera.height
+    for width in library().native_widths:
+        tracer = PacketTracer(meshes, threads=2, width=width)
+        command = bench_tracer.build_native(tmp_path, tracer, camera)
+        expected = harness.trace_camera(tracer, camera)
+        assert (expected[1] >= 0).any() and (expected[1] < 0).any()  # hits and misses both
+        subprocess.run(command + [str(width), "1", str(tmp_path / "hits.bin")], check=True, capture_output=True)
+        raw = (tmp_path / "hits.bin").read_bytes()
+        assert len(raw) == 16 * n
+        t = np.frombuffer(raw[:8 * n], np.float64)
+        geom = np.frombuffer(raw[8 * n:12 * n], np.int32)
+        prim = np.frombuffer(raw[12 * n:], np.int32)
+        assert np.array_equal(t, expected[0]) and np.array_equal(geom, expected[1])
+        assert np.array_equal(prim, expected[2])
+        tracer.close()

@@ -7,7 +7,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 
 class SceneError(ValueError):
@@ -63,6 +62,8 @@ def load_mesh_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
     problem = mesh_file_problem(path)
     if problem is not None:
         raise SceneError(problem)
+    import trimesh  # here, not at the top: a scene of analytic shapes never needs it (80 ms of imports)
+
     try:
         loaded = trimesh.load_scene(str(path), process=False)
         mesh = loaded.to_mesh()

@@ -23,6 +23,8 @@ is linear light; PNG frames are sRGB-encoded again on the way out.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from .tolerances import PARALLEL_TOLERANCE
 
@@ -60,14 +62,18 @@ def raster_from_ndc(ndc: np.ndarray, width: int, height: int) -> np.ndarray:
     return out
 
 
+@lru_cache(maxsize=16)
 def pixel_centres_ndc(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
     """ndc of the pixel centres along each axis.
 
     Returns x_n : (W,) float64 for columns 0..W-1 and y_n : (H,) float64 for
-    rows 0..H-1 (row 0 at the top, so y_n decreases down the image).
+    rows 0..H-1 (row 0 at the top, so y_n decreases down the image), both
+    read-only: they are computed once per size (every band of every frame
+    asks for them; 55 us a call at 1920x1080).
     """
     xs = ndc_from_raster(np.column_stack([np.arange(width) + 0.5, np.zeros(width)]), width, height)[:, 0]
     ys = ndc_from_raster(np.column_stack([np.zeros(height), np.arange(height) + 0.5]), width, height)[:, 1]
+    xs.flags.writeable = ys.flags.writeable = False
     return xs, ys
 
 

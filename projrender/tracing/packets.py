@@ -44,6 +44,7 @@ from __future__ import annotations
 import ctypes
 import importlib.util
 import os
+import threading
 import weakref
 from functools import lru_cache
 from pathlib import Path
@@ -410,6 +411,7 @@ class PacketTracer(RebasedTracer):
         self._arguments = aligned_words(16, np.uint32)  # RTCIntersectArguments, zeroed: no context or callbacks
         self._arguments[0] = _RAY_QUERY_FLAG_COHERENT
         self._arguments[1] = _FEATURE_FLAG_ALL
+        self._local = threading.local()  # each thread's scratch (_scratch)
 
     def close(self):
         super().close()
@@ -423,9 +425,13 @@ class PacketTracer(RebasedTracer):
         return self.library.intersect[self.width], self.library.intersect1, self._scene, self._arguments.ctypes.data
 
     def _scratch(self):
-        """Per-call scratch (calls run on several threads): a packet, a single ray, the lane mask."""
-        return (aligned_words(PACKET_WORDS), aligned_words(ONE_RAY_WORDS),
-                aligned_words(self.width, np.int32))
+        """This thread's scratch (calls run on several threads, one at a time on
+        each): a packet, a single ray, the lane mask; made on a thread's first call."""
+        scratch = getattr(self._local, "scratch", None)
+        if scratch is None:
+            scratch = self._local.scratch = (aligned_words(PACKET_WORDS), aligned_words(ONE_RAY_WORDS),
+                                             aligned_words(self.width, np.int32))
+        return scratch
 
     @staticmethod
     def _outputs(n: int):
