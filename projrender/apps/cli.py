@@ -6,6 +6,7 @@ and exits with status 2, without a traceback and without writing anything.
 
 from __future__ import annotations
 
+import errno
 import logging
 import math
 import os
@@ -256,6 +257,39 @@ def explore(folder, threads, wait, quiet):
         _fail(str(exc), EXIT_FAILED)
     if not quiet:
         click.echo(f"explorer: {index}")
+
+
+#: Where ``serve`` listens unless told: this machine only, a port of its own.
+SERVE_HOST, SERVE_PORT = "127.0.0.1", 8765
+
+
+@main.command()
+@click.argument("config", type=click.Path(path_type=Path), shell_complete=_complete_config)
+@click.option("--port", type=click.IntRange(0, 65535), default=SERVE_PORT, show_default=True,
+              help="The port to listen on (0: any free one).")
+@click.option("--host", default=SERVE_HOST, show_default=True,
+              help="The address to listen on; anything but 127.0.0.1 lets other machines in (the token still "
+                   "guards every request).")
+@click.option("--threads", type=click.IntRange(1, options.MAX_THREADS), help="Tracing threads (default: all cores).")
+def serve(config, port, host, threads):
+    """Serve CONFIG live: a page that renders it on demand as its controls move.
+
+    Prints the page's URL (with its token); re-renders when CONFIG or its
+    meshes are saved; Ctrl-C stops it (exit status 130)."""
+    from ..live.server import serve as serve_config
+
+    _setup_logging()
+    try:
+        serve_config(config, host, port, threads, lambda url: click.echo(f"serving {config} at {url}"))
+    except KeyboardInterrupt:
+        click.echo("stopped", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except ConfigError as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        if exc.errno == errno.EADDRINUSE:
+            _fail(f"--port {port}: the port is in use on {host} (another server?); give another, or --port 0")
+        _fail(f"--host {host} --port {port}: cannot listen there: {exc.strerror or exc}")
 
 
 @main.command()

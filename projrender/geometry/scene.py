@@ -62,6 +62,7 @@ class SceneObject:
     color: np.ndarray  # (3,) float64, linear RGB
     index: int = 0  # position in the YAML list (the object_id AOV)
     segments: int | None = None  # tessellation used, for analytic shapes
+    tolerance: float | None = None  # the chord tolerance it was tessellated to (object units), for analytic shapes
 
 
 @dataclass
@@ -189,15 +190,18 @@ def shape_triangles(shape: str, params: Mapping, tolerance: float) -> int:
 
 
 def check_triangles(objects: Sequence[Mapping], views: Sequence[Camera], limit: int,
-                    tolerance_px: float = CHORD_TOLERANCE_PX) -> None:
+                    tolerance_px: float = CHORD_TOLERANCE_PX, pinned: Sequence[float | None] | None = None) -> None:
     """SceneError, before any is built, when the analytic shapes'
-    tessellation for ``views`` needs more than ``limit`` triangles (limits.triangles)."""
+    tessellation for ``views`` (or the ``pinned`` tolerances) needs more
+    than ``limit`` triangles (limits.triangles)."""
     counts = {}
     for index, obj in enumerate(objects):
         if obj.get("shape"):
-            origin = np.asarray(obj.get("center") or obj.get("translate") or (0.0, 0.0, 0.0), dtype=np.float64)
-            counts[_label(obj, index)] = shape_triangles(obj["shape"], obj, _object_tolerance(obj, origin, views,
-                                                                                              tolerance_px))
+            tol = pinned[index] if pinned is not None and pinned[index] is not None else None
+            if tol is None:
+                origin = np.asarray(obj.get("center") or obj.get("translate") or (0.0, 0.0, 0.0), dtype=np.float64)
+                tol = _object_tolerance(obj, origin, views, tolerance_px)
+            counts[_label(obj, index)] = shape_triangles(obj["shape"], obj, tol)
     total = sum(counts.values())
     if total > limit:
         largest = sorted(counts.items(), key=lambda kv: -kv[1])[:3]
@@ -208,7 +212,8 @@ def check_triangles(objects: Sequence[Mapping], views: Sequence[Camera], limit: 
 
 
 def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: Path = Path("."),
-                tolerance_px: float = CHORD_TOLERANCE_PX, max_triangles: int | None = None) -> SceneGeometry:
+                tolerance_px: float = CHORD_TOLERANCE_PX, max_triangles: int | None = None,
+                pinned: Sequence[float | None] | None = None) -> SceneGeometry:
     """Turn the YAML object list into world-space meshes.
 
     objects : mappings with 'shape' or 'mesh' and the placement keys (center
@@ -219,24 +224,31 @@ def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: P
     ``translate`` moves the object's origin; ``center`` moves the object so
     that the centre of the bounding box of its world vertices (after rotate,
     scale and the dropping of bad faces) is exactly ``center``.
-    ``max_triangles``: check_triangles first (limits.triangles).
+    ``max_triangles``: check_triangles first (limits.triangles). ``pinned``:
+    per object, the chord tolerance (object units) to tessellate it to
+    instead of the one the views ask for (``pinned.tessellation``; None
+    entries: from the views); each object records the one it was built with.
     """
     if max_triangles is not None:
-        check_triangles(objects, views, max_triangles, tolerance_px)
+        check_triangles(objects, views, max_triangles, tolerance_px, pinned)
     out, warnings = [], []
     for index, obj in enumerate(objects):
         label = _label(obj, index)
         center = None if obj.get("center") is None else np.asarray(obj["center"], dtype=np.float64)
         translate = np.asarray(obj.get("translate") or (0.0, 0.0, 0.0), dtype=np.float64)
         m = world_from_object(translate, obj.get("rotate", (0, 0, 0)), obj.get("scale", 1.0))
-        segments = None
-        if obj.get("shape"):
+        segments = tol = None
+        if obj.get("shape") and pinned is not None and pinned[index] is not None:
+            tol = float(pinned[index])
+            vertices, faces, segments = _placed_shape(obj, m, tol)
+        elif obj.get("shape"):
             tol = _object_tolerance(obj, translate if center is None else center, views, tolerance_px)
             vertices, faces, segments = _placed_shape(obj, m, tol)
             if center is not None:  # the origin is off the bbox centre (a turned cone): tessellate where it lands
                 with np.errstate(invalid="ignore", over="ignore"):
                     landed = _object_tolerance(obj, center - bbox_centre(vertices), views, tolerance_px)
                 if not math.isclose(landed, tol, rel_tol=SAME_TOLERANCE_RTOL):
+                    tol = landed
                     vertices, faces, segments = _placed_shape(obj, m, landed)
             if segments == MAX_SEGMENTS:
                 warnings.append(f"{label}: tessellation capped at {MAX_SEGMENTS} segments; "
@@ -259,7 +271,7 @@ def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: P
                 continue
         if len(faces):
             color = spaces.srgb_to_linear(obj["color"])  # YAML colours are sRGB-encoded
-            out.append(SceneObject(label, vertices, faces, color, index, segments))
+            out.append(SceneObject(label, vertices, faces, color, index, segments, tol))
     if not out:
         warnings.append("the scene is empty: frames show the background only")
     for w in warnings:

@@ -86,9 +86,18 @@ class Job:
         if self._geometry is None:
             objects = [o.model_dump() for o in self.config.scene.objects]
             views = self.views()
-            geometry = build_scene(objects, views, self.base_dir, max_triangles=self.config.limits.triangles)
-            self._geometry = (geometry, float32_frame(geometry, views))
+            geometry = build_scene(objects, views, self.base_dir, max_triangles=self.config.limits.triangles,
+                                   pinned=self.config.pinned.tessellation)
+            origin = self.config.pinned.origin
+            self._geometry = (geometry, float32_frame(geometry, views) if origin is None
+                              else np.asarray(origin, np.float64))
         return self._geometry[0]
+
+    @property
+    def frame_origin(self) -> np.ndarray:
+        """The origin (3,) float64 of the float32 frame the tracer works in (``geometry.frame32``)."""
+        self.geometry()
+        return self._geometry[1]
 
     def tracer(self) -> Tracer:
         """The scene's tracer (``trace.backend``), built once per process on first use."""

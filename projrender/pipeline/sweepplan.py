@@ -48,12 +48,27 @@ LESSON_DELTA = 1e-3
 def label_plan(job: Job, render: Callable[[Config, int], object]) -> dict[str, PanelPlan]:
     """The sweep's plan ({panel: PanelPlan}) of ``job`` (or of the job it shares
     its scene with), computed on first use: ``render(cfg, k)`` renders frame
-    k's config (a Frame), without a plan."""
+    k's config (a Frame), without a plan. A config that pins it
+    (``pinned.labels``) has that plan (a panel it leaves out: none)."""
+    given = job.config.pinned.labels
+    if given is not None:
+        return pinned_plan(given)
     owner = job._plan_of or job
     if owner._label_plan is None:
         owner._label_plan = {}  # the sample frames render without one
         owner._label_plan = _plan(owner, owner.frames, render)
     return owner._label_plan
+
+
+def pinned_plan(given: dict) -> dict[str, PanelPlan]:
+    """{panel: PanelPlan} of ``pinned.labels`` (schema.pinned.PinnedPanel each)."""
+    return {name: PanelPlan(dict(p.corners), {}, tuple(p.strip), p.eye_side) for name, p in given.items()}
+
+
+def plan_record(plan: dict[str, PanelPlan]) -> dict:
+    """What ``pinned.labels`` takes for ``plan`` (the inverse of pinned_plan)."""
+    return {name: {"corners": dict(p.corners), "strip": list(p.strip), "eye_side": p.eye_side}
+            for name, p in plan.items()}
 
 
 def frames_plan(job: Job, frames: list[Config], render: Callable[[Config, int], object]) -> dict[str, PanelPlan]:

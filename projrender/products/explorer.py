@@ -46,9 +46,7 @@ STATIC_FILES = ("explorer.js", "explorer.css")
 #: Layer name -> the overlay setting (a path into config_data) that draws it
 #: (the schema's layers and the opt-in overlays), in the page's order: the
 #: first on top when patches overlap. The title block ("labels") carries O too.
-LAYERS = {name: ("overlay", *overlay.LAYERS[name]) if name in overlay.LAYERS else ("overlay", name, "show")
-          for name in ("rays", "markers", "probes", "view_volume", "image_plane", "virtual_eye", *overlay.OPT_IN,
-                       "labels", "matrix")}
+LAYERS = {name: ("overlay", *path) for name, path in overlay.TOGGLES.items()}
 #: What data.js begins with (the numbers follow as JSON).
 DATA_PREFIX = "window.PROJRENDER_EXPLORER = "
 #: Ray record keys the page shows (the sidecar's, see README "Outputs").

@@ -28,6 +28,7 @@ from .output import OutputConfig
 from .overlay import OverlayConfig
 from . import panels as panel_options
 from .panels import DepthPanelConfig, NdcPanelConfig
+from .pinned import PinnedConfig
 from .scene import SceneConfig
 from .sweep import SweepConfig
 from .theme import ThemeConfig, themed_defaults
@@ -128,6 +129,9 @@ class Config(Strict):
     limits: LimitsConfig = Field(LimitsConfig(), description="Resource ceilings.")
     theme: ThemeConfig = Field(ThemeConfig(), description="Colours of the text, the backdrops and the overlays: "
                                                           "a theme's name or a mapping.")
+    pinned: PinnedConfig = Field(PinnedConfig(), description="Sweep-level choices (the tessellation, the label "
+                                                             "corners) given instead of made from the sweep; "
+                                                             "written by `projrender serve`.")
 
     @model_validator(mode="before")
     @classmethod
@@ -168,6 +172,17 @@ class Config(Strict):
         for i, k in enumerate(self.figure.frames or [] if self.figure is not None else []):
             if k >= self.sweep.frames:
                 raise ValueError(f"figure.frames[{i}]: frame {k} is not in the sweep (0 to {self.sweep.frames - 1})")
+        return self
+
+    @model_validator(mode="after")
+    def _pinned(self):
+        pinned = self.pinned.tessellation
+        if pinned is not None and len(pinned) != len(self.scene.objects):
+            raise ValueError(f"pinned.tessellation: {len(pinned)} entries for {len(self.scene.objects)} scene "
+                             f"objects; give one per object")
+        for name in self.pinned.labels or {}:
+            if name not in self.panels:
+                raise ValueError(f"pinned.labels.{name}: not a panel (panels: {', '.join(self.panels)})")
         return self
 
     @model_validator(mode="after")

@@ -291,6 +291,12 @@ DRAWN_WITH = {"markers": "rays", "probes": "rays"}
 #: what they draw is part of the text's layout when they are shown (their
 #: lines under a label need its backdrop), so switching one moves labels.
 OPT_IN = ("vanishing", "edges")
+#: Every layer a page switches (the explorer's, the live server's), in the
+#: order it lists them, each the dotted config key under ``overlay`` that
+#: switches it ("labels": the titles; "matrix": the live matrix).
+TOGGLES = {name: (*LAYERS[name],) if name in LAYERS else (name, "show")
+           for name in ("rays", "markers", "probes", "view_volume", "image_plane", "virtual_eye", *OPT_IN,
+                        "labels", "matrix")}
 
 
 def drawn_layers(overlay: OverlayConfig) -> frozenset[str]:

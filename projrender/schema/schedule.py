@@ -27,7 +27,7 @@ EASE_FUNCTIONS = {
 
 #: Top-level sections that cannot change from frame to frame.
 FIXED_SECTIONS = ("sweep", "image", "output", "name", "panels", "layout", "trace", "figure", "executor",
-                  "scheduler", "workers", "limits")
+                  "scheduler", "workers", "limits", "pinned")
 
 
 def frame_parameter(k: int, frames: int) -> float:

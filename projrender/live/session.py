@@ -1,0 +1,138 @@
+"""One loaded config for ``projrender serve``: its scene and tracer built
+once, the sweep's choices pinned, and a state rendered on demand.
+
+A state's picture is ``render_config`` of the state's config
+(``live.state``) with the loaded job's geometry and tracer (the pins make
+the state's geometry the same as the loaded one's), encoded as the batch
+encodes a frame: ``projrender.frame`` of the state's YAML gives the same
+pixels. A draft is the same state at DRAFT_SCALE of each side (lengths
+scaled alike), for the frames sent while a control is dragged.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..pipeline.jobs import Job, load_job
+from ..pipeline.renderer import encode_frame, render_config
+from ..pipeline.sweepplan import label_plan, plan_record
+from ..schema.config import Config, validate
+from ..schema.overlay import drawn_layers
+from ..schema.schedule import frame_parameter
+from ..schema.theme import THEMES
+from . import state as live_state
+
+#: A draft's size: this share of each side of the exact picture.
+DRAFT_SCALE = 0.5
+#: Job properties computed from the geometry alone: a state's job takes the loaded job's.
+GEOMETRIC = ("edge_sets", "bounds", "_auto_directions")
+
+
+@dataclass
+class Picture:
+    """A rendered state: its sRGB pixels ((h, w, 3) uint8) and what the page
+    needs to know of it (panel boxes, camera poses, the state's YAML)."""
+
+    pixels: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+
+class Session:
+    """The config at ``path`` loaded (ConfigError if it is bad), its scene
+    built, its pins computed; ``render`` draws a state. Renders are
+    serialised (they share the tracer's threads)."""
+
+    def __init__(self, path: Path, threads: int | None = None):
+        self.path = Path(path)
+        self.job = load_job(self.path, Path("."), threads)
+        self.base: Config = self.job.config
+        self.raw: dict = self.job.raw
+        self.pins = self._pins()
+        self._lock = threading.Lock()
+
+    def _pins(self) -> dict:
+        """The sweep's choices as config keys (``live.state.state_raw``'s pins)."""
+        job, base = self.job, self.base
+        tolerances = [None] * len(base.scene.objects)
+        for obj in job.geometry().objects:
+            tolerances[obj.index] = obj.tolerance
+        plan = label_plan(job, lambda c, k: render_config(job, c, k, plan=False))
+        pins: dict = {"pinned": {"tessellation": tolerances, "origin": [float(x) for x in job.frame_origin],
+                                 "labels": plan_record(plan)}}
+        if job.ray_range is not None:  # the sweep's colour scale of the rays
+            pins["overlay.rays.range"] = [float(x) for x in job.ray_range]
+        if base.output.bit_depth != 8:  # a page shows 8 bits
+            pins["output.bit_depth"] = 8
+        return pins
+
+    @property
+    def files(self) -> list[Path]:
+        """The files the config reads: itself and its meshes (what to watch)."""
+        meshes = [self.job.base_dir / o.mesh for o in self.base.scene.objects if getattr(o, "mesh", None)]
+        return [self.path, *meshes]
+
+    def describe(self) -> dict:
+        """What a page is built from: the swept keys (sliders), the layers,
+        the cameras, the themes and layouts, the frame count."""
+        sweep = self.base.sweep
+        return {
+            "config": str(self.path), "frames": sweep.frames,
+            "swept": [{"key": key, "at": [frame_parameter(k, sweep.frames) for k in range(sweep.frames)]}
+                      for key in sweep.vary],
+            "layers": {name: ".".join(path) for name, path in live_state.LAYERS.items()},
+            "drawn": sorted(drawn_layers(self.base.overlay)),
+            "cameras": list(self.base.cameras), "panels": list(self.base.panels),
+            "themes": list(THEMES), "layouts": ["row", "column", "grid"],
+            "image": [self.base.image.width, self.base.image.height],
+        }
+
+    def state_config(self, state) -> tuple[dict, Config]:
+        """(the state's config mapping, it validated); ConfigError naming the entry."""
+        u, given = live_state.check_state(state, self.base.sweep.vary, self.base.cameras)
+        raw = live_state.state_raw(self.raw, self.base.sweep, u, given, self.pins)
+        return raw, validate(raw, source="state")
+
+    def overrides_yaml(self, state) -> str:
+        u, given = live_state.check_state(state, self.base.sweep.vary, self.base.cameras)
+        return live_state.overrides_yaml(live_state.overrides(u, given, self.base.sweep, self.pins))
+
+    def _job(self, raw: dict, cfg: Config) -> Job:
+        """A one-frame job of the state, on the loaded scene when its objects are the loaded ones."""
+        job = Job(cfg, [cfg], Path("."), self.job.base_dir, "state", raw, self.job.threads)
+        if cfg.scene == self.base.scene:
+            job.share_scene(self.job)
+            for name in GEOMETRIC:
+                if name in self.job.__dict__:
+                    job.__dict__[name] = self.job.__dict__[name]
+        return job
+
+    def render(self, state, draft: bool = False) -> Picture:
+        """The state's picture: exact (``projrender.frame`` of its config), or
+        a draft at DRAFT_SCALE. ConfigError for a bad state."""
+        raw, cfg = self.state_config(state)
+        with self._lock:
+            job = self._job(raw, cfg)
+            drawn = draft_config(cfg, DRAFT_SCALE) if draft else cfg
+            frame = render_config(job, drawn, 0)
+            pixels = encode_frame(frame, 8)
+        panels = [{"name": name, "x": x, "y": y, "w": part.shape[1], "h": part.shape[0]}
+                  for name, (x, y, part) in zip(frame.panels, frame.parts)]
+        cameras = {name: {"eye": list(c.eye), "target": list(c.target), "up": list(c.up), "O": c.O}
+                   for name, c in cfg.cameras.items()}
+        meta = {"width": int(pixels.shape[1]), "height": int(pixels.shape[0]), "draft": draft,
+                "scale": DRAFT_SCALE if draft else 1.0, "panels": panels, "cameras": cameras}
+        if not draft:
+            meta["config"] = raw
+        return Picture(pixels, meta)
+
+
+def draft_config(cfg: Config, scale: float) -> Config:
+    """``cfg`` at ``scale`` of each side, its lengths scaled alike (its dpi too)."""
+    dpi = cfg.image.dpi * scale
+    image = cfg.image.model_copy(update={"width": max(1, round(cfg.image.width * scale)),
+                                         "height": max(1, round(cfg.image.height * scale)), "dpi": dpi})
+    return cfg.model_copy(update={"image": image, "overlay": cfg.overlay.in_px(dpi, cfg.image.dpi)})
