@@ -9,6 +9,7 @@ import copy
 import json
 import os
 import re
+import shutil
 import signal
 import struct
 import subprocess
@@ -43,12 +44,14 @@ def write_config(folder: Path, data: dict | None = None) -> Path:
 
 
 class Server:
-    """``projrender serve PATH --port 0`` as a process; its URL parsed from the line it prints."""
+    """``projrender serve PATH --port 0`` as a process in PATH's folder; its
+    URL parsed from the line it prints."""
 
     def __init__(self, path: Path, *args: str):
         self.process = subprocess.Popen([sys.executable, "-m", "projrender", "serve", str(path), "--port", "0", *args],
                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                        env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                                        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                                        cwd=Path(path).parent)  # its saves go under its working folder
         line = self.process.stdout.readline()
         found = re.search(r"at (http://(\S+?)/\?token=(\S+))", line)
         if not found:
@@ -130,3 +133,60 @@ def with_overrides(config: dict, overrides: dict) -> dict:
                 into[key] = copy.deepcopy(value)
     merge(out, overrides)
     return out
+
+
+# ------------------------------------------------------------- a page in Chromium
+
+CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+#: Seconds a page may take to show the exact picture of a state.
+SETTLE_S = 60
+
+
+def make_driver():
+    """Debian's Chromium through its chromedriver (selenium; nothing downloaded),
+    headless, one CSS pixel a pixel, sRGB: what it shows is what it was sent."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                 "--force-device-scale-factor=1", "--force-color-profile=srgb", "--window-size=1400,900",
+                 "--hide-scrollbars", "--disable-background-networking", "--disable-component-update",
+                 "--disable-background-timer-throttling", "--disable-renderer-backgrounding"):
+        options.add_argument(flag)
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+
+
+def live(driver, expression: str):
+    """A value of the page's ``window.projrenderLive``."""
+    return driver.execute_script(f"return window.projrenderLive && window.projrenderLive.{expression};")
+
+
+def settle(driver, after: int) -> dict:
+    """Wait until the page shows an exact picture of a request sent after
+    ``after`` requests, and nothing newer is on its way; its header."""
+    end = time.monotonic() + SETTLE_S
+    while time.monotonic() < end:
+        shown = driver.execute_script("const l = window.projrenderLive; return l && l.exact && "
+                                      "{id: l.exact.id, sent: l.sent};")
+        if shown and shown["id"] >= after and shown["id"] == shown["sent"]:
+            return live(driver, "exact")
+        time.sleep(0.05)
+    raise AssertionError(f"no exact picture: {live(driver, 'errors')}")
+
+
+def shown_pixels(driver) -> np.ndarray:
+    """The canvas as the screen shows it, (h, w, 3) uint8."""
+    import tempfile
+
+    import OpenImageIO as oiio
+    from selenium.webdriver.common.by import By
+
+    png = driver.find_element(By.ID, "frame").screenshot_as_png
+    with tempfile.NamedTemporaryFile(suffix=".png") as fh:
+        fh.write(png)
+        fh.flush()
+        pixels = oiio.ImageBuf(fh.name).get_pixels(oiio.UINT8)
+    return np.ascontiguousarray(pixels[..., :3])

@@ -152,11 +152,9 @@ def test_saving_the_config_renders_it_again_and_a_broken_one_shows_its_errors(tm
         _, before, _ = exact_picture(ws, 1)
         changed = json.loads(json.dumps(CONFIG))
         changed["scene"]["objects"][0]["color"] = [0.1, 0.7, 0.2]
-        t0 = time.monotonic()
         path.write_text(yaml.safe_dump(changed, sort_keys=False))
         assert receive(ws)["type"] == "config"
-        header, after, _ = exact_picture(ws, 1)  # the page's state, again
-        assert time.monotonic() - t0 < 1.0
+        header, after, _ = exact_picture(ws, 1)  # the page's state, again (how soon: benchmarks/bench_live.py)
         assert not np.array_equal(before, after)
         assert np.array_equal(after, np.asarray(projrender.frame(with_overrides(changed,
                                                                                 yaml.safe_load(header["overrides"])))))
@@ -226,3 +224,40 @@ def test_a_bad_config_is_the_clis_error_lines(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.startswith(f"error: {tmp_path / 'live.yaml'}: cameras.primary.O: ")
+
+
+def test_keyframes_saved_as_a_sweep_render_as_the_page_showed_them(tmp_path, monkeypatch):
+    """Two keyframes (O and the observer moved): the saved YAML, rendered by
+    projrender.frame at the keyframes' frames it reports, gives the page's
+    exact pictures; it goes under the live folder beside an existing file,
+    never over it; the figure is the state's frame PNG and a PDF."""
+    monkeypatch.chdir(tmp_path)
+    path = write_config(tmp_path)
+    folder = tmp_path / "outputs" / "live-live"
+    folder.mkdir(parents=True)
+    (folder / "sweep-0001.yaml").write_text("someone else's\n")
+    keyframes = [{"u": {"cameras.primary.O": 0.2}},
+                 {"u": {"cameras.primary.O": 0.9}, "set": {"cameras.observer.eye": [5.0, 5.0, -6.0]}}]
+    with serving(path) as server, server.connect() as ws:
+        receive(ws)
+        pictures = []
+        for i, state in enumerate(keyframes, 1):
+            render_request(ws, i, state)
+            pictures.append(exact_picture(ws, i)[1])
+        ws.send(json.dumps({"type": "save_sweep", "id": -1, "keyframes": keyframes}))
+        saved = receive(ws)
+        ws.send(json.dumps({"type": "save_figure", "id": -2, "state": keyframes[1]}))
+        figure = receive(ws, timeout=120)
+    assert saved["type"] == "saved" and saved["kind"] == "sweep"
+    assert saved["path"] == "outputs/live-live/sweep-0002.yaml"
+    assert (folder / "sweep-0001.yaml").read_text() == "someone else's\n"
+    sweep = yaml.safe_load((tmp_path / saved["path"]).read_text())
+    assert len(saved["keyframe_frames"]) == 2 and sweep["sweep"]["frames"] == saved["frames"]
+    for k, picture in zip(saved["keyframe_frames"], pictures):
+        assert np.array_equal(np.asarray(projrender.frame(tmp_path / saved["path"], k)), picture)
+    assert figure["kind"] == "figure"
+    png, pdf = (tmp_path / f for f in figure["files"])
+    assert png.parent.parent.parent == folder and pdf.read_bytes().startswith(b"%PDF")
+    from projrender.output.images import read_image
+
+    assert np.array_equal(read_image(png)[0], pictures[1])

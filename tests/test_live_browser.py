@@ -6,8 +6,6 @@ overrides the page reports merged in by the test."""
 from __future__ import annotations
 
 import copy
-import io
-import shutil
 import time
 
 import numpy as np
@@ -15,14 +13,11 @@ import pytest
 import yaml
 
 import projrender
-from live_helpers import CONFIG, serving, with_overrides, write_config
+from live_helpers import (CONFIG, SETTLE_S, live, make_driver, serving, settle, shown_pixels, with_overrides,
+                          write_config)
 
 pytestmark = pytest.mark.browser
 
-CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-#: Seconds a page may take to show the exact picture of a state.
-SETTLE_S = 60
 #: What switches each layer off, written out (not taken from the code under test).
 LAYER_OFF = {
     "rays": {"rays": {"show": False}},
@@ -37,16 +32,7 @@ LAYER_OFF = {
 
 @pytest.fixture(scope="module")
 def driver():
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                 "--force-device-scale-factor=1", "--force-color-profile=srgb", "--window-size=1400,900",
-                 "--hide-scrollbars", "--disable-background-networking", "--disable-component-update"):
-        options.add_argument(flag)
-    browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    browser = make_driver()
     yield browser
     browser.quit()
 
@@ -58,40 +44,6 @@ def page(driver, tmp_path_factory):
         driver.get(server.url)
         settle(driver, 1)
         yield driver, server, path
-
-
-def live(driver, expression: str):
-    return driver.execute_script(f"return window.projrenderLive && window.projrenderLive.{expression};")
-
-
-def settle(driver, after: int) -> dict:
-    """Wait until the page shows an exact picture of a request sent after
-    ``after`` requests, and nothing newer is on its way; its header."""
-    end = time.monotonic() + SETTLE_S
-    while time.monotonic() < end:
-        shown = driver.execute_script("const l = window.projrenderLive; return l && l.exact && "
-                                      "{id: l.exact.id, sent: l.sent};")
-        if shown and shown["id"] >= after and shown["id"] == shown["sent"]:
-            return live(driver, "exact")
-        time.sleep(0.05)
-    raise AssertionError(f"no exact picture: {live(driver, 'errors')}")
-
-
-def shown_pixels(driver) -> np.ndarray:
-    """The canvas as the screen shows it, (h, w, 3) uint8."""
-    import OpenImageIO as oiio
-    from selenium.webdriver.common.by import By
-
-    png = driver.find_element(By.ID, "frame").screenshot_as_png
-    buf = oiio.ImageBuf(oiio.ImageSpec(1, 1, 3, "uint8"))
-    path = io.BytesIO(png)
-    import tempfile
-    with tempfile.NamedTemporaryFile(suffix=".png") as fh:
-        fh.write(path.getvalue())
-        fh.flush()
-        buf = oiio.ImageBuf(fh.name)
-        pixels = buf.get_pixels(oiio.UINT8)
-    return np.ascontiguousarray(pixels[..., :3])
 
 
 def expected(header: dict, config: dict = CONFIG) -> np.ndarray:
@@ -192,3 +144,59 @@ def test_saving_the_yaml_changes_the_page_and_breaking_it_shows_the_error(page):
     while live(driver, "errors.length") and time.monotonic() < end:
         time.sleep(0.05)
     assert not box.is_displayed()
+
+
+def test_keyframes_saved_as_a_sweep_render_in_the_batch_as_the_page_showed_them(page, tmp_path):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    driver, server, path = page
+    shown = []
+    slider = driver.find_element(By.CSS_SELECTOR, "input[data-key='cameras.primary.O']")
+    sent = live(driver, "sent")
+    ActionChains(driver).click_and_hold(slider).move_by_offset(-slider.size["width"] // 4, 0).release().perform()
+    settle(driver, sent + 1)
+    shown.append(shown_pixels(driver))
+    driver.find_element(By.ID, "add-keyframe").click()
+    canvas = driver.find_element(By.ID, "frame")
+    observer = next(p for p in live(driver, "exact")["panels"] if p["name"] == "observer")
+    sent = live(driver, "sent")
+    ActionChains(driver).move_to_element_with_offset(
+        canvas, observer["x"] + observer["w"] // 2 - canvas.size["width"] // 2,
+        observer["y"] + observer["h"] // 2 - canvas.size["height"] // 2).click_and_hold() \
+        .move_by_offset(-30, -10).move_by_offset(-30, 0).release().perform()
+    settle(driver, sent + 1)
+    shown.append(shown_pixels(driver))
+    driver.find_element(By.ID, "add-keyframe").click()
+    driver.find_element(By.ID, "save-sweep").click()
+    end = time.monotonic() + SETTLE_S
+    while not live(driver, "saved.length") and time.monotonic() < end:
+        time.sleep(0.05)
+    saved = live(driver, "saved")[0]
+    assert saved["kind"] == "sweep" and driver.find_element(By.ID, "saved").text.startswith("sweep: ")
+    result = projrender.render(path.parent / saved["path"], tmp_path / "batch", frames=saved["keyframe_frames"])
+    from projrender.output.images import read_image
+
+    assert len(result.frames) == len(shown) == 2
+    for frame, picture in zip(result.frames, shown):
+        assert np.array_equal(read_image(frame)[0], picture)
+
+
+def test_the_sampled_ray_under_the_pointer_is_reported(page):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    driver, _, _ = page
+    header = settle(driver, 0)
+    primary = next(p for p in header["panels"] if p["name"] == "primary")
+    ray = next(r for r in header["rays"] if r["hit"] is not None)
+    canvas = driver.find_element(By.ID, "frame")
+    ActionChains(driver).move_to_element_with_offset(
+        canvas, round(primary["x"] + ray["pixel"][0] - canvas.size["width"] / 2) + 1,
+        round(primary["y"] + ray["pixel"][1] - canvas.size["height"] / 2)).perform()
+    shown = live(driver, "ray")
+    assert shown is not None and shown["pixel"] == ray["pixel"] and shown["object"] == ray["object"]
+    text = driver.find_element(By.ID, "ray").text
+    assert text.splitlines()[0].startswith("pixel") and ray["object"] in text
+    eye = header["cameras"]["primary"]["eye"]
+    assert shown["distance"] == pytest.approx(float(np.linalg.norm(np.subtract(shown["hit"], eye))), rel=1e-9)

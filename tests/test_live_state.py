@@ -141,3 +141,24 @@ def test_pinned_label_corners_are_where_the_title_is_drawn():
                  "lb": changed[h // 2:, :w // 2], "rb": changed[h // 2:, w // 2:]}
     assert quadrants["lt"].any() and quadrants["rb"].any()
     assert not quadrants["rt"].any() and not quadrants["lb"].any()
+
+
+def test_keyframes_become_a_sweep_held_at_each_keyframe(tmp_path):
+    from projrender.live import saving
+
+    session = Session(write_config(tmp_path))
+    data, at = saving.sweep_from_keyframes(session, [
+        {"u": {"cameras.primary.O": 0.2}},
+        {"u": {"cameras.primary.O": 0.8}, "set": {"cameras.observer.eye": [1.0, 2.0, 3.0]}}], hold=2, between=1)
+    assert at == [1, 4]  # the last frame of each hold
+    assert data["sweep"] == {"frames": 5, "vary": {
+        "cameras.primary.O": [0.2, 0.2, 0.5, 0.8, 0.8],
+        "cameras.observer.eye": [[7.0, 3.0, 6.0], [7.0, 3.0, 6.0], [4.0, 2.5, 4.5], [1.0, 2.0, 3.0], [1.0, 2.0, 3.0]]}}
+    assert data["pinned"] == session.pins["pinned"] and "figure" not in data
+    with pytest.raises(ConfigError) as err:
+        saving.sweep_from_keyframes(session, [{"set": {"overlay.rays.show": False}}, {}])
+    assert str(err.value).startswith("keyframes: they differ in overlay.rays.show ('False', 'True'), which a "
+                                     "sweep cannot vary")
+    with pytest.raises(ConfigError) as err:
+        saving.sweep_from_keyframes(session, [{"u": {"cameras.primary.O": 7}}])
+    assert str(err.value) == "keyframes[0]: state.u.cameras.primary.O: in [0, 1], got 7"

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from projrender.maths import projection, spaces
 from projrender.maths.projection import blended, center_of_projection, Frustum, orthographic, perspective
@@ -214,3 +216,12 @@ def test_the_documented_examples_hold():
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted >= 6 and result.failed == 0
 
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(-1e150, 1e150, allow_nan=False), min_size=6, max_size=6))
+def test_cross3_is_numpys_cross_bit_for_bit(values):
+    from projrender.maths.spaces import cross3
+
+    a, b = np.array(values[:3]), np.array(values[3:])
+    assert np.array_equal(cross3(a, b), np.cross(a, b))

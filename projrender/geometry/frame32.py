@@ -78,21 +78,23 @@ def float32_frame(geometry: SceneGeometry, views: Sequence[Camera]) -> np.ndarra
     points = np.concatenate(samples)  # (n, 3), every object's samples
     owner = np.repeat(np.arange(len(objects)), [len(p) for p in samples])  # (n,) object index
     seen = []  # per view that sees something: (view, indices into points, depths)
+    any_view = np.zeros(len(points), bool)  # the points some view sees
     with np.errstate(over="ignore", invalid="ignore"):  # a point that overflows is not inside any view
         for cam in views:
             mask, depth = _visible(cam, points)
             if mask.any():
                 seen.append((cam, np.flatnonzero(mask), depth[mask]))
+                any_view |= mask
     if seen:
-        inside = points[np.unique(np.concatenate([idx for _, idx, _ in seen]))]
-        origin = bbox_centre(inside)
+        origin = bbox_centre(points[any_view])
     else:  # nothing seen: precise rays at least (and large triangles around the camera)
         origin = views[0].eye if views else bbox_centre(points)
     worst = np.zeros(len(objects))  # per object: float32 spacing in pixels where a camera sees it
     with np.errstate(over="ignore", invalid="ignore"):
+        far = np.abs(points - origin).max(axis=1)  # each point's largest coordinate from the origin
         for cam, idx, depth in seen:
             start = cam.plane_bases[0][0]  # the near-plane centre: where the camera's rays start
-            reach = np.maximum(np.abs(points[idx] - origin).max(axis=1), np.abs(start - origin).max())
+            reach = np.maximum(far[idx], np.abs(start - origin).max())
             px = np.spacing(reach.astype(np.float32)).astype(np.float64) * cam.pixels_per_unit(depth)
             np.maximum.at(worst, owner[idx], np.where(np.isfinite(px), px, np.inf))  # beyond float32: inf
     for obj, bad in zip(objects, worst):

@@ -229,8 +229,15 @@ def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: P
     instead of the one the views ask for (``pinned.tessellation``; None
     entries: from the views); each object records the one it was built with.
     """
+    first = []  # each shape's tolerance where its origin is placed: computed once, for the check and the build
+    for index, obj in enumerate(objects):
+        given = pinned[index] if pinned is not None else None
+        if obj.get("shape") and given is None:
+            origin = np.asarray(obj.get("center") or obj.get("translate") or (0.0, 0.0, 0.0), dtype=np.float64)
+            given = _object_tolerance(obj, origin, views, tolerance_px)
+        first.append(given)
     if max_triangles is not None:
-        check_triangles(objects, views, max_triangles, tolerance_px, pinned)
+        check_triangles(objects, views, max_triangles, tolerance_px, first)
     out, warnings = [], []
     for index, obj in enumerate(objects):
         label = _label(obj, index)
@@ -242,7 +249,7 @@ def build_scene(objects: Sequence[Mapping], views: Sequence[Camera], base_dir: P
             tol = float(pinned[index])
             vertices, faces, segments = _placed_shape(obj, m, tol)
         elif obj.get("shape"):
-            tol = _object_tolerance(obj, translate if center is None else center, views, tolerance_px)
+            tol = first[index]
             vertices, faces, segments = _placed_shape(obj, m, tol)
             if center is not None:  # the origin is off the bbox centre (a turned cone): tessellate where it lands
                 with np.errstate(invalid="ignore", over="ignore"):

@@ -15,7 +15,10 @@ and only the newest it was sent (a state superseded while another renders
 is dropped); a draft with nothing newer behind it is followed by the exact
 picture of the same state. A bad message or state is answered with
 ``{"type": "error", "id": N, "lines": [...]}`` and the connection stays
-open. When the config (or a mesh) is saved, every page gets ``{"type":
+open. ``{"type": "save_sweep", "id": N, "keyframes": [state, ...]}`` and
+``{"type": "save_figure", "id": N, "state": state}`` write into the live
+folder (``live.saving``) and are answered with ``{"type": "saved", "id":
+N, "kind": "sweep" | "figure", ...}``: the paths written. When the config (or a mesh) is saved, every page gets ``{"type":
 "config", ...}`` and its state rendered again; a config that fails
 validation gets ``{"type": "config_error", "lines": ["error: ..."]}``
 and the last good config stays loaded.
@@ -45,17 +48,22 @@ from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from ..errors import ConfigError
+from ..output.jsonfile import dumps
+from . import saving
 from .session import Session
 
 log = logging.getLogger("projrender")
 
 ASSETS = Path(__file__).with_name("assets")
+#: What a page may send: a state to render, its keyframes to save as a sweep, its state to save as a figure.
+MESSAGES = ("render", "save_sweep", "save_figure")
 #: Largest message a page may send (a state is a few kilobytes).
 MAX_MESSAGE_BYTES = 1 << 20
 #: Seconds uvicorn waits for open connections when it stops.
 GRACEFUL_SHUTDOWN_S = 2.0
-#: Seconds the watcher waits for more changes before it reloads (an editor's save is several writes).
-WATCH_DEBOUNCE_MS = 50
+#: How long the watcher gathers changes before it reloads (an editor's save is several writes), and how
+#: often it looks for more: milliseconds.
+WATCH_DEBOUNCE_MS, WATCH_STEP_MS = 40, 10
 
 
 def error_lines(exc: Exception) -> list[str]:
@@ -97,7 +105,7 @@ class Hub:
             files = {p.resolve() for p in self.session.files}
             folders = sorted({str(p.parent) for p in files})
             async for changes in watchfiles.awatch(*folders, stop_event=stop, debounce=WATCH_DEBOUNCE_MS,
-                                                   recursive=False):
+                                                   step=WATCH_STEP_MS, recursive=False):
                 if any(Path(path).resolve() in files for _, path in changes):
                     await self.reload()
                     break  # the files may have changed (a new mesh): watch them afresh
@@ -111,6 +119,7 @@ class Client:
         self.latest: dict | None = None  # the newest render request not yet rendered
         self.shown: dict | None = None  # the last request rendered (to render again on reload)
         self.wake = asyncio.Event()
+        self.saves: set[asyncio.Task] = set()  # saves under way (held: a task nobody holds may be collected)
 
     def again(self) -> None:
         """Render the last state again, exactly (the config changed)."""
@@ -127,15 +136,33 @@ class Client:
             text = await self.ws.receive_text()
             try:
                 message = json.loads(text)
-                if not isinstance(message, dict) or message.get("type") != "render":
-                    raise ValueError("a message is {\"type\": \"render\", \"id\": N, \"state\": {...}}")
+                if not isinstance(message, dict) or message.get("type") not in MESSAGES:
+                    raise ValueError(f"a message is {{\"type\": one of {', '.join(MESSAGES)}, \"id\": N, ...}}")
                 if not isinstance(message.get("id"), int) or isinstance(message.get("id"), bool):
                     raise ValueError("message.id: a whole number")
             except ValueError as exc:  # JSONDecodeError too
                 await self.send_json({"type": "error", "id": None, "lines": [f"error: message: {exc}"]})
                 continue
-            self.latest = {"id": message["id"], "state": message.get("state"), "draft": bool(message.get("draft"))}
-            self.wake.set()
+            if message["type"] == "render":
+                self.latest = {"id": message["id"], "state": message.get("state"),
+                               "draft": bool(message.get("draft"))}
+                self.wake.set()
+            else:  # a save: beside the renders, answered when written
+                self.saves.add(asyncio.create_task(self.save(message)))
+
+    async def save(self, message: dict) -> None:
+        session = self.hub.session
+        try:
+            if message["type"] == "save_sweep":
+                written = await anyio.to_thread.run_sync(saving.save_sweep, session, message.get("keyframes"))
+            else:
+                written = await anyio.to_thread.run_sync(saving.save_figure, session, message.get("state"))
+        except (ConfigError, OSError) as exc:
+            await self.send_json({"type": "error", "id": message["id"], "lines": error_lines(exc)})
+        else:
+            await self.send_json({"type": "saved", "id": message["id"], "kind": message["type"][5:], **written})
+        finally:
+            self.saves.discard(asyncio.current_task())
 
     async def render(self) -> None:
         while True:
@@ -152,7 +179,7 @@ class Client:
                 await self.send_json({"type": "error", "id": request["id"], "lines": error_lines(exc)})
                 continue
             self.shown = request
-            header = json.dumps({"type": "picture", "id": request["id"], **picture.meta,
+            header = dumps({"type": "picture", "id": request["id"], **picture.meta,
                                  **({"overrides": overrides} if overrides is not None else {})}).encode()
             await self.ws.send_bytes(struct.pack(">I", len(header)) + header + picture.pixels.tobytes())
             if request["draft"] and self.latest is None:  # nothing newer: settle on the exact picture

@@ -20,6 +20,7 @@ import numpy as np
 from ..pipeline.jobs import Job, load_job
 from ..pipeline.renderer import encode_frame, render_config
 from ..pipeline.sweepplan import label_plan, plan_record
+from ..products.explorer import RAY_KEYS
 from ..schema.config import Config, validate
 from ..schema.overlay import drawn_layers
 from ..schema.schedule import frame_parameter
@@ -35,7 +36,8 @@ GEOMETRIC = ("edge_sets", "bounds", "_auto_directions")
 @dataclass
 class Picture:
     """A rendered state: its sRGB pixels ((h, w, 3) uint8) and what the page
-    needs to know of it (panel boxes, camera poses, the state's YAML)."""
+    needs to know of it (panel boxes, camera poses; for an exact picture the
+    state's config and its sampled rays as the sidecar records them)."""
 
     pixels: np.ndarray
     meta: dict = field(default_factory=dict)
@@ -127,6 +129,9 @@ class Session:
                 "scale": DRAFT_SCALE if draft else 1.0, "panels": panels, "cameras": cameras}
         if not draft:
             meta["config"] = raw
+            names = [o.name for o in job.geometry().objects]
+            meta["rays"] = [] if frame.samples is None else [{key: r.get(key) for key in RAY_KEYS}
+                                                             for r in frame.samples.records(names)]
         return Picture(pixels, meta)
 
 

@@ -112,6 +112,18 @@ def overrides(u: Mapping, given: Mapping, sweep, pins: Mapping) -> dict:
     return nested
 
 
+class _Plain(yaml.SafeDumper):
+    """YAML without anchors: a value written twice is written twice."""
+
+    def ignore_aliases(self, data):
+        return True
+
+
+def dump_yaml(data: Mapping) -> str:
+    """A config mapping as YAML text, keys in the order given, short lists inline."""
+    return yaml.dump(dict(data), Dumper=_Plain, sort_keys=False, default_flow_style=None, width=100)
+
+
 def overrides_yaml(nested: Mapping) -> str:
-    """The overrides as YAML text, keys in the order given."""
-    return yaml.safe_dump(dict(nested), sort_keys=False, default_flow_style=None, width=100)
+    """The overrides as YAML text (``dump_yaml``)."""
+    return dump_yaml(nested)

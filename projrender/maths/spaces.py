@@ -103,6 +103,13 @@ def homogeneous(b_from_a: np.ndarray, points: np.ndarray) -> np.ndarray:
 # poses
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two (3,) float64 vectors: numpy's ``cross`` (the same products
+    and differences, so the same bits) without its general-shape cost (60 us a
+    call; a sweep's cameras make thousands)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def look_at(eye, target, up) -> np.ndarray:
     """eye_from_world for a camera at ``eye`` looking at ``target``.
 
@@ -121,12 +128,12 @@ def look_at(eye, target, up) -> np.ndarray:
     up_len = np.linalg.norm(up)
     if not up_len > 0.0:
         raise ValueError("up must be a non-zero vector")
-    right = np.cross(forward, up / up_len)
+    right = cross3(forward, up / up_len)
     right_len = np.linalg.norm(right)
     if right_len < PARALLEL_TOLERANCE:
         raise ValueError("up is parallel to the view direction (singular pose)")
     right = right / right_len
-    true_up = np.cross(right, forward)
+    true_up = cross3(right, forward)
     world_from_eye_rot = np.column_stack([right, true_up, -forward])
     eye_from_world = np.eye(4)
     eye_from_world[:3, :3] = world_from_eye_rot.T

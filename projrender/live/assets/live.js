@@ -8,11 +8,18 @@
   const ctx = canvas.getContext("2d", { alpha: false });
   const $ = (id) => document.getElementById(id);
   const ORBIT_RAD_PER_PX = 0.01, DOLLY_PER_WHEEL = 0.0015, MIN_POLAR = 0.05;
+  const RAY_PICK_PX = 6;  // a pointer within this many pixels of a sampled pixel picks its ray (as the explorer)
 
   const live = {
     config: null, state: { u: {}, set: {} }, sent: 0, shownId: -1, exact: null, picture: null,
-    errors: [], pictures: 0, exactPictures: 0,
+    errors: [], pictures: 0, exactPictures: 0, keyframes: [], saved: [],
+    log: [],  // the last LOG_LENGTH events: {t (ms, performance.now), what: "draft" | "exact" | "down" | "up", id}
   };
+  const LOG_LENGTH = 4000;
+  function note(what, id) {
+    live.log.push({ t: performance.now(), what, id });
+    if (live.log.length > LOG_LENGTH) live.log.splice(0, live.log.length - LOG_LENGTH);
+  }
   window.projrenderLive = live;  // what a test (or a curious user) reads
 
   let ws = null, pointer = null, hover = null;
@@ -47,6 +54,11 @@
       configErrors = message.lines;
       showErrors();
       status("the config has errors: showing the last good one");
+    } else if (message.type === "saved") {
+      live.saved.push(message);
+      $("saved").textContent = live.saved.map((m) => m.kind === "sweep"
+        ? `sweep: ${m.path} (${m.frames} frames, keyframes at ${m.keyframe_frames.join(", ")})`
+        : `figure: ${m.files.join(", ")}`).join("\n");
     } else if (message.type === "error") {
       stateErrors = message.lines;
       showErrors();
@@ -87,6 +99,7 @@
       showErrors();
       status("exact");
     }
+    note(header.draft ? "draft" : "exact", header.id);  // drawn
     $("pose").textContent = Object.entries(header.cameras).map(([name, c]) =>
       `${name}: eye [${c.eye.map((x) => x.toFixed(3)).join(", ")}], target [${c.target.map((x) => x.toFixed(3))
         .join(", ")}], O ${c.O.toFixed(3)}`).join("\n");
@@ -97,6 +110,7 @@
     live.sent += 1;
     ws.send(JSON.stringify({ type: "render", id: live.sent, state: live.state, draft: !!draft }));
   }
+  live.send = send;  // the state changed from outside the controls (a script, a test): ask for its picture
 
   // ------------------------------------------------------------- controls
 
@@ -145,6 +159,8 @@
     input.dataset.key = key;
     const shown = document.createElement("span");
     shown.textContent = untouched ? " (as configured)" : ` ${Number(value).toFixed(3)}`;
+    input.addEventListener("pointerdown", () => note("down", live.sent));
+    input.addEventListener("pointerup", () => note("up", live.sent));
     input.addEventListener("input", () => { set(Number(input.value)); shown.textContent = ` ${Number(input.value).toFixed(3)}`; send(true); });
     label.append(text, shown, input);
     return label;
@@ -171,6 +187,22 @@
       if (input.dataset.key in live.state.u) input.value = String(live.state.u[input.dataset.key]);
     });
     send(false);
+  });
+
+  // ------------------------------------------------------------- to batch
+
+  $("add-keyframe").addEventListener("click", () => {
+    live.keyframes.push(JSON.parse(JSON.stringify(live.state)));
+    $("keyframes").textContent = `${live.keyframes.length} keyframe${live.keyframes.length > 1 ? "s" : ""}`;
+    $("save-sweep").disabled = false;
+  });
+  // saves are numbered -1, -2, ...: apart from the renders, whose ids count the pictures asked for
+  let saves = 0;
+  $("save-sweep").addEventListener("click", () => {
+    ws.send(JSON.stringify({ type: "save_sweep", id: -(++saves), keyframes: live.keyframes }));
+  });
+  $("save-figure").addEventListener("click", () => {
+    ws.send(JSON.stringify({ type: "save_figure", id: -(++saves), state: live.state }));
   });
 
   $("reset").addEventListener("click", () => { resetCameras(null); send(false); });
@@ -226,17 +258,41 @@
     const panel = panelAt(event), name = cameraFor(event, panel);
     if (!name) return;
     canvas.setPointerCapture(event.pointerId);
+    note("down", live.sent);
     pointer = { name, x: event.clientX, y: event.clientY, pose: live.picture.cameras[name] };
   });
+  // the sampled ray nearest the pointer in the primary panel, as the explorer reports it
+  function pickRay(event) {
+    const picture = live.exact;
+    const primary = picture && picture.panels.find((p) => p.name === "primary");
+    if (!primary || !picture.rays) return null;
+    const rect = canvas.getBoundingClientRect();
+    const x = (event.clientX - rect.left) * canvas.width / rect.width - primary.x;
+    const y = (event.clientY - rect.top) * canvas.height / rect.height - primary.y;
+    let best = null, bestD = RAY_PICK_PX;
+    for (const r of picture.rays) {
+      const d = Math.hypot(r.pixel[0] - x, r.pixel[1] - y);
+      if (d <= bestD) { best = r; bestD = d; }
+    }
+    return best;
+  }
+  const fmt = (v) => (Math.abs(v) >= 1e4 || (v !== 0 && Math.abs(v) < 1e-3) ? v.toExponential(3) : v.toFixed(4));
+  function showRay(r) {
+    live.ray = r;
+    $("ray").textContent = r === null ? "—" : Object.entries(r).map(([k, v]) => k.padEnd(9) +
+      (Array.isArray(v) ? `(${v.map(fmt).join(", ")})` : typeof v === "number" ? fmt(v) : (v ?? "—"))).join("\n");
+  }
+
   canvas.addEventListener("pointermove", (event) => {
     hover = panelAt(event);
+    if (!pointer) showRay(pickRay(event));
     if (!pointer) return;
     const eye = orbit(pointer.pose, event.clientX - pointer.x, event.clientY - pointer.y);
     live.state.set[`cameras.${pointer.name}.eye`] = eye;
     live.state.set[`cameras.${pointer.name}.target`] = pointer.pose.target;
     send(true);
   });
-  const release = () => { pointer = null; };
+  const release = () => { if (pointer) note("up", live.sent); pointer = null; };
   canvas.addEventListener("pointerup", release);
   canvas.addEventListener("pointercancel", release);
   canvas.addEventListener("wheel", (event) => {
