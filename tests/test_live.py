@@ -261,3 +261,23 @@ def test_keyframes_saved_as_a_sweep_render_as_the_page_showed_them(tmp_path, mon
     from projrender.output.images import read_image
 
     assert np.array_equal(read_image(png)[0], pictures[1])
+
+
+def test_saving_a_mesh_the_config_reads_renders_it_again(tmp_path):
+    mesh = tmp_path / "wedge.obj"
+    wedge = "v -1 0 0\nv 1 0 0\nv 0 {top} 0\nv 0 0 1\nf 1 2 3\nf 1 4 2\nf 2 4 3\nf 3 4 1\n"
+    mesh.write_text(wedge.format(top=1.5))
+    data = json.loads(json.dumps(CONFIG))
+    data["scene"]["objects"][0] = {"mesh": "wedge.obj", "center": [0.0, 0.3, 0.0], "color": [0.8, 0.3, 0.2]}
+    path = write_config(tmp_path, data)
+    with serving(path) as server, server.connect() as ws:
+        receive(ws)
+        render_request(ws, 1, {"u": {"cameras.primary.O": 0.3}})
+        _, before, _ = exact_picture(ws, 1)
+        mesh.write_text(wedge.format(top=0.6))
+        assert receive(ws)["type"] == "config"
+        header, after, _ = exact_picture(ws, 1)
+    assert not np.array_equal(before, after)
+    state = tmp_path / "state.yaml"  # beside the config: its mesh path holds
+    state.write_text(yaml.safe_dump(with_overrides(data, yaml.safe_load(header["overrides"]))))
+    assert np.array_equal(after, np.asarray(projrender.frame(state, 0)))

@@ -200,3 +200,79 @@ def test_the_sampled_ray_under_the_pointer_is_reported(page):
     assert text.splitlines()[0].startswith("pixel") and ray["object"] in text
     eye = header["cameras"]["primary"]["eye"]
     assert shown["distance"] == pytest.approx(float(np.linalg.norm(np.subtract(shown["hit"], eye))), rel=1e-9)
+
+
+def other_overrides(header: dict, *drop: str) -> dict:
+    overrides = yaml.safe_load(header["overrides"])
+    for key in drop:
+        overrides.pop(key, None)
+    return overrides
+
+
+def test_the_wheel_dollies_r_resets_and_shift_orbits_the_primary(page):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.actions.wheel_input import ScrollOrigin
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    driver, _, _ = page
+    canvas = driver.find_element(By.ID, "frame")
+    header = settle(driver, 0)
+    observer = next(p for p in header["panels"] if p["name"] == "observer")
+    at = (observer["x"] + observer["w"] // 2 - canvas.size["width"] // 2,
+          observer["y"] + observer["h"] // 2 - canvas.size["height"] // 2)
+    before = header["cameras"]["observer"]
+    sent = live(driver, "sent")
+    ActionChains(driver).scroll_from_origin(ScrollOrigin.from_element(canvas, *at), 0, 200).perform()
+    header = settle(driver, sent + 1)
+    after = header["cameras"]["observer"]
+    v0, v1 = np.subtract(before["eye"], before["target"]), np.subtract(after["eye"], after["target"])
+    assert np.linalg.norm(v1) > 1.2 * np.linalg.norm(v0)  # out, along the same line
+    assert np.allclose(v1 / np.linalg.norm(v1), v0 / np.linalg.norm(v0), rtol=0, atol=1e-12)
+    assert np.array_equal(shown_pixels(driver), expected(header))
+    sent = live(driver, "sent")
+    ActionChains(driver).move_to_element_with_offset(canvas, *at).send_keys_to_element(canvas, "r").perform()
+    header = settle(driver, sent + 1)
+    assert header["cameras"]["observer"]["eye"] == CONFIG["cameras"]["observer"]["eye"]  # as configured
+    assert "eye" not in (yaml.safe_load(header["overrides"])["cameras"].get("observer") or {})
+    primary_eye = header["cameras"]["primary"]["eye"]
+    sent = live(driver, "sent")
+    ActionChains(driver).move_to_element_with_offset(canvas, *at).key_down(Keys.SHIFT).click_and_hold() \
+        .move_by_offset(25, 0).move_by_offset(25, 0).release().key_up(Keys.SHIFT).perform()
+    header = settle(driver, sent + 1)
+    assert header["cameras"]["primary"]["eye"] != primary_eye
+    assert header["cameras"]["observer"]["eye"] == CONFIG["cameras"]["observer"]["eye"]
+    assert np.array_equal(shown_pixels(driver), expected(header))
+
+
+def test_the_theme_layout_and_opt_in_layers_chosen_are_the_config_with_them(page):
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    driver, _, _ = page
+    chosen = [("theme", "light", {"theme": "light"}), ("layout", "column", {"layout": "column"})]
+    for select_id, value, by_hand in chosen:
+        sent = live(driver, "sent")
+        Select(driver.find_element(By.ID, select_id)).select_by_value(value)
+        header = settle(driver, sent + 1)
+        config = with_overrides(with_overrides(CONFIG, other_overrides(header, select_id)), by_hand)
+        assert np.array_equal(shown_pixels(driver), np.asarray(projrender.frame(config, 0))), select_id
+    assert header["width"] == 240 and [p["y"] for p in header["panels"]] == [0, 135]  # a column
+    for layer in ("vanishing", "edges"):  # off unless asked for: ticked, each is the config with it shown
+        box = driver.find_element(By.ID, f"layer-{layer}")
+        assert not box.is_selected()
+        sent = live(driver, "sent")
+        box.click()
+        header = settle(driver, sent + 1)
+        overrides = other_overrides(header)
+        assert overrides["overlay"][layer] == {"show": True}
+        by_hand = with_overrides(with_overrides(CONFIG, other_overrides(header, "overlay")),
+                                 {"overlay": {layer: {"show": True}}})
+        assert np.array_equal(shown_pixels(driver), np.asarray(projrender.frame(by_hand, 0))), layer
+        sent = live(driver, "sent")
+        box.click()
+        settle(driver, sent + 1)
+    for select_id, _, _ in chosen:
+        sent = live(driver, "sent")
+        Select(driver.find_element(By.ID, select_id)).select_by_value("")
+        settle(driver, sent + 1)

@@ -162,3 +162,15 @@ def test_keyframes_become_a_sweep_held_at_each_keyframe(tmp_path):
     with pytest.raises(ConfigError) as err:
         saving.sweep_from_keyframes(session, [{"u": {"cameras.primary.O": 7}}])
     assert str(err.value) == "keyframes[0]: state.u.cameras.primary.O: in [0, 1], got 7"
+
+
+def test_a_state_is_held_to_the_configs_limits(tmp_path):
+    """Two panels of 240 x 135 fit limits.memory_gib; the page asking for four does not."""
+    data = copy.deepcopy(CONFIG)
+    data["limits"] = {"memory_gib": 0.008}  # 2 panels need about 6 MB, 4 about 12 (96 bytes a panel pixel)
+    session = Session(write_config(tmp_path, data))
+    session.render({})
+    with pytest.raises(ConfigError) as err:
+        session.render({"set": {"panels": ["primary", "observer", "primary", "observer"]}})
+    assert "state: image: a frame of 4 panel(s) of 240x135 pixels needs about" in str(err.value)
+    assert "limits.memory_gib: 0.008" in str(err.value)
