@@ -36,14 +36,14 @@ scene:
 cameras:
   primary: {eye: [0, 2.2, 7], target: [0, 0.8, 0], up: [0, 1, 0], fov_y: 40,
             near: 1.5, far: 40, near_scale: focus, O: 0.0}
-  observer: {eye: [7, 4.5, 13], target: [0, 1.2, 3], fov_y: 50, near: 0.5, far: 120}
+  # the observer places itself, from the side and a little above the camera's axis: the view
+  # volume, the image plane, what the camera sees and, while it is near, the virtual eye in view
+  observer: {framing: auto, azimuth: 35, elevation: 25, fov_y: 50}
 sweep:
   frames: 120
   vary:
     cameras.primary.O: {from: 0.0, to: 1.0, ease: smoothstep}
-    # pull the observer back as the virtual eye recedes
-    cameras.observer.eye: {from: [7, 4.5, 13], to: [26, 8, 9], ease: smoothstep}
-    cameras.observer.target: {from: [0, 1.2, 3], to: [0, 1.5, 3], ease: smoothstep}
 panels: [primary, observer]
 overlay:
   rays: {grid: [11, 6]}
+  view_volume: {far: 22}   # drawn (and framed) to just past the last cubes, not to the far plane at 40

@@ -17,9 +17,10 @@ scene:
     - {shape: capsule, radius: 0.35, height: 1.6, center: [1.2, 0.8, -1], color: [0.4, 0.8, 0.45]}
 cameras:
   primary: {eye: [0, 1.6, 6], target: [0, 0.8, 0], fov_y: 40, near: 1.2, far: 16}
-  observer: {eye: [6, 4, 11], target: [0, 1, 1], fov_y: 50, near: 0.3, far: 100}
-  top: {eye: [0, 24, 4], target: [0, 0, 4], up: [0, 0, -1], fov_y: 50, near: 1, far: 100}
-  side: {eye: [30, 3, 5], target: [0, 1.5, 5], fov_y: 40, near: 1, far: 100}
+  # each observer frames the lesson by itself; top and side are orthographic (O: 1), as drawings are
+  observer: {framing: auto, azimuth: 35, elevation: 25, fov_y: 50}
+  top: {framing: auto, azimuth: 0, elevation: 90, O: 1}
+  side: {framing: auto, azimuth: 90, elevation: 0, O: 1}
 sweep:
   frames: 60
   vary:

@@ -176,6 +176,45 @@ def render_slide(images: Path, threads: int | None = None) -> dict:
             "files": {"slide": {"path": f"{images.name}/{path.name}", "sha256": sha256(path)}}}
 
 
+#: The framing's before and after (issue 26): the main job's observer as it was placed by hand, its eye
+#: swept back as the virtual eye receded, against the same config with ``framing: auto``.
+FRAMING_CONFIG = CONFIGS / "transition.yaml"
+HAND_PLACED = {"eye": [7, 4.5, 13], "target": [0, 1.2, 3], "fov_y": 50, "near": 0.5, "far": 120}
+HAND_SWEEP = {"cameras.observer.eye": {"from": [7, 4.5, 13], "to": [26, 8, 9], "ease": "smoothstep"},
+              "cameras.observer.target": {"from": [0, 1.2, 3], "to": [0, 1.5, 3], "ease": "smoothstep"}}
+
+
+def render_framing(images: Path, size: tuple[int, int], threads: int | None = None) -> dict:
+    """One frame of FRAMING_CONFIG in the dark theme, before (HAND_PLACED) and after (as the config
+    frames it), into ``images``; its index.json record."""
+    raw = yaml.safe_load(FRAMING_CONFIG.read_text(encoding="utf-8"))
+    after = themed(raw, "dark", size, FIGURE_WIDTH_PX, FRAMING_CONFIG.resolve().parent)
+    before = json.loads(json.dumps(after))
+    before["cameras"]["observer"] = HAND_PLACED
+    before["sweep"]["vary"].update(HAND_SWEEP)
+    before["overlay"].pop("view_volume", None)
+    k = (before["sweep"]["frames"] - 1) // 2
+    files = {}
+    for name, cfg in (("before", before), ("after", after)):
+        files[name] = images / f"framing-{name}.png"
+        write_png(files[name], np.asarray(projrender.frame(cfg, k, threads=threads)))
+    return {"config": shown_path(FRAMING_CONFIG), "theme": "framing", "sha256": sha256(FRAMING_CONFIG),
+            "settings": {"frame": k, "panel_size": list(size)},
+            "files": {kind: {"path": f"{images.name}/{p.name}", "sha256": sha256(p)} for kind, p in files.items()}}
+
+
+def framing_markdown(record: dict) -> list[str]:
+    return ["## Framing: before and after", "",
+            f"Frame {record['settings']['frame']} of `{record['config']}`. Before: the observer placed by hand "
+            "(`eye: [7, 4.5, 13]`, swept back to `[26, 8, 9]` as the virtual eye recedes): the view volume "
+            "runs off the panel's right edge. After: `observer: {framing: auto, azimuth: 35, elevation: 25}` "
+            "and `overlay.view_volume.far: 22`: the view volume, the image plane, what the camera sees and "
+            "the virtual eye in view, the pose smoothed over the sweep.", "",
+            "| before (by hand) | after (`framing: auto`) |", "|---|---|",
+            f"| ![before: placed by hand]({record['files']['before']['path']}) | "
+            f"![after: framing auto]({record['files']['after']['path']}) |", ""]
+
+
 def slide_markdown(record: dict) -> list[str]:
     """gallery.md's lecture page: the slide and the sizes it reports."""
     sheet, slide = record["settings"]["sheet"], record["settings"]["slide"]
@@ -210,6 +249,9 @@ def gallery_markdown(configs: list[Path], records: list[dict], themes: tuple[str
     slide = by_key.get((shown_path(lecture_slide.LECTURE_CONFIG), "slide"))
     if slide is not None:
         lines += slide_markdown(slide)
+    framed = by_key.get((shown_path(FRAMING_CONFIG), "framing"))
+    if framed is not None:
+        lines += framing_markdown(framed)
     for config in configs:
         shown = shown_path(config)
         cases = [by_key[(shown, t)] for t in themes]
@@ -265,6 +307,12 @@ def check(out: Path, configs: list[Path], themes: tuple[str, ...] = THEMES, size
                                                               sha256(lecture_slide.SLIDE_TEX)):
             problems.append(f"gallery/index.json: {lecture} or docs/lecture/slide.tex changed since the lecture "
                             f"slide was made; {redo}")
+    framing = shown_path(FRAMING_CONFIG)
+    if framing in shown:
+        entry = recorded.get((framing, "framing"))
+        if entry is None or entry["sha256"] != sha256(FRAMING_CONFIG):
+            problems.append(f"gallery/index.json: the framing's before and after of {framing} is missing or "
+                            f"older than the config; {redo}")
     problems += [f"gallery/index.json: {name} is not one of the configs any more; {redo}"
                  for name in sorted({e["config"] for e in entries} - set(shown))]
     files = {f["path"]: f["sha256"] for e in entries for f in e["files"].values()}
@@ -326,6 +374,9 @@ def main(argv: list[str] | None = None) -> int:
                     text = str(exc).replace("<mapping>", f"{shown_path(config)} (theme {theme})", 1)
                     print(f"error: {text}", file=sys.stderr)
                     return 2
+        if FRAMING_CONFIG.resolve() in {c.resolve() for c in configs}:
+            print("framing, before and after", flush=True)
+            records.append(render_framing(staged, args.size, args.threads))
         if lecture_slide.LECTURE_CONFIG.resolve() in {c.resolve() for c in configs}:
             print("lecture slide (pdflatex)", flush=True)
             try:

@@ -174,3 +174,14 @@ def test_a_state_is_held_to_the_configs_limits(tmp_path):
         session.render({"set": {"panels": ["primary", "observer", "primary", "observer"]}})
     assert "state: image: a frame of 4 panel(s) of 240x135 pixels needs about" in str(err.value)
     assert "limits.memory_gib: 0.008" in str(err.value)
+
+
+def test_a_framed_observer_is_placed_in_a_live_state_as_frame_places_it(tmp_path):
+    data = copy.deepcopy(CONFIG)
+    data["cameras"]["observer"] = {"framing": "auto", "azimuth": 60, "elevation": 30}
+    session = Session(write_config(tmp_path, data))
+    state = {"u": {"cameras.primary.O": 0.3}}
+    picture = session.render(state)
+    overrides = yaml.safe_load(session.overrides_yaml(state))
+    assert np.array_equal(picture.pixels, np.asarray(projrender.frame(with_overrides(data, overrides), 0)))
+    assert session.describe()["framed"] == ["observer"]

@@ -40,6 +40,7 @@ class JobSpec:
     threads: int | None
     digest: str  # of the config and geometry: a worker keeps one Job per digest
     built: tuple = ()  # Job._geometry: (SceneGeometry, float32 origin (3,))
+    framing: list | None = None  # Job.framing: the framed observers' poses, not solved again
 
     @property
     def key(self) -> str:
@@ -50,7 +51,7 @@ class JobSpec:
     def of(cls, job: Job, threads: int | None) -> "JobSpec":
         job.geometry()
         return cls(job.raw, os.path.abspath(job.out_dir), os.path.abspath(job.base_dir), job.source, threads,
-                   job.digest, job._geometry)
+                   job.digest, job._geometry, job.framing)
 
 
 _JOBS: dict[str, Job] = {}  # per process: the scene is built once and kept
@@ -60,7 +61,7 @@ def _process_job(spec: JobSpec) -> Job:
     job = _JOBS.get(spec.key)
     if job is None:
         job = job_from_dict(spec.raw, Path(spec.out_dir), Path(spec.base_dir), spec.source, spec.threads,
-                            built=spec.built)
+                            built=spec.built, framing=spec.framing)
         _JOBS[spec.key] = job
     return job
 

@@ -31,7 +31,7 @@ FLOAT32_PRECISION_PX = 0.1
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
-def _samples(vertices: np.ndarray) -> np.ndarray:
+def vertex_samples(vertices: np.ndarray) -> np.ndarray:
     """At most FRAME_SAMPLES of (v, 3) vertices, an even stride through them."""
     return vertices[:: max(1, -(-len(vertices) // FRAME_SAMPLES))]
 
@@ -74,7 +74,7 @@ def float32_frame(geometry: SceneGeometry, views: Sequence[Camera]) -> np.ndarra
     objects = geometry.objects
     if not objects:
         return np.zeros(3)
-    samples = [_samples(o.vertices) for o in objects]
+    samples = [vertex_samples(o.vertices) for o in objects]
     points = np.concatenate(samples)  # (n, 3), every object's samples
     owner = np.repeat(np.arange(len(objects)), [len(p) for p in samples])  # (n,) object index
     seen = []  # per view that sees something: (view, indices into points, depths)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..pipeline.framed import frame_observers, framed_names
 from ..pipeline.jobs import Job, load_job
 from ..pipeline.renderer import encode_frame, render_config
 from ..pipeline.sweepplan import label_plan, plan_record
@@ -88,6 +89,7 @@ class Session:
             "layers": {name: ".".join(path) for name, path in live_state.LAYERS.items()},
             "drawn": sorted(drawn_layers(self.base.overlay)),
             "cameras": list(self.base.cameras), "panels": list(self.base.panels),
+            "framed": framed_names(self.base),  # cameras that place themselves: not orbited
             "themes": list(THEMES), "layouts": ["row", "column", "grid"],
             "image": [self.base.image.width, self.base.image.height],
         }
@@ -104,8 +106,11 @@ class Session:
 
     def _job(self, raw: dict, cfg: Config) -> Job:
         """A one-frame job of the state, on the loaded scene when its objects are the loaded ones."""
-        job = Job(cfg, [cfg], Path("."), self.job.base_dir, "state", raw, self.job.threads)
-        if cfg.scene == self.base.scene:
+        shared = cfg.scene == self.base.scene
+        _, frames, framing = frame_observers(cfg, [cfg], self.job.base_dir, "state",
+                                             self.job.geometry() if shared else None)
+        job = Job(cfg, frames, Path("."), self.job.base_dir, "state", raw, self.job.threads, framing=framing)
+        if shared:
             job.share_scene(self.job)
             for name in GEOMETRIC:
                 if name in self.job.__dict__:
@@ -118,6 +123,7 @@ class Session:
         raw, cfg = self.state_config(state)
         with self._lock:
             job = self._job(raw, cfg)
+            cfg = job.frames[0]  # its framed observers placed
             drawn = draft_config(cfg, DRAFT_SCALE) if draft else cfg
             frame = render_config(job, drawn, 0)
             pixels = encode_frame(frame, 8)

@@ -16,11 +16,12 @@ import numpy as np
 from ..drawing import arrange
 from ..errors import ConfigError
 from ..geometry.edges import CREASE_ANGLE_DEG, dominant_directions, edge_set
-from ..geometry.frame32 import float32_frame
+from ..geometry.frame32 import float32_frame, vertex_samples
 from ..geometry.meshfile import SceneError, mesh_file_problem
 from ..geometry.scene import SceneGeometry, build_scene, world_from_object
 from ..maths.camera import Camera
 from ..overlay.colours import ray_values, sampled_range, value_range
+from ..overlay.framing import sees
 from ..overlay.rays import RaySamples, grid_pixels, trace_far_plane, trace_pixels
 from ..overlay.volume import far_depth, view_volume
 from ..schema.config import Config, validate
@@ -30,6 +31,7 @@ from ..schema.yamlfile import read_yaml
 from ..tracing import make_tracer
 from ..tracing.base import Tracer
 from ..version import __version__
+from .framed import frame_observers, placed
 from .records import frame_cameras
 
 log = logging.getLogger("projrender")
@@ -59,6 +61,8 @@ class Job:
     _label_plan: dict | None = field(default=None, repr=False)
     _auto_directions: list | None = field(default=None, repr=False)
     _plan_of: "Job | None" = field(default=None, repr=False)
+    #: per frame, {camera: its framing record} of the framed observers (``framed``), or None
+    framing: list | None = field(default=None, repr=False)
 
     @cached_property
     def digest(self) -> str:
@@ -192,13 +196,15 @@ def load_job(path: Path, out_dir: Path | None = None, threads: int | None = None
 
 def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path("."),
                   source: str = "", threads: int | None = None, scene_of: Job | None = None,
-                  built: tuple = ()) -> Job:
+                  built: tuple = (), framing: list | None = None) -> Job:
     """A Job from a config mapping (what the YAML file holds); mesh paths are
     relative to ``base_dir``. Builds the scene's geometry, so every error comes
     first (the tracer waits for the first trace), or takes ``scene_of``'s (another job of the same objects and cameras,
     differing only in what is drawn over them: built once, not again), or
     ``built`` (another process's ``Job._geometry``, shipped to a worker: no
-    mesh file is read)."""
+    mesh file is read) with ``framing`` (its ``Job.framing``: the framed
+    observers' poses, not solved again). Framed observers are placed
+    (``framed.frame_observers``) before the scene is built for them."""
     raw = dict(raw)
     raw.setdefault("name", "projrender")
     base = validate(raw, source=source)
@@ -210,14 +216,20 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
             raise ConfigError(with_source(source, str(exc))) from None
     base_dir = Path(base_dir)
     if built:
-        return Job(base, frames, Path(out_dir), base_dir, source, raw, threads, _geometry=tuple(built))
+        base, frames = placed(base, frames, framing)
+        return Job(base, frames, Path(out_dir), base_dir, source, raw, threads, _geometry=tuple(built),
+                   framing=framing)
     for i, obj in enumerate(base.scene.objects):
         mesh = getattr(obj, "mesh", None)
         problem = mesh and mesh_file_problem(base_dir / mesh)
         if problem:
             raise ConfigError(with_source(source, f"scene.objects[{i}].mesh: {problem}"))
     out = Path(out_dir) if out_dir is not None else Path(base.output.dir or f"outputs/{base.name}")
-    job = Job(base, frames, out, base_dir, source, raw, threads)
+    try:
+        base, frames, framing = frame_observers(base, frames, base_dir, source)
+    except SceneError as exc:
+        raise ConfigError(with_source(source, str(exc))) from None
+    job = Job(base, frames, out, base_dir, source, raw, threads, framing=framing)
     if scene_of is not None:
         job.share_scene(scene_of)
     try:
@@ -254,13 +266,37 @@ def far_plane_problems(job: Job) -> list[str]:
             if reach > cam.frustum.far:
                 cut.setdefault(name, []).append((k, reach, cam.frustum.far))
     out = []
+    blind = empty_views(job)
     for name, hits in cut.items():
         ks = [k for k, _, _ in hits]
         need = max(r for _, r, _ in hits)
         out.append(f"cameras.{name}.far: {hits[0][2]:g} cuts the primary camera's view volume (or the scene) "
                    f"in {len(ks)} of {len(job.frames)} frames ({frame_ranges(ks)}); the panel shows it cut; "
                    f"give far: {need * FAR_MARGIN:.3g} or more")
+    for name, ks in blind.items():
+        out.append(f"cameras.{name}: sees none of the scene in {len(ks)} of {len(job.frames)} frames "
+                   f"({frame_ranges(ks)}): the panel shows the background only; turn it towards the scene, or "
+                   f"give it framing: auto")
     return out
+
+
+def empty_views(job: Job) -> dict[str, list[int]]:
+    """Per observer placed by hand, the frames in which no vertex of the scene
+    (FRAME_SAMPLES a mesh, as the float32 frame samples them) is in its view."""
+    geometry = job.geometry()
+    if not geometry.objects:
+        return {}
+    points = np.concatenate([vertex_samples(o.vertices) for o in geometry.objects])
+    blind: dict[str, list[int]] = {}
+    for k, cfg in enumerate(job.frames):
+        cameras = frame_cameras(cfg)
+        for name in cfg.panels:
+            c = cfg.cameras.get(name)
+            if name == "primary" or c is None or c.framing is not None:
+                continue
+            if not sees(cameras[name], points).any():
+                blind.setdefault(name, []).append(k)
+    return blind
 
 
 def frame_ranges(ks: list[int]) -> str:

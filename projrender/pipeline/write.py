@@ -56,6 +56,8 @@ def frame_record(job: Job, frame: Frame) -> dict:
              if name in frame.views and not frame.views[name].alpha.any()]
     if empty:
         record["empty_panels"] = empty  # panels that show no geometry: the sweep says so once
+    if job.framing is not None and frame.index < len(job.framing):  # the framed observers' poses, as chosen
+        record["framing"] = job.framing[frame.index]
     return record
 
 

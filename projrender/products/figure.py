@@ -21,6 +21,7 @@ from ..drawing.marks import Recorder, recording
 from ..drawing.target import Target
 from ..drawing.text import MIN_TEXT_PX
 from ..maths.spaces import POINTS_PER_INCH
+from ..pipeline.framed import placed_at
 from ..pipeline.jobs import Job
 from ..pipeline.renderer import render_config
 from ..pipeline.sweepplan import frames_plan
@@ -71,7 +72,7 @@ def figure_configs(job: Job) -> list[tuple[Config, float, float]]:
     out = []
     for O in fig.O:
         u = parameter_for_O(job.config, O)
-        cfg = config_at(job.raw, job.config, u, {PRIMARY_O: O}, job.source)
+        cfg = placed_at(config_at(job.raw, job.config, u, {PRIMARY_O: O}, job.source), job.framing, u)
         out.append((cfg, O, u))
     return out
 

@@ -5,7 +5,7 @@ config is refused when they give no usable projection (``camera_problem``)."""
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Union
+from typing import Any, Annotated, Literal, Union
 
 import numpy as np
 from pydantic import AfterValidator, Discriminator, Field, Tag, model_validator
@@ -65,6 +65,34 @@ class ScreenConfig(Strict):
                                                   "`lower_left` to here.")]
 
 
+#: Where a framed observer looks from by default: from the side and a little above (degrees).
+DEFAULT_AZIMUTH, DEFAULT_ELEVATION = 35.0, 25.0
+#: What a framed observer can be asked to keep in view (``overlay.framing.PARTS``).
+FRAMING_PARTS = ("view_volume", "image_plane", "scene", "virtual_eye")
+
+
+class FramingConfig(Strict):
+    """How an observer frames the lesson by itself: from ``azimuth`` and
+    ``elevation`` about the primary camera's view axis, as close as it can
+    with everything in ``fit`` inside its panel less the ``margin``."""
+
+    mode: Literal["auto", "fixed"] = Field("auto", description="`auto`: solved every frame, then smoothed over "
+                                                               "the sweep; `fixed`: one pose that fits every frame.")
+    fit: list[Literal[FRAMING_PARTS]] = Field(list(FRAMING_PARTS), min_length=1, description=(
+        "What must be in view: `view_volume` (the primary's, its far face where the overlays draw it), "
+        "`image_plane`, `scene` (what the primary sees), `virtual_eye` (while near enough: `eye_limit`)."))
+    margin: Annotated[float, Field(ge=0.0, le=0.4)] = Field(0.08, description="The share of the panel's half-width "
+                                                                              "and half-height kept free at its edges.")
+    eye_limit: Positive = Field(3.0, description="The virtual eye is fitted while it is at most this many view "
+                                                 "volume sizes away; farther, it is drawn as the arrow at the "
+                                                 "panel's edge.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _named(cls, data: Any) -> Any:
+        return {"mode": data} if isinstance(data, str) else data
+
+
 class CameraConfig(Strict):
     """A camera: a pose (``eye``, ``target``, ``up``) or a physical ``screen``,
     a frustum, and the blend P(O) = (1 − O) · P_p / d + O · P_o of its
@@ -73,8 +101,8 @@ class CameraConfig(Strict):
     matrices, and the camera must give finite matrices that float64 can
     invert at the image's aspect (a near plane of 5e-324 does not)."""
 
-    eye: Annotated[Vec3, Field(description="Where the camera stands (the centre of projection at O = 0), world "
-                                           "coordinates.")]
+    eye: Vec3 | None = Field(None, description="Where the camera stands (the centre of projection at O = 0), "
+                                               "world coordinates; required unless the camera has `framing`.")
     target: Vec3 = Field((0.0, 0.0, 0.0), description="The world point the camera looks at; not the eye.")
     up: Vec3 = Field((0.0, 1.0, 0.0), description="The world direction that is up in the picture; not parallel "
                                                   "to the view direction.")
@@ -101,9 +129,25 @@ class CameraConfig(Strict):
                           "`target`, `up`, `fov_y` or `frustum`. Null: an ordinary camera.")
     title: Title | None = Field(None, description="The title of the camera's panel (one line, up to 80 "
                                                   "characters); null: the camera's name.")
+    framing: FramingConfig | None = Field(
+        None, description="An observer that places itself: `auto`, `fixed` or a mapping (FramingConfig); "
+                          "then `eye`, `target`, `up`, `near` and `far` are chosen every frame, not given.")
+    azimuth: Finite = Field(DEFAULT_AZIMUTH, description="With `framing`: degrees about the primary's view axis (0: from "
+                                              "behind the primary, along its axis; 90: from its right).")
+    elevation: Annotated[float, Field(ge=-90.0, le=90.0)] = Field(
+        DEFAULT_ELEVATION, description="With `framing`: degrees above the primary's view axis (90: from above).")
 
     @model_validator(mode="after")
     def _consistent(self):
+        if self.framing is not None:
+            given = sorted({"eye", "target", "up", "near", "far", "screen"} & self.model_fields_set)
+            if given:
+                raise ValueError(f"framing: the framing chooses the pose and the clip range; do not give "
+                                 f"{', '.join(given)}")
+        elif self.eye is None:
+            raise ValueError("eye: required (or give framing)")
+        elif (self.azimuth, self.elevation) != (DEFAULT_AZIMUTH, DEFAULT_ELEVATION):
+            raise ValueError("azimuth, elevation: only with framing")
         if self.frustum is not None and "fov_y" in self.model_fields_set:
             raise ValueError("give fov_y or frustum, not both")
         if not self.far > self.near:
@@ -117,6 +161,8 @@ class CameraConfig(Strict):
                 screen_frustum(self.eye, s.lower_left, s.lower_right, s.upper_left, self.near)
             except ValueError as exc:
                 raise ValueError(str(exc)) from None
+            return self
+        if self.eye is None:  # framed: the pose is checked when it is chosen
             return self
         try:
             spaces.look_at(self.eye, self.target, self.up)
@@ -156,6 +202,8 @@ def camera_problem(c: CameraConfig, width: int, height: int) -> str | None:
     matrices (clip_from_world and its inverse) must exist and be finite.
     Catches what the per-key rules cannot: a near plane so close that the
     frustum collapses in float64, a shear or ratio that overflows."""
+    if c.eye is None:  # a framed camera before its framing: checked once it has a pose
+        return None
     with np.errstate(all="ignore"):
         try:
             cam = c.camera(width, height)

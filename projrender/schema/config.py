@@ -146,6 +146,8 @@ class Config(Strict):
                 raise ValueError(f"cameras: a camera's name {problem}")
         if "primary" not in self.cameras:
             raise ValueError("cameras: a 'primary' camera is required")
+        if self.cameras["primary"].framing is not None:
+            raise ValueError("cameras.primary.framing: the primary camera is what observers frame; give it a pose")
         if not self.panels:
             raise ValueError("panels: list at least one panel")
         for name in panel_options.PANEL_KINDS:

@@ -251,6 +251,7 @@
   function cameraFor(event, panel) {
     if (event.shiftKey) return "primary";
     if (!panel || panel.name === "primary" || !live.picture.cameras[panel.name]) return null;
+    if (live.config.framed.includes(panel.name)) return null;  // it places itself (framing)
     return panel.name;
   }
 
