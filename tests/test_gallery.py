@@ -79,9 +79,9 @@ def test_the_script_renders_a_config_in_both_themes(tmp_path):
     frames = {t: gallery.read_png(out / "gallery" / f"transition-{t}.png") for t in ("light", "dark")}
     for image in frames.values():
         assert image.shape == (TINY_PANELS[1], 2 * TINY_PANELS[0], 3)  # primary and observer in a row
-    for theme, image in frames.items():  # the theme's background, not the config's [0.06, 0.07, 0.09]
-        colours, counts = np.unique(image.reshape(-1, 3), axis=0, return_counts=True)
-        assert np.abs(colours[counts.argmax()] - THEME_BACKGROUNDS[theme]).max() <= 1, theme
+    for theme, image in frames.items():  # the theme's background, not the config's [0.06, 0.07, 0.09]:
+        sky = image[0, TINY_PANELS[0] - 2]  # the primary panel's top-right corner, above the horizon
+        assert np.abs(sky.astype(int) - THEME_BACKGROUNDS[theme]).max() <= 1, theme
     sheet = gallery.read_png(out / "gallery" / "transition-light-figure.png")
     assert sheet.shape[1] == TINY_SHEET_PX
 
