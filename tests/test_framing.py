@@ -82,7 +82,7 @@ def test_what_the_lesson_needs_is_inside_the_observers_panel_and_fills_it(p):
     record = job.framing[0]["observer"]
     points = corners(frame_cameras(job.frames[0])["primary"])
     centre = cop(primary) if p["kind"] == "symmetric" else None
-    if record["virtual_eye"] == "marker" and centre is not None:
+    if "virtual_eye" in record["fitted"] and centre is not None:
         points = np.vstack([points, centre])
     ndc = observer_ndc(job, 0, points)
     assert np.abs(ndc).max() <= 1 - MARGIN + 1e-9
@@ -202,3 +202,36 @@ def test_what_a_camera_sees_is_inside_its_near_far_and_sides():
     assert sees(cam, points).tolist() == [True, False, False, True, False, False]  # tan 45 = 1: |x| <= depth
     infinite = Camera.look_at([0, 0, 0], [0, 0, -1], width=100, height=100, fov_y=90, near=1.0, far=math.inf)
     assert sees(infinite, points, far_depth=6.0).tolist() == [True, False, False, True, False, False]
+
+
+def test_a_growing_lesson_only_pushes_the_observer_back():
+    """The primary's far plane moves out from 8 to 20 over 60 frames (the view
+    volume only grows, the fitted set stays the same): the framed observer's
+    distance never turns back."""
+    data = config({"eye": [0.0, 0.8, 6.0], "far": 8.0}, {"framing": {"fit": ["view_volume"]}}, 60,
+                  {"cameras.primary.far": {"from": 8.0, "to": 20.0}})
+    job = job_from_dict(data, "/tmp/x")
+    distance = [np.linalg.norm(np.subtract(f.cameras["observer"].eye, f.cameras["observer"].target))
+                for f in job.frames]
+    assert (np.diff(distance) >= -1e-9).all()
+    assert distance[-1] > 1.5 * distance[0]
+
+
+def test_the_record_says_whether_the_virtual_eye_is_in_view():
+    """O from 0 to 1: the centre of projection recedes from the camera to
+    infinity; the record says "marker" while it projects inside the
+    observer's panel (computed here from the camera: d O / (1 - O) behind the
+    eye) and "arrow" after."""
+    job = sweep_job(frames=40)
+    seen = []
+    for k, frame in enumerate(job.frames):
+        primary_cfg = {"eye": list(frame.cameras["primary"].eye), "target": [0, 0, 0], "O": frame.cameras["primary"].O}
+        centre = cop(primary_cfg)
+        if centre is None:
+            inside = False
+        else:
+            clip = np.append(centre, 1.0) @ frame_cameras(frame)["observer"].clip_from_world.T
+            inside = clip[3] > 0 and abs(clip[0]) <= clip[3] and abs(clip[1]) <= clip[3]
+        assert job.framing[k]["observer"]["virtual_eye"] == ("marker" if inside else "arrow"), k
+        seen.append(inside)
+    assert seen[0] and not seen[-1]

@@ -86,7 +86,7 @@ class Pose:
     near: float
     far: float
     parts: list[str] = field(default_factory=list)
-    eye_drawn: str = "arrow"  # "marker": the virtual eye is fitted; "arrow": drawn at the panel's edge
+    eye_drawn: str = "arrow"  # "marker": the virtual eye is fitted; "arrow": not fitted (``framed`` says how it is drawn)
     fill: float = 0.0
     fov_y: float | None = None  # degrees: the observer's, narrowed where the lesson is deep along the view
 

@@ -87,9 +87,20 @@ def frame_observers(base: Config, frames: list[Config], base_dir: Path, source: 
                 raise ConfigError(with_source(source, f"cameras.{name}.framing (frame {k}): the pose it chose "
                                                       f"cannot be used: {problem}"))
             placed[k][name] = cam
-            records[k][name] = pose.record() | ({} if lens.closed else {"fov_y": c.fov_y})
+            records[k][name] = pose.record() | ({} if lens.closed else {"fov_y": c.fov_y}) | \
+                {"virtual_eye": eye_shown(primaries[k], cam.camera(w, h))}
     frames = [cfg.model_copy(update={"cameras": cams}) for cfg, cams in zip(frames, placed)]
     return base, frames, records  # the base keeps the framing as written: the digest and manifest are of it
+
+
+def eye_shown(primary, observer) -> str:
+    """How the observer's panel shows the primary's virtual eye: "marker" where
+    it is in view, "arrow" (at the panel's edge) where it is not."""
+    cop = primary.center_of_projection()
+    if cop is None:
+        return "arrow"
+    clip = observer.clip_from_world @ np.append(cop, 1.0)
+    return "marker" if clip[3] > 0 and abs(clip[0]) <= clip[3] and abs(clip[1]) <= clip[3] else "arrow"
 
 
 def placed(base: Config, frames: list[Config], records: list[dict] | None) -> tuple[Config, list[Config]]:
