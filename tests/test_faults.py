@@ -3,6 +3,7 @@ disks, stale and tampered files, unreadable manifests, bad output folders."""
 
 import contextlib
 import errno
+import hashlib
 import json
 import os
 import re
@@ -116,6 +117,17 @@ def test_a_dead_worker_is_named_and_a_rerun_finishes(tmp_path, clean):
     r = cli("render", cfg, "--out", out, "--workers", "2", "--threads", "1", "--quiet")
     assert r.returncode == 0, r.stderr
     assert snapshot(out) == clean
+    assert_complete_manifest(out)
+
+
+def assert_complete_manifest(out: Path) -> None:
+    """After the rerun the manifest is whole again: complete, every frame once in
+    order, each record's files present with the sha256 it lists."""
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] and [f["index"] for f in manifest["frames"]] == list(range(FRAMES))
+    for record in manifest["frames"]:
+        for key, digest in record["sha256"].items():
+            assert hashlib.sha256((out / record["files"][key]).read_bytes()).hexdigest() == digest
 
 
 @pytest.mark.slow
@@ -189,6 +201,20 @@ def test_workers_exit_when_the_main_process_is_killed(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
 
 
+def blocked_on_a_lock(pid: int, seconds: float) -> bool:
+    """Wait until process ``pid`` is blocked in flock: the kernel lists its
+    request as a waiter (``->``) in /proc/locks. True when it is, False after ``seconds``."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        for line in Path("/proc/locks").read_text().splitlines():
+            fields = line.split()
+            if "->" in fields and len(fields) > 5 and fields[fields.index("->") + 1] == "FLOCK" \
+                    and fields[fields.index("->") + 4] == str(pid):
+                return True
+        time.sleep(0.02)
+    return False
+
+
 @pytest.mark.slow
 def test_a_second_render_of_a_locked_folder_fails_or_waits(tmp_path):
     cfg, out = write_config(tmp_path, small_config(frames=1)), tmp_path / "out"
@@ -203,9 +229,8 @@ def test_a_second_render_of_a_locked_folder_fails_or_waits(tmp_path):
         assert sorted(p.name for p in out.iterdir()) == [folder.LOCK_FILE]  # nothing written
         waiting = subprocess.Popen([sys.executable, "-m", "projrender", "render", str(cfg), "--out", str(out),
                                     "--wait", "--quiet"], stderr=subprocess.PIPE, text=True)
-        with pytest.raises(subprocess.TimeoutExpired):
-            waiting.wait(timeout=3)  # still waiting for the lock
-        assert not (out / "frames").exists()
+        assert blocked_on_a_lock(waiting.pid, START_SECONDS), "the --wait render never asked for the lock"
+        assert waiting.poll() is None and not (out / "frames").exists()  # it waits, writing nothing
     assert waiting.wait(timeout=START_SECONDS) == 0, waiting.stderr.read()
     assert done_frames(out, small_config(frames=1)) == [0]
     with folder.output_lock(out):  # released; the lock file is no output
@@ -231,6 +256,7 @@ def test_kill_at_leaves_exactly_the_frames_written(tmp_path, clean):
     assert not temporaries(out) and not (out / "manifest.json").exists()
     assert cli("render", cfg, "--out", out, "--quiet").returncode == 0
     assert snapshot(out) == clean
+    assert_complete_manifest(out)
 
 
 # ------------------------------------------------------------------ full disk
