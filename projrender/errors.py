@@ -72,3 +72,8 @@ class Interrupted(KeyboardInterrupt):
 
     def __str__(self) -> str:
         return f"interrupted after {self.done} of {self.total} frames; run again to finish"
+
+
+def error_lines(message) -> list[str]:
+    """``message`` (an exception or text) as the CLI prints it: one ``error:`` line per line."""
+    return [f"error: {line}" for line in str(message).splitlines() or [""]]

@@ -195,7 +195,10 @@ def test_the_manifest_records_each_frames_framing(tmp_path):
 
 def test_what_a_camera_sees_is_inside_its_near_far_and_sides():
     from projrender.maths.camera import Camera
-    from projrender.overlay.framing import sees
+    from projrender.geometry.frame32 import visible
+
+    def sees(camera, points, far_depth=None):
+        return visible(camera, points, far_depth)[0]
 
     cam = Camera.look_at([0, 0, 0], [0, 0, -1], width=100, height=100, fov_y=90, near=1.0, far=10.0)
     points = np.array([[0, 0, -5], [0, 0, -10.5], [0, 0, -0.5], [4.9, 0, -5], [5.1, 0, -5], [0, 0, 5]], float)

@@ -27,7 +27,8 @@ def test_a_state_is_the_config_without_its_sweep_at_the_sliders_values():
                                        "set": {"cameras.observer.eye": [1.0, 2.0, 3.0], "theme": "light",
                                                "overlay.rays.show": False}},
                                       cfg.sweep.vary, cfg.cameras)
-    raw = live_state.state_raw(CONFIG, cfg.sweep, u, given, {"pinned": {"origin": [0.0, 0.0, 0.0]}})
+    raw = live_state.state_raw(CONFIG, live_state.state_values(cfg.sweep, u, given),
+                               {"pinned": {"origin": [0.0, 0.0, 0.0]}})
     expected = copy.deepcopy(CONFIG)  # written out: what the page's state means
     del expected["sweep"]
     expected["cameras"]["primary"]["O"] = 0.25  # from 0 to 1, linear: u is O
@@ -43,17 +44,17 @@ def test_an_eased_sweep_gives_its_eased_value():
     data = copy.deepcopy(CONFIG)
     data["sweep"]["vary"]["cameras.primary.O"]["ease"] = "smoothstep"
     cfg = validate(data)
-    raw = live_state.state_raw(data, cfg.sweep, {"cameras.primary.O": 0.25}, {}, {})
+    raw = live_state.state_raw(data, live_state.state_values(cfg.sweep, {"cameras.primary.O": 0.25}, {}), {})
     assert raw["cameras"]["primary"]["O"] == pytest.approx(3 * 0.25 ** 2 - 2 * 0.25 ** 3, abs=1e-15)
 
 
 def test_the_overrides_are_what_differs_nested_as_yaml_holds_it():
     cfg = base()
-    nested = live_state.overrides({"cameras.primary.O": 0.5}, {"overlay.view_volume.show": False}, cfg.sweep,
-                                  {"pinned": {"origin": [1.0, 2.0, 3.0]}})
+    values = live_state.state_values(cfg.sweep, {"cameras.primary.O": 0.5}, {"overlay.view_volume.show": False})
+    nested = live_state.overrides(values, {"pinned": {"origin": [1.0, 2.0, 3.0]}}, cfg.sweep)
     assert nested == {"sweep": None, "cameras": {"primary": {"O": 0.5}}, "overlay": {"view_volume": {"show": False}},
                       "pinned": {"origin": [1.0, 2.0, 3.0]}}
-    assert yaml.safe_load(live_state.overrides_yaml(nested)) == nested
+    assert yaml.safe_load(live_state.dump_yaml(nested)) == nested
 
 
 @pytest.mark.parametrize("state, message", [

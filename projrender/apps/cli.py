@@ -20,7 +20,7 @@ import numpy as np
 
 from ..batch.assemble import assemble as assemble_folder
 from ..batch.finish import figure_files
-from ..errors import ConfigError, Interrupted, NonFiniteColour, WorkerDied
+from ..errors import ConfigError, Interrupted, NonFiniteColour, WorkerDied, error_lines
 from ..pipeline.jobs import load_frames
 from ..pipeline.records import frame_matrices, projection_record
 from ..maths import projection
@@ -76,8 +76,8 @@ class Number(click.ParamType):
 
 def _errors(message: str) -> None:
     """Each line of ``message`` as an ``error:`` line on stderr."""
-    for line in str(message).splitlines() or [""]:
-        click.echo(f"error: {line}", err=True)
+    for line in error_lines(message):
+        click.echo(line, err=True)
 
 
 def _fail(message: str, status: int = EXIT_BAD_INPUT) -> None:

@@ -36,14 +36,16 @@ def vertex_samples(vertices: np.ndarray) -> np.ndarray:
     return vertices[:: max(1, -(-len(vertices) // FRAME_SAMPLES))]
 
 
-def _visible(cam: Camera, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Which of (n, 3) world points are inside the view volume of ``cam``, and
-    their eye depths. Returns (mask (n,), depth (n,))."""
+def visible(cam: Camera, points: np.ndarray, far_depth: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Which of (n, 3) world points are inside the view volume of ``cam`` (its
+    far face at eye depth ``far_depth`` when the frustum has none), and their
+    eye depths. Returns (mask (n,), depth (n,))."""
     eye = spaces.homogeneous(cam.eye_from_world, points)[:, :3]
     clip = spaces.homogeneous(cam.clip_from_eye, eye)
     depth, w = -eye[:, 2], clip[:, 3]
     fr = cam.frustum
-    inside = (depth >= fr.near) & (depth <= fr.far) & (w > 0)
+    far = far_depth if fr.infinite and far_depth is not None else fr.far
+    inside = (depth >= fr.near) & (depth <= far) & (w > 0)
     inside &= (np.abs(clip[:, 0]) <= w) & (np.abs(clip[:, 1]) <= w)
     return inside, depth
 
@@ -81,7 +83,7 @@ def float32_frame(geometry: SceneGeometry, views: Sequence[Camera]) -> np.ndarra
     any_view = np.zeros(len(points), bool)  # the points some view sees
     with np.errstate(over="ignore", invalid="ignore"):  # a point that overflows is not inside any view
         for cam in views:
-            mask, depth = _visible(cam, points)
+            mask, depth = visible(cam, points)
             if mask.any():
                 seen.append((cam, np.flatnonzero(mask), depth[mask]))
                 any_view |= mask

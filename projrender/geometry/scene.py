@@ -176,6 +176,24 @@ def _placed(world_from_object: np.ndarray, vertices: np.ndarray) -> np.ndarray:
         return spaces.homogeneous(world_from_object, vertices)[:, :3]
 
 
+def bounding_box(geometry: SceneGeometry) -> np.ndarray | None:
+    """The (2, 3) lower and upper corners of every vertex of the scene, or None when it is empty."""
+    if not geometry.objects:
+        return None
+    v = np.concatenate([o.vertices for o in geometry.objects])
+    return np.array([v.min(axis=0), v.max(axis=0)])
+
+
+def bounding_sphere(geometry: SceneGeometry) -> tuple[np.ndarray, float]:
+    """(centre (3,), radius) of the sphere about the scene's bounding box (the
+    origin and 1 for an empty scene; a radius of at least 1e-9)."""
+    box = bounding_box(geometry)
+    if box is None:
+        return np.zeros(3), 1.0
+    lo, hi = box
+    return (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
+
+
 def bbox_centre(vertices: np.ndarray) -> np.ndarray:
     """Centre of the bounding box of (v, 3) vertices, (3,)."""
     return 0.5 * vertices.min(axis=0) + 0.5 * vertices.max(axis=0)  # halves first: no overflow

@@ -28,7 +28,7 @@ from ..errors import ConfigError
 from ..output.atomic import temporary_name
 from ..pipeline.jobs import job_from_dict
 from ..schema.config import Config
-from ..schema.schedule import set_path, value_at
+from ..schema.schedule import set_path
 from . import state as live_state
 
 #: Frames each keyframe is held, and frames of motion between two keyframes (at 24 fps: 0.5 s and 1 s).
@@ -90,14 +90,10 @@ def sweep_from_keyframes(session, keyframes: Sequence, hold: int = HOLD_FRAMES,
     states = []  # per keyframe: its flat values and its validated config
     for i, state in enumerate(keyframes):
         try:
-            u, given = live_state.check_state(state, session.base.sweep.vary, session.base.cameras)
-            _, cfg = session.state_config(state)
+            values, _, cfg = session.resolve(state)
         except ConfigError as exc:
             raise ConfigError(f"keyframes[{i}]: {exc}") from None
-        flat = {key: value_at(spec, u.get(key, 0.0), session.base.sweep.frames)
-                for key, spec in session.base.sweep.vary.items()}
-        flat.update(given)
-        states.append((flat, cfg))
+        states.append((values, cfg))
     keys = list(dict.fromkeys(key for flat, _ in states for key in flat))
     values = {key: [flat[key] if key in flat else _unset(session, cfg, key) for flat, cfg in states] for key in keys}
     frames, at = [], []
@@ -132,11 +128,12 @@ def _rebased_meshes(data: dict, base_dir: Path, folder: Path) -> dict:
     return data
 
 
-def _new_path(folder: Path, stem: str, suffix: str) -> Path:
-    """The first ``stem-NNNN`` + ``suffix`` in ``folder`` that does not exist (checked again when written)."""
+def _claim(folder: Path, stem: str, suffix: str, make) -> Path:
+    """The first ``stem-NNNN`` + ``suffix`` in ``folder`` that ``make(path)``
+    creates (it returns False where something already is): never over a file."""
     for n in range(1, MAX_NUMBERED + 1):
         path = folder / f"{stem}-{n:04d}{suffix}"
-        if not os.path.lexists(path):
+        if not os.path.lexists(path) and make(path):
             return path
     raise ConfigError(f"{folder}: {MAX_NUMBERED} {stem} files already; move some away")
 
@@ -155,22 +152,31 @@ def _write_new(path: Path, text: str) -> bool:
         temp.unlink()
 
 
+def _new_folder(path: Path) -> bool:
+    try:
+        path.mkdir()
+        return True
+    except FileExistsError:
+        return False
+
+
 def save_sweep(session, keyframes: Sequence) -> dict:
     """Write the keyframes' sweep as a new YAML file; what was written:
     {path, frames, keyframe_frames}."""
     data, at = sweep_from_keyframes(session, keyframes)
     folder = live_folder(session.base)
     folder.mkdir(parents=True, exist_ok=True)
-    while True:
-        path = _new_path(folder, "sweep", ".yaml")
+    head = (f"# Saved by projrender serve from {session.path}: {len(at)} keyframes, at frames "
+            f"{', '.join(map(str, at))}.\n")
+
+    def write(path: Path) -> bool:  # the name and the mesh paths are the file's own
         named = copy.deepcopy(data)
         named["name"] = f"{session.base.name}-live-{path.stem.rsplit('-', 1)[1]}"
         named.setdefault("output", {}).pop("dir", None)
-        _rebased_meshes(named, session.job.base_dir, folder)
-        head = (f"# Saved by projrender serve from {session.path}: {len(at)} keyframes, at frames "
-                f"{', '.join(map(str, at))}.\n")
-        if _write_new(path, head + live_state.dump_yaml(named)):
-            return {"path": str(path), "frames": named["sweep"]["frames"], "keyframe_frames": at}
+        return _write_new(path, head + live_state.dump_yaml(_rebased_meshes(named, session.job.base_dir, folder)))
+
+    path = _claim(folder, "sweep", ".yaml", write)
+    return {"path": str(path), "frames": data["sweep"]["frames"], "keyframe_frames": at}
 
 
 def save_figure(session, state) -> dict:
@@ -183,15 +189,7 @@ def save_figure(session, state) -> dict:
         data.pop(key, None)
     base = live_folder(session.base)
     base.mkdir(parents=True, exist_ok=True)
-    for n in range(1, MAX_NUMBERED + 1):
-        out = base / f"figure-{n:04d}"
-        try:
-            out.mkdir()
-            break
-        except FileExistsError:
-            continue
-    else:
-        raise ConfigError(f"{base}: {MAX_NUMBERED} figures already; move some away")
+    out = _claim(base, "figure", "", _new_folder)
     data["name"] = f"{session.base.name}-{out.name}"
     data["output"] = {**(data.get("output") or {}), "vector": ["pdf"], "animation": [], "aovs": [],
                       "explorer": False, "panels": "combined"}

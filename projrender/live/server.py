@@ -47,7 +47,7 @@ from starlette.responses import HTMLResponse, PlainTextResponse
 from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
-from ..errors import ConfigError
+from ..errors import ConfigError, error_lines
 from ..output.jsonfile import dumps
 from . import saving
 from .session import Session
@@ -64,11 +64,6 @@ GRACEFUL_SHUTDOWN_S = 2.0
 #: How long the watcher gathers changes before it reloads (an editor's save is several writes), and how
 #: often it looks for more: milliseconds.
 WATCH_DEBOUNCE_MS, WATCH_STEP_MS = 40, 10
-
-
-def error_lines(exc: Exception) -> list[str]:
-    """An error as the CLI prints it: one ``error:`` line per line."""
-    return [f"error: {line}" for line in str(exc).splitlines() or [""]]
 
 
 class Hub:
@@ -174,13 +169,11 @@ class Client:
             session = self.hub.session
             try:
                 picture = await anyio.to_thread.run_sync(session.render, request["state"], request["draft"])
-                overrides = None if request["draft"] else session.overrides_yaml(request["state"])
             except ConfigError as exc:
                 await self.send_json({"type": "error", "id": request["id"], "lines": error_lines(exc)})
                 continue
             self.shown = request
-            header = dumps({"type": "picture", "id": request["id"], **picture.meta,
-                                 **({"overrides": overrides} if overrides is not None else {})}).encode()
+            header = dumps({"type": "picture", "id": request["id"], **picture.meta}).encode()
             await self.ws.send_bytes(struct.pack(">I", len(header)) + header + picture.pixels.tobytes())
             if request["draft"] and self.latest is None:  # nothing newer: settle on the exact picture
                 self.latest = {**request, "draft": False}

@@ -12,6 +12,7 @@ scaled alike), for the frames sent while a control is dragged.
 from __future__ import annotations
 
 import threading
+from typing import get_args
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,7 +21,7 @@ import numpy as np
 from ..pipeline.framed import frame_observers, framed_names
 from ..pipeline.jobs import Job, load_job
 from ..pipeline.renderer import encode_frame, render_config
-from ..pipeline.sweepplan import label_plan, plan_record
+from ..pipeline.sweepplan import label_plan, plan_record, scaled_config
 from ..products.explorer import RAY_KEYS
 from ..schema.config import Config, validate
 from ..schema.overlay import drawn_layers
@@ -30,8 +31,6 @@ from . import state as live_state
 
 #: A draft's size: this share of each side of the exact picture.
 DRAFT_SCALE = 0.5
-#: Job properties computed from the geometry alone: a state's job takes the loaded job's.
-GEOMETRIC = ("edge_sets", "bounds", "_auto_directions")
 
 
 @dataclass
@@ -90,19 +89,30 @@ class Session:
             "drawn": sorted(drawn_layers(self.base.overlay)),
             "cameras": list(self.base.cameras), "panels": list(self.base.panels),
             "framed": framed_names(self.base),  # cameras that place themselves: not orbited
-            "themes": list(THEMES), "layouts": ["row", "column", "grid"],
+            "themes": list(THEMES), "layouts": list(get_args(Config.model_fields["layout"].annotation)),
             "image": [self.base.image.width, self.base.image.height],
         }
 
-    def state_config(self, state) -> tuple[dict, Config]:
-        """(the state's config mapping, it validated); ConfigError naming the entry."""
+    def values(self, state) -> dict:
+        """The state's values (``live.state.state_values``); ConfigError naming the entry."""
         u, given = live_state.check_state(state, self.base.sweep.vary, self.base.cameras)
-        raw = live_state.state_raw(self.raw, self.base.sweep, u, given, self.pins)
-        return raw, validate(raw, source="state")
+        return live_state.state_values(self.base.sweep, u, given)
 
-    def overrides_yaml(self, state) -> str:
-        u, given = live_state.check_state(state, self.base.sweep.vary, self.base.cameras)
-        return live_state.overrides_yaml(live_state.overrides(u, given, self.base.sweep, self.pins))
+    def resolve(self, state) -> tuple[dict, dict, Config]:
+        """(the state's values, its config mapping, it validated); ConfigError naming the entry."""
+        values = self.values(state)
+        raw = live_state.state_raw(self.raw, values, self.pins)
+        return values, raw, validate(raw, source="state")
+
+    def state_config(self, state) -> tuple[dict, Config]:
+        """(the state's config mapping, it validated)."""
+        _, raw, cfg = self.resolve(state)
+        return raw, cfg
+
+    def overrides_yaml(self, state, values: dict | None = None) -> str:
+        """What the state changes of the config, as the YAML the page shows."""
+        values = self.values(state) if values is None else values
+        return live_state.dump_yaml(live_state.overrides(values, self.pins, self.base.sweep))
 
     def _job(self, raw: dict, cfg: Config) -> Job:
         """A one-frame job of the state, on the loaded scene when its objects are the loaded ones."""
@@ -112,19 +122,16 @@ class Session:
         job = Job(cfg, frames, Path("."), self.job.base_dir, "state", raw, self.job.threads, framing=framing)
         if shared:
             job.share_scene(self.job)
-            for name in GEOMETRIC:
-                if name in self.job.__dict__:
-                    job.__dict__[name] = self.job.__dict__[name]
         return job
 
     def render(self, state, draft: bool = False) -> Picture:
         """The state's picture: exact (``projrender.frame`` of its config), or
         a draft at DRAFT_SCALE. ConfigError for a bad state."""
-        raw, cfg = self.state_config(state)
+        values, raw, cfg = self.resolve(state)
         with self._lock:
             job = self._job(raw, cfg)
             cfg = job.frames[0]  # its framed observers placed
-            drawn = draft_config(cfg, DRAFT_SCALE) if draft else cfg
+            drawn = scaled_config(cfg, DRAFT_SCALE) if draft else cfg
             frame = render_config(job, drawn, 0)
             pixels = encode_frame(frame, 8)
         panels = [{"name": name, "x": x, "y": y, "w": part.shape[1], "h": part.shape[0]}
@@ -135,15 +142,8 @@ class Session:
                 "scale": DRAFT_SCALE if draft else 1.0, "panels": panels, "cameras": cameras}
         if not draft:
             meta["config"] = raw
+            meta["overrides"] = self.overrides_yaml(state, values)
             names = [o.name for o in job.geometry().objects]
             meta["rays"] = [] if frame.samples is None else [{key: r.get(key) for key in RAY_KEYS}
                                                              for r in frame.samples.records(names)]
         return Picture(pixels, meta)
-
-
-def draft_config(cfg: Config, scale: float) -> Config:
-    """``cfg`` at ``scale`` of each side, its lengths scaled alike (its dpi too)."""
-    dpi = cfg.image.dpi * scale
-    image = cfg.image.model_copy(update={"width": max(1, round(cfg.image.width * scale)),
-                                         "height": max(1, round(cfg.image.height * scale)), "dpi": dpi})
-    return cfg.model_copy(update={"image": image, "overlay": cfg.overlay.in_px(dpi, cfg.image.dpi)})

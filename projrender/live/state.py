@@ -83,31 +83,31 @@ def check_state(state: Any, swept: Mapping, cameras: Mapping) -> tuple[dict, dic
     return out_u, dict(given)
 
 
-def state_raw(raw: Mapping, sweep, u: Mapping, given: Mapping, pins: Mapping) -> dict:
-    """The state's config mapping: ``raw`` (the loaded YAML mapping) without
-    its sweep, each swept key at ``value_at`` its u (frame 0's value where u
-    is not given), the ``given`` keys, then ``pins`` (top-level keys, merged
-    one level deep: ``pinned``, ``overlay.rays.range``, ``output.bit_depth``).
+def state_values(sweep, u: Mapping, given: Mapping) -> dict:
+    """Every dotted key the state gives a value: each swept key at ``value_at``
+    its u (frame 0's value where u is not given), then the ``given`` keys.
     sweep : the loaded config's SweepConfig."""
+    values = {key: value_at(spec, u.get(key, 0.0), sweep.frames) for key, spec in sweep.vary.items()}
+    values.update(given)
+    return values
+
+
+def state_raw(raw: Mapping, values: Mapping, pins: Mapping) -> dict:
+    """The state's config mapping: ``raw`` (the loaded YAML mapping) without
+    its sweep, with ``values`` (``state_values``), then ``pins`` (dotted keys:
+    ``pinned``, ``overlay.rays.range``, ``output.bit_depth``)."""
     data = copy.deepcopy(dict(raw))
     data.pop("sweep", None)
-    for key, spec in sweep.vary.items():
-        set_path(data, key, value_at(spec, u.get(key, 0.0), sweep.frames))
-    for key, value in given.items():
-        set_path(data, key, copy.deepcopy(value))
-    for key, value in pins.items():
+    for key, value in {**values, **pins}.items():
         set_path(data, key, copy.deepcopy(value))
     return data
 
 
-def overrides(u: Mapping, given: Mapping, sweep, pins: Mapping) -> dict:
+def overrides(values: Mapping, pins: Mapping, sweep) -> dict:
     """What the state changes of the loaded config, nested as YAML holds it:
-    ``sweep`` removed, every swept key's value, the keys set, the pins."""
-    flat = {key: value_at(spec, u.get(key, 0.0), sweep.frames) for key, spec in sweep.vary.items()}
-    flat.update(given)
-    flat.update(pins)
+    ``sweep`` removed, the state's values, the pins."""
     nested: dict = {"sweep": None} if sweep.vary or sweep.frames > 1 else {}
-    for key, value in flat.items():
+    for key, value in {**values, **pins}.items():
         set_path(nested, key, copy.deepcopy(value))
     return nested
 
@@ -122,8 +122,3 @@ class _Plain(yaml.SafeDumper):
 def dump_yaml(data: Mapping) -> str:
     """A config mapping as YAML text, keys in the order given, short lists inline."""
     return yaml.dump(dict(data), Dumper=_Plain, sort_keys=False, default_flow_style=None, width=100)
-
-
-def overrides_yaml(nested: Mapping) -> str:
-    """The overrides as YAML text (``dump_yaml``)."""
-    return dump_yaml(nested)

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..geometry.frame32 import visible
 from ..maths.camera import Camera
 from .volume import near_plane_quad, view_volume, virtual_eye
 
@@ -77,23 +78,24 @@ class Lesson:
 
 @dataclass
 class Pose:
-    """A framed observer in one frame: its pose, clip range, what it fits and
-    how much of the panel that fills (the larger share of its width or height)."""
+    """A framed observer in one frame: its pose, clip range and field of view
+    (degrees: the lens's, narrowed where the lesson is deep along the view),
+    what it fits and how much of the panel that fills (the larger share of
+    its width or height)."""
 
     eye: np.ndarray
     target: np.ndarray
     up: np.ndarray
     near: float
     far: float
+    fov_y: float
     parts: list[str] = field(default_factory=list)
-    eye_drawn: str = "arrow"  # "marker": the virtual eye is fitted; "arrow": not fitted (``framed`` says how it is drawn)
     fill: float = 0.0
-    fov_y: float | None = None  # degrees: the observer's, narrowed where the lesson is deep along the view
 
     def record(self) -> dict:
         return {"eye": self.eye.tolist(), "target": self.target.tolist(), "up": self.up.tolist(),
                 "fov_y": self.fov_y, "near": self.near, "far": self.far, "fitted": list(self.parts),
-                "virtual_eye": self.eye_drawn, "fill": self.fill}
+                "fill": self.fill}
 
 
 def lesson(primary: Camera, far_depth: float, scene_points: np.ndarray, parts, eye_limit: float) -> Lesson:
@@ -110,7 +112,7 @@ def lesson(primary: Camera, far_depth: float, scene_points: np.ndarray, parts, e
         chunks.append(near_plane_quad(primary)[0])
         used.append("image_plane")
     if "scene" in parts and len(scene_points):
-        seen = scene_points[sees(primary, scene_points, far_depth)]
+        seen = scene_points[visible(primary, scene_points, far_depth)[0]]
         if len(seen):
             chunks.append(seen)
             used.append("scene")
@@ -119,18 +121,6 @@ def lesson(primary: Camera, far_depth: float, scene_points: np.ndarray, parts, e
         float(np.linalg.norm(cop - volume.mean(axis=0))) <= eye_limit * size
     points = np.concatenate(chunks) if chunks else volume
     return Lesson(points, used, np.asarray(cop, np.float64) if near_enough else None)
-
-
-def sees(camera: Camera, points: np.ndarray, far_depth: float | None = None) -> np.ndarray:
-    """(n,) bool: which world points (n, 3) are inside ``camera``'s view volume
-    (its far face at ``far_depth`` when the frustum has none)."""
-    h = np.c_[points, np.ones(len(points))]
-    eye = h @ camera.eye_from_world.T
-    clip = h @ camera.clip_from_world.T
-    depth, w = -eye[:, 2], clip[:, 3]
-    far = far_depth if camera.frustum.infinite and far_depth is not None else camera.frustum.far
-    return (depth >= camera.frustum.near) & (depth <= far) & (w > 0) & \
-        (np.abs(clip[:, 0]) <= w) & (np.abs(clip[:, 1]) <= w)
 
 
 def direction(primary: Camera, azimuth: float, elevation: float) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +140,7 @@ class Lens:
     (fov_y, no shear, near_scale focus: tangents ``tx``, ``ty``, blend ``O``)."""
 
     def __init__(self, make, closed: bool, fov_y: float, aspect: float, O: float):
-        self.make, self.closed, self.O = make, closed, float(O)
+        self.make, self.closed, self.O, self.fov_y = make, closed, float(O), fov_y
         self.ty = math.tan(math.radians(fov_y) / 2.0)
         self.tx = self.ty * aspect
 
@@ -247,20 +237,33 @@ def _moving_average(values: np.ndarray, width: int) -> np.ndarray:
 
 def upper_envelope(log_distance: np.ndarray, step: float = MAX_LOG_STEP) -> np.ndarray:
     """The least sequence at or above ``log_distance`` (n,) whose first
-    differences are at most ``step``: max over j of value_j - step |k - j|."""
-    k = np.arange(len(log_distance))
-    return np.max(log_distance[None, :] - step * np.abs(k[:, None] - k[None, :]), axis=1)
+    differences are at most ``step``: max over j of value_j - step |k - j|,
+    by one pass each way (linear in the frames: a sweep may have 10,000)."""
+    out = np.array(log_distance, dtype=np.float64)
+    for k in range(1, len(out)):
+        out[k] = max(out[k], out[k - 1] - step)
+    for k in range(len(out) - 2, -1, -1):
+        out[k] = max(out[k], out[k + 1] - step)
+    return out
 
 
-def _with_eye(lens: Lens, l: Lesson, centre, d, up, margin: float) -> tuple[np.ndarray, bool]:
-    """The lesson's points with the virtual eye, if the rest framed with it still fills EYE_FILL."""
-    if l.eye is None:
-        return l.points, False
-    both = np.vstack([l.points, l.eye[None]])
-    target, distance = lens.centred(centre, d, up, both, margin, 1.0)
-    if lens.fill(target, d, up, distance, l.points) >= EYE_FILL:
-        return both, True
-    return l.points, False
+def _middle(points: np.ndarray) -> np.ndarray:
+    """The centre of the bounding box of (n, 3) points."""
+    return 0.5 * (points.min(axis=0) + points.max(axis=0))
+
+
+def _fitted(lens: Lens, l: Lesson, d, up, margin: float, fixed: bool):
+    """(points, eye fitted, their centred target or None): the lesson's points
+    with the virtual eye if the rest, framed with it, still fills EYE_FILL. The
+    target is solved only where a frame gets its own (not ``fixed``)."""
+    if l.eye is not None:
+        both = np.vstack([l.points, l.eye[None]])
+        target, distance = lens.centred(_middle(both), d, up, both, margin, 1.0)
+        if lens.fill(target, d, up, distance, l.points) >= EYE_FILL:
+            return both, True, target
+    if fixed:
+        return l.points, False, None
+    return l.points, False, lens.centred(_middle(l.points), d, up, l.points, margin, 1.0)[0]
 
 
 def solve(primaries: list[Camera], lessons: list[Lesson], lens: Lens, azimuth: float, elevation: float,
@@ -275,38 +278,30 @@ def solve(primaries: list[Camera], lessons: list[Lesson], lens: Lens, azimuth: f
     elif n > 1:
         dirs = np.array([_unit(v) for v in _moving_average(dirs, SMOOTH_FRAMES)])
         ups = np.array([_orthogonal(u, d) for u, d in zip(_moving_average(ups, SMOOTH_FRAMES), dirs)])
-    fitted = []  # per frame: the points fitted and whether the eye is among them
-    for l, d, u in zip(lessons, dirs, ups):
-        centre = 0.5 * (l.points.min(axis=0) + l.points.max(axis=0))
-        fitted.append(_with_eye(lens, l, centre, d, u, margin))
+    fitted = [_fitted(lens, l, d, u, margin, fixed) for l, d, u in zip(lessons, dirs, ups)]
+    points = [p for p, _, _ in fitted]
     if fixed:
-        every = np.concatenate([p for p, _ in fitted])
-        centre = 0.5 * (every.min(axis=0) + every.max(axis=0))
-        target, _ = lens.centred(centre, dirs[0], ups[0], every, margin, 1.0)
+        every = np.concatenate(points)
+        target, _ = lens.centred(_middle(every), dirs[0], ups[0], every, margin, 1.0)
         targets = np.repeat(target[None], n, axis=0)
-        distances = np.full(n, max(lens.need(target, dirs[0], ups[0], p, margin) for p, _ in fitted))
+        distances = np.full(n, max(lens.need(target, dirs[0], ups[0], p, margin) for p in points))
     else:
-        raw = []
-        for (p, _), d, u in zip(fitted, dirs, ups):
-            centre = 0.5 * (p.min(axis=0) + p.max(axis=0))
-            raw.append(lens.centred(centre, d, u, p, margin, 1.0)[0])
-        targets = _moving_average(np.array(raw), SMOOTH_FRAMES) if n > 1 else np.array(raw)
-        need = np.array([lens.need(t, d, u, p, margin) for (p, _), t, d, u in zip(fitted, targets, dirs, ups)])
+        raw = np.array([t for _, _, t in fitted])
+        targets = _moving_average(raw, SMOOTH_FRAMES) if n > 1 else raw
+        need = np.array([lens.need(t, d, u, p, margin) for p, t, d, u in zip(points, targets, dirs, ups)])
         distances = np.exp(upper_envelope(np.log(need))) if n > 1 else need
-    fills = np.array([lens.fill(t, d, u, dist, p) for (p, _), t, d, u, dist in zip(fitted, targets, dirs, ups,
-                                                                                   distances)])
-    zoom = np.ones(n)  # the share of the configured tangents: the field of view narrowed where the distance
+    ndc = [lens.ndc(t, d, u, dist, p) for p, t, d, u, dist in zip(points, targets, dirs, ups, distances)]
+    fills = np.array([float(((x.max(axis=0) - x.min(axis=0)) / 2.0).max()) for x in ndc])
+    zoom = np.ones(n)  # the share of the lens's tangents: the field of view narrowed where the distance
     if lens.closed:    # cannot come nearer (MIN_DEPTH_SHARE) and the lesson would fill less than it could
-        reach = np.array([float(np.abs(lens.ndc(t, d, u, dist, p)).max())
-                          for (p, _), t, d, u, dist in zip(fitted, targets, dirs, ups, distances)])
-        want = np.minimum(reach / (1.0 - margin), 1.0)  # the farthest point at the margin exactly
+        want = np.minimum(np.array([np.abs(x).max() for x in ndc]) / (1.0 - margin), 1.0)  # farthest at the margin
         zoom = np.full(n, want.max()) if fixed else np.minimum(np.exp(upper_envelope(np.log(want))), 1.0)
     poses = []
-    for l, (p, eye), t, d, u, dist, fill, z in zip(lessons, fitted, targets, dirs, ups, distances, fills, zoom):
+    for l, (p, eye, _), t, d, u, dist, fill, z in zip(lessons, fitted, targets, dirs, ups, distances, fills, zoom):
         near, far = lens.clip_range(t, d, u, dist, p, scene_corners)
-        parts = list(l.parts) + (["virtual_eye"] if eye else [])
-        fov = math.degrees(2.0 * math.atan(lens.ty * z))
-        poses.append(Pose(t + dist * d, t, u, near, far, parts, "marker" if eye else "arrow", fill / z, fov))
+        fov = lens.fov_y if z == 1.0 else math.degrees(2.0 * math.atan(lens.ty * z))
+        poses.append(Pose(t + dist * d, t, u, near, far, fov, list(l.parts) + (["virtual_eye"] if eye else []),
+                          fill / z))
     return poses
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.frame32 import vertex_samples
-from ..geometry.scene import build_scene
+from ..geometry.scene import bounding_box, bounding_sphere, build_scene
 from ..overlay import framing
 from ..overlay.volume import far_depth
 from ..schema.cameras import CameraConfig, camera_problem
@@ -61,36 +61,28 @@ def frame_observers(base: Config, frames: list[Config], base_dir: Path, source: 
         geometry = build_scene(objects, views, base_dir, pinned=base.pinned.tessellation)
     points = np.concatenate([vertex_samples(o.vertices) for o in geometry.objects]) if geometry.objects \
         else np.zeros((0, 3))
-    if len(points):
-        lo, hi = points.min(axis=0), points.max(axis=0)
-        centre, radius = (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    else:
-        centre, radius, corners = np.zeros(3), 1.0, np.zeros((0, 3))
+    box = bounding_box(geometry)
+    corners = np.zeros((0, 3)) if box is None else \
+        np.array([[x, y, z] for x in box[:, 0] for y in box[:, 1] for z in box[:, 2]])
+    bounds = bounding_sphere(geometry)  # as Job.bounds: where the overlays draw an infinite view volume's far face
     records: list[dict] = [{} for _ in frames]
-    placed = [dict(cfg.cameras) for cfg in frames]
     for name in names:
         c = base.cameras[name]
-        lessons = [framing.lesson(p, far_depth(p, cfg.overlay.view_volume.far, (centre, radius)), points,
+        lessons = [framing.lesson(p, far_depth(p, cfg.overlay.view_volume.far, bounds), points,
                                   c.framing.fit, c.framing.eye_limit) for p, cfg in zip(primaries, frames)]
         closed = c.frustum is None and c.projection is None and c.near_scale == "focus"
         lens = framing.Lens(maker(c, w, h), closed, c.fov_y, w / h, c.O)
         poses = framing.solve(primaries, lessons, lens, c.azimuth, c.elevation, c.framing.margin,
                               c.framing.mode == "fixed", corners)
-        for k, (cfg, pose) in enumerate(zip(frames, poses)):
-            cam = cfg.cameras[name].model_copy(update={
-                "eye": tuple(map(float, pose.eye)), "target": tuple(map(float, pose.target)),
-                "up": tuple(map(float, pose.up)), "near": float(pose.near), "far": float(pose.far),
-                **({"fov_y": float(pose.fov_y)} if lens.closed else {})})
+        for k, pose in enumerate(poses):
+            record = pose.record()
+            cam = _posed(frames[k].cameras[name], record)
             problem = camera_problem(cam, w, h)
             if problem:
                 raise ConfigError(with_source(source, f"cameras.{name}.framing (frame {k}): the pose it chose "
                                                       f"cannot be used: {problem}"))
-            placed[k][name] = cam
-            records[k][name] = pose.record() | ({} if lens.closed else {"fov_y": c.fov_y}) | \
-                {"virtual_eye": eye_shown(primaries[k], cam.camera(w, h))}
-    frames = [cfg.model_copy(update={"cameras": cams}) for cfg, cams in zip(frames, placed)]
-    return base, frames, records  # the base keeps the framing as written: the digest and manifest are of it
+            records[k][name] = record | {"virtual_eye": eye_shown(primaries[k], cam.camera(w, h))}
+    return base, placed(frames, records), records  # the base keeps the framing as written: the digest and manifest
 
 
 def eye_shown(primary, observer) -> str:
@@ -103,24 +95,28 @@ def eye_shown(primary, observer) -> str:
     return "marker" if clip[3] > 0 and abs(clip[0]) <= clip[3] and abs(clip[1]) <= clip[3] else "arrow"
 
 
-def placed(base: Config, frames: list[Config], records: list[dict] | None) -> tuple[Config, list[Config]]:
-    """(base, frames) with the framed cameras at the poses ``records`` give
-    (``frame_observers``' third value, from another process): nothing solved."""
-    if not records:
-        return base, frames
-    out = []
-    for cfg, record in zip(frames, records):
-        cams = dict(cfg.cameras)
-        for name, r in record.items():
-            cams[name] = cams[name].model_copy(update={"eye": tuple(r["eye"]), "target": tuple(r["target"]),
-                                                       "up": tuple(r["up"]), "near": r["near"], "far": r["far"],
-                                                       "fov_y": r["fov_y"]})
-        out.append(cfg.model_copy(update={"cameras": cams}))
-    return base, out
-
-
-#: Record keys that place a framed camera, and the config keys they set.
+#: Record keys that place a framed camera: the config keys they set.
 PLACING = ("eye", "target", "up", "near", "far", "fov_y")
+
+
+def _posed(camera: CameraConfig, record: dict) -> CameraConfig:
+    """``camera`` at the pose a framing record gives (PLACING)."""
+    return camera.model_copy(update={key: tuple(map(float, record[key])) if key in ("eye", "target", "up")
+                                     else float(record[key]) for key in PLACING})
+
+
+def _placed_frame(cfg: Config, record: dict) -> Config:
+    """``cfg`` with each camera ``record`` names ({camera: framing record}) at its pose."""
+    cams = dict(cfg.cameras)
+    for name, r in record.items():
+        cams[name] = _posed(cams[name], r)
+    return cfg.model_copy(update={"cameras": cams})
+
+
+def placed(frames: list[Config], records: list[dict] | None) -> list[Config]:
+    """The frames with the framed cameras at the poses ``records`` give
+    (``frame_observers``' third value, maybe from another process): nothing solved."""
+    return frames if not records else [_placed_frame(cfg, r) for cfg, r in zip(frames, records)]
 
 
 def placed_at(cfg: Config, records: list[dict] | None, u: float) -> Config:
@@ -133,13 +129,10 @@ def placed_at(cfg: Config, records: list[dict] | None, u: float) -> Config:
     p = min(max(u, 0.0), 1.0) * (n - 1)
     i = min(int(np.floor(p)), max(n - 2, 0))
     t = p - i if n > 1 else 0.0
-    cams = dict(cfg.cameras)
-    for name in records[i]:
-        a, b = records[i][name], records[min(i + 1, n - 1)][name]
-        value = {}
-        for key in PLACING:
-            x, y = np.asarray(a[key], np.float64), np.asarray(b[key], np.float64)
-            v = x if t == 0.0 else x + t * (y - x)
-            value[key] = tuple(map(float, v)) if v.ndim else float(v)
-        cams[name] = cams[name].model_copy(update=value)
-    return cfg.model_copy(update={"cameras": cams})
+    between = {}
+    for name, a in records[i].items():
+        b = records[min(i + 1, n - 1)][name]
+        between[name] = {key: np.asarray(a[key], np.float64) if t == 0.0 else
+                         np.asarray(a[key], np.float64) + t * (np.asarray(b[key], np.float64) -
+                                                               np.asarray(a[key], np.float64)) for key in PLACING}
+    return _placed_frame(cfg, between)

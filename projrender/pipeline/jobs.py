@@ -16,12 +16,11 @@ import numpy as np
 from ..drawing import arrange
 from ..errors import ConfigError
 from ..geometry.edges import CREASE_ANGLE_DEG, dominant_directions, edge_set
-from ..geometry.frame32 import float32_frame, vertex_samples
+from ..geometry.frame32 import float32_frame, vertex_samples, visible
 from ..geometry.meshfile import SceneError, mesh_file_problem
-from ..geometry.scene import SceneGeometry, build_scene, world_from_object
+from ..geometry.scene import SceneGeometry, bounding_sphere, build_scene, world_from_object
 from ..maths.camera import Camera
 from ..overlay.colours import ray_values, sampled_range, value_range
-from ..overlay.framing import sees
 from ..overlay.rays import RaySamples, grid_pixels, trace_far_plane, trace_pixels
 from ..overlay.volume import far_depth, view_volume
 from ..schema.config import Config, validate
@@ -42,6 +41,10 @@ RANGE_FRAMES = 64
 
 #: Shapes with a round side along their local y axis: ``auto`` adds that axis to the edge directions.
 ROUND_SHAPES = ("cylinder", "cone", "capsule")
+
+
+#: Job attributes computed from the geometry alone: a job that shares another's scene takes them too.
+GEOMETRIC = ("edge_sets", "bounds", "_auto_directions")
 
 
 @dataclass
@@ -122,6 +125,9 @@ class Job:
         other.geometry()
         self._geometry, self._tracer = other._geometry, other.tracer()
         self._plan_of = other._plan_of or other
+        for name in GEOMETRIC:  # what is computed from the geometry alone, if other has it already
+            if name in other.__dict__:
+                self.__dict__[name] = other.__dict__[name]
 
     @cached_property
     def edge_sets(self) -> list:
@@ -153,12 +159,7 @@ class Job:
     @cached_property
     def bounds(self) -> tuple[np.ndarray, float]:
         """Bounding sphere (centre (3,), radius) of the scene's geometry (once per process)."""
-        geometry = self.geometry()
-        if not geometry.objects:
-            return np.zeros(3), 1.0
-        v = np.concatenate([o.vertices for o in geometry.objects])
-        lo, hi = v.min(0), v.max(0)
-        return (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
+        return bounding_sphere(self.geometry())
 
     @cached_property
     def ray_range(self) -> tuple[float, float] | None:
@@ -216,7 +217,7 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
             raise ConfigError(with_source(source, str(exc))) from None
     base_dir = Path(base_dir)
     if built:
-        base, frames = placed(base, frames, framing)
+        frames = placed(frames, framing)
         return Job(base, frames, Path(out_dir), base_dir, source, raw, threads, _geometry=tuple(built),
                    framing=framing)
     for i, obj in enumerate(base.scene.objects):
@@ -236,7 +237,7 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
         job.geometry()
     except SceneError as exc:
         raise ConfigError(with_source(source, str(exc))) from None
-    for problem in far_plane_problems(job):
+    for problem in observer_problems(job):
         log.warning(problem)
     return job
 
@@ -245,20 +246,29 @@ def job_from_dict(raw: dict, out_dir: Path | None = None, base_dir: Path = Path(
 FAR_MARGIN = 1.1
 
 
-def far_plane_problems(job: Job) -> list[str]:
+def observer_problems(job: Job) -> list[str]:
     """One line per observer whose far plane cuts the primary camera's drawn
     view volume (or leaves the whole scene beyond it) in some frames, naming
-    the frames and the far plane that would reach: such a panel shows a cut
-    volume, or nothing, and says nothing itself."""
+    the frames and the far plane that would reach, and one per observer
+    placed by hand that sees no vertex of the scene (FRAME_SAMPLES a mesh) in
+    some frames: such a panel shows a cut volume, or nothing, and says
+    nothing itself."""
     cut: dict[str, list] = {}
+    blind: dict[str, list[int]] = {}
     centre, radius = job.bounds
+    objects = job.geometry().objects
+    points = np.concatenate([vertex_samples(o.vertices) for o in objects]) if objects else None
     for k, cfg in enumerate(job.frames):
         cameras = frame_cameras(cfg)
         primary = cameras["primary"]
         corners = view_volume(primary, far_depth(primary, cfg.overlay.view_volume.far, job.bounds))
         for name in cfg.panels:
             cam = cameras.get(name)
-            if name == "primary" or cam is None or cam.frustum.infinite:
+            if name == "primary" or cam is None:
+                continue
+            if points is not None and cfg.cameras[name].framing is None and not visible(cam, points)[0].any():
+                blind.setdefault(name, []).append(k)
+            if cam.frustum.infinite:
                 continue
             depths = -(corners @ cam.eye_from_world[2, :3] + cam.eye_from_world[2, 3])
             scene = -(centre @ cam.eye_from_world[2, :3] + cam.eye_from_world[2, 3]) - radius
@@ -266,7 +276,6 @@ def far_plane_problems(job: Job) -> list[str]:
             if reach > cam.frustum.far:
                 cut.setdefault(name, []).append((k, reach, cam.frustum.far))
     out = []
-    blind = empty_views(job)
     for name, hits in cut.items():
         ks = [k for k, _, _ in hits]
         need = max(r for _, r, _ in hits)
@@ -278,25 +287,6 @@ def far_plane_problems(job: Job) -> list[str]:
                    f"({frame_ranges(ks)}): the panel shows the background only; turn it towards the scene, or "
                    f"give it framing: auto")
     return out
-
-
-def empty_views(job: Job) -> dict[str, list[int]]:
-    """Per observer placed by hand, the frames in which no vertex of the scene
-    (FRAME_SAMPLES a mesh, as the float32 frame samples them) is in its view."""
-    geometry = job.geometry()
-    if not geometry.objects:
-        return {}
-    points = np.concatenate([vertex_samples(o.vertices) for o in geometry.objects])
-    blind: dict[str, list[int]] = {}
-    for k, cfg in enumerate(job.frames):
-        cameras = frame_cameras(cfg)
-        for name in cfg.panels:
-            c = cfg.cameras.get(name)
-            if name == "primary" or c is None or c.framing is not None:
-                continue
-            if not sees(cameras[name], points).any():
-                blind.setdefault(name, []).append(k)
-    return blind
 
 
 def frame_ranges(ks: list[int]) -> str:

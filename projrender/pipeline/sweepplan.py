@@ -82,18 +82,21 @@ def _planned_panels(cfg: Config) -> list[str]:
     return [p for p in cfg.panels if kind_of(cfg, p).corner_labels] if cfg.overlay.labels.show else []
 
 
-def sample_config(cfg: Config) -> Config:
-    """Frame ``cfg`` small (PLAN_SCALE, its lengths scaled alike) and without text."""
-    scale = max(PLAN_SCALE, PLAN_MIN_PX / min(cfg.image.width, cfg.image.height))
-    if scale >= 1.0:
-        scale = 1.0
+def scaled_config(cfg: Config, scale: float) -> Config:
+    """``cfg`` at ``scale`` of each side, its lengths scaled alike (its dpi too)."""
     dpi = cfg.image.dpi * scale
     image = cfg.image.model_copy(update={"width": max(1, round(cfg.image.width * scale)),
                                          "height": max(1, round(cfg.image.height * scale)), "dpi": dpi})
-    overlay = cfg.overlay.in_px(dpi, cfg.image.dpi)
+    return cfg.model_copy(update={"image": image, "overlay": cfg.overlay.in_px(dpi, cfg.image.dpi)})
+
+
+def sample_config(cfg: Config) -> Config:
+    """Frame ``cfg`` small (PLAN_SCALE, its lengths scaled alike) and without text."""
+    small = scaled_config(cfg, min(max(PLAN_SCALE, PLAN_MIN_PX / min(cfg.image.width, cfg.image.height)), 1.0))
+    overlay = small.overlay
     overlay = overlay.model_copy(update={"labels": overlay.labels.model_copy(update={"show": False}),
                                          "rays": overlay.rays.model_copy(update={"legend": False})})
-    return cfg.model_copy(update={"image": image, "overlay": overlay})
+    return small.model_copy(update={"overlay": overlay})
 
 
 def _plan(job: Job, frames: list[Config], render) -> dict[str, PanelPlan]:

@@ -239,12 +239,16 @@
     return add(pose.target, v);
   }
 
+  // the pointer in the exact picture's pixels
+  function framePoint(event) {
+    const rect = canvas.getBoundingClientRect();
+    return [(event.clientX - rect.left) * canvas.width / rect.width, (event.clientY - rect.top) * canvas.height / rect.height];
+  }
+
   function panelAt(event) {
     const picture = live.exact || live.picture;
     if (!picture) return null;
-    const rect = canvas.getBoundingClientRect();
-    const x = (event.clientX - rect.left) * canvas.width / rect.width;
-    const y = (event.clientY - rect.top) * canvas.height / rect.height;
+    const [x, y] = framePoint(event);
     return picture.panels.find((p) => x >= p.x && x < p.x + p.w && y >= p.y && y < p.y + p.h) || null;
   }
 
@@ -267,9 +271,8 @@
     const picture = live.exact;
     const primary = picture && picture.panels.find((p) => p.name === "primary");
     if (!primary || !picture.rays) return null;
-    const rect = canvas.getBoundingClientRect();
-    const x = (event.clientX - rect.left) * canvas.width / rect.width - primary.x;
-    const y = (event.clientY - rect.top) * canvas.height / rect.height - primary.y;
+    const [fx, fy] = framePoint(event);
+    const x = fx - primary.x, y = fy - primary.y;
     let best = null, bestD = RAY_PICK_PX;
     for (const r of picture.rays) {
       const d = Math.hypot(r.pixel[0] - x, r.pixel[1] - y);
