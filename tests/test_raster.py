@@ -270,3 +270,43 @@ def test_the_perspective_parameter_finds_the_world_point_under_a_screen_point():
     np.testing.assert_allclose(cam.project(a + u[:, None] * (b - a)), screen[0] + s[:, None] * (screen[1] - screen[0]),
                                atol=1e-9)
     assert np.abs(u - s).max() > 0.1  # the screen parameter alone would be far off
+
+
+#: How long a child forked after a draw may take to draw once more (s); a
+#: child waiting on its parent's band threads never finishes.
+FORKED_DRAW_TIMEOUT_S = 60.0
+
+
+def _segments_image(p0, p1):
+    target_mod.use_threads(2)
+    t = blank(camera())
+    raster.draw_segments(t, p0, p1, WHITE, width=2.0)
+    return t.image
+
+
+def test_a_process_forked_after_drawing_draws_the_same_pixels():
+    """A child forked after a draw (multiprocessing's default start on Linux)
+    has the band pool but none of its threads; it must make its own and draw
+    what the parent draws, not wait forever on its first band."""
+    import multiprocessing
+
+    rng = np.random.default_rng(5)
+    p0 = rng.uniform([-2, -1.5, -6], [2, 1.5, -4], (40, 3))
+    p1 = p0 + rng.normal(0, 0.8, (40, 3))
+    before = numba.get_num_threads()
+    try:
+        expected = _segments_image(p0, p1)  # the band threads now run in this process
+        assert expected.max() > 0.5
+        receive, send = multiprocessing.get_context("fork").Pipe(duplex=False)
+        child = multiprocessing.get_context("fork").Process(
+            target=lambda: send.send_bytes(_segments_image(p0, p1).tobytes()))
+        child.start()
+        got = receive.recv_bytes() if receive.poll(FORKED_DRAW_TIMEOUT_S) else None
+        child.join(10)  # it has sent its image, or is stuck and killed
+        if child.is_alive():
+            child.kill()
+            child.join()
+    finally:
+        target_mod.use_threads(before)
+    assert got is not None, "the forked child never finished its draw"
+    np.testing.assert_array_equal(np.frombuffer(got, np.float32).reshape(expected.shape), expected)

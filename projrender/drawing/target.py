@@ -74,6 +74,11 @@ def _band_pool():
     return ThreadPoolExecutor(max_workers=max(1, (os.cpu_count() or 2) - 1), thread_name_prefix="projrender-bands")
 
 
+# A process forked after drawing has the pool but none of its threads: it would
+# wait forever on its first band. It makes a pool of its own instead.
+os.register_at_fork(after_in_child=_band_pool.cache_clear)
+
+
 def serialised(fn):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
