@@ -346,3 +346,13 @@ def test_manifest_records_the_homogeneous_centre_in_world_space(make_job):
     for cam in (half, one):
         clip_from_world = np.array(cam["clip_from_eye"]) @ np.array(cam["eye_from_world"])
         np.testing.assert_allclose((clip_from_world @ cam["center_of_projection_h"])[[0, 1, 3]], 0.0, atol=1e-12)
+
+
+def test_an_orthographic_camera_with_an_infinite_far_plane_looks_back_along_its_own_axis():
+    """P_o with far = inf has a depth row that does not see depth: the
+    direction of projection is oriented by the camera's back axis, +z_eye,
+    which is (eye - target) / |eye - target| whatever the eye's position."""
+    for eye, target in (((0.0, 0.0, -10.0), (0.0, 0.0, -20.0)), ((3.0, -4.0, 12.0), (3.0, 4.0, -3.0))):
+        cam = Camera.look_at(eye, target, width=64, height=48, fov_y=40.0, near=0.5, far=math.inf, O=1.0)
+        back = np.subtract(eye, target) / np.linalg.norm(np.subtract(eye, target))
+        np.testing.assert_allclose(cam.center_of_projection_h(), [*back, 0.0], rtol=0, atol=1e-12)

@@ -225,3 +225,30 @@ def test_layouts_and_separate_panels(make_job, mode, shape):
     entry = frame_write.write_frame(job, frame)
     for name in ("primary", "observer", "top"):
         assert (job.out_dir / entry["files"][f"panel_{name}"]).is_file()
+
+
+def test_the_near_plane_quad_runs_clockwise_from_the_top_left_with_its_texture_corners():
+    # a camera at the origin looking down -z: the near plane (z = -1) spans x in [-a h, a h], y in [-h, h]
+    cam = Camera.look_at((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), width=200, height=100, fov_y=90.0, near=1.0, far=10.0)
+    corners, uv = volume.near_plane_quad(cam)
+    np.testing.assert_allclose(corners, [[-2, 1, -1], [2, 1, -1], [2, -1, -1], [-2, -1, -1]], rtol=0, atol=1e-12)
+    assert uv.tolist() == [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+
+
+def test_the_virtual_eye_in_an_observers_clip_space_by_hand():
+    clip_from_world = np.diag([2.0, 3.0, 5.0, 7.0])
+    np.testing.assert_array_equal(volume.virtual_eye_direction(clip_from_world, (1.0, 1.0, 1.0)), [2, 3, 5, 7])
+    np.testing.assert_array_equal(volume.virtual_eye_direction(clip_from_world, (1.0, 2.0, 3.0, 0.5)),
+                                  [2, 6, 15, 3.5])
+    # at infinity, the direction is a point with w = 0
+    np.testing.assert_array_equal(volume.virtual_eye_direction(clip_from_world, None, (1.0, 1.0, 1.0)),
+                                  [2, 3, 5, 0])
+    with pytest.raises(ValueError, match="^virtual_eye_direction: a centre at infinity needs its direction$"):
+        volume.virtual_eye_direction(clip_from_world, None)
+
+
+def test_volume_corners_of_float32_ndc_are_float64_maths():
+    cam = Camera.look_at((0.3, 0.2, 4.0), (0.0, 0.0, 0.0), width=64, height=48, fov_y=50.0, near=0.5, far=20.0)
+    x32, y32 = np.array([0.1, -0.7], np.float32), np.array([0.3, 0.9], np.float32)
+    np.testing.assert_array_equal(volume.volume_points(cam, x32, y32, 3.0),
+                                  volume.volume_points(cam, x32.astype(np.float64), y32.astype(np.float64), 3.0))

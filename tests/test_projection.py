@@ -225,3 +225,53 @@ def test_cross3_is_numpys_cross_bit_for_bit(values):
 
     a, b = np.array(values[:3]), np.array(values[3:])
     assert np.array_equal(cross3(a, b), np.cross(a, b))
+
+
+# ---------------------------------------------------------------- off-axis screens, by hand
+
+from projrender.maths.camera import Camera  # noqa: E402
+
+#: A 4 x 2 screen in the plane z = 0, facing +z, and an eye 3 in front of its lower-left quarter.
+SCREEN = dict(lower_left=(0.0, 0.0, 0.0), lower_right=(4.0, 0.0, 0.0), upper_left=(0.0, 2.0, 0.0))
+SCREEN_EYE = (1.0, 0.5, 3.0)
+
+
+def test_a_screen_frustum_is_the_screens_edges_scaled_to_the_near_plane():
+    eye_from_world, (l, r, b, t), dist = projection.screen_frustum(SCREEN_EYE, near=1.5, **SCREEN)
+    assert dist == 3.0
+    # the edges are 1 left, 3 right, 0.5 below and 1.5 above the eye, at distance 3; the near plane is at 1.5
+    assert (l, r, b, t) == (-0.5, 1.5, -0.25, 0.75)
+    np.testing.assert_array_equal(eye_from_world, [[1, 0, 0, -1], [0, 1, 0, -0.5], [0, 0, 1, -3], [0, 0, 0, 1]])
+
+
+@pytest.mark.parametrize("corners, message", [
+    (dict(lower_left=(0, 0, 0), lower_right=(0, 0, 0), upper_left=(0, 2, 0)), "^screen: corners must be distinct$"),
+    (dict(lower_left=(0, 0, 0), lower_right=(4, 0, 0), upper_left=(0, 0, 0)), "^screen: corners must be distinct$"),
+    (dict(lower_left=(0, 0, 0), lower_right=(4, 0, 0), upper_left=(1, 2, 0)),
+     r"^screen: the corners must make a rectangle \(edges at 63\.435 deg\)$"),
+    (dict(lower_left=(0, 0, 0), lower_right=(0, 2, 0), upper_left=(4, 0, 0)),  # seen from behind
+     r"^screen: the eye must be in front of the screen \(on the side its normal points to\)$"),
+    (dict(lower_left=(0, 0, 3), lower_right=(4, 0, 3), upper_left=(0, 2, 3)),  # the eye in its plane
+     r"^screen: the eye must be in front of the screen"),
+])
+def test_a_screen_that_cannot_be_seen_is_refused_with_its_reason(corners, message):
+    with pytest.raises(ValueError, match=message):
+        projection.screen_frustum(SCREEN_EYE, near=1.0, **corners)
+
+
+def test_an_off_axis_camera_has_the_look_at_defaults_and_maps_its_screen_to_the_ndc_corners():
+    cam = Camera.from_screen(SCREEN_EYE, **SCREEN, width=64, height=32)
+    assert (cam.frustum.near, cam.frustum.far, cam.O, cam.focus, cam.near_scale) == (0.1, 100.0, 0.0, 3.0, "focus")
+    given = Camera.from_screen(SCREEN_EYE, **SCREEN, width=64, height=32, focus=7.0)
+    assert given.focus == 7.0
+    corners = [SCREEN["lower_left"], SCREEN["lower_right"], SCREEN["upper_left"]]
+    # at O = 1 with a cabinet shear about the screen's plane, the screen still fills the image exactly
+    sheared = Camera.from_screen(SCREEN_EYE, **SCREEN, width=64, height=32, O=1.0, oblique=(30.0, 0.5))
+    np.testing.assert_allclose(spaces.transform_points(sheared.clip_from_world, corners)[:, :2],
+                               [[-1, -1], [1, -1], [-1, 1]], rtol=0, atol=1e-12)
+    # the screen's drawn corners are float64 whatever the input
+    as32 = {k: np.array(v, np.float32) + np.float32(0.1) for k, v in SCREEN.items()}
+    screen = Camera.from_screen(SCREEN_EYE, **as32, width=64, height=32).screen
+    assert screen.dtype == np.float64
+    assert screen[2].tolist() == [float(as32["lower_right"][i]) + float(as32["upper_left"][i])
+                                  - float(as32["lower_left"][i]) for i in range(3)]

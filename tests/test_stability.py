@@ -346,3 +346,25 @@ def test_S18_a_vanishing_point_near_O1_is_finite_huge_and_exact_and_at_O1_at_inf
         assert math.hypot(px[0] - cam.width / 2, px[1] - cam.height / 2) > 1e6  # huge, yet finite
         far = cam.project((cam.eye + 1e6 * d)[None])[0]  # the control: a far point's picture
         assert math.hypot(*(far - px)) > 1e3 * cam.width
+
+
+def test_S06_a_spawned_origin_is_its_point_moved_a_few_float_steps_along_the_normal():
+    """Waechter and Binder's offset, worked out with nextafter: a coordinate
+    of size >= 1/32 moves int(256 n_i) float32 steps towards the normal's
+    side; a smaller one moves by n_i / 65536 (float32 maths)."""
+    points = np.array([[3e3, -2.5, 0.01], [-1.0, 0.5, -0.03125], [0.0, 1e-3, 40.0]], np.float32)  # 1/32 exactly
+    normals = np.array([[0.6, -0.8, 0.0], [-0.36, 0.48, 0.8], [1.0, -0.5, -0.25]], np.float32)
+    expected = np.empty_like(points)
+    for (i, j), p in np.ndenumerate(points):
+        n = normals[i, j]
+        if abs(p) < 1.0 / 32.0:
+            expected[i, j] = p + np.float32(1.0 / 65536.0) * n
+        else:
+            q = p
+            for _ in range(abs(int(np.float32(256.0) * n))):
+                q = np.nextafter(q, np.float32(np.inf if n > 0 else -np.inf))
+            expected[i, j] = q
+    got = spawn_origins(points.astype(np.float64), normals.astype(np.float64))
+    assert got.dtype == np.float32
+    np.testing.assert_array_equal(got, expected)
+    assert (((got.astype(np.float64) - points) * normals).sum(1) > 0).all()  # off the surface, on its side

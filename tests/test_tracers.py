@@ -97,3 +97,83 @@ def test_every_golden_config_renders_alike_with_both_backends(tmp_path, config):
         assert agree >= COVERAGE_AGREEMENT, f"{config.stem}/{name}: coverage agrees on {agree:.4%} of pixels"
         m = np.isfinite(a.depth) & np.isfinite(b.depth) & (a.alpha == 1) & (b.alpha == 1)
         np.testing.assert_allclose(a.depth[m], b.depth[m], rtol=DEPTH_RTOL, err_msg=f"{config.stem}/{name}")
+
+
+# ---------------------------------------------------------------- what every backend shares (tracing.base)
+
+from projrender.maths.camera import Camera  # noqa: E402
+from projrender.tracing import base  # noqa: E402
+
+
+def test_the_scene_origin_is_the_centre_of_the_bounding_box_of_every_vertex():
+    a = ([[0, 0, 0], [2, 4, 6]], [[0, 1, 1]])  # integer vertices: float64 maths
+    b = (np.array([[-1.0, 10.0, 3.0]], np.float32), [[0, 0, 0]])
+    assert base.scene_origin([a, b]).tolist() == [0.5, 5.0, 3.0]
+    assert base.scene_origin([]).tolist() == [0.0, 0.0, 0.0]
+    assert base.scene_origin([(np.zeros((0, 3)), np.zeros((0, 3), int))]).tolist() == [0.0, 0.0, 0.0]
+    with np.errstate(all="raise"):  # vertices beyond float range give an inf origin, quietly
+        assert np.isinf(base.scene_origin([(np.array([[1e308, 0, 0], [1.7e308, 0, 0]]), [[0, 1, 1]])])[0])
+
+
+@pytest.mark.parametrize("backend", ["packets", "embree", "reference"])
+def test_every_backend_reports_misses_alike_and_closes_twice(backend):
+    v, f = sphere_mesh(16)
+    tracer = make_tracer(backend, [(v, f)], threads=2)
+    origins = np.tile(np.float32([5.0, 5.0, 5.0]), (3, 1))  # looking away from the sphere
+    hits = tracer.intersect(origins, np.tile(np.float32([1.0, 0.0, 0.0]), (3, 1)), 1.0)
+    assert hits.t.dtype == (np.float64 if backend == "reference" else np.float32)  # the reference is float64
+    assert np.isposinf(hits.t).all()
+    assert hits.geom_id.dtype == hits.prim_id.dtype == np.int32
+    assert (hits.geom_id == base.MISS).all() and (hits.prim_id == base.MISS).all()
+    assert hits.normal.dtype == np.float32 and hits.normal.shape == (3, 3) and not hits.normal.any()
+    tracer.close()
+    tracer.close()
+
+
+def test_an_empty_scenes_misses_have_the_hit_types():
+    hits = base.RebasedTracer.misses(4)
+    assert hits.t.dtype == np.float32 and np.isposinf(hits.t).all()
+    assert hits.geom_id.dtype == hits.prim_id.dtype == np.int32 and (hits.geom_id == base.MISS).all()
+    assert (hits.prim_id == base.MISS).all()
+    assert hits.normal.dtype == np.float32 and hits.normal.shape == (4, 3) and not hits.normal.any()
+
+
+@pytest.mark.parametrize("backend", ["packets", "embree", "reference"])
+def test_more_rays_than_a_chunk_keep_their_order_and_their_t_max(backend):
+    """A wall at x = 1, rays from x = 0 with directions of length 2: the
+    hit is at t = 0.5; with t_max = 0.4 every ray misses, in every chunk."""
+    v = np.array([[1.0, -1e3, -1e3], [1.0, 1e3, -1e3], [1.0, 0.0, 1e3]])
+    f = np.array([[0, 1, 2]])
+    tracer = make_tracer(backend, [(v, f)], threads=2, origin=np.zeros(3))
+    n = base.CHUNK_RAYS + 7
+    y = np.linspace(-0.5, 0.5, n, dtype=np.float32)
+    origins = np.column_stack([np.zeros(n, np.float32), y, np.zeros(n, np.float32)])
+    directions = np.tile(np.float32([2.0, 0.0, 0.0]), (n, 1))
+    directions[-1] = (-2.0, 0.0, 0.0)  # the last ray, in the last chunk, looks away
+    hits = tracer.intersect(origins, directions, 1.0)
+    assert len(hits.t) == n and hits.mask[:-1].all() and not hits.mask[-1]
+    np.testing.assert_allclose(hits.t[:-1], 0.5, rtol=1e-6)
+    assert not tracer.intersect(origins, directions, 0.4).mask.any()
+    tracer.close()
+
+
+def test_refinement_of_float32_rays_is_float64_maths_on_their_values():
+    v = np.array([[1.0, -1e3, -1e3], [1.0, 1e3, -1e3], [1.0, 0.0, 1e3]])
+    tracer = make_tracer("reference", [(v, np.array([[0, 1, 2]]))], threads=1, origin=np.zeros(3))
+    o32 = np.array([[0.1, 0.2, 0.3], [0.3, 0.1, 0.2]], np.float32)
+    d32 = np.array([[0.7, 0.1, 0.0], [0.3, 0.0, 0.1]], np.float32)
+    hits = tracer.intersect(o32, d32, 10.0)
+    got = tracer.refine(o32, d32, hits, [0, 1])
+    # t = (1 - o_x) / d_x, of the float32 values, in float64
+    expected = [(1.0 - float(o32[i, 0])) / float(d32[i, 0]) for i in range(2)]
+    assert got.dtype == np.float64 and got.tolist() == expected
+
+
+def test_a_band_of_rows_traces_the_rays_of_those_rows_only():
+    cam = Camera.look_at((0.0, 0.0, 5.0), (0.0, 0.0, 0.0), width=16, height=8, fov_y=40.0, near=0.5, far=20.0)
+    v, f = sphere_mesh(16)
+    tracer = make_tracer("reference", [(v, f)], threads=1)
+    hits, directions = tracer.trace_pixels(cam, (2, 5), None, 1.0)
+    _, all_directions = cam.pixel_rays(tracer.origin)
+    assert len(directions) == 3 * 16 and len(hits.t) == 3 * 16
+    np.testing.assert_array_equal(directions, all_directions[2 * 16:5 * 16])

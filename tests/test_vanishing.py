@@ -170,3 +170,71 @@ def test_the_sidecar_lists_every_drawn_extension_with_its_family(tmp_path):
     point = entry["cameras"]["primary"]["vanishing"][0]["pixel"]
     assert len(ext) >= 3 and {e["family"] for e in ext} == {0}  # the box's visible edges along z
     assert all(math.dist(e["b"], point) <= THROUGH_PX for e in ext)
+
+
+# ---------------------------------------------------------------- the helpers, by hand
+
+from projrender.maths import vanishing as vmath  # noqa: E402
+
+
+@pytest.mark.parametrize("point, expected", [
+    ((1.0, 1.0, 0.0), (2.0 / math.sqrt(5.0), -1.0 / math.sqrt(5.0))),  # ndc (1, 1) is (W/2, -H/2) px = (100, -50)
+    ((0.0, 2.0, 0.0), (0.0, -1.0)),  # up in ndc is up the image: rows decrease
+    ((3.0, 0.0, 0.0), (1.0, 0.0)),
+    ((0.0, 1e-3, 0.0), (0.0, -1.0)),  # a short step is still a unit direction
+    ((0.0, 0.0, 0.0), (1.0, 0.0)),  # no direction at all: +x, by convention
+])
+def test_the_image_direction_of_a_point_at_infinity_worked_out_by_hand(point, expected):
+    np.testing.assert_allclose(vmath.image_direction(np.array(point), 200, 100), expected, rtol=0, atol=1e-15)
+
+
+def test_a_point_at_infinity_is_so_at_every_scale_and_the_zero_point_too():
+    for s in (1e-6, 1.0, 1e6):
+        assert vmath.at_infinity(s * np.array([1.0, 0.0, 1e-14]))  # |w| = 1e-14 |p|: rounding of a zero
+        assert not vmath.at_infinity(s * np.array([1.0, 0.0, 1e-12]))
+        assert vmath.line_at_infinity(s * np.array([1e-14, 0.0, 1.0]))
+        assert not vmath.line_at_infinity(s * np.array([1e-12, 0.0, 1.0]))
+    assert vmath.at_infinity(np.zeros(3)) and vmath.line_at_infinity(np.zeros(3))
+    assert not vmath.line_at_infinity(np.array([1.0, 0.0, 0.0]))
+    assert not vmath.line_at_infinity(np.array([0.0, 1.0, 0.0]))
+
+
+def test_a_finite_point_lands_on_its_pixel():
+    # (x, y, w) = (0.5, -0.25, 0.5): ndc (1, -0.5) -> column W, row 3H/4
+    np.testing.assert_array_equal(vmath.point_pixel(np.array([0.5, -0.25, 0.5]), 200, 100), [200.0, 75.0])
+    assert vmath.point_pixel(np.array([1.0, 2.0, 0.0]), 200, 100) is None
+
+
+def test_lines_in_pixels_are_the_ndc_lines_worked_out_by_hand_with_unit_normals():
+    # x_n = 0 is column W / 2; y_n = 0 is row H / 2; x_n + y_n = 0 through the centre, normal (1/W, -1/H)
+    np.testing.assert_allclose(vmath.line_in_pixels(np.array([1.0, 0.0, 0.0]), 200, 100), [1.0, 0.0, -100.0],
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(vmath.line_in_pixels(np.array([0.0, 1.0, 0.0]), 200, 100), [0.0, -1.0, 50.0],
+                               rtol=0, atol=1e-12)
+    diagonal = vmath.line_in_pixels(np.array([1.0, 1.0, 0.0]), 200, 100)
+    a, b = 1.0 / 100.0, -1.0 / 50.0
+    np.testing.assert_allclose(diagonal, np.array([a, b, -(a * 100.0 + b * 50.0)]) / math.hypot(a, b),
+                               rtol=0, atol=1e-12)
+    # the line at infinity stays as it is (no normal to make unit)
+    np.testing.assert_array_equal(vmath.line_in_pixels(np.array([0.0, 0.0, 2.0]), 200, 100), [0.0, 0.0, 2.0])
+
+
+def test_the_horizon_is_a_unit_line_and_the_zero_normal_gives_the_zero_line():
+    cam = Camera.look_at((0.3, 1.0, 5.0), (0.0, 0.0, 0.0), width=W, height=H, fov_y=50.0, near=0.5, far=40.0)
+    for normal in ((0.0, 1.0, 0.0), (0.0, 1e-3, 0.0), (0.0, 1e3, 0.0)):
+        line = vmath.horizon_h(cam.clip_from_world, normal)
+        assert np.linalg.norm(line) == pytest.approx(1.0, abs=1e-15)
+        np.testing.assert_allclose(line, vmath.horizon_h(cam.clip_from_world, (0.0, 1.0, 0.0)), rtol=0, atol=1e-15)
+    assert vmath.horizon_h(cam.clip_from_world, (0.0, 0.0, 0.0)).tolist() == [0.0, 0.0, 0.0]
+
+
+def test_along_the_view_is_a_parallel_camera_looking_down_its_direction_at_any_scale():
+    cam = Camera.look_at((0.0, 0.0, 5.0), (0.0, 0.0, 0.0), width=W, height=H, fov_y=50.0, near=0.5, far=40.0,
+                         O=1.0)
+    assert vmath.along_the_view(vmath.vanishing_point_h(cam.clip_from_world, (0.0, 0.0, 1.0)), cam.clip_from_world)
+    assert not vmath.along_the_view(vmath.vanishing_point_h(cam.clip_from_world, (1.0, 0.0, 0.0)),
+                                    cam.clip_from_world)
+    # rounding residue of a zero point, for a matrix 1e3 times larger: still along the view
+    big = cam.clip_from_world * 1e3
+    assert vmath.along_the_view(np.array([1e-11, 0.0, 0.0]), big)
+    assert not vmath.along_the_view(np.array([1e-9, 0.0, 0.0]), big)

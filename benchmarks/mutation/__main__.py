@@ -1,0 +1,179 @@
+"""The mutation run over the exact core: ``python -m benchmarks.mutation``.
+
+Two parts, one score:
+
+* mutmut (``[tool.mutmut]`` in pyproject.toml) mutates the pure-Python
+  modules of the exact core and runs, for each mutant, the fast tests that
+  call the mutated function (its stats run finds them);
+* ``benchmarks.mutation.kernels`` mutates the numba kernels that mutmut
+  skips, with mutmut's operators, each judged in a fresh process.
+
+A mutant is killed when a test fails (a timeout counts as a kill, as mutmut
+counts it). Every survivor must be killed by a test or listed in
+``benchmarks/mutation/equivalent.yaml`` with the reason no test can tell it
+from the original. The score and every survivor are written to
+benchmarks/results/mutation.json; the run exits 1 when the score is under
+GOAL or a survivor is neither killed nor listed. Not part of the default
+test run (about 25 minutes on two cores); see the README's test section.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import yaml
+
+from benchmarks.harness import cpu_record
+from benchmarks.mutation import kernels
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / "benchmarks" / "results" / "mutation.json"
+EQUIVALENT = Path(__file__).with_name("equivalent.yaml")
+MUTANTS = ROOT / "mutants"  # mutmut's working copy (git-ignored)
+KERNEL_SCRATCH = ROOT / "mutants-kernels"  # the kernels' scratch projects (git-ignored)
+#: The share of mutants that must be killed.
+GOAL = 0.90
+#: mutmut's statuses that count as a kill.
+KILLS = {"killed", "timeout", "caught by type check"}
+
+
+def _environment() -> dict:
+    env = dict(os.environ)
+    # Forked children (mutmut's) cannot use a GNU OpenMP pool started before the fork;
+    # numba's workqueue layer starts afresh in each child. The pixels do not depend on it.
+    env["NUMBA_THREADING_LAYER"] = "workqueue"
+    env.pop("MUTANT_UNDER_TEST", None)
+    return env
+
+
+def _mutmut(*args: str, env: dict, check: bool = True) -> str:
+    done = subprocess.run([sys.executable, "-m", "mutmut", *args], cwd=ROOT, env=env, capture_output=True,
+                          text=True)
+    if check and done.returncode != 0:
+        raise SystemExit(f"mutmut {' '.join(args)} failed ({done.returncode}):\n{done.stdout[-3000:]}"
+                         f"{done.stderr[-3000:]}")
+    return done.stdout
+
+
+def _changed_lines(diff: str) -> list[str]:
+    """The lines a mutant's unified diff adds, stripped (what identifies it in equivalent.yaml)."""
+    return [line[1:].strip() for line in diff.splitlines() if line.startswith("+") and not line.startswith("+++")]
+
+
+def python_part(jobs: int, env: dict, fresh: bool) -> list[dict]:
+    """Run mutmut; one record per mutant: name, module, function, status, and for survivors the diff."""
+    if fresh and MUTANTS.exists():
+        shutil.rmtree(MUTANTS)
+    _mutmut("run", "--max-children", str(jobs), env=env, check=False)
+    records = []
+    for line in _mutmut("results", "--all", "true", env=env).splitlines():
+        name, _, status = line.strip().rpartition(": ")
+        if not name:
+            continue
+        module, _, mangled = re.sub(r"__mutmut_\d+$", "", name).rpartition(".")
+        function = mangled.removeprefix("x_").replace("xǁ", "").replace("ǁ", ".")
+        record = {"name": name, "module": module, "function": function, "status": status}
+        if status not in KILLS:
+            record["diff"] = _mutmut("show", name, env=env)
+            record["changed"] = _changed_lines(record["diff"])
+        records.append(record)
+    return records
+
+
+def _kernel_record(r: dict) -> dict:
+    module = r["module"].removesuffix(".py").replace("/", ".")
+    out = {"name": r["name"], "module": module, "function": r["function"], "status": r["status"],
+           "seconds": r["seconds"]}
+    if r["status"] not in KILLS:
+        out["line"] = r["line"]
+        out["changed"] = [f"{r['original']} -> {r['mutated']}"]
+    return out
+
+
+def _reasons() -> list[dict]:
+    entries = yaml.safe_load(EQUIVALENT.read_text()) or []
+    for e in entries:
+        if not {"function", "changed", "reason"} <= set(e):
+            raise SystemExit(f"{EQUIVALENT.name}: every entry needs function, changed and reason: {e}")
+    return entries
+
+
+def _reason_for(record: dict, entries: list[dict]) -> str | None:
+    for e in entries:
+        if f"{record['module']}.{record['function']}".endswith(e["function"]) and \
+                [c.strip() for c in ([e["changed"]] if isinstance(e["changed"], str) else e["changed"])] == \
+                record["changed"]:
+            return e["reason"]
+    return None
+
+
+def summarise(records: list[dict], entries: list[dict]) -> dict:
+    by_module: dict[str, Counter] = {}
+    survivors = []
+    for r in records:
+        c = by_module.setdefault(r["module"], Counter())
+        c["mutants"] += 1
+        if r["status"] in KILLS:
+            c["killed"] += 1
+            continue
+        reason = _reason_for(r, entries)
+        c["equivalent" if reason else "survived"] += 1
+        survivors.append({k: r[k] for k in ("name", "function", "status", "changed") if k in r} |
+                         {"equivalent": reason})
+    total = sum(c["mutants"] for c in by_module.values())
+    killed = sum(c["killed"] for c in by_module.values())
+    equivalent = sum(c["equivalent"] for c in by_module.values())
+    return {
+        "mutants": total, "killed": killed, "equivalent": equivalent,
+        "unexplained": total - killed - equivalent,
+        "score": round(killed / total, 4) if total else None,
+        "score_without_equivalent": round(killed / (total - equivalent), 4) if total > equivalent else None,
+        "modules": {m: dict(c) for m, c in sorted(by_module.items())},
+        "survivors": survivors,
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.mutation", description=__doc__.split("\n")[0])
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 2, help="mutants judged at once")
+    parser.add_argument("--part", choices=("all", "python", "kernels"), default="all")
+    parser.add_argument("--resume", action="store_true",
+                        help="keep mutmut's earlier results (only changed functions are run again)")
+    args = parser.parse_args(argv)
+    env = _environment()
+    start = time.perf_counter()
+    records, timings = [], {}
+    if args.part in ("all", "python"):
+        t = time.perf_counter()
+        records += python_part(args.jobs, env, fresh=not args.resume)
+        timings["mutmut_s"] = round(time.perf_counter() - t, 1)
+    if args.part in ("all", "kernels"):
+        t = time.perf_counter()
+        records += [_kernel_record(r) for r in kernels.run(ROOT, KERNEL_SCRATCH, args.jobs, env)]
+        timings["kernels_s"] = round(time.perf_counter() - t, 1)
+        shutil.rmtree(KERNEL_SCRATCH, ignore_errors=True)
+    summary = summarise(records, _reasons())
+    result = {"machine": cpu_record(), "jobs": args.jobs, "part": args.part,
+              "wall_s": round(time.perf_counter() - start, 1), **timings, **summary}
+    if args.part == "all":
+        RESULTS.write_text(json.dumps(result, indent=1, ensure_ascii=False) + "\n")
+    print(f"{summary['killed']} of {summary['mutants']} mutants killed ({summary['score']:.1%}); "
+          f"{summary['equivalent']} survivors listed as equivalent, {summary['unexplained']} unexplained; "
+          f"{result['wall_s']:.0f} s")
+    for s in summary["survivors"]:
+        if not s["equivalent"]:
+            print(f"  survived: {s['name']}: {' | '.join(s.get('changed', []))}")
+    return 0 if summary["score"] is not None and summary["score"] >= GOAL and not summary["unexplained"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
