@@ -106,3 +106,21 @@ def test_native_work_loop_writes_the_hits_the_packets_backend_writes(tmp_path):
         assert np.array_equal(t, expected[0]) and np.array_equal(geom, expected[1])
         assert np.array_equal(prim, expected[2])
         tracer.close()
+
+
+def test_the_kernel_mutants_are_mutmuts_operators_on_the_jitted_functions_only(tmp_path):
+    from benchmarks.mutation import kernels
+
+    source = ('import numba\n\n\n@numba.njit(cache=True)\ndef kernel(a, b):\n    """a + 2 b"""\n'
+              '    return a + 2 * b\n\n\ndef plain(a):\n    return a - 1\n')
+    module = tmp_path / "m.py"
+    module.write_text(source)
+    mutants = kernels.mutants_of(module, "m.py")
+    assert {m.function for m in mutants} == {"kernel"}
+    assert {(m.original, m.mutated) for m in mutants} >= {("a + 2 * b", "a - 2 * b"), ("2 * b", "2 / b"),
+                                                          ("2", "3")}
+    for m in mutants:
+        compile(m.code, "m.py", "exec")
+        changed = [i for i, (x, y) in enumerate(zip(source.splitlines(), m.code.splitlines())) if x != y]
+        assert changed == [6] and m.line == 7  # the kernel's return line only: not its docstring, not plain
+    assert len({m.code for m in mutants}) == len(mutants)

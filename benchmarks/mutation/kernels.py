@@ -57,14 +57,6 @@ def _jitted(node: cst.FunctionDef, module: cst.Module) -> bool:
     return any(module.code_for_node(d.decorator).startswith("numba.") for d in node.decorators)
 
 
-def _body_without_docstring(fn: cst.FunctionDef):
-    body = list(fn.body.body)
-    if body and isinstance(body[0], cst.SimpleStatementLine) and isinstance(body[0].body[0], cst.Expr) \
-            and isinstance(body[0].body[0].value, (cst.SimpleString, cst.ConcatenatedString)):
-        body = body[1:]
-    return body
-
-
 def _nodes(node: cst.CSTNode):
     yield node
     for child in node.children:
@@ -84,7 +76,7 @@ def mutants_of(path: Path, relative: str) -> list[KernelMutant]:
         if not (isinstance(fn, cst.FunctionDef) and _jitted(fn, module)):
             continue
         n = 0
-        for statement in _body_without_docstring(fn):
+        for statement in fn.body.body:  # mutmut's operators leave docstrings alone
             for node in _nodes(statement):
                 for kind, _type, operator in mutation_operators:
                     if not isinstance(node, kind):
