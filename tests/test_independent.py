@@ -132,3 +132,62 @@ def test_a_layer_off_is_the_config_with_its_key_edited_by_hand():
     by_hand["overlay"]["view_volume"] = {"show": False}
     by_hand["overlay"]["rays"]["markers"] = False
     assert config_without(base, "view_volume", "markers") == by_hand
+
+
+# ---------------------------------------------------------------- the refinement, on any plane and any pose
+
+from projrender.maths.camera import Camera  # noqa: E402
+from projrender.tracing import make_tracer  # noqa: E402
+from projrender.tracing.base import Hits  # noqa: E402
+
+#: A plane with no zero component in its normal, through a point off every axis.
+TILTED_NORMAL, TILTED_POINT = np.array([0.3, -0.5, 0.8]), np.array([0.4, -0.2, -7.0])
+
+
+def tilted_triangle(size: float = 1e3) -> tuple[np.ndarray, np.ndarray]:
+    """One large triangle of the plane (n, p), wound so that its normal is +n."""
+    n = TILTED_NORMAL / np.linalg.norm(TILTED_NORMAL)
+    u = np.cross(n, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(n, u)
+    v = TILTED_POINT + size * np.array([u, -0.5 * u + 0.87 * w, -0.5 * u - 0.87 * w])
+    return v, np.array([[0, 1, 2]])
+
+
+@pytest.mark.parametrize("backend", ["packets", "embree"])
+def test_the_refined_t_of_a_rolled_camera_on_a_tilted_plane_is_the_ray_plane_distance(backend):
+    """t = (n . p - n . o) / (n . d) along each pixel's ray (Camera.pixel_rays
+    in float64), worked out here, for a camera rolled and tilted so that
+    every component of its rays' bases and of the plane's normal counts."""
+    v, f = tilted_triangle()
+    tracer = make_tracer(backend, [(v, f)], threads=1)
+    camera = Camera.look_at((1.5, 0.7, 2.0), (0.2, -0.4, -7.0), up=(0.35, 1.0, 0.2), width=W, height=H,
+                            fov_y=40.0, near=0.5, far=100.0)
+    hits, _ = tracer.trace_pixels(camera, (0, H), None, 1.0)
+    idx = np.flatnonzero(hits.geom_id >= 0)
+    assert len(idx) == W * H
+    t = refine_pixels(tracer, camera, (0, H), None, hits, idx)
+    o, d = camera.pixel_rays(tracer.origin, None, (0, H), np.float64)
+    n, p = TILTED_NORMAL, TILTED_POINT - tracer.origin
+    expected = (n @ p - o[idx] @ n) / (d[idx] @ n)
+    np.testing.assert_allclose(t, expected, rtol=REFINED_RTOL, atol=0)
+    given = tracer.refine(o[idx], d[idx], hits, idx)  # the same rays handed over: the same t
+    np.testing.assert_allclose(given, expected, rtol=REFINED_RTOL, atol=0)
+    tracer.close()
+
+
+def test_a_ray_grazing_the_plane_keeps_the_tracers_t():
+    """Where |n . d| < GRAZING_TOLERANCE |n| |d| the plane's t is a division by
+    almost zero: the tracer's t is kept. |n| = 6 and |d| = 10 here, so the
+    test of the cosine against the tolerance is seen to scale with both."""
+    v = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 3.0, 0.0]])  # n = (0, 0, 6), the plane z = 0
+    tracer = make_tracer("reference", [(v, np.array([[0, 1, 2]]))], threads=1, origin=np.zeros(3))
+    cos = np.array([0.0, 0.5e-12, 2e-12, 0.6])  # |n . d| / (|n| |d|) of four rays
+    d = np.column_stack([10.0 * np.sqrt(1.0 - cos ** 2), np.zeros(4), -10.0 * cos])
+    o = np.array([[0.1, 0.2, 0.0], [0.1, 0.2, 1e-12], [0.1, 0.2, 1e-11], [0.1, 0.2, 3.0]])
+    hits = Hits(np.array([0.25, 0.5, 0.75, 0.1], np.float32), np.zeros(4, np.int32), np.zeros(4, np.int32),
+                np.zeros((4, 3), np.float32))
+    t = tracer.refine(o, d, hits, np.arange(4))
+    assert t[:2].tolist() == [0.25, 0.5]  # grazing: the tracer's t
+    assert t[2] == pytest.approx(1e-11 / (10.0 * 2e-12), rel=1e-9) and t[3] == pytest.approx(3.0 / 6.0, rel=1e-15)
+    tracer.close()

@@ -252,3 +252,16 @@ def test_volume_corners_of_float32_ndc_are_float64_maths():
     x32, y32 = np.array([0.1, -0.7], np.float32), np.array([0.3, 0.9], np.float32)
     np.testing.assert_array_equal(volume.volume_points(cam, x32, y32, 3.0),
                                   volume.volume_points(cam, x32.astype(np.float64), y32.astype(np.float64), 3.0))
+
+
+def test_an_infinite_view_volume_is_cut_just_past_the_scene():
+    # the scene's bounding sphere centred 10 in front of the eye, radius 2: cut at depth 12
+    cam = Camera.look_at((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), width=64, height=48, fov_y=50.0, near=0.5,
+                         far=float("inf"))
+    assert volume.scene_far(cam, (np.array([0.0, 3.0, -10.0]), 2.0)) == 12.0
+    # a scene behind the near plane: twice the near distance
+    assert volume.scene_far(cam, (np.array([0.0, 0.0, 5.0]), 1.0)) == 1.0
+    finite = cam.with_(frustum=cam.frustum.__class__(*[getattr(cam.frustum, k) for k in
+                                                       ("left", "right", "bottom", "top", "near")], 30.0))
+    assert volume.scene_far(finite, (np.array([0.0, 0.0, -100.0]), 2.0)) == 30.0
+    assert volume.far_depth(finite, 7.5, (np.zeros(3), 1.0)) == 7.5

@@ -59,9 +59,15 @@ def test_srgb_encoding_is_linear_up_to_the_segment_end_and_clips_outside_0_1():
     np.testing.assert_allclose(spaces.srgb_to_linear(spaces.linear_to_srgb(grid)), grid, rtol=1e-12, atol=1e-15)
 
 
-def test_float32_srgb_values_are_encoded_in_float64():
-    c32 = np.array([0.1, 0.7], np.float32)
+def test_float32_srgb_values_are_encoded_and_decoded_in_float64():
+    c32 = np.array([0.1, 0.7, 0.02], np.float32)
     np.testing.assert_array_equal(spaces.linear_to_srgb(c32), spaces.linear_to_srgb(c32.astype(np.float64)))
+    np.testing.assert_array_equal(spaces.srgb_to_linear(c32), spaces.srgb_to_linear(c32.astype(np.float64)))
+
+
+def test_srgb_decoding_is_linear_up_to_its_segment_end():
+    assert spaces.srgb_to_linear(0.04045) == 0.04045 / 12.92  # the standard's <=
+    assert spaces.srgb_to_linear(0.02) == 0.02 / 12.92
 
 
 #: maths.vanishing's functions of a homogeneous point or line, with an

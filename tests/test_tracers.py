@@ -177,3 +177,55 @@ def test_a_band_of_rows_traces_the_rays_of_those_rows_only():
     _, all_directions = cam.pixel_rays(tracer.origin)
     assert len(directions) == 3 * 16 and len(hits.t) == 3 * 16
     np.testing.assert_array_equal(directions, all_directions[2 * 16:5 * 16])
+
+
+def test_the_triangle_planes_are_the_unnormalised_normals_and_their_offsets():
+    v = np.array([[0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [0.0, 3.0, 1.0], [0.0, 0.0, 0.0]])
+    planes = base.triangle_planes([(v, np.array([[0, 1, 2], [0, 3, 1]]))])
+    # (v1 - v0) x (v2 - v0) = (2, 0, 0) x (0, 3, 0) = (0, 0, 6), n . v0 = 6; then (0, 0, -1) x (2, 0, 0)
+    assert planes.tolist() == [[0.0, 0.0, 6.0, 6.0], [0.0, -2.0, 0.0, 0.0]]
+    assert base.triangle_planes([]).shape == (0, 4)
+    with np.errstate(all="raise"):  # vertices near the float range overflow quietly
+        assert not np.isfinite(base.triangle_planes([(v * 1e300, np.array([[0, 1, 2]]))])).all()
+        # rebased 2.7e308 away: inf vertices (overflow), and their edges inf - inf (invalid), quietly
+        far = np.array([[1.7e308, 0.0, 0.0], [1.7e308, 1.0, 0.0], [1.7e308, 0.0, 1.0]])
+        tracer = make_tracer("packets", [(far, np.array([[0, 1, 2]]))], threads=1, origin=(-1e308, 0.0, 0.0))
+        assert np.isinf(tracer.local_meshes[0][0][:, 0]).all() and np.isnan(tracer.plane_table()[0]).any()
+        tracer.close()
+
+
+def test_a_scene_without_triangles_is_empty_for_every_backend():
+    for backend in BACKENDS:
+        tracer = make_tracer(backend, [], threads=1)
+        assert tracer.empty
+        tracer.close()
+
+
+def test_tracing_uses_every_core_unless_told(monkeypatch):
+    monkeypatch.delenv("PROJRENDER_THREADS", raising=False)
+    monkeypatch.setattr(base.os, "cpu_count", lambda: 1)
+    assert base.default_threads() == 1
+    monkeypatch.setattr(base.os, "cpu_count", lambda: None)  # unknown: one
+    assert base.default_threads() == 1
+    monkeypatch.setattr(base.os, "cpu_count", lambda: 6)
+    assert base.default_threads() == 6
+    monkeypatch.setenv("PROJRENDER_THREADS", "3")
+    assert base.default_threads() == 3
+
+
+def test_rays_reach_t_1_unless_told():
+    """The wall at x = 1 is at t = 1 / 0.6 along directions of length 0.6: beyond the default t_max of 1."""
+    v = np.array([[1.0, -1e3, -1e3], [1.0, 1e3, -1e3], [1.0, 0.0, 1e3]])
+    tracer = make_tracer("reference", [(v, np.array([[0, 1, 2]]))], threads=1, origin=np.zeros(3))
+    o, d = np.zeros((2, 3), np.float32), np.tile(np.float32([0.6, 0.0, 0.0]), (2, 1))
+    assert not tracer.intersect(o, d).mask.any() and tracer.intersect(o, d, 2.0).mask.all()
+    # the wall at depth 1, past the far plane at 0.9 (t = 0.9 / 0.8 there): a pixel's ray ends at far
+    cam = Camera.look_at((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), width=4, height=2, fov_y=10.0, near=0.1, far=0.9)
+    assert not tracer.trace_pixels(cam, (0, 2), None)[0].mask.any()
+    assert tracer.trace_pixels(cam, (0, 2), None, 1.2)[0].mask.all()
+
+
+def test_the_scene_origin_of_float32_vertices_is_their_float64_midpoint():
+    v32 = np.array([[0.1, 0.7, -0.3], [0.3, 0.9, 0.2]], np.float32)
+    assert base.scene_origin([(v32, [[0, 1, 1]])]).tolist() == [
+        0.5 * (float(v32[0, i]) + float(v32[1, i])) for i in range(3)]

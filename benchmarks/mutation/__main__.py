@@ -42,8 +42,9 @@ MUTANTS = ROOT / "mutants"  # mutmut's working copy (git-ignored)
 KERNEL_SCRATCH = ROOT / "mutants-kernels"  # the kernels' scratch projects (git-ignored)
 #: The share of mutants that must be killed.
 GOAL = 0.90
-#: mutmut's statuses that count as a kill.
-KILLS = {"killed", "timeout", "caught by type check"}
+#: mutmut's statuses that count as a kill: a failing test, a timeout (as mutmut counts it), and a
+#: test process that crashed ("suspicious": killed by a signal, e.g. a native library aborting).
+KILLS = {"killed", "timeout", "caught by type check", "suspicious", "segfault"}
 
 
 def _environment() -> dict:
@@ -95,7 +96,7 @@ def _kernel_record(r: dict) -> dict:
            "seconds": r["seconds"]}
     if r["status"] not in KILLS:
         out["line"] = r["line"]
-        out["changed"] = [f"{r['original']} -> {r['mutated']}"]
+        out["changed"] = [f"{r['original'].strip()} -> {r['mutated'].strip()}"]
     return out
 
 

@@ -7,9 +7,9 @@ the exact core all the same, so they are mutated here with mutmut's own
 operators (``mutmut.mutation.mutators.mutation_operators``, one node at a
 time, as mutmut does) and each mutant is judged in a fresh process: the
 mutated module is written into a scratch copy of the project whose numba
-cache for it, and for the modules whose kernels inline it (packets.py's),
-is dropped, so the mutant is what gets compiled; then the kernels' tests
-run with ``-x``. Exit status 0 is a survivor, anything else a kill (a
+cache for it, and for the modules whose kernels inline the mutated kernel
+(packets.py's, for ``affine_ray``), is dropped, so the mutant is what gets
+compiled; then the kernels' tests run with ``-x``. Exit status 0 is a survivor, anything else a kill (a
 kernel numba refuses to type is caught too), the time limit a timeout.
 """
 
@@ -27,13 +27,11 @@ from pathlib import Path
 import libcst as cst
 from libcst.metadata import MetadataWrapper, PositionProvider
 
-#: module -> (the modules whose cached kernels inline its kernels, the tests that judge them)
-KERNEL_MODULES = {
-    "projrender/tracing/base.py": (
-        ("projrender/tracing/packets.py",),
-        ("tests/test_independent.py", "tests/test_packets.py"),
-    ),
-}
+#: module -> the tests that judge its kernels' mutants
+KERNEL_MODULES = {"projrender/tracing/base.py": ("tests/test_independent.py", "tests/test_packets.py")}
+#: kernel -> the modules whose cached kernels inline it (numba checks only a kernel's own file):
+#: their cache is dropped for its mutants, and only for them (a packets.py compile is most of a mutant's time)
+INLINED_INTO = {"affine_ray": ("projrender/tracing/packets.py",)}
 #: What is copied into each worker's scratch project.
 PROJECT_PARTS = ("projrender", "tests", "configs", "benchmarks", "pyproject.toml")
 #: A mutant's tests may run this long (s), compiling its kernels included.
@@ -137,7 +135,7 @@ def run(root: Path, scratch: Path, jobs: int, env: dict, log=print) -> list[dict
     for project in projects:
         _copy_project(root, project)
     # the clean run, which also fills each copy's numba cache with the unmutated kernels
-    for relative, (dependants, tests) in KERNEL_MODULES.items():
+    for relative, tests in KERNEL_MODULES.items():
         status, seconds, last = _pytest(projects[0], tests, TIMEOUT_S, env)
         if status != "survived":
             raise RuntimeError(f"the kernels' tests fail unmutated ({relative}): {last}")
@@ -155,7 +153,7 @@ def run(root: Path, scratch: Path, jobs: int, env: dict, log=print) -> list[dict
                 m = todo.get_nowait()
             except queue.Empty:
                 return
-            dependants, tests = KERNEL_MODULES[m.module]
+            tests, dependants = KERNEL_MODULES[m.module], INLINED_INTO.get(m.function, ())
             target = project / m.module
             original = target.read_text()
             _drop_cache(project, (m.module, *dependants))

@@ -13,6 +13,7 @@ written but numba's cache; the frames are thrown away.
 from __future__ import annotations
 
 import copy
+import os
 import tempfile
 from pathlib import Path
 
@@ -22,10 +23,10 @@ GOLDEN_CONFIGS = Path(__file__).resolve().parents[2] / "tests" / "golden" / "con
 
 
 def stop_library_threads() -> None:
-    """Stop OpenEXR's and OpenImageIO's thread pools (rendering started
+    """Stop OpenEXR's and OpenImageIO's thread pools (rendering starts
     them): a forked child has a pool's bookkeeping but not its threads, and
     its first EXR write would wait on them forever. A child's render starts
-    pools of its own (images.use_threads)."""
+    pools of its own (images.use_threads); the bytes do not depend on them."""
     import OpenEXR
     import OpenImageIO as oiio
 
@@ -59,5 +60,6 @@ def pytest_configure(config) -> None:
     global _compiled
     if not _compiled:
         compile_kernels()
-        stop_library_threads()
+        # before every fork, not once: mutmut's server runs its clean tests itself, which start the pools again
+        os.register_at_fork(before=stop_library_threads)
         _compiled = True
