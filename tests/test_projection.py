@@ -410,3 +410,20 @@ def test_float32_poses_screens_and_matrices_are_float64_maths_on_their_values():
     as64 = {k: v.astype(np.float64) for k, v in as32.items()}
     np.testing.assert_array_equal(Camera.from_screen((1.0, 1.0, 3.0), **as32, width=64, height=32).clip_from_world,
                                   Camera.from_screen((1.0, 1.0, 3.0), **as64, width=64, height=32).clip_from_world)
+
+
+@pytest.mark.parametrize("samples, sx, sy", [(6, 3, 2), (12, 4, 3), (9, 3, 3), (7, 7, 1)])
+def test_each_sample_jitters_inside_its_own_stratum(samples, sx, sy):
+    """sy is the largest divisor of ``samples`` not above its square root:
+    sample k fills cell (k mod sx, k div sx) of an sx x sy grid, jittered by
+    the generator seeded with (seed, k)."""
+    from projrender.maths.camera import stratified_offsets
+
+    cells = set()
+    for k in range(samples):
+        u = np.random.default_rng([11, k]).random((3, 5, 2))
+        got = stratified_offsets(k, samples, 11, 5, 3)
+        np.testing.assert_array_equal(got[..., 0], (k % sx + u[..., 0]) / sx)
+        np.testing.assert_array_equal(got[..., 1], (k // sx + u[..., 1]) / sy)
+        cells.add((k % sx, k // sx))
+    assert len(cells) == samples

@@ -20,6 +20,7 @@ test run (about 25 minutes on two cores); see the README's test section.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import re
@@ -100,6 +101,13 @@ def _kernel_record(r: dict) -> dict:
     return out
 
 
+def _kernel_sources() -> dict:
+    """sha256 of each kernel module and of what inlines its kernels: the kernels' verdicts hold while these do."""
+    paths = sorted({*kernels.KERNEL_MODULES, *(p for ps in kernels.INLINED_INTO.values() for p in ps),
+                    *(t for ts in kernels.KERNEL_MODULES.values() for t in ts)})
+    return {p: hashlib.sha256((ROOT / p).read_bytes()).hexdigest() for p in paths}
+
+
 def _reasons() -> list[dict]:
     entries = yaml.safe_load(EQUIVALENT.read_text()) or []
     for e in entries:
@@ -148,7 +156,8 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 2, help="mutants judged at once")
     parser.add_argument("--part", choices=("all", "python", "kernels"), default="all")
     parser.add_argument("--resume", action="store_true",
-                        help="keep mutmut's earlier results (only changed functions are run again)")
+                        help="keep the earlier results: mutmut runs again only what changed functions and "
+                             "tests touch; the kernels' verdicts are kept while their sources and tests are the same")
     args = parser.parse_args(argv)
     env = _environment()
     start = time.perf_counter()
@@ -157,14 +166,23 @@ def main(argv=None) -> int:
         t = time.perf_counter()
         records += python_part(args.jobs, env, fresh=not args.resume)
         timings["mutmut_s"] = round(time.perf_counter() - t, 1)
+    kernel_records, sources = None, _kernel_sources()
     if args.part in ("all", "kernels"):
-        t = time.perf_counter()
-        records += [_kernel_record(r) for r in kernels.run(ROOT, KERNEL_SCRATCH, args.jobs, env)]
-        timings["kernels_s"] = round(time.perf_counter() - t, 1)
-        shutil.rmtree(KERNEL_SCRATCH, ignore_errors=True)
+        earlier = json.loads(RESULTS.read_text()) if args.resume and RESULTS.exists() else {}
+        if earlier.get("kernel_sources") == sources and earlier.get("kernel_records"):
+            kernel_records = earlier["kernel_records"]  # the kernels are unchanged: their verdicts stand
+            timings["kernels_s"] = earlier.get("kernels_s")
+            timings["kernels_reused"] = True
+        else:
+            t = time.perf_counter()
+            kernel_records = [_kernel_record(r) for r in kernels.run(ROOT, KERNEL_SCRATCH, args.jobs, env)]
+            timings["kernels_s"] = round(time.perf_counter() - t, 1)
+            shutil.rmtree(KERNEL_SCRATCH, ignore_errors=True)
+        records += kernel_records
     summary = summarise(records, _reasons())
-    result = {"machine": cpu_record(), "jobs": args.jobs, "part": args.part,
-              "wall_s": round(time.perf_counter() - start, 1), **timings, **summary}
+    result = {"machine": cpu_record(), "jobs": args.jobs, "part": args.part, "resumed": args.resume,
+              "wall_s": round(time.perf_counter() - start, 1), **timings, **summary,
+              "kernel_sources": sources, "kernel_records": kernel_records}
     if args.part == "all":
         RESULTS.write_text(json.dumps(result, indent=1, ensure_ascii=False) + "\n")
     print(f"{summary['killed']} of {summary['mutants']} mutants killed ({summary['score']:.1%}); "

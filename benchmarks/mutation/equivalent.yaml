@@ -328,3 +328,12 @@
 - function: tracing.base._plane_t
   changed: '> grazing * scale -> >= grazing * scale'
   reason: differs only where |n . d| is exactly the tolerance times |n| |d|
+- function: maths.camera.stratified_offsets
+  changed: sx = samples / sy
+  reason: sy divides samples, so sx is a whole float; k % sx and k // sx of it are the same numbers as of the integer
+- function: tracing.base.RebasedTracer.__init__
+  changed: 'with np.errstate(over="ignore", invalid=None):'
+  reason: 'v - origin has no inf - inf: the vertices are finite and only the origin can be inf (its midpoint overflowed)'
+- function: tracing.base.RebasedTracer.__init__
+  changed: 'with np.errstate(over="ignore", ):'
+  reason: 'v - origin has no inf - inf: the vertices are finite and only the origin can be inf (its midpoint overflowed)'
