@@ -179,12 +179,13 @@ def test_the_refined_t_of_a_rolled_camera_on_a_tilted_plane_is_the_ray_plane_dis
 def test_a_ray_grazing_the_plane_keeps_the_tracers_t():
     """Where |n . d| < GRAZING_TOLERANCE |n| |d| the plane's t is a division by
     almost zero: the tracer's t is kept. |n| = 6 and |d| = 10 here, so the
-    test of the cosine against the tolerance is seen to scale with both."""
-    v = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 3.0, 0.0]])  # n = (0, 0, 6), the plane z = 0
+    test of the cosine against the tolerance is seen to scale with both (and
+    with the normal's y component: the plane is y = 0)."""
+    v = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 2.0], [3.0, 0.0, 0.0]])  # n = (0, 6, 0), the plane y = 0
     tracer = make_tracer("reference", [(v, np.array([[0, 1, 2]]))], threads=1, origin=np.zeros(3))
     cos = np.array([0.0, 0.5e-12, 2e-12, 0.6])  # |n . d| / (|n| |d|) of four rays
-    d = np.column_stack([10.0 * np.sqrt(1.0 - cos ** 2), np.zeros(4), -10.0 * cos])
-    o = np.array([[0.1, 0.2, 0.0], [0.1, 0.2, 1e-12], [0.1, 0.2, 1e-11], [0.1, 0.2, 3.0]])
+    d = np.column_stack([10.0 * np.sqrt(1.0 - cos ** 2), -10.0 * cos, np.zeros(4)])
+    o = np.array([[0.1, 0.0, 0.2], [0.1, 1e-12, 0.2], [0.1, 1e-11, 0.2], [0.1, 3.0, 0.2]])
     hits = Hits(np.array([0.25, 0.5, 0.75, 0.1], np.float32), np.zeros(4, np.int32), np.zeros(4, np.int32),
                 np.zeros((4, 3), np.float32))
     t = tracer.refine(o, d, hits, np.arange(4))

@@ -337,3 +337,6 @@
 - function: tracing.base.RebasedTracer.__init__
   changed: 'with np.errstate(over="ignore", ):'
   reason: 'v - origin has no inf - inf: the vertices are finite and only the origin can be inf (its midpoint overflowed)'
+- function: tracing.base.RebasedTracer.__init__
+  changed: self._pool = ThreadPoolExecutor(self.threads) if (self.pooled and self.threads > 1) or True else None
+  reason: the pool changes only the speed, for one thread or a backend that parallelises itself as well
