@@ -167,8 +167,8 @@ def main(argv=None) -> int:
         records += python_part(args.jobs, env, fresh=not args.resume)
         timings["mutmut_s"] = round(time.perf_counter() - t, 1)
     kernel_records, sources = None, _kernel_sources()
+    earlier = json.loads(RESULTS.read_text()) if args.resume and RESULTS.exists() else {}
     if args.part in ("all", "kernels"):
-        earlier = json.loads(RESULTS.read_text()) if args.resume and RESULTS.exists() else {}
         if earlier.get("kernel_sources") == sources and earlier.get("kernel_records"):
             kernel_records = earlier["kernel_records"]  # the kernels are unchanged: their verdicts stand
             timings["kernels_s"] = earlier.get("kernels_s")
@@ -180,8 +180,11 @@ def main(argv=None) -> int:
             shutil.rmtree(KERNEL_SCRATCH, ignore_errors=True)
         records += kernel_records
     summary = summarise(records, _reasons())
+    wall_s = round(time.perf_counter() - start, 1)
+    # the last run from nothing: what the whole run costs (a resumed one costs what changed)
+    fresh = earlier.get("fresh_run") if args.resume else {"wall_s": wall_s, **timings}
     result = {"machine": cpu_record(), "jobs": args.jobs, "part": args.part, "resumed": args.resume,
-              "wall_s": round(time.perf_counter() - start, 1), **timings, **summary,
+              "wall_s": wall_s, **timings, "fresh_run": fresh, **summary,
               "kernel_sources": sources, "kernel_records": kernel_records}
     if args.part == "all":
         RESULTS.write_text(json.dumps(result, indent=1, ensure_ascii=False) + "\n")

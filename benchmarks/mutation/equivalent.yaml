@@ -340,3 +340,8 @@
 - function: tracing.base.RebasedTracer.__init__
   changed: self._pool = ThreadPoolExecutor(self.threads) if (self.pooled and self.threads > 1) or True else None
   reason: the pool changes only the speed, for one thread or a backend that parallelises itself as well
+- function: tracing.base.RebasedTracer.__init__
+  changed: self._pool = ThreadPoolExecutor(self.threads) if self.pooled or self.threads > 1 else None
+  reason: 'the pool changes only the speed; a pool for the reference backend (which parallelises inside its kernel)
+    launches its kernels from two threads at once, which the run''s workqueue threading layer may abort on (it did
+    once in three runs: counted as a kill then), and the product''s OpenMP layer does not'
