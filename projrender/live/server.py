@@ -274,3 +274,8 @@ def serve(config: Path, host: str, port: int, threads: int | None, announce) -> 
                                            timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S))
     announce(f"http://{shown}:{port}/?token={token}")
     server.run(sockets=[sock])
+    # Once started, uvicorn stops only on SIGINT or SIGTERM, and re-raises the signal as it returns;
+    # but asyncio's runner can take a SIGINT raised as its task ends for a cancel of a task already
+    # done, and return normally (a rare exit status 0 for Ctrl-C). Say it ourselves.
+    if server.started:
+        raise KeyboardInterrupt
