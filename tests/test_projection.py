@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from projrender.maths import projection, spaces
+from projrender.maths.camera import Camera, stratified_offsets
 from projrender.maths.projection import blended, center_of_projection, Frustum, orthographic, perspective
 
 SYMMETRIC = Frustum.from_fov(40.0, 16 / 9, 0.5, 30.0)
@@ -229,7 +230,6 @@ def test_cross3_is_numpys_cross_bit_for_bit(values):
 
 # ---------------------------------------------------------------- off-axis screens, by hand
 
-from projrender.maths.camera import Camera  # noqa: E402
 
 #: A 4 x 2 screen in the plane z = 0, facing +z, and an eye 3 in front of its lower-left quarter.
 SCREEN = dict(lower_left=(0.0, 0.0, 0.0), lower_right=(4.0, 0.0, 0.0), upper_left=(0.0, 2.0, 0.0))
@@ -417,8 +417,6 @@ def test_each_sample_jitters_inside_its_own_stratum(samples, sx, sy):
     """sy is the largest divisor of ``samples`` not above its square root:
     sample k fills cell (k mod sx, k div sx) of an sx x sy grid, jittered by
     the generator seeded with (seed, k)."""
-    from projrender.maths.camera import stratified_offsets
-
     cells = set()
     for k in range(samples):
         u = np.random.default_rng([11, k]).random((3, 5, 2))

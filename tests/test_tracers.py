@@ -7,9 +7,10 @@ import pytest
 import yaml
 
 from projrender.geometry import scene
+from projrender.maths.camera import Camera
 from projrender.pipeline import jobs, renderer
 from projrender.schema.yamlfile import read_yaml
-from projrender.tracing import BACKENDS, make_tracer
+from projrender.tracing import BACKENDS, base, make_tracer
 from projrender.tracing.embree import EmbreeTracer
 from projrender.tracing.reference import ReferenceTracer
 
@@ -101,8 +102,6 @@ def test_every_golden_config_renders_alike_with_both_backends(tmp_path, config):
 
 # ---------------------------------------------------------------- what every backend shares (tracing.base)
 
-from projrender.maths.camera import Camera  # noqa: E402
-from projrender.tracing import base  # noqa: E402
 
 
 def test_the_scene_origin_is_the_centre_of_the_bounding_box_of_every_vertex():
@@ -138,13 +137,17 @@ def test_an_empty_scenes_misses_have_the_hit_types():
     assert hits.normal.dtype == np.float32 and hits.normal.shape == (4, 3) and not hits.normal.any()
 
 
+def wall_at_x1(backend: str, threads: int = 1):
+    """A tracer of one large triangle in the plane x = 1, in the world frame (origin 0)."""
+    v = np.array([[1.0, -1e3, -1e3], [1.0, 1e3, -1e3], [1.0, 0.0, 1e3]])
+    return make_tracer(backend, [(v, np.array([[0, 1, 2]]))], threads=threads, origin=np.zeros(3))
+
+
 @pytest.mark.parametrize("backend", ["packets", "embree", "reference"])
 def test_more_rays_than_a_chunk_keep_their_order_and_their_t_max(backend):
     """A wall at x = 1, rays from x = 0 with directions of length 2: the
     hit is at t = 0.5; with t_max = 0.4 every ray misses, in every chunk."""
-    v = np.array([[1.0, -1e3, -1e3], [1.0, 1e3, -1e3], [1.0, 0.0, 1e3]])
-    f = np.array([[0, 1, 2]])
-    tracer = make_tracer(backend, [(v, f)], threads=2, origin=np.zeros(3))
+    tracer = wall_at_x1(backend, threads=2)
     n = base.CHUNK_RAYS + 7
     y = np.linspace(-0.5, 0.5, n, dtype=np.float32)
     origins = np.column_stack([np.zeros(n, np.float32), y, np.zeros(n, np.float32)])
@@ -158,8 +161,7 @@ def test_more_rays_than_a_chunk_keep_their_order_and_their_t_max(backend):
 
 
 def test_refinement_of_float32_rays_is_float64_maths_on_their_values():
-    v = np.array([[1.0, -1e3, -1e3], [1.0, 1e3, -1e3], [1.0, 0.0, 1e3]])
-    tracer = make_tracer("reference", [(v, np.array([[0, 1, 2]]))], threads=1, origin=np.zeros(3))
+    tracer = wall_at_x1("reference")
     o32 = np.array([[0.1, 0.2, 0.3], [0.3, 0.1, 0.2]], np.float32)
     d32 = np.array([[0.7, 0.1, 0.0], [0.3, 0.0, 0.1]], np.float32)
     hits = tracer.intersect(o32, d32, 10.0)
@@ -215,8 +217,7 @@ def test_tracing_uses_every_core_unless_told(monkeypatch):
 
 def test_rays_reach_t_1_unless_told():
     """The wall at x = 1 is at t = 1 / 0.6 along directions of length 0.6: beyond the default t_max of 1."""
-    v = np.array([[1.0, -1e3, -1e3], [1.0, 1e3, -1e3], [1.0, 0.0, 1e3]])
-    tracer = make_tracer("reference", [(v, np.array([[0, 1, 2]]))], threads=1, origin=np.zeros(3))
+    tracer = wall_at_x1("reference")
     o, d = np.zeros((2, 3), np.float32), np.tile(np.float32([0.6, 0.0, 0.0]), (2, 1))
     assert not tracer.intersect(o, d).mask.any() and tracer.intersect(o, d, 2.0).mask.all()
     # the wall at depth 1, past the far plane at 0.9 (t = 0.9 / 0.8 there): a pixel's ray ends at far

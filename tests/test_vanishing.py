@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import scene_dict
+from projrender.maths import vanishing as vmath
 from projrender.maths.camera import Camera
 from projrender.pipeline import renderer, write
 from projrender.pipeline.jobs import job_from_dict
@@ -174,7 +175,6 @@ def test_the_sidecar_lists_every_drawn_extension_with_its_family(tmp_path):
 
 # ---------------------------------------------------------------- the helpers, by hand
 
-from projrender.maths import vanishing as vmath  # noqa: E402
 
 
 @pytest.mark.parametrize("point, expected", [

@@ -108,24 +108,17 @@ def _kernel_sources() -> dict:
     return {p: hashlib.sha256((ROOT / p).read_bytes()).hexdigest() for p in paths}
 
 
-def _reasons() -> list[dict]:
-    entries = yaml.safe_load(EQUIVALENT.read_text()) or []
-    for e in entries:
-        if not {"function", "changed", "reason"} <= set(e):
-            raise SystemExit(f"{EQUIVALENT.name}: every entry needs function, changed and reason: {e}")
-    return entries
+def _reasons() -> dict[tuple, str]:
+    """(function, changed lines) -> the reason, from equivalent.yaml's groups."""
+    reasons = {}
+    for group in yaml.safe_load(EQUIVALENT.read_text()) or []:
+        for m in group["mutants"]:
+            changed = [m["changed"]] if isinstance(m["changed"], str) else m["changed"]
+            reasons[(m["function"], tuple(c.strip() for c in changed))] = group["reason"]
+    return reasons
 
 
-def _reason_for(record: dict, entries: list[dict]) -> str | None:
-    for e in entries:
-        if f"{record['module']}.{record['function']}".endswith(e["function"]) and \
-                [c.strip() for c in ([e["changed"]] if isinstance(e["changed"], str) else e["changed"])] == \
-                record["changed"]:
-            return e["reason"]
-    return None
-
-
-def summarise(records: list[dict], entries: list[dict]) -> dict:
+def summarise(records: list[dict], reasons: dict[tuple, str]) -> dict:
     by_module: dict[str, Counter] = {}
     survivors = []
     for r in records:
@@ -134,7 +127,7 @@ def summarise(records: list[dict], entries: list[dict]) -> dict:
         if r["status"] in KILLS:
             c["killed"] += 1
             continue
-        reason = _reason_for(r, entries)
+        reason = reasons.get((f"{r['module']}.{r['function']}".removeprefix("projrender."), tuple(r["changed"])))
         c["equivalent" if reason else "survived"] += 1
         survivors.append({k: r[k] for k in ("name", "function", "status", "changed") if k in r} |
                          {"equivalent": reason})
